@@ -1,0 +1,264 @@
+"""The thin seam between numpy and CasADi.
+
+The closed-form mathematics of mavpin (Lie operators, dynamics, aerodynamics) is written
+once, against the small set of operations below, and runs unchanged on numpy arrays and on
+CasADi ``SX``/``MX`` symbols (and ``DM`` numbers). ``ops(*args)`` returns the namespace that
+fits its arguments: :data:`NUMPY` when every argument is a plain number or numpy array,
+:data:`CASADI` as soon as one of them is a CasADi type.
+
+Conventions of the seam
+-----------------------
+* Vectors are 1-D ``(n,)`` numpy arrays or ``(n, 1)`` CasADi columns. Use :meth:`vec` to build
+  a vector from scalars or sub-vectors, never ``np.array([...])`` on possibly symbolic entries.
+* Matrices are built from rows of blocks with :meth:`block`, from scalars with :meth:`mat`.
+* ``A @ x`` works on both backends; so do ``+ - *`` (elementwise with scalars) and ``.T``.
+* Element ``i`` of a vector is ``x[i]`` on both backends; a slice ``x[a:b]`` is a vector.
+* Branches on a *value* use :meth:`if_else` (symbolic-safe), never a Python ``if``.
+"""
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import casadi as ca
+import numpy as np
+
+_CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
+
+
+def is_symbolic(x: Any) -> bool:
+    """True if ``x`` is a CasADi SX/MX/DM object."""
+    return isinstance(x, _CASADI_TYPES)
+
+
+class _Numpy:
+    """numpy implementation of the seam (float64, 1-D vectors)."""
+
+    name = "numpy"
+    pi = np.pi
+
+    # construction -----------------------------------------------------------------
+    @staticmethod
+    def vec(*parts) -> np.ndarray:
+        """Concatenate scalars and vectors into one 1-D vector."""
+        return np.concatenate([np.atleast_1d(np.asarray(p, dtype=float)).ravel() for p in parts])
+
+    @staticmethod
+    def mat(rows: Sequence[Sequence[Any]]) -> np.ndarray:
+        """Matrix from a list of rows of scalars."""
+        return np.array([[float(e) if np.ndim(e) == 0 else e for e in r] for r in rows], dtype=float)
+
+    @staticmethod
+    def block(rows: Sequence[Sequence[Any]]) -> np.ndarray:
+        """Matrix from a list of rows of matrix blocks (np.block)."""
+        return np.block([[np.asarray(b, dtype=float) for b in r] for r in rows])
+
+    @staticmethod
+    def zeros(n: int, m: int | None = None) -> np.ndarray:
+        return np.zeros(n) if m is None else np.zeros((n, m))
+
+    @staticmethod
+    def eye(n: int) -> np.ndarray:
+        return np.eye(n)
+
+    @staticmethod
+    def hcat(cols: Sequence[Any]) -> np.ndarray:
+        """Matrix whose columns are the given vectors (or horizontally stacked matrices)."""
+        return np.column_stack([np.asarray(c, dtype=float) for c in cols])
+
+    @staticmethod
+    def vcat(parts: Sequence[Any]) -> np.ndarray:
+        """Vertical concatenation of matrices (2-D) or of vectors (1-D result)."""
+        parts = [np.asarray(p, dtype=float) for p in parts]
+        if all(p.ndim <= 1 for p in parts):
+            return np.concatenate([np.atleast_1d(p) for p in parts])
+        return np.vstack(parts)
+
+    @staticmethod
+    def outer(a, b) -> np.ndarray:
+        return np.outer(a, b)
+
+    # elementwise maths --------------------------------------------------------------
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    tan = staticmethod(np.tan)
+    exp = staticmethod(np.exp)
+    log = staticmethod(np.log)
+    sqrt = staticmethod(np.sqrt)
+    fabs = staticmethod(np.abs)
+    tanh = staticmethod(np.tanh)
+    arctan2 = staticmethod(np.arctan2)
+    arcsin = staticmethod(np.arcsin)
+    arccos = staticmethod(np.arccos)
+    sign = staticmethod(np.sign)
+    fmin = staticmethod(np.minimum)
+    fmax = staticmethod(np.maximum)
+
+    @staticmethod
+    def clip(x, lo, hi):
+        return np.clip(x, lo, hi)
+
+    # linear algebra -----------------------------------------------------------------
+    @staticmethod
+    def dot(a, b):
+        return float(np.dot(a, b)) if np.ndim(a) == 1 else np.dot(a, b)
+
+    @staticmethod
+    def cross(a, b) -> np.ndarray:
+        return np.cross(a, b)
+
+    @staticmethod
+    def norm(a):
+        return float(np.linalg.norm(a))
+
+    @staticmethod
+    def sumsqr(a):
+        return float(np.dot(np.ravel(a), np.ravel(a)))
+
+    @staticmethod
+    def solve(A, b):
+        return np.linalg.solve(A, b)
+
+    @staticmethod
+    def trace(A):
+        return float(np.trace(A))
+
+    @staticmethod
+    def diag(v) -> np.ndarray:
+        return np.diag(np.asarray(v, dtype=float))
+
+    # control flow -------------------------------------------------------------------
+    @staticmethod
+    def if_else(cond, a, b):
+        """Elementwise select; both branches are evaluated (keep them finite)."""
+        return np.where(cond, a, b) if np.ndim(a) or np.ndim(b) else (a if cond else b)
+
+    @staticmethod
+    def to_vector(x) -> np.ndarray:
+        return np.asarray(x, dtype=float).ravel()
+
+
+class _Casadi:
+    """CasADi implementation of the seam (SX, MX or DM; vectors are columns)."""
+
+    name = "casadi"
+    pi = np.pi
+
+    @staticmethod
+    def vec(*parts):
+        return ca.vertcat(*[ca.vec(p) if hasattr(p, "shape") and len(getattr(p, "shape", ())) else p
+                            for p in parts])
+
+    @staticmethod
+    def mat(rows):
+        return ca.vertcat(*[ca.horzcat(*r) for r in rows])
+
+    @staticmethod
+    def block(rows):
+        return ca.vertcat(*[ca.horzcat(*[_as_ca_2d(b) for b in r]) for r in rows])
+
+    @staticmethod
+    def zeros(n, m=None):
+        return ca.DM.zeros(n, 1 if m is None else m)
+
+    @staticmethod
+    def eye(n):
+        return ca.DM.eye(n)
+
+    @staticmethod
+    def hcat(cols):
+        return ca.horzcat(*[_as_ca_2d(c) for c in cols])
+
+    @staticmethod
+    def vcat(parts):
+        return ca.vertcat(*[_as_ca_2d(p) for p in parts])
+
+    @staticmethod
+    def outer(a, b):
+        return _as_ca_2d(a) @ _as_ca_2d(b).T
+
+    sin = staticmethod(ca.sin)
+    cos = staticmethod(ca.cos)
+    tan = staticmethod(ca.tan)
+    exp = staticmethod(ca.exp)
+    log = staticmethod(ca.log)
+    sqrt = staticmethod(ca.sqrt)
+    fabs = staticmethod(ca.fabs)
+    tanh = staticmethod(ca.tanh)
+    arctan2 = staticmethod(ca.atan2)
+    arcsin = staticmethod(ca.asin)
+    arccos = staticmethod(ca.acos)
+    sign = staticmethod(ca.sign)
+    fmin = staticmethod(ca.fmin)
+    fmax = staticmethod(ca.fmax)
+
+    @staticmethod
+    def clip(x, lo, hi):
+        return ca.fmin(ca.fmax(x, lo), hi)
+
+    @staticmethod
+    def dot(a, b):
+        return ca.dot(_as_ca_2d(a), _as_ca_2d(b))
+
+    @staticmethod
+    def cross(a, b):
+        return ca.cross(_as_ca_2d(a), _as_ca_2d(b))
+
+    @staticmethod
+    def norm(a):
+        return ca.norm_2(_as_ca_2d(a))
+
+    @staticmethod
+    def sumsqr(a):
+        return ca.sumsqr(_as_ca_2d(a))
+
+    @staticmethod
+    def solve(A, b):
+        return ca.solve(_as_ca_2d(A), _as_ca_2d(b))
+
+    @staticmethod
+    def trace(A):
+        return ca.trace(_as_ca_2d(A))
+
+    @staticmethod
+    def diag(v):
+        return ca.diag(_as_ca_2d(v))
+
+    @staticmethod
+    def if_else(cond, a, b):
+        return ca.if_else(cond, a, b)
+
+    @staticmethod
+    def to_vector(x):
+        return ca.vec(_as_ca_2d(x))
+
+
+def _as_ca_2d(x):
+    """numpy 1-D vectors become CasADi columns; everything else passes through."""
+    if isinstance(x, np.ndarray):
+        return ca.DM(x.reshape(-1, 1)) if x.ndim <= 1 else ca.DM(x)
+    return x
+
+
+NUMPY = _Numpy()
+CASADI = _Casadi()
+
+
+def ops(*args: Any):
+    """The backend namespace for ``args``: :data:`CASADI` if any is a CasADi type, else :data:`NUMPY`.
+
+    Nested lists and tuples are searched one level deep.
+    """
+    for a in args:
+        if is_symbolic(a):
+            return CASADI
+        if isinstance(a, (list, tuple)) and any(is_symbolic(b) for b in a):
+            return CASADI
+    return NUMPY
+
+
+def as_numpy(x: Any) -> np.ndarray:
+    """Evaluate a CasADi DM (or pass a numpy value) as a float numpy array, columns flattened."""
+    if isinstance(x, ca.DM):
+        a = np.array(x.full(), dtype=float)
+        return a.ravel() if 1 in a.shape else a
+    return np.asarray(x, dtype=float)

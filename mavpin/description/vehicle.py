@@ -1,0 +1,85 @@
+"""The :class:`Vehicle`: a Pinocchio model with a free-flyer root plus resolved rotor, motor,
+wing and drag data. Constant after loading (Pinocchio's model/data split: create a
+``pin.Data`` per computation with :meth:`Vehicle.data`).
+
+CONTRACT (filled in by the description layer; other modules rely on exactly these names).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .types import BodyDrag, JointInfo, Rotor, RotorMode, Wing
+
+
+@dataclass(frozen=True, slots=True)
+class Vehicle:
+    """A loaded vehicle.
+
+    Attributes
+    ----------
+    name : vehicle name (bundled name, or the file stem).
+    source : the file it was loaded from (URDF or sidecar TOML).
+    urdf_path : the URDF file.
+    model : Pinocchio model, ``JointModelFreeFlyer`` root (joint 1) — do not mutate.
+    rotors, wings, body_drag : resolved description objects (ids refer to ``model``).
+    joints : every non-root joint of ``model`` in Pinocchio order (rotor joints only in
+        ``"bodies"`` mode).
+    rotor_mode : Table 3.1 option the model was built with.
+    drag : whether body drag and wing aerodynamics are applied.
+    air_density [kg/m³]; gravity_world (3,) [m/s²] in ``{s}``.
+    """
+
+    name: str
+    source: Path
+    urdf_path: Path
+    model: pin.Model
+    rotors: tuple[Rotor, ...]
+    wings: tuple[Wing, ...]
+    body_drag: tuple[BodyDrag, ...]
+    joints: tuple[JointInfo, ...]
+    rotor_mode: RotorMode
+    drag: bool
+    air_density: float
+    gravity_world: np.ndarray
+
+    # -- convenience ------------------------------------------------------------------
+    def data(self) -> pin.Data:
+        """A fresh Pinocchio workspace for :attr:`model`."""
+        return self.model.createData()
+
+    @property
+    def n_rotors(self) -> int:
+        return len(self.rotors)
+
+    @property
+    def mass(self) -> float:
+        """Total mass of the model [kg] (rotors included unless ``rotors="ignored"``)."""
+        return float(sum(I.mass for I in self.model.inertias))
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    def joint(self, name: str) -> JointInfo:
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise KeyError(f"vehicle {self.name!r} has no joint {name!r}; joints: {list(self.joint_names)}")
+
+    @property
+    def body_rotors(self) -> tuple[Rotor, ...]:
+        """Rotors that are joints of the model (their speed is a joint velocity)."""
+        return tuple(r for r in self.rotors if r.joint_id is not None)
+
+    @property
+    def input_rotors(self) -> tuple[Rotor, ...]:
+        """Rotors whose speed is an *input* (massless, locked or ignored rotors)."""
+        return tuple(r for r in self.rotors if r.joint_id is None)
+
+    def neutral(self) -> np.ndarray:
+        """Neutral configuration ``q`` (identity pose, joint angles zero)."""
+        return pin.neutral(self.model)
