@@ -1,0 +1,142 @@
+"""The one boundary between the thesis ordering and Pinocchio's ordering of spatial quantities.
+
+=================  ==============================  ==================================
+quantity           thesis / :mod:`mavpin.lie`      Pinocchio
+=================  ==============================  ==================================
+twist              ``V = (ω, v)`` angular first    ``pin.Motion``: ``(v, ω)``
+wrench             ``F = (τ, f)`` moment first     ``pin.Force``: ``(f, τ)``
+spatial inertia    angular block first (6×6)       ``pin.Inertia``, linear block first
+pose               4×4 ``T_ab`` (numpy)            ``pin.SE3`` ``aMb``
+=================  ==============================  ==================================
+
+Units are SI throughout ([rad/s, m/s], [N·m, N], [kg, m, kg·m²]). The frame of a quantity is
+never changed here, only the order of its components, so the power ``Fᵀ V`` is invariant.
+Vector conversions are backend-generic (numpy in → numpy out, CasADi in → CasADi out); the
+``pin.*`` objects are numpy only. See ``docs/conventions.md``.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from mavpin.backend import ops
+
+__all__ = [
+    "motion_to_pin", "motion_from_pin", "force_to_pin", "force_from_pin",
+    "inertia_to_pin", "inertia_from_pin", "se3_to_matrix", "se3_from_matrix",
+    "operator_to_pin", "operator_from_pin",
+]
+
+_TOL = 1e-9  # structural tolerance for inertia and rotation checks (relative)
+
+
+def _swap_halves(x, what: str):
+    """``(a, b) → (b, a)`` for a 6-vector (numpy 1-D, or CasADi column)."""
+    o = ops(x)
+    if o.name == "numpy":
+        x = np.asarray(x, dtype=float).ravel()
+        if x.shape != (6,):
+            raise ValueError(f"{what}: expected a 6-vector, got shape {x.shape}")
+    elif x.numel() != 6:
+        raise ValueError(f"{what}: expected a 6-vector, got shape {x.shape}")
+    return o.vec(x[3:6], x[0:3])
+
+
+def motion_to_pin(V):
+    """Twist ``V = (ω, v)`` (thesis) → 6-vector ``(v, ω)`` in Pinocchio order (same frame)."""
+    return _swap_halves(V, "motion_to_pin(V)")
+
+
+def motion_from_pin(v6):
+    """Pinocchio ``(v, ω)`` 6-vector or ``pin.Motion`` → twist ``V = (ω, v)`` (thesis order)."""
+    if isinstance(v6, pin.Motion):
+        return np.concatenate([v6.angular, v6.linear])
+    return _swap_halves(v6, "motion_from_pin(v6)")
+
+
+def force_to_pin(F):
+    """Wrench ``F = (τ, f)`` (thesis) → 6-vector ``(f, τ)`` in Pinocchio order (same frame)."""
+    return _swap_halves(F, "force_to_pin(F)")
+
+
+def force_from_pin(f6):
+    """Pinocchio ``(f, τ)`` 6-vector or ``pin.Force`` → wrench ``F = (τ, f)`` (thesis order)."""
+    if isinstance(f6, pin.Force):
+        return np.concatenate([f6.angular, f6.linear])
+    return _swap_halves(f6, "force_from_pin(f6)")
+
+
+def operator_to_pin(A):
+    """A 6×6 operator on twists or wrenches (``Ad_T``, ``ad_V``, ``G``, a Jacobian) in thesis
+    order → the same operator in Pinocchio order: both row and column halves swapped.
+    """
+    o = ops(A)
+    if o.name == "numpy":
+        A = np.asarray(A, dtype=float)
+    if A.shape != (6, 6):
+        raise ValueError(f"operator_to_pin(A): expected a 6x6 matrix, got shape {A.shape}")
+    return o.block([[A[3:6, 3:6], A[3:6, 0:3]], [A[0:3, 3:6], A[0:3, 0:3]]])
+
+
+def operator_from_pin(A):
+    """Inverse of :func:`operator_to_pin` (the half swap is its own inverse)."""
+    return operator_to_pin(A)
+
+
+def inertia_from_pin(inertia: pin.Inertia) -> np.ndarray:
+    """``pin.Inertia`` → spatial inertia ``G`` (6×6, thesis order, about the frame origin)."""
+    if not isinstance(inertia, pin.Inertia):
+        raise TypeError(f"inertia_from_pin: expected pin.Inertia, got {type(inertia).__name__}")
+    return operator_from_pin(np.asarray(inertia.matrix(), dtype=float))
+
+
+def inertia_to_pin(G) -> pin.Inertia:
+    """Spatial inertia ``G`` (6×6, thesis order ``[[I_o, m[c]], [−m[c], m·1]]``) → ``pin.Inertia``.
+
+    Raises ``ValueError`` if ``G`` is not symmetric, its linear block is not ``m·1`` with
+    ``m > 0``, or its coupling block is not ``m[c]`` for a skew-symmetric ``[c]``.
+    """
+    G = np.asarray(G, dtype=float)
+    if G.shape != (6, 6):
+        raise ValueError(f"inertia_to_pin(G): expected a 6x6 matrix, got shape {G.shape}")
+    scale = max(1.0, float(np.abs(G).max()))
+    m = float(G[3, 3])
+    if not m > 0:
+        raise ValueError(f"inertia_to_pin(G): mass G[3,3] = {m} must be > 0")
+    if np.abs(G - G.T).max() > _TOL * scale:
+        raise ValueError("inertia_to_pin(G): G is not symmetric")
+    if np.abs(G[3:6, 3:6] - m * np.eye(3)).max() > _TOL * scale:
+        raise ValueError(f"inertia_to_pin(G): linear block G[3:6,3:6] must be m*1 with m = {m}, "
+                         f"got {G[3:6, 3:6].tolist()}")
+    mC = G[0:3, 3:6]
+    if np.abs(mC + mC.T).max() > _TOL * scale:
+        raise ValueError(f"inertia_to_pin(G): coupling block G[0:3,3:6] must be m[c] "
+                         f"(skew-symmetric), got {mC.tolist()}")
+    C = 0.5 * (mC - mC.T) / m
+    com = np.array([C[2, 1], C[0, 2], C[1, 0]])
+    I_com = G[0:3, 0:3] + m * (C @ C)
+    return pin.Inertia(m, com, 0.5 * (I_com + I_com.T))
+
+
+def se3_to_matrix(M: pin.SE3) -> np.ndarray:
+    """``pin.SE3`` ``aMb`` → 4×4 homogeneous matrix ``T_ab`` (numpy)."""
+    if not isinstance(M, pin.SE3):
+        raise TypeError(f"se3_to_matrix: expected pin.SE3, got {type(M).__name__}")
+    return np.array(M.homogeneous, dtype=float)
+
+
+def se3_from_matrix(T) -> pin.SE3:
+    """4×4 homogeneous matrix ``T_ab`` → ``pin.SE3`` ``aMb``.
+
+    Raises ``ValueError`` unless the last row is ``(0, 0, 0, 1)`` and the rotation block is
+    orthonormal with determinant +1 (to 1e−9).
+    """
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4):
+        raise ValueError(f"se3_from_matrix(T): expected a 4x4 matrix, got shape {T.shape}")
+    if np.abs(T[3] - [0.0, 0.0, 0.0, 1.0]).max() > _TOL:
+        raise ValueError(f"se3_from_matrix(T): last row must be (0, 0, 0, 1), got {T[3].tolist()}")
+    R = T[0:3, 0:3]
+    if np.abs(R.T @ R - np.eye(3)).max() > _TOL or np.linalg.det(R) < 0:
+        raise ValueError(f"se3_from_matrix(T): T[0:3,0:3] is not a rotation matrix: {R.tolist()}")
+    return pin.SE3(R.copy(), T[0:3, 3].copy())
