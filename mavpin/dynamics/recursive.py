@@ -1,0 +1,387 @@
+"""Recursive closed-form dynamics of a whole vehicle tree (the thesis's Algorithm 1, generalised).
+
+The thesis derives the body equation (3.1.12) for rotors on the body and, in Algorithm 1, folds
+rotors into wings and wings into the body. :class:`TreeDynamics` does the same for *any* tree
+the vehicle file describes — rotors on the body, on tilt links and on arm links, chains of
+revolute, continuous and prismatic joints — in the thesis's notation, written once for numpy and
+CasADi (``mavpin.lie`` + ``mavpin.backend``).
+
+Notation and orderings (``docs/conventions.md``)
+------------------------------------------------
+* Body ``0`` is ``{b}`` (the free-flyer root, Pinocchio joint 1); body ``k ≥ 1`` is the child
+  link of Pinocchio joint ``k + 1``, its frame ``{k}`` is that joint's frame. ``θ_k`` is the
+  joint angle [rad] or displacement [m] of body ``k`` (a scalar also for continuous joints,
+  whose Pinocchio ``q`` is ``(cos θ, sin θ)``); ``θ``, ``θ̇``, ``θ̈``, ``τ`` are ordered as the
+  Pinocchio joints (``Vehicle.joints``).
+* Twists ``V = (ω, v)``, wrenches ``F = (τ, f)``, spatial inertias ``G`` in thesis order, every
+  one in its own body frame; ``V_b`` is the body twist ``T_sb⁻¹ Ṫ_sb``, ``V̇_b`` its derivative.
+* ``T_pc(θ_c) = M_c e^{[S_c] θ_c}`` with ``M_c`` the joint placement and ``S_c`` the screw of the
+  joint in ``{c}`` (thesis ``T_bi = M_i e^{[S_i] θ_i}``; an axis offset ``q_i`` of the thesis is a
+  shifted placement ``M_c``).
+
+Recursions (thesis §3.1–3.2)
+----------------------------
+Outward: ``V_c = [Ad_{T_cp}] V_p + S_c θ̇_c`` (eq. 3.1.10) and
+``V̇_c = [Ad_{T_cp}] V̇_p + [ad_{V_c}] S_c θ̇_c + S_c θ̈_c`` (eq. 3.1.11). Gravity enters as the
+pseudo-acceleration ``(0, −g_b)`` of the body, which the outward pass carries to every frame
+(``[Ad_{T_cp}](0, −g_p) = (0, −g_c)``); this equals adding the gravity wrench ``G_c (0, g_c)``
+to every ``E_c`` of eq. 3.1.4.
+Inward: ``B_c = G_c V̇_c − [ad_{V_c}]ᵀ G_c V_c − E_c − Σ_k R_k`` (eqs. 3.1.4, 3.2.25–26) with
+the reaction of child ``k`` ``R_k = −[Ad_{T_kc}]ᵀ B_k`` (Algorithm 1 lines 4, 7, 11, eq. 3.1.8),
+and the joint torque ``τ_c = S_cᵀ B_c`` (eq. 3.1.6, Algorithm 1 lines 3, 6, 10).
+External wrenches ``E_c``: rotor thrust and drag ``C_i θ̇_i²`` (eq. 3.1.5) of every rotor carried
+by body ``c``, wrenches from hooks (aerodynamics), and constant extra wrenches.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .. import lie
+from ..backend import NUMPY, ops
+from ..description.types import Motor
+from ..description.vehicle import Vehicle
+
+
+@dataclass(frozen=True, slots=True)
+class TreeBody:
+    """Constant description of body ``k ≥ 1``: its joint, placement, screw and inertia.
+
+    parent: body index of the parent (0 = ``{b}``); placement: ``M_k = T_pk`` at ``θ_k = 0``
+    (4×4); screw: ``S_k`` (6,) in ``{k}``, thesis order, unit axis; kind: ``"revolute"`` or
+    ``"prismatic"``; inertia: ``G_k`` (6×6) about the origin of ``{k}``.
+    """
+
+    name: str
+    joint_id: int
+    parent: int
+    placement: np.ndarray
+    screw: np.ndarray
+    kind: str
+    inertia: np.ndarray
+    nq: int = 1  # Pinocchio q entries: 1, or 2 (cos θ, sin θ) for continuous joints
+
+
+@dataclass(frozen=True, slots=True)
+class RotorLoad:
+    """A rotor seen by the recursion: the column ``[Ad_{T_ri,c}]ᵀ C_i`` (6,) in the carrier's frame.
+
+    speed: ``("joint", k, direction)`` for a rotor body (``θ̇_i = direction · θ̇_k``) or
+    ``("input", j)`` for a massless/locked rotor (``θ̇_i = omega_inputs[j]``).
+    """
+
+    name: str
+    body: int
+    column: np.ndarray
+    speed: tuple
+    drag_moment: float  # r_iᵀ K_d r_i: motor torque per θ̇² of a massless rotor
+    motor: Motor | None
+
+
+@dataclass(frozen=True, slots=True)
+class BodyMotion:
+    """What a wrench hook sees of body ``k``: twist ``V`` in ``{k}``, orientation ``R_s`` of ``{k}``
+    in ``{s}``, pose ``T_b`` in ``{b}``, position ``p_s`` in ``{s}`` [m] (``None`` if not given)."""
+
+    body: int
+    joint_id: int
+    V: Any
+    R_s: Any
+    T_b: Any
+    p_s: Any = None
+
+
+WrenchHook = Callable[[BodyMotion], Any]
+"""``hook(motion) -> F`` (6,): an extra wrench on that body, in its frame, thesis order (τ, f)."""
+
+
+def _lift(o, x):
+    """A numpy constant in the backend's type (DM column/matrix for CasADi)."""
+    if o is NUMPY or not isinstance(x, np.ndarray):
+        return x
+    return ca.DM(x.reshape(-1, 1) if x.ndim == 1 else x)
+
+
+def _screw_of_joint(model: pin.Model, j: int) -> tuple[np.ndarray, str]:
+    joint = model.joints[j]
+    if joint.nv != 1:
+        raise ValueError(f"joint {model.names[j]!r} ({joint.shortname()}) has {joint.nv} degrees of "
+                         "freedom; the recursive closed form handles revolute, continuous and "
+                         "prismatic joints (one degree of freedom each)")
+    data = joint.createData()
+    joint.calc(data, pin.neutral(model)[joint.idx_q:joint.idx_q + joint.nq])
+    s = np.array(data.S).ravel()  # Pinocchio order (v, ω)
+    S = np.concatenate([s[3:6], s[0:3]])
+    kind = "revolute" if np.linalg.norm(S[0:3]) > 0.5 else "prismatic"
+    return S, kind
+
+
+class TreeDynamics:
+    """Closed-form forward, hybrid and inverse dynamics of a vehicle tree (see module doc).
+
+    Build with :meth:`from_vehicle`. Every method takes the body attitude ``R_sb`` (3×3), the body
+    twist ``V_b`` (6,), joint values ``θ``, ``θ̇`` (n,) and returns numpy arrays for numpy inputs
+    or CasADi expressions as soon as one input is symbolic.
+    """
+
+    def __init__(self, bodies, G_b, rotors, gravity_world, joint_motors=(), name="tree"):
+        self.name = name
+        self.bodies: tuple[TreeBody, ...] = tuple(bodies)
+        self.G_b = np.asarray(G_b, dtype=float)
+        self.rotors: tuple[RotorLoad, ...] = tuple(rotors)
+        self.gravity_world = np.asarray(gravity_world, dtype=float)
+        self.joint_motors: tuple[tuple[str, int, Motor], ...] = tuple(joint_motors)
+        self.n = len(self.bodies)
+        self.n_inputs = sum(1 for r in self.rotors if r.speed[0] == "input")
+        self.joint_ids = tuple(b.joint_id for b in self.bodies)
+        self._Minv = tuple(lie.inverse(b.placement) for b in self.bodies)
+
+    # -- construction -------------------------------------------------------------------
+    @classmethod
+    def from_vehicle(cls, vehicle: Vehicle) -> "TreeDynamics":
+        """The tree of ``vehicle.model`` with the vehicle's rotors and tilt/arm motors."""
+        model = vehicle.model
+        tree = cls.from_model(model, vehicle.gravity_world, name=vehicle.name)
+        rotors, k_in = [], 0
+        for r in vehicle.rotors:
+            C_c = lie.adjoint(lie.inverse(r.placement)).T @ r.thrust_wrench_coefficient()
+            if r.joint_id is not None:
+                speed = ("joint", r.joint_id - 2, int(r.direction))
+            else:
+                speed, k_in = ("input", k_in), k_in + 1
+            drag = float(r.axis @ (r.k_drag * r.axis))
+            rotors.append(RotorLoad(r.name, r.parent_joint_id - 1, C_c, speed, drag, r.motor))
+        motors = [(j.name, j.joint_id - 2, j.motor) for j in vehicle.joints
+                  if j.motor is not None and j.role != "rotor"]
+        return cls(tree.bodies, tree.G_b, rotors, vehicle.gravity_world, motors, vehicle.name)
+
+    @classmethod
+    def from_model(cls, model: pin.Model, gravity_world=(0.0, 0.0, -9.81), rotors=(),
+                   name: str = "tree") -> "TreeDynamics":
+        """The tree of a Pinocchio model whose joint 1 is a free flyer (``{b}``)."""
+        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+            raise ValueError(f"model {model.name!r}: joint 1 must be a JointModelFreeFlyer (the body "
+                             "{b}); build it with pin.JointModelFreeFlyer() as root joint")
+        bodies = []
+        for j in range(2, model.njoints):
+            S, kind = _screw_of_joint(model, j)
+            if model.parents[j] < 1:
+                raise ValueError(f"joint {model.names[j]!r} is not below the free flyer")
+            I = model.inertias[j]
+            G = lie.spatial_inertia(I.mass, I.lever, I.inertia)
+            bodies.append(TreeBody(model.names[j], j, model.parents[j] - 1,
+                                   model.jointPlacements[j].homogeneous.copy(), S, kind, G,
+                                   model.joints[j].nq))
+        I = model.inertias[1]
+        return cls(bodies, lie.spatial_inertia(I.mass, I.lever, I.inertia), rotors, gravity_world,
+                   name=name)
+
+    # -- Pinocchio state <-> thesis state (numpy) ------------------------------------------
+    def state_from_pin(self, q, v) -> dict[str, np.ndarray]:
+        """``p_sb`` [m], ``R_sb``, ``V_b = (ω, v)``, ``θ``, ``θ̇`` from Pinocchio's ``(q, v)``."""
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        T = pin.XYZQUATToSE3(q[0:7])
+        theta, i = [], 7
+        for b in self.bodies:
+            theta.append(q[i] if b.nq == 1 else np.arctan2(q[i + 1], q[i]))
+            i += b.nq
+        return {"p_sb": T.translation.copy(), "R_sb": T.rotation.copy(),
+                "V_b": np.concatenate([v[3:6], v[0:3]]), "theta": np.array(theta),
+                "theta_dot": v[6:].copy()}
+
+    def state_to_pin(self, p_sb, R_sb, V_b, theta, theta_dot) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio's ``(q, v)`` (quaternion ``(x, y, z, w)``, ``v`` linear first) of a thesis state."""
+        xyzquat = pin.SE3ToXYZQUAT(pin.SE3(np.asarray(R_sb, float), np.asarray(p_sb, float)))
+        joints = [[t] if b.nq == 1 else [np.cos(t), np.sin(t)] for b, t in zip(self.bodies, theta)]
+        q = np.concatenate([xyzquat] + [np.array(j, dtype=float) for j in joints])
+        V_b = np.asarray(V_b, dtype=float)
+        return q, np.concatenate([V_b[3:6], V_b[0:3], np.asarray(theta_dot, float)])
+
+    # -- kinematics ---------------------------------------------------------------------
+    def joint_transform(self, k: int, theta_k):
+        """``T_{c p}`` (4×4) of body ``c = k + 1``: inverse of ``M_c e^{[S_c] θ_c}``.
+
+        Revolute: ``e^{[S]θ}`` rotates by ``θ`` about the unit axis through the joint origin
+        (Rodrigues, exact for all ``θ``, no series branch needed); prismatic: translates ``θ·a``.
+        """
+        body = self.bodies[k]
+        o = ops(theta_k)
+        a = _lift(o, body.screw)
+        if body.kind == "revolute":
+            A = lie.skew(a[0:3])
+            R = o.eye(3) + o.sin(theta_k) * A + (1.0 - o.cos(theta_k)) * (A @ A)
+            T_cc0 = lie.se3(R.T, o.zeros(3))
+        else:
+            T_cc0 = lie.se3(o.eye(3), -theta_k * a[3:6])
+        return T_cc0 @ _lift(o, self._Minv[k])
+
+    def _outward(self, o, theta, theta_dot, V_b, a_b, theta_ddot):
+        """Outward pass (eqs. 3.1.10–11): frames ``T_cp``, twists and accelerations of all bodies."""
+        T_cp, Ad, V, A, bias = [None], [None], [V_b], [a_b], [None]
+        for k, body in enumerate(self.bodies):
+            c, p = k + 1, body.parent
+            S = _lift(o, body.screw)
+            T = self.joint_transform(k, theta[k])
+            X = lie.adjoint(T)
+            V_c = X @ V[p] + S * theta_dot[k]
+            b_c = lie.ad(V_c) @ S * theta_dot[k]
+            T_cp.append(T), Ad.append(X), V.append(V_c), bias.append(b_c)
+            if a_b is not None:
+                acc = X @ A[p] + b_c
+                A.append(acc + S * theta_ddot[k] if theta_ddot is not None else acc)
+        return T_cp, Ad, V, A, bias
+
+    def _gravity_acc(self, o, R_sb):
+        g_b = _lift(o, np.asarray(R_sb) if o is NUMPY else R_sb).T @ _lift(o, self.gravity_world)
+        return o.vec(o.zeros(3), g_b)
+
+    # -- external wrenches ----------------------------------------------------------------
+    def rotor_speeds(self, theta_dot, omega_inputs=None):
+        """Speeds ``θ̇_i`` [rad/s] of all rotors (``vehicle.rotors`` order), as a list."""
+        if self.n_inputs and omega_inputs is None:
+            raise ValueError(f"{self.name!r} has {self.n_inputs} rotor(s) whose speed is an input: "
+                             "pass omega_inputs [rad/s], ordered as vehicle.input_rotors")
+        return [r.speed[2] * theta_dot[r.speed[1]] if r.speed[0] == "joint"
+                else omega_inputs[r.speed[1]] for r in self.rotors]
+
+    def external_wrenches(self, o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext):
+        """``E_c`` of every body (index 0 = ``{b}``), gravity excluded: rotor wrenches ``C_i θ̇_i²``
+        (eq. 3.1.5) plus ``hooks[joint_id](BodyMotion)`` plus constant ``fext[joint_id]``."""
+        E = [o.zeros(6) for _ in range(self.n + 1)]
+        for r, w in zip(self.rotors, self.rotor_speeds(theta_dot, omega_inputs)):
+            E[r.body] = E[r.body] + _lift(o, r.column) * (w * w)
+        for jid, F in (fext or {}).items():
+            E[jid - 1] = E[jid - 1] + (_lift(o, np.asarray(F, float)) if o is NUMPY
+                                       or isinstance(F, np.ndarray) else F)
+        if hooks:
+            T_b = [o.eye(4)]  # poses T_bc of every body
+            for k, body in enumerate(self.bodies):
+                T_b.append(T_b[body.parent] @ lie.inverse(T_cp[k + 1]))
+            R_sb = _lift(o, np.asarray(R_sb) if o is NUMPY else R_sb)
+            for jid, hook in hooks.items():
+                c = jid - 1
+                R_s = R_sb @ T_b[c][0:3, 0:3]
+                p_s = None if p_sb is None else p_sb + R_sb @ T_b[c][0:3, 3]
+                F = hook(BodyMotion(c, jid, V[c], R_s, T_b[c], p_s))
+                E[c] = E[c] + F
+        return E
+
+    # -- the three dynamics ------------------------------------------------------------
+    def inverse(self, R_sb, V_b, theta, theta_dot, V_b_dot, theta_ddot, omega_inputs=None,
+                hooks: Mapping[int, WrenchHook] | None = None, fext=None, p_sb=None):
+        """INVERSE dynamics: ``(F_b, τ)`` from ``V̇_b`` and ``θ̈`` (Algorithm 1, all bodies).
+
+        ``F_b`` (6,) is the residual of the body equation (3.2.27) — the wrench on ``{b}``, in
+        ``{b}``, thesis order, that an outside agent would have to add for the given accelerations
+        (zero for a consistent state) —, ``τ`` (n,) the joint torques ``S_cᵀ B_c`` (eq. 3.1.6).
+        """
+        o = ops(R_sb, V_b, theta, theta_dot, V_b_dot, theta_ddot, omega_inputs)
+        a_b = _lift(o, V_b_dot) - self._gravity_acc(o, R_sb)
+        return self._inverse(o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs,
+                             hooks, fext, p_sb)[:2]
+
+    def _inverse(self, o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs, hooks,
+                 fext, p_sb):
+        V_b = _lift(o, V_b)
+        T_cp, Ad, V, A, _ = self._outward(o, theta, theta_dot, V_b, a_b, theta_ddot)
+        E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
+        G = [self.G_b] + [b.inertia for b in self.bodies]
+        B = [_lift(o, G[c]) @ A[c] - lie.ad(V[c]).T @ (_lift(o, G[c]) @ V[c]) - E[c]
+             for c in range(self.n + 1)]
+        tau = [None] * self.n
+        for k in range(self.n - 1, -1, -1):  # children before parents (depth-first order)
+            c, body = k + 1, self.bodies[k]
+            tau[k] = o.dot(_lift(o, body.screw), B[c])  # eq. 3.1.6
+            B[body.parent] = B[body.parent] + Ad[c].T @ B[c]  # minus R_c, eq. 3.1.8
+        return B[0], (o.vcat(tau) if self.n else o.zeros(0)), Ad
+
+    def composite_inertias(self, Ad):
+        """Inertias of every subtree about its root frame: ``G^c_c = G_c + Σ_k [Ad_{T_kc}]ᵀ G^c_k
+        [Ad_{T_kc}]`` (eq. 2.2.12); entry 0 is the thesis's ``G_T`` of eq. 3.1.12."""
+        o = ops(*Ad[1:]) if self.n else NUMPY
+        Ic = [_lift(o, self.G_b)] + [_lift(o, b.inertia) for b in self.bodies]
+        for k in range(self.n - 1, -1, -1):
+            c, p = k + 1, self.bodies[k].parent
+            Ic[p] = Ic[p] + Ad[c].T @ Ic[c] @ Ad[c]
+        return Ic
+
+    def hybrid(self, R_sb, V_b, theta, theta_dot, theta_ddot, omega_inputs=None, hooks=None,
+               fext=None, p_sb=None):
+        """HYBRID dynamics (thesis eq. 3.1.12 generalised): ``(V̇_b, τ)`` from all ``θ̈``.
+
+        With ``V̇_b = 0`` the inverse pass gives the body residual ``F⁰`` and torques ``τ⁰``; the
+        body equation is ``G_T V̇_b + F⁰ = 0`` (``G_T`` the composite inertia in ``{b}``; the
+        ``X_i θ̈_i + Y_i θ̇_i² + Z_i θ̇_i`` terms of eq. 3.1.12 are inside ``F⁰``), and each joint
+        adds the reaction of its subtree, ``τ_c = τ⁰_c + S_cᵀ G^c_c [Ad_{T_cb}] V̇_b``.
+        """
+        o = ops(R_sb, V_b, theta, theta_dot, theta_ddot, omega_inputs)
+        g = self._gravity_acc(o, R_sb)
+        F0, tau0, Ad = self._inverse(o, R_sb, V_b, theta, theta_dot, -g, theta_ddot,
+                                     omega_inputs, hooks, fext, p_sb)
+        Ic = self.composite_inertias(Ad)
+        V_b_dot = o.to_vector(o.solve(Ic[0], -F0))
+        acc, tau = [V_b_dot], []
+        for k, body in enumerate(self.bodies):
+            acc.append(Ad[k + 1] @ acc[body.parent])
+            tau.append(tau0[k] + o.dot(_lift(o, body.screw), Ic[k + 1] @ acc[k + 1]))
+        return V_b_dot, (o.vcat(tau) if self.n else o.zeros(0))
+
+    def forward(self, R_sb, V_b, theta, theta_dot, tau, omega_inputs=None, hooks=None,
+                fext=None, p_sb=None):
+        """FORWARD dynamics: ``(V̇_b, θ̈)`` from the joint torques ``τ`` — the articulated-body
+        algorithm in thesis notation. Inward, each body's articulated inertia ``Gᴬ_c`` and bias
+        wrench ``Pᴬ_c`` (so that ``B_c = Gᴬ_c V̇_c + Pᴬ_c``) are reduced by its joint equation
+        ``τ_c = S_cᵀ B_c`` and folded into the parent with ``[Ad_{T_cp}]`` as in Algorithm 1;
+        outward, ``V̇_b = −(Gᴬ_b)⁻¹ Pᴬ_b`` and ``θ̈_c = (τ_c − S_cᵀ(Gᴬ_c V̇'_c + Pᴬ_c)) / S_cᵀGᴬ_cS_c``.
+        """
+        o = ops(R_sb, V_b, theta, theta_dot, tau, omega_inputs)
+        V_b = _lift(o, V_b)
+        T_cp, Ad, V, _, bias = self._outward(o, theta, theta_dot, V_b, None, None)
+        E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
+        G = [_lift(o, self.G_b)] + [_lift(o, b.inertia) for b in self.bodies]
+        IA = list(G)
+        PA = [-lie.ad(V[c]).T @ (G[c] @ V[c]) - E[c] for c in range(self.n + 1)]
+        U, D, u = [None] * self.n, [None] * self.n, [None] * self.n
+        for k in range(self.n - 1, -1, -1):
+            c, p, S = k + 1, self.bodies[k].parent, _lift(o, self.bodies[k].screw)
+            U[k] = IA[c] @ S
+            D[k] = o.dot(S, U[k])
+            u[k] = tau[k] - o.dot(S, PA[c])
+            Ia = IA[c] - o.outer(U[k], U[k]) / D[k]
+            pa = PA[c] + Ia @ bias[c] + U[k] * (u[k] / D[k])
+            IA[p] = IA[p] + Ad[c].T @ Ia @ Ad[c]
+            PA[p] = PA[p] + Ad[c].T @ pa
+        g = self._gravity_acc(o, R_sb)
+        acc = [o.to_vector(o.solve(IA[0], -PA[0]))]  # V̇_b − (0, g_b)
+        qdd = []
+        for k, body in enumerate(self.bodies):
+            a = Ad[k + 1] @ acc[body.parent] + bias[k + 1]
+            qdd.append((u[k] - o.dot(U[k], a)) / D[k])
+            acc.append(a + _lift(o, body.screw) * qdd[k])
+        return acc[0] + g, (o.vcat(qdd) if self.n else o.zeros(0))
+
+    # -- motors ---------------------------------------------------------------------------
+    def motor_voltages(self, theta_dot, tau, omega_inputs=None):
+        """Motor voltages ``u = (R/k) τ + k θ̇`` (thesis eq. 3.1.22) as ``(names, values)``.
+
+        Order: rotors with a motor (``vehicle.rotors`` order; rotor bodies take ``τ`` and ``θ̇``
+        times ``direction``, massless rotors the drag balance ``τ = r_iᵀ K_d r_i θ̇²``), then
+        tilt/arm joints with a motor.
+        """
+        names, values = [], []
+        speeds = self.rotor_speeds(theta_dot, omega_inputs)
+        for r, w in zip(self.rotors, speeds):
+            if r.motor is None:
+                continue
+            torque = r.speed[2] * tau[r.speed[1]] if r.speed[0] == "joint" else r.drag_moment * w * w
+            names.append(r.name)
+            values.append(r.motor.resistance / r.motor.torque_constant * torque
+                          + r.motor.torque_constant * w)
+        for name, k, m in self.joint_motors:
+            names.append(name)
+            values.append(m.resistance / m.torque_constant * tau[k] + m.torque_constant * theta_dot[k])
+        return names, values
