@@ -42,10 +42,21 @@ def _lift(o, x):
     return ca.DM(a.reshape(-1, 1) if a.ndim <= 1 else a)
 
 
-def _vec(o, x):
-    """A vector: 1-D numpy array or CasADi column."""
+def _vec(o, x, n=None):
+    """A vector: 1-D numpy array or CasADi column; ``n`` components if given (else ValueError)."""
     x = _lift(o, x)
-    return x.ravel() if o is NUMPY else ca.vec(x)
+    x = x.ravel() if o is NUMPY else ca.vec(x)
+    if n is not None and x.shape[0] != n:
+        raise ValueError(f"mavpin.lie: expected a {n}-vector, got {x.shape[0]} components")
+    return x
+
+
+def _mat(o, X, n):
+    """An ``n``×``n`` matrix (else ValueError)."""
+    X = _lift(o, X)
+    if tuple(X.shape) != (n, n):
+        raise ValueError(f"mavpin.lie: expected a {n}x{n} matrix, got shape {tuple(X.shape)}")
+    return X
 
 
 def _col(o, v):
@@ -128,27 +139,27 @@ def _g(o, x2):  # (1 - (x/2) cot(x/2)) / x², the [r]² coefficient of P⁻¹ an
 def skew(w):
     """``[w]`` (3×3) with ``[w] u = w × u``."""
     o = ops(w)
-    w = _vec(o, w)
+    w = _vec(o, w, 3)
     return o.mat([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def unskew(W):
     """The vector ``w`` of a skew-symmetric 3×3 ``W = [w]`` (the antisymmetric part is used)."""
     o = ops(W)
-    W = _lift(o, W)
+    W = _mat(o, W, 3)
     return o.vec(0.5 * (W[2, 1] - W[1, 2]), 0.5 * (W[0, 2] - W[2, 0]), 0.5 * (W[1, 0] - W[0, 1]))
 
 
 def se3(R, p):
     """The 4×4 homogeneous transform ``[[R, p], [0, 1]]`` (``p`` in metres)."""
     o = ops(R, p)
-    return o.block([[_lift(o, R), _col(o, _vec(o, p))], [o.zeros(1, 3), o.eye(1)]])
+    return o.block([[_mat(o, R, 3), _col(o, _vec(o, p, 3))], [o.zeros(1, 3), o.eye(1)]])
 
 
 def inverse(T):
     """``T⁻¹ = [[Rᵀ, -Rᵀ p], [0, 1]]``."""
     o = ops(T)
-    T = _lift(o, T)
+    T = _mat(o, T, 4)
     R, p = T[0:3, 0:3], _vec(o, T[0:3, 3])
     return se3(R.T, -(R.T @ p))
 
@@ -156,14 +167,14 @@ def inverse(T):
 def twist_matrix(V):
     """``[V] = [[ [ω], v ], [0, 0]]`` (4×4) of a twist ``V = (ω, v)`` (thesis eq. 2.1.6)."""
     o = ops(V)
-    V = _vec(o, V)
+    V = _vec(o, V, 6)
     return o.block([[skew(V[0:3]), _col(o, V[3:6])], [o.zeros(1, 4)]])
 
 
 def adjoint(T):
     """``[Ad_T] = [[R, 0], [[p]R, R]]`` (6×6, thesis order) so that ``V_a = [Ad_{T_ab}] V_b``."""
     o = ops(T)
-    T = _lift(o, T)
+    T = _mat(o, T, 4)
     R, p = T[0:3, 0:3], _vec(o, T[0:3, 3])
     return o.block([[R, o.zeros(3, 3)], [skew(p) @ R, R]])
 
@@ -171,7 +182,7 @@ def adjoint(T):
 def ad(V):
     """``[ad_V] = [[ [ω], 0 ], [ [v], [ω] ]]`` (6×6, thesis eq. 2.1.8); ``[ad_V] W = [V, W]``."""
     o = ops(V)
-    V = _vec(o, V)
+    V = _vec(o, V, 6)
     W, U = skew(V[0:3]), skew(V[3:6])
     return o.block([[W, o.zeros(3, 3)], [U, W]])
 
@@ -188,20 +199,20 @@ def coadjoint(V):
 def transform_twist(V_b, T_ab):
     """Twist of ``{b}`` from ``{b}`` coordinates to ``{a}``: ``V_a = [Ad_{T_ab}] V_b`` (eq. 2.2.10)."""
     o = ops(V_b, T_ab)
-    return adjoint(_lift(o, T_ab)) @ _vec(o, V_b)
+    return adjoint(_mat(o, T_ab, 4)) @ _vec(o, V_b, 6)
 
 
 def transform_wrench(F_b, T_ba):
     """Wrench from ``{b}`` to ``{a}``: ``F_a = [Ad_{T_ba}]ᵀ F_b`` (eq. 2.2.11); ``T_ba`` = pose of ``{a}`` in ``{b}``."""
     o = ops(F_b, T_ba)
-    return adjoint(_lift(o, T_ba)).T @ _vec(o, F_b)
+    return adjoint(_mat(o, T_ba, 4)).T @ _vec(o, F_b, 6)
 
 
 def transform_inertia(G_b, T_ba):
     """Spatial inertia from ``{b}`` to ``{a}``: ``G_a = [Ad_{T_ba}]ᵀ G_b [Ad_{T_ba}]`` (eq. 2.2.12)."""
     o = ops(G_b, T_ba)
-    A = adjoint(_lift(o, T_ba))
-    return A.T @ _lift(o, G_b) @ A
+    A = adjoint(_mat(o, T_ba, 4))
+    return A.T @ _mat(o, G_b, 6) @ A
 
 
 def spatial_inertia(mass, com, I_com):
@@ -212,9 +223,9 @@ def spatial_inertia(mass, com, I_com):
     ``[[I_com - m[c]², m[c]], [-m[c], m·1]]``, i.e. eq. 2.1.7 moved by eq. 2.2.12.
     """
     o = ops(mass, com, I_com)
-    C = skew(_vec(o, com))
+    C = skew(_vec(o, com, 3))
     m = _lift(o, mass) if o is NUMPY else mass
-    return o.block([[_lift(o, I_com) - m * (C @ C), m * C], [-m * C, m * o.eye(3)]])
+    return o.block([[_mat(o, I_com, 3) - m * (C @ C), m * C], [-m * C, m * o.eye(3)]])
 
 
 def rigid_body_wrench(G, V, V_dot):
@@ -224,8 +235,8 @@ def rigid_body_wrench(G, V, V_dot):
     derivative [rad/s², m/s²]; returns the total wrench (τ, f) acting on the body [N·m, N].
     """
     o = ops(G, V, V_dot)
-    G, V = _lift(o, G), _vec(o, V)
-    return G @ _vec(o, V_dot) - ad(V).T @ (G @ V)
+    G, V = _mat(o, G, 6), _vec(o, V, 6)
+    return G @ _vec(o, V_dot, 6) - ad(V).T @ (G @ V)
 
 
 # --------------------------------------------------------------------------------------------
@@ -235,7 +246,7 @@ def rigid_body_wrench(G, V, V_dot):
 def exp3(r):
     """``e^{[r]} = I + (sin x/x)[r] + ((1−cos x)/x²)[r]²``, ``x = ‖r‖`` [rad] (thesis §2.3)."""
     o = ops(r)
-    r = _vec(o, r)
+    r = _vec(o, r, 3)
     x2, K = o.sumsqr(r), skew(r)
     return o.eye(3) + _a(o, x2) * K + _b(o, x2) * (K @ K)
 
@@ -246,7 +257,7 @@ def P_matrix(r):
     The left Jacobian of SO(3); ``exp6(r, s)`` has translation ``P s``.
     """
     o = ops(r)
-    r = _vec(o, r)
+    r = _vec(o, r, 3)
     x2, K = o.sumsqr(r), skew(r)
     return o.eye(3) + _b(o, x2) * K + _c(o, x2) * (K @ K)
 
@@ -254,7 +265,7 @@ def P_matrix(r):
 def P_inv(r):
     """``P⁻¹ = I − ½[r] + ((1 − (x/2)cot(x/2))/x²)[r]²`` (valid for ``‖r‖ < 2π``)."""
     o = ops(r)
-    r = _vec(o, r)
+    r = _vec(o, r, 3)
     K = skew(r)
     return o.eye(3) - 0.5 * K + _g(o, o.sumsqr(r)) * (K @ K)
 
@@ -262,7 +273,7 @@ def P_inv(r):
 def exp6(S):
     """``T = exp([S]) = [[e^{[r]}, P s], [0, 1]]`` for ``S = (r, s)`` (4×4, thesis §2.3)."""
     o = ops(S)
-    S = _vec(o, S)
+    S = _vec(o, S, 6)
     return se3(exp3(S[0:3]), P_matrix(S[0:3]) @ S[3:6])
 
 
@@ -275,7 +286,7 @@ def log3(R):
     taken from ``w``. At ``θ = π`` exactly either of ``±r`` is returned.
     """
     o = ops(R)
-    R = _lift(o, R)
+    R = _mat(o, R, 3)
     w = unskew(R)
     s2 = o.sumsqr(w)  # sin²θ
     cth = 0.5 * (o.trace(R) - 1.0)
@@ -300,7 +311,7 @@ def log3(R):
 def log6(T):
     """Exponential coordinates ``S = (r, s)`` of ``T``: ``r = log3(R)``, ``s = P(r)⁻¹ p`` (§2.3)."""
     o = ops(T)
-    T = _lift(o, T)
+    T = _mat(o, T, 4)
     r = log3(T[0:3, 0:3])
     return o.vec(r, P_inv(r) @ _vec(o, T[0:3, 3]))
 
@@ -316,7 +327,7 @@ def Q_matrix(r):
     lost the final ``[r]²``; see ``docs/errata-lie.md``.)
     """
     o = ops(r)
-    r = _vec(o, r)
+    r = _vec(o, r, 3)
     x2, K = o.sumsqr(r), skew(r)
     return o.eye(3) - _b(o, x2) * K + _c(o, x2) * (K @ K)
 
@@ -324,7 +335,7 @@ def Q_matrix(r):
 def Q_inv(r):
     """``Q⁻¹ = I + ½[r] + ((1 − (x/2)cot(x/2))/x²)[r]²`` (valid for ``‖r‖ < 2π``)."""
     o = ops(r)
-    r = _vec(o, r)
+    r = _vec(o, r, 3)
     K = skew(r)
     return o.eye(3) + 0.5 * K + _g(o, o.sumsqr(r)) * (K @ K)
 
@@ -338,7 +349,7 @@ def P_dot(r, r_dot):
     ``E = (3 sin x − 2x − x cos x)/x⁵``.
     """
     o = ops(r, r_dot)
-    r, rd = _vec(o, r), _vec(o, r_dot)
+    r, rd = _vec(o, r, 3), _vec(o, r_dot, 3)
     x2, K, Kd = o.sumsqr(r), skew(r), skew(rd)
     rr = o.dot(r, rd)
     return (_d(o, x2) * rr) * K + _b(o, x2) * Kd + _c(o, x2) * (Kd @ K + K @ Kd) \
@@ -348,7 +359,7 @@ def P_dot(r, r_dot):
 def exp6_dot(S, S_dot):
     """``Ṫ = [[Ṙ, Ṗ s + P ṡ], [0, 0]]`` with ``Ṙ = R [Q ṙ]`` (4×4, thesis §2.4)."""
     o = ops(S, S_dot)
-    S, Sd = _vec(o, S), _vec(o, S_dot)
+    S, Sd = _vec(o, S, 6), _vec(o, S_dot, 6)
     r, s, rd, sd = S[0:3], S[3:6], Sd[0:3], Sd[3:6]
     R = exp3(r)
     pd = P_dot(r, rd) @ s + P_matrix(r) @ sd
@@ -361,7 +372,7 @@ def body_twist_from_exp_coords(S, S_dot):
     ``ω = Q ṙ``, ``v = Rᵀ (Ṗ s + P ṡ)`` [rad/s, m/s], in the moving frame ``T``.
     """
     o = ops(S, S_dot)
-    S, Sd = _vec(o, S), _vec(o, S_dot)
+    S, Sd = _vec(o, S, 6), _vec(o, S_dot, 6)
     r, s, rd, sd = S[0:3], S[3:6], Sd[0:3], Sd[3:6]
     v = exp3(r).T @ (P_dot(r, rd) @ s + P_matrix(r) @ sd)
     return o.vec(Q_matrix(r) @ rd, v)
@@ -383,7 +394,7 @@ def dexp(S):
     ``Jexp6`` (LOCAL convention) with rows and columns reordered to (ω, v).
     """
     o = ops(S)
-    S = _vec(o, S)
+    S = _vec(o, S, 6)
     r, s = S[0:3], S[3:6]
     Q = Q_matrix(r)
     return o.block([[Q, o.zeros(3, 3)], [_dexp_block(o, r, s), Q]])
@@ -395,7 +406,7 @@ def dexp_inv(S):
     ``[[Q⁻¹, 0], [−Q⁻¹ M Q⁻¹, Q⁻¹]]``; equals Pinocchio's ``Jlog6`` of ``exp6(S)`` reordered.
     """
     o = ops(S)
-    S = _vec(o, S)
+    S = _vec(o, S, 6)
     r, s = S[0:3], S[3:6]
     Qi = Q_inv(r)
     return o.block([[Qi, o.zeros(3, 3)], [-(Qi @ _dexp_block(o, r, s) @ Qi), Qi]])

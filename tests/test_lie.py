@@ -55,7 +55,7 @@ def test_adjoint_is_homomorphism_and_inverse():
     T1, T2 = random_T(g), random_T(g)
     np.testing.assert_allclose(lie.adjoint(T1 @ T2), lie.adjoint(T1) @ lie.adjoint(T2), atol=ATOL)
     np.testing.assert_allclose(lie.inverse(T1) @ T1, np.eye(4), atol=ATOL)
-    np.testing.assert_allclose(lie.adjoint(lie.inverse(T1)), np.linalg.inv(lie.adjoint(T1)), atol=1e-10)
+    np.testing.assert_allclose(lie.adjoint(lie.inverse(T1)), np.linalg.inv(lie.adjoint(T1)), atol=1e-12)
 
 
 def test_ad_properties():
@@ -70,7 +70,7 @@ def test_ad_properties():
     T_ab = random_T(g)
     V_a = lie.transform_twist(V, T_ab)
     np.testing.assert_allclose(lie.ad(V_a), lie.adjoint(T_ab) @ lie.ad(V) @ lie.adjoint(lie.inverse(T_ab)),
-                               atol=1e-10)
+                               atol=1e-12)
     np.testing.assert_allclose(lie.coadjoint(V), lie.ad(V).T, atol=0)
 
 
@@ -137,6 +137,7 @@ def test_P_Q_identities():
         r = theta * unit(g)
         R, P, Q = lie.exp3(r), lie.P_matrix(r), lie.Q_matrix(r)
         np.testing.assert_allclose(R.T @ P, Q, atol=ATOL)              # left vs right Jacobian
+        np.testing.assert_allclose(lie.P_matrix(-r), Q, atol=ATOL)
         np.testing.assert_allclose(lie.P_inv(r) @ P, np.eye(3), atol=ATOL)
         np.testing.assert_allclose(lie.Q_inv(r) @ Q, np.eye(3), atol=ATOL)
         np.testing.assert_allclose(P, pin.Jexp3(-r), atol=ATOL)         # Jexp3 is the right Jacobian
@@ -159,7 +160,7 @@ def test_exp6_dot_and_body_twist_vs_finite_differences(theta):
     V = lie.body_twist_from_exp_coords(S, S_dot)
     np.testing.assert_allclose(lie.twist_matrix(V), lie.inverse(lie.exp6(S)) @ T_dot_fd, atol=1e-8)
     np.testing.assert_allclose(V, lie.dexp(S) @ S_dot, atol=ATOL)
-    np.testing.assert_allclose(lie.dexp_inv(S) @ V, S_dot, atol=1e-11)
+    np.testing.assert_allclose(lie.dexp_inv(S) @ V, S_dot, atol=1e-12)
     r, rd = S[0:3], S_dot[0:3]
     np.testing.assert_allclose(lie.P_dot(r, rd), _fd(lie.P_matrix, r, rd), atol=1e-8)
 
@@ -187,15 +188,43 @@ def test_thesis_Q_without_last_term_is_wrong():
     np.testing.assert_allclose(lie.exp3(r) @ lie.skew(lie.Q_matrix(r) @ rd), R_dot_fd, atol=1e-9)
 
 
-@pytest.mark.parametrize("theta", THETAS)
-def test_dexp_matches_pinocchio_Jexp6_and_Jlog6(theta):
+def _dexp_series(S, n=60):
+    """Independent reference: right Jacobian of SE(3) = Σ_k (−[ad_S])^k / (k+1)!."""
+    A, E, term = -lie.ad(S), np.eye(6), np.eye(6)
+    for k in range(1, n):
+        term = term @ A / (k + 1)
+        E = E + term
+    return E
+
+
+@pytest.mark.parametrize("theta", THETAS + [1e-2, 2.0, 3.0])
+def test_dexp_matches_series_and_pinocchio(theta):
     g = rng(14)
     S = coords(theta, g)
-    # Pinocchio's Jexp6 is LOCAL (right Jacobian), linear-first; Pinocchio itself switches to a
-    # Taylor expansion at small angles and is accurate to ~1e-13 there (checked against FD below).
-    np.testing.assert_allclose(lie.dexp(S), operator_from_pin(pin.Jexp6(pin_motion(S))), atol=1e-12)
+    J_ref = _dexp_series(S)
+    np.testing.assert_allclose(lie.dexp(S), J_ref, atol=ATOL)
+    np.testing.assert_allclose(lie.dexp_inv(S) @ J_ref, np.eye(6), atol=ATOL)
+    # Pinocchio's Jexp6 / Jlog6 are LOCAL (right) Jacobians, linear-first. Pinocchio 4.1's Jexp6
+    # loses accuracy for 1e-4 < θ < 0.3 (up to ~4e-8 at θ = 1e-3, docs/errata-lie.md); there it
+    # is compared in the next test instead, and mavpin is held to 1e-12 by the series above.
+    if not 1e-4 < theta < 0.3:
+        np.testing.assert_allclose(lie.dexp(S), operator_from_pin(pin.Jexp6(pin_motion(S))), atol=ATOL)
     np.testing.assert_allclose(lie.dexp_inv(S), operator_from_pin(pin.Jlog6(pin.SE3(lie.exp6(S)))),
-                               atol=1e-9 if theta > 3 else 1e-12)
+                               atol=ATOL)
+
+
+@pytest.mark.parametrize("theta", [1e-3, 1e-2])
+def test_dexp_accurate_where_pinocchio_Jexp6_is_not(theta):
+    """Where Pinocchio 4.1's Jexp6 is inaccurate (docs/errata-lie.md: 5e-11 at θ = 1e-2, 4e-8 at
+    1e-3), mavpin's dexp agrees with the series to rounding and is never the less accurate one."""
+    g = rng(14)
+    err_pin = err_lie = 0.0
+    for _ in range(10):
+        S = coords(theta, g)
+        err_pin = max(err_pin, np.abs(operator_from_pin(pin.Jexp6(pin_motion(S))) - _dexp_series(S)).max())
+        err_lie = max(err_lie, np.abs(lie.dexp(S) - _dexp_series(S)).max())
+    assert err_lie < 2e-15
+    assert err_lie <= err_pin
 
 
 # ------------------------------------------------------------------------- CasADi symbols
@@ -238,8 +267,8 @@ def test_casadi_matches_numpy(theta, lie_casadi):
     np.testing.assert_allclose(res["twist"].ravel(), lie.body_twist_from_exp_coords(S, Sd), atol=ATOL)
     np.testing.assert_allclose(res["T_dot"].ravel(), vec(lie.exp6_dot(S, Sd)), atol=ATOL)
     # jacobians: d exp6 / dS along Sd is exp6_dot; log6 ∘ exp6 is the identity
-    np.testing.assert_allclose(res["J_exp6"] @ Sd, vec(lie.exp6_dot(S, Sd)), atol=1e-11)
-    np.testing.assert_allclose(res["J_log_exp"], np.eye(6), atol=1e-9 if theta > 3 else 1e-11)
+    np.testing.assert_allclose(res["J_exp6"] @ Sd, vec(lie.exp6_dot(S, Sd)), atol=1e-12)
+    np.testing.assert_allclose(res["J_log_exp"], np.eye(6), atol=ATOL)
     J_fd = np.column_stack([_fd(lambda s: lie.body_twist_from_exp_coords(s, Sd), S, e)
                             for e in np.eye(6)])
     np.testing.assert_allclose(res["J_twist"], J_fd, atol=1e-8)
@@ -282,8 +311,27 @@ def test_spatial_inertia_and_transform_match_pinocchio():
     np.testing.assert_allclose(G, operator_from_pin(I_pin.matrix()), atol=ATOL)
     T_ab = random_T(g)  # {b} in {a}; G is expressed in {b}
     G_a = lie.transform_inertia(G, lie.inverse(T_ab))
-    np.testing.assert_allclose(G_a, operator_from_pin(pin.SE3(T_ab).act(I_pin).matrix()), atol=1e-10)
-    np.testing.assert_allclose(G_a, operator_from_pin(I_pin.se3Action(pin.SE3(T_ab)).matrix()), atol=1e-10)
+    np.testing.assert_allclose(G_a, operator_from_pin(pin.SE3(T_ab).act(I_pin).matrix()), atol=1e-12)
+    np.testing.assert_allclose(G_a, operator_from_pin(I_pin.se3Action(pin.SE3(T_ab)).matrix()), atol=1e-12)
+
+
+def test_transform_inertia_matches_thesis_explicit_formula():
+    """§2.2: G_a = [[Rᵀ(I_b − m[p]²)R, −m Rᵀ[p]R], [m Rᵀ[p]R, m·1]] for G_b at the COM, T_ba = (R, p)."""
+    g = rng(21)
+    m, I_b = 1.3, np.diag([0.2, 0.3, 0.4])
+    T_ba = random_T(g)
+    R, P = T_ba[0:3, 0:3], lie.skew(T_ba[0:3, 3])
+    G_a = np.block([[R.T @ (I_b - m * P @ P) @ R, -m * R.T @ P @ R], [m * R.T @ P @ R, m * np.eye(3)]])
+    G_b = lie.spatial_inertia(m, np.zeros(3), I_b)
+    np.testing.assert_allclose(lie.transform_inertia(G_b, T_ba), G_a, atol=ATOL)
+    # the same body seen from {a}: COM at p_ab-coordinates −Rᵀp, inertia rotated into {a}
+    np.testing.assert_allclose(lie.spatial_inertia(m, -R.T @ T_ba[0:3, 3], R.T @ I_b @ R), G_a, atol=ATOL)
+    # eq. 2.1.9 is frame-covariant: F_a = [Ad_{T_ba}]ᵀ F_b with V_a = [Ad_{T_ab}] V_b (and V̇ alike)
+    V_b, Vd_b = g.normal(size=(2, 6))
+    T_ab = lie.inverse(T_ba)
+    F_b = lie.rigid_body_wrench(G_b, V_b, Vd_b)
+    F_a = lie.rigid_body_wrench(G_a, lie.transform_twist(V_b, T_ab), lie.transform_twist(Vd_b, T_ab))
+    np.testing.assert_allclose(F_a, lie.transform_wrench(F_b, T_ba), atol=ATOL)
 
 
 def test_rigid_body_wrench_matches_pinocchio():
@@ -297,7 +345,7 @@ def test_rigid_body_wrench_matches_pinocchio():
     # Pinocchio: f = I a + v ×* (I v)
     v, a = pin_motion(V), pin_motion(V_dot)
     f_pin = I_pin * a + v.cross(I_pin * v)
-    np.testing.assert_allclose(F, force_from_pin(f_pin), atol=1e-10)
+    np.testing.assert_allclose(F, force_from_pin(f_pin), atol=1e-12)
     # and RNEA on a single free-flyer body, gravity off: τ = wrench in LOCAL frame
     model = pin.Model()
     jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
@@ -306,8 +354,8 @@ def test_rigid_body_wrench_matches_pinocchio():
     data = model.createData()
     q = pin.randomConfiguration(model, -np.ones(7), np.ones(7))
     tau = pin.rnea(model, data, q, motion_to_pin(V), motion_to_pin(V_dot))
-    np.testing.assert_allclose(F, force_from_pin(tau), atol=1e-10)
-    np.testing.assert_allclose(force_to_pin(F), tau, atol=1e-10)
+    np.testing.assert_allclose(F, force_from_pin(tau), atol=1e-12)
+    np.testing.assert_allclose(force_to_pin(F), tau, atol=1e-12)
 
 
 def test_rigid_body_wrench_casadi():
@@ -370,3 +418,21 @@ def test_exp6_matches_matrix_exponential_series():
     for _ in range(6):
         E = E @ E
     np.testing.assert_allclose(lie.exp6(S), E, atol=1e-12)
+
+
+def test_mx_symbols():
+    S = ca.MX.sym("S", 6)
+    f = ca.Function("f", [S], [lie.log6(lie.exp6(S)), ca.jacobian(lie.exp6(S)[0:3, 3], S)])
+    x = coords(0.7, rng(20))
+    out, J = f(x)
+    np.testing.assert_allclose(as_numpy(out), x, atol=ATOL)
+    np.testing.assert_allclose(as_numpy(f(np.zeros(6))[1]), np.hstack([np.zeros((3, 3)), np.eye(3)]), atol=ATOL)
+
+
+def test_bad_shapes_raise():
+    with pytest.raises(ValueError, match="6-vector"):
+        lie.exp6(np.zeros(5))
+    with pytest.raises(ValueError, match="4x4"):
+        lie.adjoint(np.eye(3))
+    with pytest.raises(ValueError, match="3-vector"):
+        lie.skew(ca.SX.sym("w", 4))
