@@ -5,3 +5,15 @@ wrenches → dynamics (Pinocchio RNEA/ABA, or the thesis's closed-form Lie-group
 numpy and CasADi) → simulation and optimal control. Conventions: ``docs/conventions.md``.
 """
 __version__ = "0.1.0"
+
+_DESCRIPTION_EXPORTS = ("load_vehicle", "list_vehicles", "Vehicle", "VehicleFormatError")
+__all__ = ["__version__", *_DESCRIPTION_EXPORTS]
+
+
+def __getattr__(name):
+    """Lazy exports, so that ``import mavpin`` stays cheap (Pinocchio loads on first use)."""
+    if name in _DESCRIPTION_EXPORTS:
+        from . import description
+
+        return getattr(description, name)
+    raise AttributeError(f"module 'mavpin' has no attribute {name!r}")

@@ -70,6 +70,30 @@ class Vehicle:
                 return j
         raise KeyError(f"vehicle {self.name!r} has no joint {name!r}; joints: {list(self.joint_names)}")
 
+    def idx_q(self, name: str) -> slice:
+        """Slice of ``q`` holding joint ``name`` (``docs/conventions.md``, "State")."""
+        j = self.joint(name)
+        return slice(j.idx_q, j.idx_q + j.nq)
+
+    def idx_v(self, name: str) -> slice:
+        """Slice of ``v`` holding joint ``name``."""
+        j = self.joint(name)
+        return slice(j.idx_v, j.idx_v + self.model.joints[j.joint_id].nv)
+
+    def rotor(self, name: str) -> Rotor:
+        """The rotor called ``name``."""
+        for r in self.rotors:
+            if r.name == name:
+                return r
+        raise KeyError(f"vehicle {self.name!r} has no rotor {name!r}; rotors: {[r.name for r in self.rotors]}")
+
+    def wing(self, name: str) -> Wing:
+        """The wing called ``name``."""
+        for w in self.wings:
+            if w.name == name:
+                return w
+        raise KeyError(f"vehicle {self.name!r} has no wing {name!r}; wings: {[w.name for w in self.wings]}")
+
     @property
     def body_rotors(self) -> tuple[Rotor, ...]:
         """Rotors that are joints of the model (their speed is a joint velocity)."""

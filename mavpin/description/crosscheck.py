@@ -1,0 +1,61 @@
+"""Independent forward-kinematics check of a loaded vehicle against yourdfpy.
+
+yourdfpy parses the URDF on its own (its own origin/axis handling and scene graph); the poses
+it gives for every link relative to the root link must equal Pinocchio's BODY-frame
+placements of the loaded model with the free flyer at the identity. This catches any
+disagreement between the two URDF readings (rpy convention, unnormalised axes, fixed-joint
+merging) and any mistake in the rotor-mode reductions. Used by the tests and ``mavpin check``.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .vehicle import Vehicle
+
+
+def _load_yourdfpy(path):
+    import yourdfpy
+
+    return yourdfpy.URDF.load(str(path), build_scene_graph=True, load_meshes=False,
+                              build_collision_scene_graph=False, load_collision_meshes=False)
+
+
+def pin_configuration(vehicle: Vehicle, angles: dict[str, float]) -> np.ndarray:
+    """``q`` with the root at the identity and the given joint positions [rad or m] (others 0)."""
+    q = pin.neutral(vehicle.model)
+    for j in vehicle.joints:
+        a = float(angles.get(j.name, 0.0))
+        if j.nq == 2:  # continuous: (cos θ, sin θ)
+            q[j.idx_q:j.idx_q + 2] = (np.cos(a), np.sin(a))
+        else:
+            q[j.idx_q] = a
+    return q
+
+
+def kinematics_mismatch(vehicle: Vehicle, angles: dict[str, float] | None = None) -> float:
+    """Largest entry of ``|T_yourdfpy − T_pinocchio|`` over all links (4x4 root-to-link poses).
+
+    ``angles`` maps joint names to positions; joints locked in the model (rotor joints in
+    ``"lumped"``/``"ignored"`` mode) must be absent or zero.
+    """
+    angles = dict(angles or {})
+    names = set(vehicle.joint_names)
+    for k, a in angles.items():
+        if k not in names and a != 0.0:
+            raise ValueError(f"joint {k!r} is not a joint of the model (rotor mode "
+                             f"{vehicle.rotor_mode!r}); it can only be at 0")
+    urdf = _load_yourdfpy(vehicle.urdf_path)
+    urdf.update_cfg(np.array([float(angles.get(n, 0.0)) for n in urdf.actuated_joint_names]))
+    model = vehicle.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin_configuration(vehicle, angles))
+    worst = 0.0
+    for link in urdf.link_map:
+        T_y = urdf.get_transform(link, urdf.base_link)
+        T_p = data.oMf[model.getFrameId(link, pin.BODY)].homogeneous
+        worst = max(worst, float(np.max(np.abs(T_y - T_p))))
+    return worst
+
+
+__all__ = ["kinematics_mismatch", "pin_configuration"]

@@ -1,0 +1,54 @@
+"""The one error type of the description layer.
+
+Every problem in a vehicle file (URDF, mavpin extension elements, sidecar TOML, coefficient
+table) is raised as :class:`VehicleFormatError`, a :class:`ValueError` that carries the file,
+the element and the offending value, and whose message says what would be right::
+
+    phantom2.urdf:41: <mavpin:rotor name="rotor3">: attribute k_thrust="-1e-6" must be a
+    non-negative number (N·s²/rad²)
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class VehicleFormatError(ValueError):
+    """A vehicle file is malformed or physically invalid.
+
+    Attributes
+    ----------
+    file : the file the problem is in (``None`` if there is no file, e.g. a missing name).
+    element : a short description of the element, e.g. ``<mavpin:rotor name="rotor3">`` or
+        ``[[rotor]] #2 name="rotor_1"`` (TOML), or ``None``.
+    value : the offending value as written in the file (``None`` if not applicable).
+    reason : what is wrong and what would be right.
+    line : line number in the file, if known.
+    """
+
+    def __init__(self, file, element: str | None, value, reason: str, line: int | None = None):
+        self.file = None if file is None else Path(file)
+        self.element = element
+        self.value = value
+        self.reason = reason
+        self.line = line
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        parts = []
+        if self.file is not None:
+            parts.append(self.file.name + (f":{self.line}" if self.line else ""))
+        if self.element:
+            parts.append(self.element)
+        parts.append(self.reason)
+        return ": ".join(parts)
+
+
+class VehicleFileNotFoundError(VehicleFormatError, FileNotFoundError):
+    """A vehicle file (or bundled name, or file referred to by a sidecar) does not exist.
+
+    Both a :class:`VehicleFormatError` and a :class:`FileNotFoundError`, so either ``except``
+    clause catches it.
+    """
+
+
+__all__ = ["VehicleFormatError", "VehicleFileNotFoundError"]

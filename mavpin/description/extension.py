@@ -1,0 +1,296 @@
+"""Validation of the mavpin extension elements against the URDF tree.
+
+Turns the :class:`~.xml_extension.RawElement` list (from the URDF's namespaced elements or a
+sidecar TOML) into *specs*: rotors, motors, wings and body drag bound to URDF names but not
+yet to a Pinocchio model (that is :mod:`.resolve`). Every attribute of
+``docs/vehicle-format.md`` is read here with its unit, default and range; anything unknown,
+missing, out of range or referring to an unknown joint/link is an error.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .aero_table import read_table
+from .attributes import check_keys, number, sign, string, vector
+from .types import AnalyticAero, Motor, TableAero
+from .urdf_tree import UrdfTree, origin_matrix
+from .xml_extension import RawElement
+
+DEFAULT_AIR_DENSITY = 1.225  # kg/m³
+DEFAULT_GRAVITY = 9.81  # m/s²
+ROTOR_JOINT_TYPES = ("continuous", "revolute")
+
+# name → (default, constraint); default None = computed (CL_alpha from the aspect ratio)
+ANALYTIC_PARAMS = {
+    "CL0": (0.0, None), "CL_alpha": (None, None), "CL_q": (0.0, None),
+    "CD0": (0.02, "nonnegative"), "oswald": (0.85, "efficiency"), "CD_q": (0.0, None),
+    "alpha_stall": (0.35, "positive"), "blend_rate": (50.0, "positive"), "CD_plate": (1.98, "nonnegative"),
+    "Cm0": (0.0, None), "Cm_alpha": (0.0, None), "Cm_q": (0.0, None),
+    "CY_beta": (0.0, None), "CY_p": (0.0, None), "CY_r": (0.0, None),
+    "Cl_beta": (0.0, None), "Cl_p": (0.0, None), "Cl_r": (0.0, None),
+    "Cn_beta": (0.0, None), "Cn_p": (0.0, None), "Cn_r": (0.0, None),
+}
+
+
+@dataclass(frozen=True)
+class RotorSpec:
+    """A validated rotor. ``T_link_r``: pose of ``{ri}`` in the frame of ``link`` (joint
+    rotors: identity, ``{ri}`` is the rotor joint frame = rotor link frame); ``axis``: unit,
+    in ``{ri}``, already times ``direction``."""
+
+    name: str
+    joint: str | None
+    link: str
+    T_link_r: np.ndarray
+    axis: np.ndarray
+    direction: int
+    spin: int
+    k_thrust: np.ndarray
+    k_drag: np.ndarray
+    speed_min: float
+    speed_max: float
+    element: RawElement
+
+
+@dataclass(frozen=True)
+class WingSpec:
+    name: str
+    link: str
+    R_link_w: np.ndarray  # 3x3 orientation of {wα'} in the link frame
+    area: float
+    chord: float
+    span: float
+    aero: AnalyticAero | TableAero
+    element: RawElement
+
+
+@dataclass(frozen=True)
+class DragSpec:
+    link: str
+    linear: np.ndarray
+    quadratic: np.ndarray
+    angular_linear: np.ndarray
+    angular_quadratic: np.ndarray
+    element: RawElement
+
+
+@dataclass(frozen=True)
+class ExtensionSpec:
+    """Everything the extension elements say, validated."""
+
+    air_density: float
+    gravity: float
+    rotors: tuple
+    rotor_motors: dict  # rotor name → Motor
+    joint_motors: dict  # joint name → Motor
+    wings: tuple
+    body_drag: tuple
+
+
+def _vehicle(el: RawElement):
+    check_keys(el, ("air_density", "gravity"))
+    return (number(el, "air_density", "kg/m³", default=DEFAULT_AIR_DENSITY, positive=True),
+            number(el, "gravity", "m/s²", default=DEFAULT_GRAVITY, nonnegative=True))
+
+
+def _rotor(el: RawElement, tree: UrdfTree) -> RotorSpec:
+    check_keys(el, ("name", "joint", "link", "xyz", "rpy", "axis", "direction", "spin",
+                    "k_thrust", "k_drag", "speed_min", "speed_max"))
+    name = string(el, "name")
+    if ("joint" in el.attrs) == ("link" in el.attrs):
+        raise el.error('give exactly one of joint="..." (rotor body on a joint) or link="..." '
+                       "(massless rotor on a link)")
+    if "joint" in el.attrs:
+        jname = string(el, "joint")
+        if jname not in tree.joints:
+            raise el.error(f'{el.describe("joint")} refers to an unknown joint; joints: '
+                           f'{", ".join(tree.joints) or "none"}', jname)
+        j = tree.joints[jname]
+        if j.type not in ROTOR_JOINT_TYPES:
+            raise el.error(f'rotor joint "{jname}" has type="{j.type}"; a rotor joint must be '
+                           "continuous or revolute (a massless rotor uses link=... instead)", j.type)
+        for key in ("xyz", "rpy", "axis"):
+            if key in el.attrs:
+                raise el.error(f"{el.describe(key)} is not allowed on a joint rotor: its frame and "
+                               "axis are those of the joint", el.attrs[key])
+        direction = sign(el, "direction", default=1)
+        axis = direction * j.axis / np.linalg.norm(j.axis) + 0.0  # no -0.0
+        link, T = j.child, np.eye(4)
+    else:
+        link = string(el, "link")
+        if link not in tree.links:
+            raise el.error(f'{el.describe("link")} refers to an unknown link; links: '
+                           f'{", ".join(tree.links)}', link)
+        if "direction" in el.attrs:
+            raise el.error(f"{el.describe('direction')} applies to joint rotors only; a massless "
+                           "rotor's sense of rotation is its axis", el.attrs["direction"])
+        jname, direction = None, 1
+        T = origin_matrix(vector(el, "xyz", "m", default=(0, 0, 0)),
+                          vector(el, "rpy", "rad", default=(0, 0, 0)))
+        a = vector(el, "axis", "unit vector", default=(0, 0, 1))
+        if not np.linalg.norm(a) > 1e-12:
+            raise el.error(f"{el.describe('axis')} must be a non-zero vector (the rotor axis in "
+                           "the rotor frame)", el.attrs["axis"])
+        axis = a / np.linalg.norm(a)
+    spin = sign(el, "spin")
+    k_thrust = vector(el, "k_thrust", "N·s²/rad²", nonnegative=True, allow_scalar=True)
+    k_drag = vector(el, "k_drag", "N·m·s²/rad²", nonnegative=True, allow_scalar=True)
+    speed_min = number(el, "speed_min", "rad/s", default=0.0, nonnegative=True)
+    speed_max = number(el, "speed_max", "rad/s", positive=True)
+    if not speed_max > speed_min:
+        raise el.error(f"{el.describe('speed_max')} must be greater than speed_min = {speed_min:g} "
+                       "(rad/s)", el.attrs["speed_max"])
+    return RotorSpec(name, jname, link, T, axis, direction, spin, k_thrust, k_drag,
+                     speed_min, speed_max, el)
+
+
+def _motor(el: RawElement, tree: UrdfTree, rotors: dict) -> tuple[str, str, Motor]:
+    check_keys(el, ("rotor", "joint", "resistance", "torque_constant", "voltage_max", "current_max"))
+    if ("rotor" in el.attrs) == ("joint" in el.attrs):
+        raise el.error('give exactly one of rotor="..." (a rotor name) or joint="..." (a tilt/arm joint)')
+    if "rotor" in el.attrs:
+        target, kind = string(el, "rotor"), "rotor"
+        if target not in rotors:
+            raise el.error(f"{el.describe('rotor')} refers to an unknown rotor; rotors: "
+                           f"{', '.join(rotors) or 'none'}", target)
+    else:
+        target, kind = string(el, "joint"), "joint"
+        if target not in tree.joints:
+            raise el.error(f"{el.describe('joint')} refers to an unknown joint; joints: "
+                           f"{', '.join(tree.joints) or 'none'}", target)
+        jt = tree.joints[target].type
+        if jt == "fixed":
+            raise el.error(f'joint "{target}" is fixed; a motor drives a revolute, continuous or '
+                           "prismatic joint", jt)
+        for r in rotors.values():
+            if r.joint == target:
+                raise el.error(f'joint "{target}" is the joint of rotor "{r.name}"; write '
+                               f'rotor="{r.name}" instead', target)
+    motor = Motor(number(el, "resistance", "Ω", positive=True),
+                  number(el, "torque_constant", "N·m/A", positive=True),
+                  number(el, "voltage_max", "V", default=None, positive=True),
+                  number(el, "current_max", "A", default=None, positive=True))
+    return kind, target, motor
+
+
+def _analytic(el: RawElement, aspect_ratio: float) -> AnalyticAero:
+    check_keys(el, tuple(ANALYTIC_PARAMS))
+    params = []
+    for key, (default, rule) in ANALYTIC_PARAMS.items():
+        if default is None:
+            default = 2 * math.pi * aspect_ratio / (2 + math.sqrt(aspect_ratio**2 + 4))
+        val = number(el, key, "", default=default, positive=rule == "positive",
+                     nonnegative=rule == "nonnegative")
+        if rule == "efficiency" and not 0.0 < val <= 1.0:
+            raise el.error(f"{el.describe(key)} must be in (0, 1] (Oswald efficiency)", el.attrs[key])
+        params.append((key, float(val)))
+    return AnalyticAero(tuple(params))
+
+
+def _wing(el: RawElement, tree: UrdfTree) -> WingSpec:
+    check_keys(el, ("name", "link", "rpy", "area", "chord", "span"), children_allowed=True)
+    name = string(el, "name")
+    link = string(el, "link")
+    if link not in tree.links:
+        raise el.error(f"{el.describe('link')} refers to an unknown link; links: "
+                       f"{', '.join(tree.links)}", link)
+    R = origin_matrix((0, 0, 0), vector(el, "rpy", "rad", default=(0, 0, 0)))[:3, :3]
+    area = number(el, "area", "m²", positive=True)
+    chord = number(el, "chord", "m", positive=True)
+    span = number(el, "span", "m", default=math.sqrt(6.0 * area), positive=True)
+    if len(el.children) != 1:
+        raise el.error("a wing needs exactly one coefficient model child: <mavpin:analytic .../> "
+                       f"or <mavpin:table file=.../> (found {len(el.children)})")
+    child = el.children[0]
+    if child.tag == "analytic":
+        aero = _analytic(child, span**2 / area)
+    else:
+        check_keys(child, ("file", "outside"))
+        fname = string(child, "file")
+        outside = string(child, "outside", default="clamp", choices=("clamp", "extrapolate"))
+        base = child.file.parent if child.file is not None else Path.cwd()
+        aero = read_table(base / fname, outside, child.label, child.line, child.file)
+    return WingSpec(name, link, R, area, chord, span, aero, el)
+
+
+def _drag(el: RawElement, tree: UrdfTree) -> DragSpec:
+    keys = ("linear", "quadratic", "angular_linear", "angular_quadratic")
+    check_keys(el, ("link", *keys))
+    link = string(el, "link")
+    if link not in tree.links:
+        raise el.error(f"{el.describe('link')} refers to an unknown link; links: "
+                       f"{', '.join(tree.links)}", link)
+    units = ("N·s/m", "N·s²/m²", "N·m·s/rad", "N·m·s²/rad²")
+    vals = [vector(el, k, u, default=(0, 0, 0), nonnegative=True, allow_scalar=True)
+            for k, u in zip(keys, units)]
+    return DragSpec(link, *vals, el)
+
+
+def read_extension(elements: list[RawElement], tree: UrdfTree) -> ExtensionSpec:
+    """Validate every extension element against ``tree`` (see module docstring)."""
+    by_tag: dict[str, list[RawElement]] = {}
+    for el in elements:
+        by_tag.setdefault(el.tag, []).append(el)
+    vehicles = by_tag.get("vehicle", [])
+    if len(vehicles) > 1:
+        raise vehicles[1].error("at most one <mavpin:vehicle> element is allowed")
+    rho, g = _vehicle(vehicles[0]) if vehicles else (DEFAULT_AIR_DENSITY, DEFAULT_GRAVITY)
+
+    rotors: dict[str, RotorSpec] = {}
+    rotor_joints: dict[str, str] = {}
+    for el in by_tag.get("rotor", []):
+        r = _rotor(el, tree)
+        if r.name in rotors:
+            raise el.error(f'rotor name "{r.name}" is declared twice; rotor names must be unique', r.name)
+        if r.joint is not None and r.joint in rotor_joints:
+            raise el.error(f'joint "{r.joint}" already carries rotor "{rotor_joints[r.joint]}"; '
+                           "each rotor joint carries one rotor", r.joint)
+        rotors[r.name] = r
+        if r.joint is not None:
+            rotor_joints[r.joint] = r.name
+    wings: dict[str, WingSpec] = {}
+    for el in by_tag.get("wing", []):
+        w = _wing(el, tree)
+        if w.name in wings:
+            raise el.error(f'wing name "{w.name}" is declared twice; wing names must be unique', w.name)
+        wings[w.name] = w
+    # Nothing may ride on a spinning rotor body except its own rotor.
+    for jname, rname in rotor_joints.items():
+        below = set(tree.subtree_links(jname))
+        for other in tree.subtree_joints(jname):
+            if tree.joints[other].type != "fixed":
+                raise rotors[rname].element.error(
+                    f'rotor joint "{jname}" carries the moving joint "{other}"; a rotor body must '
+                    "end its branch (only fixed joints below it)", other)
+        for r in rotors.values():
+            if r.name != rname and r.link in below:
+                raise r.element.error(f'rotor "{r.name}" sits on link "{r.link}", which spins with '
+                                      f'rotor "{rname}"; attach it to a non-rotating link', r.link)
+        for w in wings.values():
+            if w.link in below:
+                raise w.element.error(f'wing "{w.name}" sits on link "{w.link}", which spins with '
+                                      f'rotor "{rname}"; attach it to a non-rotating link', w.link)
+    rotor_motors: dict[str, Motor] = {}
+    joint_motors: dict[str, Motor] = {}
+    for el in by_tag.get("motor", []):
+        kind, target, motor = _motor(el, tree, rotors)
+        table = rotor_motors if kind == "rotor" else joint_motors
+        if target in table:
+            raise el.error(f'{kind} "{target}" already has a motor; at most one motor per {kind}', target)
+        table[target] = motor
+    drags: dict[str, DragSpec] = {}
+    for el in by_tag.get("body_drag", []):
+        d = _drag(el, tree)
+        if d.link in drags:
+            raise el.error(f'link "{d.link}" already has a <mavpin:body_drag>; at most one per link', d.link)
+        drags[d.link] = d
+    return ExtensionSpec(rho, g, tuple(rotors.values()), rotor_motors, joint_motors,
+                         tuple(wings.values()), tuple(drags.values()))
+
+
+__all__ = ["RotorSpec", "WingSpec", "DragSpec", "ExtensionSpec", "read_extension",
+           "ANALYTIC_PARAMS", "DEFAULT_AIR_DENSITY", "DEFAULT_GRAVITY"]

@@ -1,0 +1,155 @@
+"""Building the Pinocchio model of a vehicle and binding the extension specs to it.
+
+* ``pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())`` builds the full model
+  (Pinocchio skips the mavpin-namespaced elements); joint 1 is the free flyer of the root link.
+* Rotor modes (thesis Table 3.1): ``"bodies"`` keeps rotor joints; ``"lumped"`` locks them at
+  angle 0 with ``pin.buildReducedModel`` (their inertia merges into the parent body);
+  ``"ignored"`` first sets the rotor bodies' inertias to zero, then locks them.
+* Every rotor, wing and drag link is resolved to ``(parent_joint_id, placement)`` with
+  ``placement`` the 4x4 pose in that joint's frame; an operational frame is added per rotor
+  (``rotor:<name>`` = ``{ri}``) and per wing (``wing:<name>`` = ``{wα'}``), so that
+  ``frame_id`` is valid in ``model``. Body drag uses the link's own BODY frame.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import VehicleFormatError
+from .extension import ExtensionSpec
+from .types import BodyDrag, JointInfo, Rotor, Wing, frozen_array
+from .urdf_tree import UrdfTree
+
+ROTOR_MODES = ("bodies", "lumped", "ignored")
+
+
+def rotor_frame_name(rotor_name: str) -> str:
+    """Name of the operational frame ``{ri}`` added for a rotor."""
+    return f"rotor:{rotor_name}"
+
+
+def wing_frame_name(wing_name: str) -> str:
+    """Name of the operational frame ``{wα'}`` added for a wing."""
+    return f"wing:{wing_name}"
+
+
+def build_model(urdf_text: str, tree: UrdfTree, ext: ExtensionSpec, mode: str) -> pin.Model:
+    """The Pinocchio model for ``mode`` (free-flyer root, gravity ``(0, 0, −g)`` in ``{s}``)."""
+    try:
+        full = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
+    except (RuntimeError, ValueError) as e:  # urdfdom's own complaint, after our checks
+        raise VehicleFormatError(tree.file, "<robot>", None, f"Pinocchio cannot parse the URDF: {e}") from None
+    rotor_joint_ids = [full.getJointId(r.joint) for r in ext.rotors if r.joint is not None]
+    if mode == "bodies" or not rotor_joint_ids:
+        model = full
+    else:
+        if mode == "ignored":
+            for jid in rotor_joint_ids:
+                full.inertias[jid] = pin.Inertia.Zero()
+        model = pin.buildReducedModel(full, sorted(rotor_joint_ids), pin.neutral(full))
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -ext.gravity]), np.zeros(3))
+    return model
+
+
+def _body_frame(model: pin.Model, link: str, tree: UrdfTree, element) -> tuple[int, pin.Frame]:
+    if not model.existFrame(link, pin.BODY):
+        raise element.error(f'link "{link}" has no frame in the Pinocchio model', link)
+    fid = model.getFrameId(link, pin.BODY)
+    return fid, model.frames[fid]
+
+
+def _add_frame(model: pin.Model, name: str, parent_frame: int, T_joint: np.ndarray, element) -> int:
+    """Add an OP_FRAME at pose ``T_joint`` in the parent joint of ``parent_frame``."""
+    if model.existFrame(name):
+        raise element.error(f'frame name "{name}" is already used in the model; rename the '
+                            "rotor/wing or the link", name)
+    f = model.frames[parent_frame]
+    return model.addFrame(pin.Frame(name, f.parentJoint, parent_frame, pin.SE3(T_joint),
+                                    pin.FrameType.OP_FRAME))
+
+
+def resolve_rotors(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec, mode: str) -> tuple[Rotor, ...]:
+    out = []
+    for r in ext.rotors:
+        if r.joint is not None and mode == "bodies":
+            jid = model.getJointId(r.joint)
+            parent, T = jid, np.eye(4)
+            parent_frame = model.getFrameId(r.joint, pin.JOINT)
+            joint_id = jid
+        else:
+            # Frame rotor, or a locked rotor joint: {ri} is (link frame) · T_link_r at angle 0.
+            parent_frame, f = _body_frame(model, r.link, tree, r.element)
+            parent, T = f.parentJoint, f.placement.homogeneous @ r.T_link_r
+            joint_id = None
+        fid = _add_frame(model, rotor_frame_name(r.name), parent_frame, T, r.element)
+        out.append(Rotor(
+            name=r.name, kind="joint" if r.joint is not None else "frame", joint_name=r.joint,
+            link_name=r.link, parent_joint_id=int(parent), joint_id=joint_id,
+            placement=frozen_array(T), axis=frozen_array(r.axis), direction=r.direction,
+            spin=r.spin, k_thrust=frozen_array(r.k_thrust), k_drag=frozen_array(r.k_drag),
+            speed_min=r.speed_min, speed_max=r.speed_max, motor=ext.rotor_motors.get(r.name),
+            frame_id=int(fid)))
+    return tuple(out)
+
+
+def resolve_wings(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple[Wing, ...]:
+    out = []
+    for w in ext.wings:
+        fid_link, f = _body_frame(model, w.link, tree, w.element)
+        link = tree.links[w.link]
+        T_lw = np.eye(4)
+        T_lw[:3, :3] = w.R_link_w
+        if link.T_com is not None:
+            T_lw[:3, 3] = link.T_com[:3, 3]
+        T = f.placement.homogeneous @ T_lw
+        fid = _add_frame(model, wing_frame_name(w.name), fid_link, T, w.element)
+        out.append(Wing(name=w.name, link_name=w.link, parent_joint_id=int(f.parentJoint),
+                        placement=frozen_array(T), area=w.area,
+                        chord=w.chord, span=w.span, aero=w.aero, frame_id=int(fid)))
+    return tuple(out)
+
+
+def resolve_body_drag(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple[BodyDrag, ...]:
+    out = []
+    for d in ext.body_drag:
+        fid, f = _body_frame(model, d.link, tree, d.element)
+        out.append(BodyDrag(link_name=d.link, parent_joint_id=int(f.parentJoint),
+                            placement=frozen_array(f.placement.homogeneous),
+                            linear=frozen_array(d.linear), quadratic=frozen_array(d.quadratic),
+                            angular_linear=frozen_array(d.angular_linear),
+                            angular_quadratic=frozen_array(d.angular_quadratic), frame_id=int(fid)))
+    return tuple(out)
+
+
+def joint_infos(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple[JointInfo, ...]:
+    """A :class:`JointInfo` per non-root joint of ``model``, in Pinocchio order.
+
+    role: ``rotor`` (a rotor joint), ``tilt`` (a revolute/continuous joint that carries a rotor
+    or wing in its subtree), ``arm`` (any other). Limits come from the URDF ``<limit>``
+    (``effort="0"``, as written by some exporters for "unspecified", means no limit).
+    """
+    rotor_by_joint = {r.joint: r for r in ext.rotors if r.joint is not None}
+    carried = {r.link for r in ext.rotors} | {w.link for w in ext.wings}
+    out = []
+    for jid in range(2, model.njoints):
+        name = model.names[jid]
+        spec = tree.joints[name]
+        if name in rotor_by_joint:
+            role, motor = "rotor", ext.rotor_motors.get(rotor_by_joint[name].name)
+        else:
+            motor = ext.joint_motors.get(name)
+            role = ("tilt" if spec.type in ("revolute", "continuous")
+                    and carried & set(tree.subtree_links(name)) else "arm")
+        bounded = spec.type in ("revolute", "prismatic")
+        lower = spec.lower if bounded and spec.lower is not None else -np.inf
+        upper = spec.upper if bounded and spec.upper is not None else np.inf
+        effort = spec.effort if spec.effort else np.inf
+        j = model.joints[jid]
+        out.append(JointInfo(name=name, joint_id=jid, idx_q=j.idx_q, nq=j.nq, idx_v=j.idx_v,
+                             role=role, motor=motor, lower=float(lower), upper=float(upper),
+                             effort=float(effort)))
+    return tuple(out)
+
+
+__all__ = ["ROTOR_MODES", "build_model", "resolve_rotors", "resolve_wings", "resolve_body_drag",
+           "joint_infos", "rotor_frame_name", "wing_frame_name"]

@@ -1,0 +1,106 @@
+"""Sidecar TOML files: the mavpin extension for a URDF that cannot be edited.
+
+A sidecar names its URDF (``urdf = "erd:iris_description/robots/iris.urdf"`` or a path
+relative to the TOML file) and holds the same content as the namespaced XML elements, as
+``[vehicle]``, ``[[rotor]]``, ``[[motor]]``, ``[[wing]]`` (with ``analytic = {...}`` or
+``table = {...}``) and ``[[body_drag]]`` tables (``docs/vehicle-format.md``). Values are
+converted to the attribute strings of the XML form, so one validator serves both.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from .errors import VehicleFormatError
+from .registry import resolve_reference
+from .xml_extension import RawElement
+
+TOP_KEYS = ("urdf", "name", "vehicle", "rotor", "motor", "wing", "body_drag")
+ARRAY_TABLES = ("rotor", "motor", "wing", "body_drag")
+
+
+@dataclass(frozen=True)
+class Sidecar:
+    """A parsed sidecar: the URDF it extends, the vehicle name, the extension elements."""
+
+    file: Path
+    urdf: Path | None
+    name: str
+    elements: list
+
+
+def _value_text(file: Path, label: str, key: str, value) -> str:
+    if isinstance(value, bool):
+        raise VehicleFormatError(file, label, value, f"key {key} = {str(value).lower()} must be a "
+                                 "number, a string or an array of numbers, not a boolean")
+    if isinstance(value, (int, float)):
+        return repr(float(value)) if isinstance(value, float) and not math.isfinite(value) else str(value)
+    if isinstance(value, str):
+        return value
+    if isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                       for v in value):
+        return " ".join(str(v) for v in value)
+    raise VehicleFormatError(file, label, value,
+                             f"key {key} must be a number, a string or an array of numbers")
+
+
+def _label(section: str, index: int | None, table: dict) -> str:
+    where = f"[[{section}]] #{index + 1}" if index is not None else f"[{section}]"
+    for key in ("name", "rotor", "joint", "link", "file"):
+        if isinstance(table.get(key), str):
+            return f'{where} {key}="{table[key]}"'
+    return where
+
+
+def _element(file: Path, tag: str, table, label: str) -> RawElement:
+    if not isinstance(table, dict):
+        raise VehicleFormatError(file, label, table, f"[{tag}] must be a table of keys")
+    attrs, children = {}, []
+    for key, value in table.items():
+        if tag == "wing" and key in ("analytic", "table"):
+            children.append(_element(file, key, value, f"{label} {key}"))
+        else:
+            attrs[key] = _value_text(file, label, key, value)
+    return RawElement(tag, attrs, tuple(children), file, None, "toml", label)
+
+
+def read_sidecar(path: Path) -> Sidecar:
+    """Parse a sidecar TOML file (the ``urdf`` key is resolved, not loaded)."""
+    try:
+        with open(path, "rb") as fh:
+            doc = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as e:
+        raise VehicleFormatError(path, None, None, f"malformed TOML: {e}") from None
+    for key in doc:
+        if key not in TOP_KEYS:
+            raise VehicleFormatError(path, f"key {key}", doc[key],
+                                     f"unknown top-level key {key}; allowed: {', '.join(TOP_KEYS)}")
+    urdf = None
+    if "urdf" in doc:
+        if not isinstance(doc["urdf"], str):
+            raise VehicleFormatError(path, "key urdf", doc["urdf"],
+                                     'urdf must be a string: "erd:<path>" or a path relative to this file')
+        urdf = resolve_reference(doc["urdf"], path.parent, path, "key urdf")
+    name = doc.get("name", path.stem)
+    if not isinstance(name, str) or not name:
+        raise VehicleFormatError(path, "key name", name, "name must be a non-empty string")
+    elements = []
+    if "vehicle" in doc:
+        elements.append(_element(path, "vehicle", doc["vehicle"], "[vehicle]"))
+    for section in ARRAY_TABLES:
+        tables = doc.get(section, [])
+        if not isinstance(tables, list):
+            raise VehicleFormatError(path, f"[{section}]", None,
+                                     f"{section} must be an array of tables: write [[{section}]]")
+        for i, t in enumerate(tables):
+            elements.append(_element(path, section, t, _label(section, i, t if isinstance(t, dict) else {})))
+    return Sidecar(path, urdf, name, elements)
+
+
+__all__ = ["Sidecar", "read_sidecar"]
