@@ -59,11 +59,6 @@ def _mat(o, X, n):
     return X
 
 
-def _col(o, v):
-    """A vector as an (n, 1) column block for ``ops.block``."""
-    return o.hcat([v])
-
-
 # --------------------------------------------------------------------------------------------
 # coefficient functions with series branches
 
@@ -87,10 +82,11 @@ def _series(term) -> tuple[float, ...]:
 _SER_A = _series(lambda k: Fraction((-1) ** k, factorial(2 * k + 1)))            # sin x / x
 _SER_B = _series(lambda k: Fraction((-1) ** k, factorial(2 * k + 2)))            # (1 - cos x)/x²
 _SER_C = _series(lambda k: Fraction((-1) ** k, factorial(2 * k + 3)))            # (x - sin x)/x³
-_SER_D = _series(lambda k: Fraction((-1) ** (k + 1) * (2 * k + 2), factorial(2 * k + 4)))
-_SER_E = _series(lambda k: Fraction((-1) ** (k + 1) * (2 * k + 2), factorial(2 * k + 5)))
-_SER_INV = _series(lambda k: (-1) ** k * _bernoulli(2 * k + 2) / factorial(2 * k + 2))
+_SER_D = _series(lambda k: Fraction((-1) ** (k + 1) * (2 * k + 2), factorial(2 * k + 4)))  # see _d
+_SER_E = _series(lambda k: Fraction((-1) ** (k + 1) * (2 * k + 2), factorial(2 * k + 5)))  # see _e
+_SER_INV = _series(lambda k: (-1) ** k * _bernoulli(2 * k + 2) / factorial(2 * k + 2))  # see _g
 _SER_ASIN = _series(lambda k: Fraction(factorial(2 * k), 4 ** k * factorial(k) ** 2 * (2 * k + 1)))
+# ^ asin(s)/s, for θ/sin θ in log3
 
 
 def _horner(coeffs, x2):
@@ -153,7 +149,7 @@ def unskew(W):
 def se3(R, p):
     """The 4×4 homogeneous transform ``[[R, p], [0, 1]]`` (``p`` in metres)."""
     o = ops(R, p)
-    return o.block([[_mat(o, R, 3), _col(o, _vec(o, p, 3))], [o.zeros(1, 3), o.eye(1)]])
+    return o.block([[_mat(o, R, 3), o.hcat([_vec(o, p, 3)])], [o.zeros(1, 3), o.eye(1)]])
 
 
 def inverse(T):
@@ -168,7 +164,7 @@ def twist_matrix(V):
     """``[V] = [[ [ω], v ], [0, 0]]`` (4×4) of a twist ``V = (ω, v)`` (thesis eq. 2.1.6)."""
     o = ops(V)
     V = _vec(o, V, 6)
-    return o.block([[skew(V[0:3]), _col(o, V[3:6])], [o.zeros(1, 4)]])
+    return o.block([[skew(V[0:3]), o.hcat([V[3:6]])], [o.zeros(1, 4)]])
 
 
 def adjoint(T):
@@ -363,7 +359,7 @@ def exp6_dot(S, S_dot):
     r, s, rd, sd = S[0:3], S[3:6], Sd[0:3], Sd[3:6]
     R = exp3(r)
     pd = P_dot(r, rd) @ s + P_matrix(r) @ sd
-    return o.block([[R @ skew(Q_matrix(r) @ rd), _col(o, pd)], [o.zeros(1, 4)]])
+    return o.block([[R @ skew(Q_matrix(r) @ rd), o.hcat([pd])], [o.zeros(1, 4)]])
 
 
 def body_twist_from_exp_coords(S, S_dot):

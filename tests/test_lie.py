@@ -279,12 +279,9 @@ def test_casadi_second_derivatives_finite_at_zero():
     H = ca.hessian(ca.sumsqr(lie.exp6(S)) + ca.sumsqr(lie.log6(lie.exp6(S))), S)[0]
     val = np.array(ca.Function("h", [S], [H])(np.zeros(6)))
     assert np.isfinite(val).all()
-    # analytic value: ‖exp6(S)‖_F² = 4 + 2‖s‖² + O(‖S‖²) terms; Hessian of the trace part only
-    h = 1e-4
-    f = lambda s: np.sum(lie.exp6(s) ** 2) + np.sum(lie.log6(lie.exp6(s)) ** 2)
-    H_fd = np.array([[(f(h * (ei + ej)) - f(h * (ei - ej)) - f(h * (ej - ei)) + f(-h * (ei + ej))) / (4 * h * h)
-                      for ej in np.eye(6)] for ei in np.eye(6)])
-    np.testing.assert_allclose(val, H_fd, atol=1e-6)
+    # ‖exp6(S)‖_F² = 4 + sᵀPᵀPs with PᵀP = 1 + O(‖r‖²), and ‖log6(exp6(S))‖² = ‖S‖²:
+    # the Hessian at 0 is diag(2, 2, 2, 4, 4, 4)
+    np.testing.assert_allclose(val, np.diag([2.0, 2, 2, 4, 4, 4]), atol=ATOL)
 
 
 def test_casadi_near_pi_log3():
