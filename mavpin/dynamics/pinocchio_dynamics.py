@@ -1,0 +1,132 @@
+"""Vehicle dynamics with Pinocchio: ABA, RNEA and the thesis's hybrid form.
+
+State and orderings: ``docs/conventions.md`` (``q`` with quaternion ``(x, y, z, w)``, ``v`` with
+the body twist in LOCAL, linear part first). ``tau`` is the full ``(nv,)`` generalised force;
+its first six entries (the free-flyer) must be zero for a flying vehicle — external effects
+enter as forces. External forces are the rotor wrenches (thesis eq. 3.1.5), plus, when the
+vehicle was loaded with ``drag=True``, wing and body-drag wrenches (:mod:`mavpin.aero`), plus
+any ``fext_extra`` the caller gives (one ``pin.Force`` per joint, LOCAL frames).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..description.vehicle import Vehicle
+from ..wrenches import add_forces, rotor_external_forces, rotor_speeds
+
+
+def external_forces(vehicle: Vehicle, q, v, omega_inputs=None, fext_extra=None, wind=None,
+                    t: float = 0.0) -> pin.StdVec_Force:
+    """All external forces on the vehicle at state ``(q, v)``: rotors, aerodynamics, extras.
+
+    ``wind`` is a constant world-frame wind vector [m/s] or a callable ``(p_world, t) -> (3,)``
+    (see :mod:`mavpin.wind`); it only matters for vehicles with wings or body drag.
+    """
+    fext = rotor_external_forces(vehicle, rotor_speeds(vehicle, v, omega_inputs))
+    if vehicle.drag and (vehicle.wings or vehicle.body_drag):
+        from ..aero.pinocchio_path import aero_wrenches  # wings and body drag
+
+        fext = add_forces(fext, aero_wrenches(vehicle, q, v, wind=wind, t=t))
+    return add_forces(fext, fext_extra)
+
+
+def _check_state(vehicle: Vehicle, q, v, name: str, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    m = vehicle.model
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    x = np.asarray(x, dtype=float)
+    for label, arr, n in (("q", q, m.nq), ("v", v, m.nv), (name, x, m.nv)):
+        if arr.shape != (n,):
+            raise ValueError(f"{label} has shape {arr.shape}; vehicle {vehicle.name!r} needs ({n},)")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{label} holds non-finite values: {arr}")
+    return q, v, x
+
+
+def forward_dynamics(vehicle: Vehicle, q, v, tau, omega_inputs=None, fext_extra=None,
+                     wind=None, t: float = 0.0) -> np.ndarray:
+    """Accelerations ``a = v̇`` (nv,) from joint torques by ABA with the external forces.
+
+    ``a[0:6]`` is the body acceleration ``V̇_b`` in Pinocchio order (linear first, LOCAL).
+    """
+    q, v, tau = _check_state(vehicle, q, v, "tau", tau)
+    fext = external_forces(vehicle, q, v, omega_inputs, fext_extra, wind, t)
+    return pin.aba(vehicle.model, vehicle.data(), q, v, tau, fext).copy()
+
+
+def inverse_dynamics(vehicle: Vehicle, q, v, a, omega_inputs=None, fext_extra=None,
+                     wind=None, t: float = 0.0) -> np.ndarray:
+    """Generalised forces ``tau`` (nv,) that produce ``a`` (RNEA with the external forces).
+
+    ``tau[0:6]`` is the wrench the free-flyer would need (zero for a consistent ``a``);
+    ``tau[6:]`` are the joint torques: rotor motor torques, tilt and arm torques.
+    """
+    q, v, a = _check_state(vehicle, q, v, "a", a)
+    fext = external_forces(vehicle, q, v, omega_inputs, fext_extra, wind, t)
+    return pin.rnea(vehicle.model, vehicle.data(), q, v, a, fext).copy()
+
+
+def hybrid_dynamics(vehicle: Vehicle, q, v, joint_accelerations, omega_inputs=None,
+                    fext_extra=None, wind=None, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The thesis's hybrid form (eq. 3.1.12): joint accelerations given, body acceleration unknown.
+
+    Returns ``(a_body, tau_joints)``: ``a_body`` (6,) is ``V̇_b`` in Pinocchio order and
+    ``tau_joints`` (nv − 6,) the torques every joint needs (rotor motor torques, eq. 3.1.6,
+    times ``direction``; tilt and arm torques).
+
+    Method: with ``h = RNEA(q, v, [0; θ̈])``, the free-flyer rows give ``M_bb V̇_b = −h_b``; the
+    joint torques are then ``RNEA(q, v, [V̇_b; θ̈])``.
+    """
+    m = vehicle.model
+    qdd = np.asarray(joint_accelerations, dtype=float).ravel()
+    if qdd.shape != (m.nv - 6,):
+        raise ValueError(f"joint_accelerations has shape {qdd.shape}; vehicle {vehicle.name!r} "
+                         f"has {m.nv - 6} joint velocities ({list(vehicle.joint_names)})")
+    a = np.concatenate([np.zeros(6), qdd])
+    q, v, a = _check_state(vehicle, q, v, "a", a)
+    fext = external_forces(vehicle, q, v, omega_inputs, fext_extra, wind, t)
+    data = vehicle.data()
+    h = pin.rnea(m, data, q, v, a, fext)[:6].copy()
+    M_bb = pin.crba(m, data, q)[:6, :6]
+    a[:6] = np.linalg.solve(M_bb, -h)
+    tau = pin.rnea(m, data, q, v, a, fext)
+    return a[:6].copy(), tau[6:].copy()
+
+
+def rotor_torques(vehicle: Vehicle, tau: np.ndarray) -> np.ndarray:
+    """Motor torque about each rotor-body axis (thesis eq. 3.1.6) from the joint torques.
+
+    ``tau`` is the full (nv,) vector; entries are ordered as ``vehicle.body_rotors``.
+    """
+    tau = np.asarray(tau, dtype=float)
+    return np.array([r.direction * tau[vehicle.model.joints[r.joint_id].idx_v]
+                     for r in vehicle.body_rotors])
+
+
+def motor_voltages(vehicle: Vehicle, q, v, tau, omega_inputs=None) -> dict[str, float]:
+    """Motor voltages [V] (thesis eq. 3.1.22, 3.3.36): ``u = (R/k) τ + k θ̇``, by rotor or joint name.
+
+    * rotor bodies: ``τ`` and ``θ̇`` about the rotor axis from ``tau`` and ``v``;
+    * massless rotors: the motor torque balances the drag torque, ``τ = r_iᵀ K_d r_i θ̇²``
+      (eq. 3.1.6 with a massless rotor, ``B_i = −T_i``), speed from ``omega_inputs``;
+    * tilt/arm joints with a motor: ``τ`` and the joint speed from ``tau`` and ``v``.
+    Rotors and joints without a motor are left out.
+    """
+    tau = np.asarray(tau, dtype=float)
+    v = np.asarray(v, dtype=float)
+    speeds = rotor_speeds(vehicle, v, omega_inputs)
+    out: dict[str, float] = {}
+    for r, w in zip(vehicle.rotors, speeds):
+        if r.motor is None:
+            continue
+        if r.joint_id is not None:
+            torque = r.direction * tau[vehicle.model.joints[r.joint_id].idx_v]
+        else:
+            torque = float(r.axis @ (r.k_drag * r.axis)) * w * w
+        out[r.name] = r.motor.resistance / r.motor.torque_constant * torque + r.motor.torque_constant * w
+    for j in vehicle.joints:
+        if j.motor is not None and j.role != "rotor":
+            out[j.name] = (j.motor.resistance / j.motor.torque_constant * tau[j.idx_v]
+                           + j.motor.torque_constant * v[j.idx_v])
+    return out

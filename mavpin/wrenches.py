@@ -1,0 +1,200 @@
+"""Rotor wrenches, the allocation matrix and the hover solution.
+
+Each rotor ``i`` produces, in its frame ``{ri}`` and in thesis order ``(τ, f)``, the wrench
+``T_i = C_i θ̇_i²`` with ``C_i = (−K_d r_i, ε_i K_l r_i)`` (thesis eq. 3.1.5). On the Pinocchio
+path the wrench is applied as an external force of the joint whose LOCAL frame carries
+``{ri}`` (``Rotor.parent_joint_id``), so rotors on the body, on tilt mechanisms, on wings and
+on arm links are all handled by the same two lines.
+
+Rotor speeds: a rotor that is a joint of the model ("bodies" mode) has its speed in the
+velocity vector ``v``; every other rotor (massless, locked or ignored) takes its speed from
+``omega_inputs``, ordered as :attr:`Vehicle.input_rotors`. See ``docs/conventions.md``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .description.vehicle import Vehicle
+from .spatial import force_from_pin, force_to_pin
+
+
+def rotor_speeds(vehicle: Vehicle, v: np.ndarray, omega_inputs=None) -> np.ndarray:
+    """Speeds ``θ̇_i`` [rad/s] of all rotors, ordered as ``vehicle.rotors``.
+
+    Rotor bodies read ``direction · v[idx_v]``; the others take ``omega_inputs`` (ordered as
+    ``vehicle.input_rotors``; required when the vehicle has such rotors).
+    """
+    inputs = vehicle.input_rotors
+    if inputs:
+        if omega_inputs is None:
+            raise ValueError(
+                f"vehicle {vehicle.name!r} has {len(inputs)} rotor(s) whose speed is an input "
+                f"({', '.join(r.name for r in inputs)}): pass omega_inputs (rad/s), one per rotor")
+        omega_inputs = np.asarray(omega_inputs, dtype=float).ravel()
+        if omega_inputs.shape != (len(inputs),):
+            raise ValueError(f"omega_inputs has shape {omega_inputs.shape}; vehicle {vehicle.name!r} "
+                             f"needs ({len(inputs)},) for rotors {[r.name for r in inputs]}")
+    speeds = np.empty(vehicle.n_rotors)
+    k = 0
+    for i, r in enumerate(vehicle.rotors):
+        if r.joint_id is not None:
+            speeds[i] = r.direction * v[vehicle.model.joints[r.joint_id].idx_v]
+        else:
+            speeds[i] = omega_inputs[k]
+            k += 1
+    return speeds
+
+
+def rotor_external_forces(vehicle: Vehicle, speeds: np.ndarray) -> pin.StdVec_Force:
+    """Rotor thrust and drag torque as Pinocchio external forces (thesis eq. 3.1.5).
+
+    ``speeds`` are the speeds of all rotors (:func:`rotor_speeds`). Returns one ``pin.Force``
+    per joint of ``vehicle.model``, in that joint's LOCAL frame, Pinocchio order (f, τ).
+    """
+    fext = pin.StdVec_Force()
+    for _ in range(vehicle.model.njoints):
+        fext.append(pin.Force.Zero())
+    for r, w in zip(vehicle.rotors, np.asarray(speeds, dtype=float)):
+        F_ri = pin.Force(force_to_pin(r.thrust_wrench_coefficient() * w * w))
+        fext[r.parent_joint_id] += pin.SE3(r.placement).act(F_ri)
+    return fext
+
+
+def add_forces(a: pin.StdVec_Force, b: pin.StdVec_Force | None) -> pin.StdVec_Force:
+    """Joint-wise sum of two external-force vectors (``b`` may be ``None``)."""
+    if b is None:
+        return a
+    if len(b) != len(a):
+        raise ValueError(f"external forces have {len(b)} entries, the model has {len(a)} joints")
+    out = pin.StdVec_Force()
+    for fa, fb in zip(a, b):
+        out.append(fa + fb)
+    return out
+
+
+def rotor_poses_in_body(vehicle: Vehicle, q: np.ndarray | None = None) -> list[pin.SE3]:
+    """``T_b,ri`` of every rotor at configuration ``q`` (default: neutral)."""
+    model = vehicle.model
+    data = model.createData()
+    q = vehicle.neutral() if q is None else np.asarray(q, dtype=float)
+    pin.forwardKinematics(model, data, q)
+    bMs = data.oMi[1].inverse()
+    return [bMs * data.oMi[r.parent_joint_id] * pin.SE3(r.placement) for r in vehicle.rotors]
+
+
+def allocation_matrix(vehicle: Vehicle, q: np.ndarray | None = None) -> np.ndarray:
+    """Body wrench per squared rotor speed, ``(6, n_rotors)``, in ``{b}``, thesis order (τ, f).
+
+    Column ``i`` is ``C_i^b = [Ad_{T_{ri,b}}]ᵀ C_i`` (thesis eq. 3.1.18) at configuration ``q``
+    (default: neutral, i.e. tilt and arm angles zero). For the standard quadrotor this is the
+    matrix ``K`` of eq. 3.3.29 / 4.1.5.
+    """
+    cols = []
+    for r, bMri in zip(vehicle.rotors, rotor_poses_in_body(vehicle, q)):
+        F_ri = pin.Force(force_to_pin(r.thrust_wrench_coefficient()))
+        cols.append(force_from_pin(bMri.act(F_ri)))
+    return np.column_stack(cols) if cols else np.zeros((6, 0))
+
+
+def gravity_wrench_body(vehicle: Vehicle, q: np.ndarray | None = None) -> np.ndarray:
+    """Gravity wrench of the whole vehicle about the body-frame origin, in ``{b}``, thesis order.
+
+    The body attitude is taken from ``q`` (default: level, neutral joints).
+    """
+    model = vehicle.model
+    data = model.createData()
+    q = vehicle.neutral() if q is None else np.asarray(q, dtype=float)
+    pin.forwardKinematics(model, data, q)
+    oMb = data.oMi[1]
+    g_b = oMb.rotation.T @ vehicle.gravity_world
+    F = np.zeros(6)
+    for j in range(1, model.njoints):
+        I = model.inertias[j]
+        if I.mass == 0.0:
+            continue
+        bMj = oMb.inverse() * data.oMi[j]
+        c_b = bMj.act(I.lever)
+        f = I.mass * g_b
+        F += np.concatenate([np.cross(c_b, f), f])
+    return F
+
+
+@dataclass(frozen=True, slots=True)
+class HoverSolution:
+    """Rotor speeds that hold the vehicle at rest, level, neutral joints.
+
+    speeds [rad/s] ordered as ``vehicle.rotors``; ``feasible`` is True only when the speeds
+    are within every rotor's limits and the body-wrench residual is below ``1e-9`` of the
+    weight; ``residual`` [N and N·m] is ``‖A θ̇² + G_grav‖``; ``message`` says why not.
+    """
+
+    speeds: np.ndarray
+    feasible: bool
+    residual: float
+    message: str
+    rank: int
+    condition_number: float
+
+
+def hover(vehicle: Vehicle, q: np.ndarray | None = None) -> HoverSolution:
+    """Hover solution: ``A u = −G_grav`` with ``u = θ̇²`` within ``[speed_min², speed_max²]``.
+
+    Among all solutions the one of minimum ``Σ u_i²`` (least total squared thrust) is chosen: the
+    minimum-norm solution if it is within bounds, else a bounded least-squares QP (CasADi
+    ``qrqp``) followed by an exact polish on the free rotors.
+    """
+    A = allocation_matrix(vehicle, q)
+    w = -gravity_wrench_body(vehicle, q)
+    n = A.shape[1]
+    weight = max(float(np.linalg.norm(w)), 1e-12)
+    sv = np.linalg.svd(A, compute_uv=False) if n else np.zeros(0)
+    rank = int(np.sum(sv > 1e-12 * (sv[0] if sv.size else 1.0))) if n else 0
+    cond = float(sv[0] / sv[rank - 1]) if rank else float("inf")
+    if n == 0:
+        return HoverSolution(np.zeros(0), False, weight, "vehicle has no rotors", 0, cond)
+    lo = np.array([r.speed_min for r in vehicle.rotors]) ** 2
+    hi = np.array([r.speed_max for r in vehicle.rotors]) ** 2
+    u = np.linalg.lstsq(A, w, rcond=None)[0]
+    if np.any(u < lo - 1e-9 * hi) or np.any(u > hi * (1 + 1e-12)):
+        u = _bounded_least_squares(A, w, lo, hi)
+    residual = float(np.linalg.norm(A @ u - w))
+    within = bool(np.all(u >= lo - 1e-9 * hi) and np.all(u <= hi * (1 + 1e-12)))
+    u = np.clip(u, lo, hi)
+    residual = float(np.linalg.norm(A @ u - w))
+    feasible = within and residual <= 1e-9 * weight
+    if feasible:
+        msg = "hover feasible"
+    elif not within:
+        msg = "hover needs rotor speeds outside their limits"
+    else:
+        msg = (f"the rotors cannot balance gravity at this configuration (wrench residual "
+               f"{residual:.3g} of weight {weight:.3g}; allocation rank {rank})")
+    return HoverSolution(np.sqrt(np.maximum(u, 0.0)), feasible, residual, msg, rank, cond)
+
+
+def _bounded_least_squares(A, w, lo, hi) -> np.ndarray:
+    """min ‖A u − w‖² + 1e-12 ‖u‖² s.t. lo ≤ u ≤ hi (CasADi qrqp), then polish the free set."""
+    n = A.shape[1]
+    scale = np.maximum(hi, 1.0)
+    As = A * scale  # u = scale * x
+    H = ca.DM(As.T @ As + 1e-12 * np.eye(n))
+    g = ca.DM(-As.T @ w)
+    qp = {"h": H.sparsity(), "a": ca.Sparsity(0, n)}
+    solver = ca.conic("hover_qp", "qrqp", qp, {"print_iter": False, "print_header": False,
+                                                "print_info": False, "error_on_fail": False})
+    sol = solver(h=H, g=g, lbx=lo / scale, ubx=hi / scale)
+    u = np.asarray(sol["x"]).ravel() * scale
+    free = (u > lo + 1e-9 * scale) & (u < hi - 1e-9 * scale)
+    if np.any(free):
+        fixed = ~free
+        rhs = w - A[:, fixed] @ u[fixed]
+        u_free = np.linalg.lstsq(A[:, free], rhs, rcond=None)[0]
+        cand = u.copy()
+        cand[free] = u_free
+        if np.all(cand >= lo - 1e-12 * scale) and np.all(cand <= hi + 1e-12 * scale):
+            u = cand
+    return u

@@ -1,0 +1,155 @@
+"""Rotor wrenches, allocation matrix and hover (issue: vehicle description, items 5 and 6)."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import mavpin
+from mavpin.dynamics.pinocchio_dynamics import forward_dynamics, hybrid_dynamics, inverse_dynamics
+from mavpin.wrenches import allocation_matrix, gravity_wrench_body, hover, rotor_external_forces
+
+# Table 4.1 (thesis): d, k_l, k_d
+D, KL, KD = 0.175, 3.8305e-6, 2.2518e-8
+
+
+def test_phantom2_hover_speed_is_the_thesis_value():
+    veh = mavpin.load_vehicle("phantom2")
+    h = hover(veh)
+    assert h.feasible, h.message
+    np.testing.assert_allclose(h.speeds, 800.16, atol=0.01)
+    assert h.rank == 4
+
+
+def test_phantom2_allocation_is_restored_eq_3_3_29():
+    veh = mavpin.load_vehicle("phantom2")
+    K = np.array([
+        [0, -D * KL, 0, D * KL],
+        [D * KL, 0, -D * KL, 0],
+        [KD, -KD, KD, -KD],
+        [0, 0, 0, 0],
+        [0, 0, 0, 0],
+        [KL, KL, KL, KL],
+    ])
+    A = allocation_matrix(veh)
+    assert A.shape == (6, 4)
+    np.testing.assert_allclose(A, K, rtol=0, atol=1e-12 * np.abs(K).max())
+    # relative check entry-wise on the non-zero pattern too
+    nz = K != 0
+    np.testing.assert_allclose(A[nz], K[nz], rtol=1e-12)
+
+
+def test_allocation_is_the_same_in_every_rotor_mode():
+    A = [allocation_matrix(mavpin.load_vehicle("phantom2", rotors=m)) for m in ("bodies", "lumped", "ignored")]
+    np.testing.assert_allclose(A[0], A[1], atol=1e-15)
+    np.testing.assert_allclose(A[0], A[2], atol=1e-15)
+
+
+def _hoverable():
+    out = []
+    for name in mavpin.list_vehicles():
+        veh = mavpin.load_vehicle(name)
+        if hover(veh).feasible:
+            out.append(name)
+    return out
+
+
+def _rest_state(veh, speeds):
+    q = veh.neutral()
+    v = np.zeros(veh.model.nv)
+    omega_in = []
+    for r, w in zip(veh.rotors, speeds):
+        if r.joint_id is not None:
+            v[veh.model.joints[r.joint_id].idx_v] = r.direction * w
+        else:
+            omega_in.append(w)
+    return q, v, (np.array(omega_in) if omega_in else None)
+
+
+def test_most_bundled_vehicles_can_hover():
+    names = _hoverable()
+    for expected in ("phantom2", "quad_x", "hexarotor", "octorotor", "tiltrotor", "quad_fixed_wing",
+                     "quad_tilt_wing", "quad_arm", "iris", "hector", "hextilt_flying_arm_5"):
+        assert expected in names, f"{expected} cannot hover: {hover(mavpin.load_vehicle(expected)).message}"
+
+
+@pytest.mark.parametrize("name", mavpin.list_vehicles())
+def test_hover_solution_holds_the_vehicle_at_rest(name):
+    veh = mavpin.load_vehicle(name)
+    h = hover(veh)
+    if not h.feasible:
+        pytest.fail(f"{name}: bundled vehicle should hover: {h.message}")
+    q, v, om = _rest_state(veh, h.speeds)
+    # hybrid form: joints held (no joint acceleration) -> body acceleration zero
+    a_b, tau_j = hybrid_dynamics(veh, q, v, np.zeros(veh.model.nv - 6), omega_inputs=om)
+    np.testing.assert_allclose(a_b, 0.0, atol=1e-9)
+    # ABA with the torques of the hybrid solution: everything stays at rest
+    tau = np.concatenate([np.zeros(6), tau_j])
+    a = forward_dynamics(veh, q, v, tau, omega_inputs=om)
+    np.testing.assert_allclose(a, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", mavpin.list_vehicles())
+@pytest.mark.parametrize("rotors", ["bodies", "lumped"])
+def test_aba_after_rnea_returns_the_accelerations(name, rotors):
+    veh = mavpin.load_vehicle(name, rotors=rotors)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = pin.randomConfiguration(veh.model, -np.ones(veh.model.nq), np.ones(veh.model.nq))
+        q[:3] = rng.normal(size=3)
+        v = rng.normal(size=veh.model.nv)
+        om = rng.uniform(300, 900, size=len(veh.input_rotors)) if veh.input_rotors else None
+        a = rng.normal(size=veh.model.nv)
+        tau = inverse_dynamics(veh, q, v, a, omega_inputs=om)
+        # the free-flyer part of tau is the wrench a 'hand' would need; ABA gets it as torque
+        a2 = forward_dynamics(veh, q, v, tau, omega_inputs=om)
+        np.testing.assert_allclose(a2, a, rtol=1e-10, atol=1e-10 * (1 + np.abs(a).max()))
+
+
+def test_rotor_forces_sum_to_the_allocation_wrench():
+    """The external forces applied per joint, moved to {b}, equal A θ̇² (one test of the frames)."""
+    veh = mavpin.load_vehicle("tiltrotor", rotors="lumped")
+    rng = np.random.default_rng(3)
+    q = veh.neutral()
+    for j in veh.joints:
+        q[j.idx_q] = rng.uniform(-0.5, 0.5)
+    speeds = rng.uniform(200, 900, size=veh.n_rotors)
+    fext = rotor_external_forces(veh, speeds)
+    data = veh.data()
+    pin.forwardKinematics(veh.model, data, q)
+    bMs = data.oMi[1].inverse()
+    total = pin.Force.Zero()
+    for j in range(1, veh.model.njoints):
+        total += (bMs * data.oMi[j]).act(fext[j])
+    from mavpin.spatial import force_from_pin
+
+    np.testing.assert_allclose(force_from_pin(total), allocation_matrix(veh, q) @ speeds**2, rtol=1e-12,
+                               atol=1e-15)
+
+
+def test_gravity_wrench_of_a_level_vehicle_is_weight_at_the_com():
+    veh = mavpin.load_vehicle("quad_arm")
+    F = gravity_wrench_body(veh)
+    m = veh.mass
+    np.testing.assert_allclose(F[3:], [0, 0, -9.81 * m], rtol=1e-12)
+    data = veh.data()
+    c = pin.centerOfMass(veh.model, data, veh.neutral())
+    np.testing.assert_allclose(F[:3], np.cross(c, [0, 0, -9.81 * m]), atol=1e-12)
+
+
+def test_rotor_speed_input_is_checked():
+    veh = mavpin.load_vehicle("phantom2", rotors="lumped")
+    with pytest.raises(ValueError, match="omega_inputs"):
+        forward_dynamics(veh, veh.neutral(), np.zeros(veh.model.nv), np.zeros(veh.model.nv))
+    with pytest.raises(ValueError, match=r"\(4,\)"):
+        forward_dynamics(veh, veh.neutral(), np.zeros(6), np.zeros(6), omega_inputs=[1.0, 2.0])
+
+
+def test_a_vehicle_that_cannot_hover_says_so(tmp_path):
+    """Speed limits below the hover speed: hover is reported infeasible, not clipped silently."""
+    src = mavpin.load_vehicle("phantom2").urdf_path.read_text()
+    bad = src.replace('speed_max="1047.197"', 'speed_max="700"')
+    assert bad != src
+    p = tmp_path / "weak.urdf"
+    p.write_text(bad)
+    h = hover(mavpin.load_vehicle(p))
+    assert not h.feasible
+    assert "limits" in h.message
