@@ -98,7 +98,8 @@ def _floats(file, el, attr, n, what, unit, default=None):
         vals = None
     if vals is None or len(vals) != n or not all(math.isfinite(v) for v in vals):
         raise _err(file, el, what, text,
-                   f'attribute {attr}="{text}" must be {n} finite number{"s" if n > 1 else ""} ({unit})')
+                   f'attribute {attr}="{text}" must be '
+                   + (f"{n} finite numbers" if n > 1 else "a finite number") + f" ({unit})")
     return np.array(vals)
 
 

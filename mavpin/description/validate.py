@@ -24,6 +24,11 @@ def _fmt(x) -> str:
     return np.array2string(np.asarray(x), precision=6, separator=" ", suppress_small=False)
 
 
+def _named(I) -> str:
+    keys = (("ixx", 0, 0), ("iyy", 1, 1), ("izz", 2, 2), ("ixy", 0, 1), ("ixz", 0, 2), ("iyz", 1, 2))
+    return " ".join(f'{k}="{I[a, b]:g}"' for k, a, b in keys)
+
+
 def check_link_inertias(tree: UrdfTree) -> None:
     """Masses and inertias of every link (see module docstring)."""
     for link in tree.links.values():
@@ -42,14 +47,13 @@ def check_link_inertias(tree: UrdfTree) -> None:
         if eig[0] <= 0.0:
             raise VehicleFormatError(
                 tree.file, what + " <inertia>", _fmt(I),
-                f"inertia {_fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])} "
-                f"(ixx iyy izz ixy ixz iyz, kg·m²) is not positive definite: principal moments "
+                f"inertia {_named(I)} (kg·m²) is not positive definite: principal moments "
                 f"{_fmt(eig)}; all must be > 0", link.line)
         tol = TRIANGLE_RTOL * eig.sum()
         if eig[0] + eig[1] < eig[2] - tol:
             raise VehicleFormatError(
                 tree.file, what + " <inertia>", _fmt(I),
-                f"inertia violates the triangle inequality: principal moments {_fmt(eig)} kg·m² "
+                f"inertia {_named(I)} violates the triangle inequality: principal moments {_fmt(eig)} kg·m² "
                 f"have I1 + I2 = {eig[0] + eig[1]:.6g} < I3 = {eig[2]:.6g}; no mass distribution "
                 "has this inertia (each principal moment must be ≤ the sum of the other two)",
                 link.line)

@@ -73,6 +73,12 @@ def _line_of(text: str, pattern: str) -> int | None:
     return None if m is None else text.count("\n", 0, m.start()) + 1
 
 
+def _secure_parser() -> etree.XMLParser:
+    """lxml parser that loads no DTD, resolves no entity, uses no network, refuses huge trees."""
+    return etree.XMLParser(resolve_entities=False, no_network=True, huge_tree=False,
+                           load_dtd=False, dtd_validation=False, remove_comments=True)
+
+
 def parse_xml(text: str | bytes, file: Path | None) -> etree._Element:
     """Parse ``text`` securely and return the ``<robot>`` root element.
 
@@ -93,8 +99,7 @@ def parse_xml(text: str | bytes, file: Path | None) -> etree._Element:
                 f"{what} declarations are not allowed in vehicle files (entity expansion and "
                 "external entities are a security risk); remove the DOCTYPE/ENTITY declarations",
                 line)
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, huge_tree=False,
-                             load_dtd=False, dtd_validation=False, remove_comments=True)
+    parser = _secure_parser()
     try:
         root = etree.fromstring(text.encode("utf-8"), parser)
     except etree.XMLSyntaxError as e:
