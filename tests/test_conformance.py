@@ -1,0 +1,145 @@
+"""Conformance: the recursive closed form (numpy, and CasADi evaluated numerically) vs Pinocchio.
+
+Random vehicles (``tests/random_vehicles.py``: real URDF files with mavpin elements, loaded by
+``mavpin.load_vehicle``) and every bundled vehicle, on seeded random states; every equation
+family of :func:`mavpin.check.check_vehicle` must be within ``1e-10`` relative (``1e-9`` absolute
+near zero). The hook test checks the extra-wrench interface against Pinocchio's ``fext``.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import mavpin
+from mavpin.backend import ops
+from mavpin.check import check_vehicle
+from mavpin.dynamics import casadi_functions as cf
+from mavpin.dynamics import pinocchio_dynamics as pd
+from mavpin.dynamics.recursive import TreeDynamics
+from random_vehicles import write_random_vehicles
+
+N_VEHICLES, N_STATES, SEED = 50, 20, 20261214
+
+
+@pytest.fixture(scope="module")
+def random_paths(tmp_path_factory):
+    return write_random_vehicles(tmp_path_factory.mktemp("random_vehicles"), N_VEHICLES, SEED)
+
+
+def _failures(report):
+    return [f"{report.vehicle}: {r.family} [{r.backend}] abs {r.max_abs:.2e} rel {r.max_rel:.2e}"
+            for r in report.rows if not r.passed]
+
+
+def test_random_vehicles_conform(random_paths):
+    failures, states, features = [], 0, set()
+    for k, path in enumerate(random_paths):
+        vehicle = mavpin.load_vehicle(path)
+        features |= {j.role for j in vehicle.joints} | {r.kind for r in vehicle.rotors}
+        features |= {"motor"} if any(r.motor for r in vehicle.rotors) else set()
+        features |= {"prismatic"} if any(b.kind == "prismatic" for b in
+                                         TreeDynamics.from_vehicle(vehicle).bodies) else set()
+        report = check_vehicle(vehicle, samples=N_STATES, seed=SEED + k)
+        families = {r.family for r in report.rows}
+        assert {"forward: body acceleration", "hybrid: rotor motor torques",
+                "inverse: body wrench residual"} <= families or not vehicle.body_rotors
+        assert {r.backend for r in report.rows} == {"numpy", "casadi"}
+        failures += _failures(report)
+        states += report.samples
+    assert states >= 1000
+    # the generator really exercises tilt and arm joints, prismatic joints, frame rotors, motors
+    assert {"rotor", "tilt", "arm", "joint", "frame", "motor", "prismatic"} <= features
+    assert not failures, "\n".join(failures)
+
+
+@pytest.mark.parametrize("mode", ["lumped", "ignored"])
+def test_random_vehicles_rotor_modes(random_paths, mode):
+    failures = []
+    for k, path in enumerate(random_paths[:8]):
+        vehicle = mavpin.load_vehicle(path, rotors=mode)
+        assert not vehicle.body_rotors
+        failures += _failures(check_vehicle(vehicle, samples=5, seed=k))
+    assert not failures, "\n".join(failures)
+
+
+@pytest.mark.parametrize("name", mavpin.list_vehicles())
+@pytest.mark.parametrize("mode", ["bodies", "lumped"])
+def test_bundled_vehicles_conform(name, mode):
+    report = check_vehicle(mavpin.load_vehicle(name, rotors=mode), samples=20, seed=7)
+    assert not _failures(report), "\n".join(_failures(report))
+
+
+def _drag_hook(c):
+    """A twist- and attitude-dependent wrench, as an aero model would produce (backend-generic)."""
+    def hook(m):
+        g = m.R_s.T @ np.array([0.0, 0.0, 1.0])  # world z in the body frame
+        return 0.1 * (c + 1) * m.V * m.V[3] + 0.3 * ops(m.V).vec(np.zeros(3), g) * (c + 2)
+    return hook
+
+
+def test_wrench_hooks_match_pinocchio_fext(random_paths):
+    """Hooks receive each body's twist and pose; the same wrench as Pinocchio fext agrees."""
+    rng = np.random.default_rng(3)
+    for path in random_paths[:6]:
+        vehicle = mavpin.load_vehicle(path)
+        tree = TreeDynamics.from_vehicle(vehicle)
+        model, data = vehicle.model, vehicle.data()
+        hooks = {j: _drag_hook(j) for j in range(1, model.njoints)}
+        f_hooked = cf.forward_dynamics_function(tree, hooks=hooks)
+        for _ in range(3):
+            R = pin.Quaternion(*rng.normal(size=4)).normalized().toRotationMatrix()
+            V, th, thd = rng.normal(size=6), rng.uniform(-1, 1, tree.n), rng.normal(size=tree.n)
+            om, tau = rng.uniform(300, 900, tree.n_inputs), rng.normal(size=tree.n) * 0.01
+            q, v = tree.state_to_pin(rng.normal(size=3), R, V, th, thd)
+            pin.forwardKinematics(model, data, q, v)
+            fext = pin.StdVec_Force()
+            fext.append(pin.Force.Zero())
+            for j in range(1, model.njoints):
+                Vj = np.concatenate([data.v[j].angular, data.v[j].linear])
+                mo = type("M", (), {"V": Vj, "R_s": data.oMi[j].rotation})
+                F = _drag_hook(j)(mo)
+                fext.append(pin.Force(np.concatenate([F[3:], F[:3]])))
+            a = pd.forward_dynamics(vehicle, q, v, np.concatenate([np.zeros(6), tau]), om,
+                                    fext_extra=fext)
+            Vd, qdd = tree.forward(R, V, th, thd, tau, om, hooks)
+            ref = np.concatenate([a[3:6], a[0:3], a[6:]])
+            got = np.concatenate([Vd, qdd])
+            np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+            args = [R, V, th, thd, tau] + ([om] if tree.n_inputs else [])
+            out = f_hooked.call(args)
+            got_ca = np.concatenate([np.array(o).ravel() for o in out])
+            np.testing.assert_allclose(got_ca, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+            # the same wrenches as constant per-body inputs (fext mapping, thesis order)
+            fmap = {j: np.concatenate([fext[j].angular, fext[j].linear]) for j in range(1, model.njoints)}
+            Vd2, qdd2 = tree.forward(R, V, th, thd, tau, om, fext=fmap)
+            np.testing.assert_allclose(np.concatenate([Vd2, qdd2]), ref, rtol=0,
+                                       atol=1e-10 * np.abs(ref).max())
+
+
+def test_hook_pose_and_position(random_paths):
+    """``BodyMotion`` carries T_b, R_s and p_s of each body consistent with Pinocchio's kinematics."""
+    vehicle = mavpin.load_vehicle(random_paths[1])
+    tree = TreeDynamics.from_vehicle(vehicle)
+    rng = np.random.default_rng(4)
+    R = pin.Quaternion(*rng.normal(size=4)).normalized().toRotationMatrix()
+    p, V, th, thd = rng.normal(size=3), rng.normal(size=6), rng.normal(size=tree.n), rng.normal(size=tree.n)
+    q, v = tree.state_to_pin(p, R, V, th, thd)
+    data = vehicle.data()
+    pin.forwardKinematics(vehicle.model, data, q, v)
+    seen = {}
+
+    def record(m):
+        seen[m.joint_id] = m
+        return np.zeros(6)
+
+    tree.inverse(R, V, th, thd, np.zeros(6), np.zeros(tree.n), np.full(tree.n_inputs, 500.0),
+                 hooks={j: record for j in range(1, vehicle.model.njoints)}, p_sb=p)
+    assert sorted(seen) == list(range(1, vehicle.model.njoints))
+    for j, m in seen.items():
+        oMj = data.oMi[j]
+        np.testing.assert_allclose(m.R_s, oMj.rotation, atol=1e-12)
+        np.testing.assert_allclose(m.p_s, oMj.translation, atol=1e-12)
+        np.testing.assert_allclose(m.T_b, (data.oMi[1].inverse() * oMj).homogeneous, atol=1e-12)
+        np.testing.assert_allclose(m.V, np.concatenate([data.v[j].angular, data.v[j].linear]),
+                                   atol=1e-12)
