@@ -47,10 +47,21 @@ def test_valid_files_load(tmp_path):
 def test_malformed_xml(tmp_path):
     err = load_error(tmp_path, replaced('<link name="rotor2_link">', '<link name="rotor2_link"'))
     assert "malformed XML" in str(err) and err.line is not None and re.match(r"bad\.urdf:\d+: ", str(err))
+    err = load_error(tmp_path, replaced(f' xmlns:mavpin="{NS}"', ""), "nons.urdf")
+    assert "malformed XML" in str(err) and f'xmlns:mavpin="{NS}"' in str(err)
     err = load_error(tmp_path, "<robot><link name='a'/>", "truncated.urdf")
     assert "malformed XML" in str(err)
     err = load_error(tmp_path, '<sdf version="1.6"><model name="m"/></sdf>', "sdf.urdf")
     assert "<sdf>" in str(err) and "root element must be <robot>" in str(err)
+
+
+def test_error_is_picklable_with_its_attributes(tmp_path):
+    import pickle
+
+    err = load_error(tmp_path, replaced('spin="1" direction="-1"', 'spin="2" direction="-1"'))
+    copy = pickle.loads(pickle.dumps(err))
+    assert (str(copy), copy.file, copy.line, copy.element, copy.value) == (
+        str(err), err.file, err.line, '<mavpin:rotor name="rotor1">', "2")
 
 
 def test_missing_file(tmp_path):

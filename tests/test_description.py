@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -295,3 +296,34 @@ def test_bundled_dir_is_the_urdf_folder():
 def test_invalid_rotor_mode_is_a_value_error(quad):
     with pytest.raises(ValueError, match="rotors='lumpy' must be one of 'bodies', 'lumped', 'ignored'"):
         mavpin.load_vehicle(quad, rotors="lumpy")
+
+
+def _doc_block(lang: str, after: str) -> str:
+    text = (Path(__file__).resolve().parents[1] / "docs" / "vehicle-format.md").read_text()
+    tail = text[text.index(after):]
+    start = tail.index(f"```{lang}\n") + len(lang) + 4
+    return tail[start:tail.index("```", start)]
+
+
+def test_documented_complete_example_loads(tmp_path):
+    path = write(tmp_path, _doc_block("xml", "## Complete example"), "example.urdf")
+    v = mavpin.load_vehicle(path)
+    assert [r.name for r in v.rotors] == ["rotor1", "rotor2", "rotor3"]
+    assert [r.kind for r in v.rotors] == ["joint", "frame", "joint"]
+    assert v.rotor("rotor3").axis.tolist() == [0, 0, -1] and v.rotor("rotor1").motor.voltage_max == 12.6
+    assert {j.name: j.role for j in v.joints} == {"rotor1_joint": "rotor", "tilt1_joint": "tilt", "rotor3_joint": "rotor"}
+    assert v.joint("tilt1_joint").motor.torque_constant == 0.05
+    assert v.wing("left").aero.get("CL_alpha") == 4.8 and v.wing("left").aspect_ratio == pytest.approx(3.0)
+    np.testing.assert_allclose(v.wing("left").placement[:3, 3], [0, 0.2, 0], atol=1e-15)  # COM of the wing
+    assert v.mass == pytest.approx(1.2 + 0.01 + 0.05 + 0.01 + 0.08)
+    assert kinematics_mismatch(v, {"tilt1_joint": 0.3, "rotor1_joint": 1.0}) <= 1e-12
+
+
+def test_documented_sidecar_example_loads(tmp_path):
+    path = tmp_path / "iris.toml"
+    path.write_text(_doc_block("toml", "## Sidecar TOML"))
+    v = mavpin.load_vehicle(path)
+    assert v.name == "iris" and [r.name for r in v.rotors] == ["rotor_0", "rotor_1"]
+    np.testing.assert_array_equal(v.rotor("rotor_1").k_thrust, [0, 0, 5.84e-6])
+    assert v.wing("imu_fin").span == pytest.approx(math.sqrt(0.06))
+    assert v.rotor("rotor_0").motor.resistance == 0.1 and v.body_drag[0].link_name == "iris__base_link"

@@ -33,6 +33,9 @@ class VehicleFormatError(ValueError):
         self.line = line
         super().__init__(self._format())
 
+    def __reduce__(self):  # picklable (multiprocessing, pytest-xdist) despite the signature
+        return (type(self), (self.file, self.element, self.value, self.reason, self.line))
+
     def _format(self) -> str:
         parts = []
         if self.file is not None:

@@ -104,9 +104,10 @@ def parse_xml(text: str | bytes, file: Path | None) -> etree._Element:
         root = etree.fromstring(text.encode("utf-8"), parser)
     except etree.XMLSyntaxError as e:
         line = e.lineno if e.lineno else None
-        raise VehicleFormatError(file, None, None,
-                                 f"malformed XML: {e.msg}; the file must be well-formed XML "
-                                 "with a <robot> root element", line) from None
+        hint = "the file must be well-formed XML with a <robot> root element"
+        if "prefix mavpin" in str(e.msg):
+            hint = f'declare the namespace on <robot>: xmlns:mavpin="{MAVPIN_NS}"'
+        raise VehicleFormatError(file, None, None, f"malformed XML: {e.msg}; {hint}", line) from None
     if root.getroottree().docinfo.internalDTD is not None:  # defence in depth
         raise VehicleFormatError(file, "<!DOCTYPE>", None,
                                  "DTDs are not allowed in vehicle files", None)
