@@ -1,0 +1,22 @@
+"""Aerodynamics of wings and body drag (thesis §3.2.1 and eq. 3.1.7), numpy and CasADi.
+
+Data flow: wind (:mod:`mavpin.wind`) and a frame's twist → airspeed, ``α``, ``β`` and wind axes
+(:mod:`.wing`) → coefficients, analytic or tabulated (:mod:`.coefficients`, :mod:`.table`) →
+wrench at the wing frame ``{wα'}``; per-axis body drag (:mod:`.drag`). Two consumers:
+:func:`aero_wrenches` (Pinocchio external forces, :mod:`.pinocchio_path`) and :func:`aero_hooks`
+(closed-form hooks for the recursive dynamics, :mod:`.hooks`).
+"""
+from .coefficients import analytic_aero, analytic_coefficients, coefficients, default_lift_slope
+from .drag import body_drag_wrench
+from .hooks import aero_hooks, aero_wrench_on_joint, body_drag_closed_form, wing_wrench_closed_form
+from .pinocchio_path import aero_wrenches, frame_wrenches
+from .table import CoefficientTable, TableRangeWarning, coefficient_table
+from .wing import AIRSPEED_EPS, air_data, wind_to_wing_rotation, wing_coefficients, wing_wrench
+
+__all__ = [
+    "analytic_aero", "analytic_coefficients", "coefficients", "default_lift_slope",
+    "body_drag_wrench", "aero_hooks", "aero_wrench_on_joint", "body_drag_closed_form",
+    "wing_wrench_closed_form", "aero_wrenches", "frame_wrenches", "CoefficientTable",
+    "TableRangeWarning", "coefficient_table", "AIRSPEED_EPS", "air_data", "wind_to_wing_rotation",
+    "wing_coefficients", "wing_wrench",
+]

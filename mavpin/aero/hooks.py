@@ -1,0 +1,126 @@
+"""Aerodynamic and drag wrenches for the closed-form dynamics (thesis Algorithm 1's ``A_α`` terms).
+
+The recursive closed form (``mavpin.dynamics.recursive``) works body by body: body ``k`` is the
+child of Pinocchio joint ``jid`` and its frame ``{k}`` is that joint's frame. Every wing and every
+body-drag link of the vehicle is carried by one such joint (``Wing.parent_joint_id``,
+``BodyDrag.parent_joint_id``) at a constant placement ``T_{k,f}`` (``{f}`` = ``{wα'}`` or the link
+frame). For body ``k`` with twist ``V_k`` (in ``{k}``, thesis order), orientation ``R_sk`` and
+position ``p_sk`` in ``{s}``:
+
+* frame twist ``V_f = [Ad_{T_fk}] V_k`` (eq. 2.2.10), pose ``R_sf = R_sk R_kf``,
+  ``p_sf = p_sk + R_sk p_kf``;
+* wind in ``{f}`` axes ``R_sfᵀ w_s(p_sf, t)`` (:mod:`mavpin.wind`);
+* wrench at ``{f}`` from :func:`~mavpin.aero.wing.wing_wrench` or
+  :func:`~mavpin.aero.drag.body_drag_wrench`, carried to ``{k}`` by ``F_k = [Ad_{T_fk}]ᵀ F_f``
+  (eq. 2.2.11) — the thesis's ``A_α = [Ad_{T_α'α}]ᵀ A_α'``.
+
+All of it is written once for numpy and CasADi. :func:`aero_hooks` packages it as the
+``hooks`` mapping ``{joint_id: hook(BodyMotion) -> F}`` that ``TreeDynamics`` accepts; the
+Pinocchio path (:mod:`mavpin.aero.pinocchio_path`) computes the same wrenches from Pinocchio's
+kinematics. When ``vehicle.drag`` is ``False`` no wrench is applied (empty hooks).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .. import lie
+from ..backend import NUMPY, ops
+from ..description.types import BodyDrag, Wing
+from ..wind import as_wind
+from .drag import body_drag_wrench, validate_body_drag
+from .wing import AIRSPEED_EPS, validate_wing, wing_wrench
+
+
+def _lift(o, x):
+    if o is NUMPY:
+        return np.asarray(x, dtype=float)
+    return ca.DM(np.asarray(x, dtype=float)) if isinstance(x, np.ndarray) or np.ndim(x) == 0 else x
+
+
+def frame_motion(V_k, R_sk, p_sk, T_kf, wind=None, t=0.0):
+    """Twist ``V_f`` (6,) of frame ``{f}`` in ``{f}`` and the wind (3,) at its origin in ``{f}`` axes.
+
+    V_k : twist of ``{k}`` in ``{k}`` (thesis order); R_sk (3×3), p_sk (3,) [m] or ``None`` (then
+    the wind must be constant); T_kf : 4×4 pose of ``{f}`` in ``{k}`` (numpy constant); wind :
+    anything :func:`mavpin.wind.as_wind` accepts.
+    """
+    o = ops(V_k, R_sk, p_sk, t)
+    V_k, R_sk = _lift(o, V_k), _lift(o, R_sk)
+    T_kf = np.asarray(T_kf, dtype=float)
+    T_fk = np.linalg.inv(T_kf)
+    V_f = _lift(o, lie.adjoint(T_fk)) @ V_k
+    R_sf = R_sk @ _lift(o, T_kf[:3, :3])
+    p_sf = None if p_sk is None else _lift(o, p_sk) + R_sk @ _lift(o, T_kf[:3, 3])
+    w_s = as_wind(wind).at(p_sf, t)
+    if o is not NUMPY and isinstance(w_s, np.ndarray):
+        w_s = ca.DM(w_s)
+    return V_f, R_sf.T @ w_s
+
+
+def wrench_to_body(F_f, T_kf):
+    """``F_k = [Ad_{T_fk}]ᵀ F_f``: a wrench at ``{f}`` (thesis order) expressed at ``{k}``."""
+    o = ops(F_f)
+    T_fk = np.linalg.inv(np.asarray(T_kf, dtype=float))
+    return _lift(o, lie.adjoint(T_fk).T) @ F_f
+
+
+def wing_wrench_closed_form(wing: Wing, V_k, R_sk, p_sk=None, *, air_density: float, wind=None,
+                            t=0.0, eps: float = AIRSPEED_EPS):
+    """Aerodynamic wrench of ``wing`` on its carrying body ``{k}`` (joint ``wing.parent_joint_id``),
+    in ``{k}``, thesis order ``(τ, f)`` [N·m, N] (thesis §3.2.1, Algorithm 1's ``A_α``)."""
+    V_f, wind_f = frame_motion(V_k, R_sk, p_sk, wing.placement, wind, t)
+    return wrench_to_body(wing_wrench(wing, V_f, wind_f, air_density=air_density, eps=eps),
+                          wing.placement)
+
+
+def body_drag_closed_form(drag: BodyDrag, V_k, R_sk, p_sk=None, *, wind=None, t=0.0):
+    """Body-drag wrench (eq. 3.1.7's ``D_b``) of one link on its carrying body ``{k}``, in ``{k}``,
+    thesis order ``(τ, f)``."""
+    V_f, wind_f = frame_motion(V_k, R_sk, p_sk, drag.placement, wind, t)
+    return wrench_to_body(body_drag_wrench(drag, V_f, wind_f), drag.placement)
+
+
+def aero_wrench_on_joint(vehicle, joint_id: int, V_k, R_sk, p_sk=None, *, wind=None, t=0.0,
+                         eps: float = AIRSPEED_EPS):
+    """Sum of the wing and body-drag wrenches carried by Pinocchio joint ``joint_id``, in its frame,
+    thesis order (zero if ``vehicle.drag`` is ``False``)."""
+    o = ops(V_k, R_sk, p_sk, t)
+    F = o.zeros(6)
+    if not vehicle.drag:
+        return F
+    for wing in vehicle.wings:
+        if wing.parent_joint_id == joint_id:
+            F = F + wing_wrench_closed_form(wing, V_k, R_sk, p_sk, air_density=vehicle.air_density,
+                                            wind=wind, t=t, eps=eps)
+    for drag in vehicle.body_drag:
+        if drag.parent_joint_id == joint_id:
+            F = F + body_drag_closed_form(drag, V_k, R_sk, p_sk, wind=wind, t=t)
+    return F
+
+
+def aero_hooks(vehicle, wind=None, t=0.0, eps: float = AIRSPEED_EPS) -> dict:
+    """``{joint_id: hook}`` for ``TreeDynamics`` (``hook(BodyMotion) -> F`` in ``{k}``, thesis order).
+
+    One hook per joint that carries a wing or a drag link; empty when ``vehicle.drag`` is
+    ``False``. ``wind`` as in :func:`mavpin.wind.as_wind`; ``t`` [s] may be symbolic.
+    """
+    if not vehicle.drag:
+        return {}
+    w = as_wind(wind)
+    for wing in vehicle.wings:
+        validate_wing(wing)
+    for drag in vehicle.body_drag:
+        validate_body_drag(drag)
+    joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)})
+
+    def make(jid):
+        def hook(m):
+            return aero_wrench_on_joint(vehicle, jid, m.V, m.R_s, m.p_s, wind=w, t=t, eps=eps)
+        return hook
+
+    return {jid: make(jid) for jid in joints}
+
+
+__all__ = ["frame_motion", "wrench_to_body", "wing_wrench_closed_form", "body_drag_closed_form",
+           "aero_wrench_on_joint", "aero_hooks"]

@@ -1,0 +1,133 @@
+"""Wind: the velocity of the air in the world frame ``{s}``.
+
+A wind is either a **constant** vector ``w_s`` [m/s] in ``{s}`` or a **user function**
+``f(p_s, t) -> w_s`` of the world position ``p_s`` (3,) [m] and time ``t`` [s] returning the
+air velocity (3,) [m/s] in ``{s}`` at that point. Aerodynamic wrenches (thesis §3.2.1) and body
+drag (eq. 3.1.7) use the airspeed ``v − w``, the velocity of a frame relative to the air.
+
+The same object serves the numpy path (Pinocchio) and the CasADi path (closed form, optimal
+control): a constant wind is lifted to the backend of the query; a user function is called with
+whatever the caller has — numpy (3,) arrays, or CasADi (3, 1) columns when the position is
+symbolic — so a function meant for optimal control must be written with operations CasADi
+understands (``mavpin.backend.ops(p)`` gives a namespace that works for both). Its result is
+checked: 3 entries, finite for numbers; anything else raises :class:`ValueError` naming the
+function, the returned shape and what is expected.
+
+``as_wind(x)`` accepts ``None`` (no wind), a 3-vector, a callable or a :class:`Wind`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import casadi as ca
+import numpy as np
+
+from .backend import NUMPY, is_symbolic, ops
+
+WindFunction = Callable[[Any, Any], Any]
+"""``f(p_s, t) -> w_s``: world position (3,) [m], time [s] → air velocity (3,) [m/s] in ``{s}``."""
+
+
+@dataclass(frozen=True, slots=True)
+class Wind:
+    """A constant wind (``velocity``) or a wind field (``function``); exactly one is set.
+
+    velocity : (3,) read-only air velocity in ``{s}`` [m/s], or ``None``.
+    function : ``f(p_s, t) -> (3,)`` in ``{s}`` [m/s], or ``None``.
+    """
+
+    velocity: np.ndarray | None = None
+    function: WindFunction | None = None
+
+    # -- construction ------------------------------------------------------------------
+    @classmethod
+    def calm(cls) -> "Wind":
+        """No wind (``w_s = 0``)."""
+        return cls.constant((0.0, 0.0, 0.0))
+
+    @classmethod
+    def constant(cls, velocity) -> "Wind":
+        """A uniform, steady wind ``velocity`` (3,) [m/s] in ``{s}``."""
+        w = np.array(velocity, dtype=float)
+        if w.shape not in ((3,), (3, 1), (1, 3)):
+            raise ValueError(f"wind: a constant wind must be a 3-vector [m/s] in the world frame, "
+                             f"got shape {w.shape}: {velocity!r}")
+        w = w.ravel()
+        if not np.all(np.isfinite(w)):
+            raise ValueError(f"wind: the constant wind must be finite, got {w}")
+        w.setflags(write=False)
+        return cls(velocity=w)
+
+    @classmethod
+    def from_function(cls, function: WindFunction) -> "Wind":
+        """A wind field ``function(p_s, t) -> w_s`` (see the module docstring)."""
+        if not callable(function):
+            raise ValueError(f"wind: expected a callable f(p_world, t) -> (3,), got {function!r}")
+        return cls(function=function)
+
+    @property
+    def is_constant(self) -> bool:
+        return self.function is None
+
+    # -- evaluation --------------------------------------------------------------------
+    def at(self, p_s=None, t=0.0):
+        """Air velocity ``w_s`` [m/s] in ``{s}`` at world position ``p_s`` [m] and time ``t`` [s].
+
+        Returns a numpy (3,) array, or a CasADi column if ``p_s`` or ``t`` is symbolic (or
+        the user function returns one). ``p_s`` may be ``None`` for a constant wind only.
+        """
+        if self.function is None:
+            w = np.zeros(3) if self.velocity is None else self.velocity
+            o = ops(p_s, t)
+            return w.copy() if o is NUMPY else ca.DM(w)
+        if p_s is None:
+            raise ValueError(f"wind: the wind field {_name(self.function)} depends on position, "
+                             "but no world position of the frame was given (pass p_s)")
+        if not is_symbolic(p_s):
+            p_s = np.asarray(p_s, dtype=float).ravel()
+        return _checked(self.function, self.function(p_s, t), symbolic=is_symbolic(p_s) or is_symbolic(t))
+
+
+def _name(f) -> str:
+    return getattr(f, "__qualname__", None) or repr(f)
+
+
+def _checked(f, w, symbolic: bool):
+    """The user function's result ``w`` as a (3,) numpy array or (3, 1) CasADi column."""
+    if is_symbolic(w):
+        if w.shape not in ((3, 1), (1, 3)):
+            raise ValueError(f"wind: {_name(f)}(p_world, t) returned a CasADi value of shape "
+                             f"{w.shape}; it must return the air velocity as a 3-vector [m/s] in "
+                             "the world frame")
+        w = ca.vec(w)
+        if isinstance(w, ca.DM) and not np.all(np.isfinite(w.full())):
+            raise ValueError(f"wind: {_name(f)}(p_world, t) returned non-finite values {w.full().ravel()}")
+        return w
+    try:
+        arr = np.asarray(w, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"wind: {_name(f)}(p_world, t) returned {w!r}; it must return the air "
+                         "velocity as a 3-vector [m/s] in the world frame") from None
+    if arr.shape not in ((3,), (3, 1), (1, 3)):
+        raise ValueError(f"wind: {_name(f)}(p_world, t) returned an array of shape {arr.shape}; "
+                         "it must return the air velocity as a 3-vector [m/s] in the world frame, "
+                         "shape (3,)")
+    arr = arr.ravel()
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"wind: {_name(f)}(p_world, t) returned non-finite values {arr}")
+    return ca.DM(arr) if symbolic else arr
+
+
+def as_wind(wind) -> Wind:
+    """``None`` → calm; a :class:`Wind` → itself; a callable → field; else a constant 3-vector."""
+    if wind is None:
+        return Wind.calm()
+    if isinstance(wind, Wind):
+        return wind
+    if callable(wind):
+        return Wind.from_function(wind)
+    return Wind.constant(wind)
+
+
+__all__ = ["Wind", "WindFunction", "as_wind"]
