@@ -190,13 +190,13 @@ def random_state(rng, n, speed=(300.0, 900.0), omega=2.0, accel=3000.0):
             rng.uniform(*speed, n), rng.normal(size=n) * accel)
 
 
-def pin_hybrid(veh: TestVehicle, R_sb, V_b, th, thd, thdd, body_wrench=None, position=(0.3, -0.2, 1.0)):
-    """Reference hybrid dynamics by Pinocchio: returns (V̇_b thesis order, rotor torques τ_i).
+def pin_hybrid_joints(model, R_sb, V_b, joints, fext_joint=None, body_wrench=None, position=(0.3, -0.2, 1.0)):
+    """Pinocchio hybrid dynamics: body free, every joint's (angle, rate, acceleration) given.
 
-    Rotor angles/speeds/accelerations of massless rotors enter only through their thrust,
-    applied to the body. body_wrench: extra wrench on the body in {b}, thesis order.
+    joints : {joint name: (angle, rate, acc)}; fext_joint : {joint name: wrench on the child link
+    in the joint frame, thesis order}; body_wrench : on the body in {b}, thesis order.
+    Returns (V̇_b thesis order, {joint name: joint torque}).
     """
-    model = veh.model
     data = model.createData()
     q = pin.neutral(model)
     q[:3] = position
@@ -207,34 +207,104 @@ def pin_hybrid(veh: TestVehicle, R_sb, V_b, th, thd, thdd, body_wrench=None, pos
     fext = pin.StdVec_Force()
     for _ in range(model.njoints):
         fext.append(pin.Force.Zero())
-    F_body = np.zeros(6) if body_wrench is None else np.asarray(body_wrench, float).copy()
-    idx = []
-    for i, rs in enumerate(veh.rotors):
-        thrust = rs.C * thd[i] ** 2  # in {ri}
-        if rs.m <= 0:  # massless: thrust at T_bi(θ) on the body
-            T_bi = rs.M @ lie.exp6(rs.S * th[i])
-            F_body += lie.transform_wrench(thrust, lie.inverse(T_bi))
-            idx.append(None)
-            continue
-        jid = model.getJointId(f"j{i}")
-        jm = model.joints[jid]
+    for name, (x, xd, xdd) in joints.items():
+        jm = model.joints[model.getJointId(name)]
         if jm.nq == 2:
-            q[jm.idx_q:jm.idx_q + 2] = [np.cos(th[i]), np.sin(th[i])]
+            q[jm.idx_q:jm.idx_q + 2] = [np.cos(x), np.sin(x)]
         else:
-            q[jm.idx_q] = th[i]
-        v[jm.idx_v] = thd[i]
-        a0[jm.idx_v] = thdd[i]
-        # {ri} = J·T(−q): the wrench in J is [Ad_{T_{ri,J}}]ᵀ C θ̇², T_{ri,J} = T(q)
-        fext[jid] = pin.Force(force_to_pin(lie.transform_wrench(thrust, lie.se3(np.eye(3), rs.q))))
-        idx.append(jm.idx_v)
-    fext[1] = pin.Force(force_to_pin(F_body))
+            q[jm.idx_q] = x
+        v[jm.idx_v], a0[jm.idx_v] = xd, xdd
+    for name, F in (fext_joint or {}).items():
+        fext[model.getJointId(name)] = pin.Force(force_to_pin(np.asarray(F, float)))
+    if body_wrench is not None:
+        fext[1] = pin.Force(force_to_pin(np.asarray(body_wrench, float)))
     tau0 = pin.rnea(model, data, q, v, a0, fext)
     Mq = pin.crba(model, data, q)
     a = a0.copy()
     a[:6] = np.linalg.solve(Mq[:6, :6], -tau0[:6])
     tau = pin.rnea(model, data, q, v, a, fext)
     assert np.abs(tau[:6]).max() < 1e-9 * max(1.0, np.abs(tau0[:6]).max())
-    return motion_from_pin(a[:6]), np.array([np.nan if j is None else tau[j] for j in idx])
+    return motion_from_pin(a[:6]), {n: tau[model.joints[model.getJointId(n)].idx_v] for n in joints}
+
+
+def pin_hybrid(veh: TestVehicle, R_sb, V_b, th, thd, thdd, body_wrench=None, position=(0.3, -0.2, 1.0)):
+    """Reference hybrid dynamics by Pinocchio: returns (V̇_b thesis order, rotor torques τ_i).
+
+    Massless rotors enter only through their thrust, applied to the body (τ_i = nan).
+    body_wrench: extra wrench on the body in {b}, thesis order.
+    """
+    F_body = np.zeros(6) if body_wrench is None else np.asarray(body_wrench, float).copy()
+    joints, fj = {}, {}
+    for i, rs in enumerate(veh.rotors):
+        thrust = rs.C * thd[i] ** 2  # in {ri}
+        if rs.m <= 0:  # massless: thrust at T_bi(θ) on the body
+            F_body += lie.transform_wrench(thrust, lie.inverse(rs.M @ lie.exp6(rs.S * th[i])))
+            continue
+        joints[f"j{i}"] = (th[i], thd[i], thdd[i])
+        # {ri} = J·T(−q): the wrench in J is [Ad_{T_{ri,J}}]ᵀ C θ̇², T_{ri,J} = T(q)
+        fj[f"j{i}"] = lie.transform_wrench(thrust, lie.se3(np.eye(3), rs.q))
+    Vd, tau = pin_hybrid_joints(veh.model, R_sb, V_b, joints, fj, F_body, position)
+    return Vd, np.array([tau.get(f"j{i}", np.nan) for i in range(len(veh.rotors))])
+
+
+@dataclass
+class TiltSpec:
+    """Tilt assembly: ``T_bα(0) = M``, tilt axis ``r`` through the {wα} origin, mass ``m``, COM ``c``,
+    central inertia ``I`` in {wα}; ``rotor`` has its ``M`` relative to {wα}."""
+
+    M: np.ndarray
+    r: np.ndarray
+    m: float
+    c: np.ndarray
+    I: np.ndarray
+    rotor: RotorSpec
+
+    @property
+    def S(self):
+        return np.concatenate([self.r, np.zeros(3)])
+
+    @property
+    def G(self):
+        return lie.spatial_inertia(self.m, self.c, self.I) if self.m > 0 else np.zeros((6, 6))
+
+
+def make_tiltrotor(body, tilts):
+    """(TiltRotorParams, pin.Model) of body → tilt link α (joint t{α}) → rotor (joint j{α})."""
+    from mavpin.dynamics import thesis_forms as tf
+
+    mb, cb, Ib = body
+    xml = [f'<robot name="tilt_test"><link name="body">{_inertial(mb, cb, Ib)}</link>']
+    asm = []
+    for k, t in enumerate(tilts):
+        rs = t.rotor
+        xml.append(f'<link name="tilt{k}">{_inertial(t.m, t.c, t.I)}</link>'
+                   f'<joint name="t{k}" type="continuous"><parent link="body"/><child link="tilt{k}"/>'
+                   f'{_origin(t.M)}<axis xyz="{_f(t.r)}"/></joint>')
+        if rs.m > 0:
+            xml.append(f'<link name="rotor{k}">{_inertial(rs.m, rs.c - rs.q, rs.I)}</link>'
+                       f'<joint name="j{k}" type="continuous"><parent link="tilt{k}"/><child link="rotor{k}"/>'
+                       f'{_origin(rs.M @ lie.se3(np.eye(3), rs.q))}<axis xyz="{_f(rs.r)}"/></joint>')
+        asm.append(tf.TiltAssembly(t.M, t.S, t.G, cf.RotorParams(rs.name, rs.M, rs.S, rs.G, rs.C)))
+    xml.append("</robot>")
+    model = pin.buildModelFromXML("".join(xml), pin.JointModelFreeFlyer())
+    return tf.TiltRotorParams.make(lie.spatial_inertia(mb, cb, Ib), asm), model
+
+
+def pin_tiltrotor(model, tilts, R_sb, V_b, phi, phid, phidd, th, thd, thdd, A=None):
+    """Pinocchio reference for :func:`make_tiltrotor` vehicles; A: aero wrenches in {wα}."""
+    joints, fj = {}, {}
+    for k, t in enumerate(tilts):
+        rs = t.rotor
+        joints[f"t{k}"] = (phi[k], phid[k], phidd[k])
+        thrust = rs.C * thd[k] ** 2
+        F_tilt = np.zeros(6) if A is None else np.asarray(A[k], float).copy()
+        if rs.m > 0:
+            joints[f"j{k}"] = (th[k], thd[k], thdd[k])
+            fj[f"j{k}"] = lie.transform_wrench(thrust, lie.se3(np.eye(3), rs.q))
+        else:
+            F_tilt += lie.transform_wrench(thrust, lie.inverse(rs.M @ lie.exp6(rs.S * th[k])))
+        fj[f"t{k}"] = F_tilt
+    return pin_hybrid_joints(model, R_sb, V_b, joints, fj)
 
 
 def hover_speeds(params, R_sb=np.eye(3), theta=None, assume=()):
