@@ -322,7 +322,7 @@ def test_sidecar_errors(tmp_path):
     iris = "erd:iris_description/robots/iris.urdf"
     (tmp_path / "neg.toml").write_text(f'urdf = "{iris}"\n[[rotor]]\nname = "r0"\njoint = "iris__rotor_0_joint"\n'
                                        "spin = 1\nk_thrust = -5.8e-6\nk_drag = 3.5e-7\nspeed_max = 1100.0\n")
-    with pytest.raises(VehicleFormatError, match=r'neg\.toml: \[\[rotor\]\] #1 name="r0": key k_thrust = -5\.8e-06 must be '
+    with pytest.raises(VehicleFormatError, match=r'neg\.toml:2: \[\[rotor\]\] #1 name="r0": key k_thrust = -5\.8e-06 must be '
                                                  r"one number or 3 numbers, finite non-negative \(N·s²/rad²\)"):
         mavpin.load_vehicle(tmp_path / "neg.toml")
     (tmp_path / "typo.toml").write_text(f'urdf = "{iris}"\n[[rotors]]\nname = "r0"\n')
@@ -339,3 +339,19 @@ def test_wing_and_table_errors(tmp_path):
     text = replaced('<mavpin:analytic CL0="0.1" CD0="0.03" oswald="0.8"/>', '<mavpin:table file="t.csv"/>', tilt_urdf())
     with pytest.raises(VehicleFormatError, match=r"t\.csv: column alpha: alpha values must be strictly increasing"):
         mavpin.load_vehicle(write(tmp_path, text))
+
+
+def test_mimic_joint_is_refused(tmp_path):
+    text = replaced('<joint name="arm2_joint" type="prismatic">',
+                    '<joint name="arm2_joint" type="prismatic"><mimic joint="tilt_joint" multiplier="0.1"/>', tilt_urdf())
+    msg = str(load_error(tmp_path, text))
+    assert '<joint name="arm2_joint">' in msg and "<mimic> joints are not supported" in msg
+
+
+def test_joint_moving_no_inertia_gives_a_singular_mass_matrix(tmp_path):
+    text = replaced('<link name="rotor1_link"><inertial>', '<link name="rotor1_link"><!--')
+    text = text.replace('</inertial></link>\n  <link name="rotor2_link">', '--></link>\n  <link name="rotor2_link">', 1)
+    msg = str(load_error(tmp_path, text))
+    assert '<joint name="rotor1_joint">' in msg and "moves no mass or inertia" in msg and 'link "rotor1_link"' in msg
+    # locked, the massless rotor is harmless
+    assert mavpin.load_vehicle(write(tmp_path, text, "ok.urdf"), rotors="lumped").mass == pytest.approx(1.03)

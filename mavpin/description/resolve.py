@@ -48,7 +48,38 @@ def build_model(urdf_text: str, tree: UrdfTree, ext: ExtensionSpec, mode: str) -
                 full.inertias[jid] = pin.Inertia.Zero()
         model = pin.buildReducedModel(full, sorted(rotor_joint_ids), pin.neutral(full))
     model.gravity = pin.Motion(np.array([0.0, 0.0, -ext.gravity]), np.zeros(3))
+    check_mass_matrix(model, tree, mode)
     return model
+
+
+MASS_MATRIX_RTOL = 1e-14
+
+
+def check_mass_matrix(model: pin.Model, tree: UrdfTree, mode: str) -> None:
+    """The joint-space mass matrix at the neutral configuration must be positive definite.
+
+    A joint that moves no mass or inertia (e.g. a rotor link without ``<inertial>`` in
+    ``"bodies"`` mode) makes forward dynamics undefined; the joint carrying the null direction
+    is named. Threshold: smallest eigenvalue ``≤ 1e−14 ×`` largest.
+    """
+    M = pin.crba(model, model.createData(), pin.neutral(model))
+    M = 0.5 * (M + M.T)
+    w, V = np.linalg.eigh(M)
+    if w[0] > MASS_MATRIX_RTOL * max(w[-1], 1e-300):
+        return
+    k = int(np.argmax(np.abs(V[:, 0])))
+    jid = next(j for j in range(1, model.njoints)
+               if model.joints[j].idx_v <= k < model.joints[j].idx_v + model.joints[j].nv)
+    name = model.names[jid]
+    if jid == 1:
+        raise VehicleFormatError(tree.file, f'<link name="{tree.root}">', float(w[0]),
+                                 f'the vehicle (rotors="{mode}") has a singular mass matrix along the '
+                                 "free-flyer: it needs a positive mass and a full inertia", tree.links[tree.root].line)
+    spec = tree.joints[name]
+    raise VehicleFormatError(tree.file, f'<joint name="{name}">', float(w[0]),
+                             f'joint "{name}" moves no mass or inertia about its axis (mass-matrix '
+                             f"eigenvalue {w[0]:.3g}, rotors=\"{mode}\"): forward dynamics is undefined; "
+                             f'give link "{spec.child}" (or a link below it) an <inertial>', spec.line)
 
 
 def _body_frame(model: pin.Model, link: str, tree: UrdfTree, element) -> tuple[int, pin.Frame]:

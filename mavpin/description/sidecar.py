@@ -8,7 +8,7 @@ converted to the attribute strings of the XML form, so one validator serves both
 """
 from __future__ import annotations
 
-import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,7 +40,7 @@ def _value_text(file: Path, label: str, key: str, value) -> str:
         raise VehicleFormatError(file, label, value, f"key {key} = {str(value).lower()} must be a "
                                  "number, a string or an array of numbers, not a boolean")
     if isinstance(value, (int, float)):
-        return repr(float(value)) if isinstance(value, float) and not math.isfinite(value) else str(value)
+        return str(value)
     if isinstance(value, str):
         return value
     if isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
@@ -58,25 +58,36 @@ def _label(section: str, index: int | None, table: dict) -> str:
     return where
 
 
-def _element(file: Path, tag: str, table, label: str) -> RawElement:
+def _header_lines(text: str) -> dict:
+    """``section → [line of each [[section]] / [section] header]`` (1-based), for messages."""
+    lines: dict[str, list[int]] = {}
+    for no, line in enumerate(text.splitlines(), start=1):
+        m = re.match(r"\s*\[\[?\s*([A-Za-z_]+)\s*\]\]?\s*(#.*)?$", line)
+        if m:
+            lines.setdefault(m.group(1), []).append(no)
+    return lines
+
+
+def _element(file: Path, tag: str, table, label: str, line: int | None = None) -> RawElement:
     if not isinstance(table, dict):
         raise VehicleFormatError(file, label, table, f"[{tag}] must be a table of keys")
     attrs, children = {}, []
     for key, value in table.items():
         if tag == "wing" and key in ("analytic", "table"):
-            children.append(_element(file, key, value, f"{label} {key}"))
+            children.append(_element(file, key, value, f"{label} {key}", line))
         else:
             attrs[key] = _value_text(file, label, key, value)
-    return RawElement(tag, attrs, tuple(children), file, None, "toml", label)
+    return RawElement(tag, attrs, tuple(children), file, line, "toml", label)
 
 
 def read_sidecar(path: Path) -> Sidecar:
     """Parse a sidecar TOML file (the ``urdf`` key is resolved, not loaded)."""
     try:
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as e:
+        text = path.read_text(encoding="utf-8")
+        doc = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise VehicleFormatError(path, None, None, f"malformed TOML: {e}") from None
+    headers = _header_lines(text)
     for key in doc:
         if key not in TOP_KEYS:
             raise VehicleFormatError(path, f"key {key}", doc[key],
@@ -92,14 +103,18 @@ def read_sidecar(path: Path) -> Sidecar:
         raise VehicleFormatError(path, "key name", name, "name must be a non-empty string")
     elements = []
     if "vehicle" in doc:
-        elements.append(_element(path, "vehicle", doc["vehicle"], "[vehicle]"))
+        elements.append(_element(path, "vehicle", doc["vehicle"], "[vehicle]",
+                                 (headers.get("vehicle") or [None])[0]))
     for section in ARRAY_TABLES:
         tables = doc.get(section, [])
         if not isinstance(tables, list):
             raise VehicleFormatError(path, f"[{section}]", None,
                                      f"{section} must be an array of tables: write [[{section}]]")
+        lines = headers.get(section, [])
         for i, t in enumerate(tables):
-            elements.append(_element(path, section, t, _label(section, i, t if isinstance(t, dict) else {})))
+            line = lines[i] if len(lines) == len(tables) else None
+            elements.append(_element(path, section, t, _label(section, i, t if isinstance(t, dict) else {}),
+                                     line))
     return Sidecar(path, urdf, name, elements)
 
 

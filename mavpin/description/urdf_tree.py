@@ -166,6 +166,10 @@ def _joint(file, el, links) -> JointSpec:
             raise _err(file, e, what, link,
                        f'<{tag} link="{link}"> refers to an unknown link; links: {", ".join(links)}')
         ends[tag] = link
+    if el.find("mimic") is not None:
+        raise _err(file, el.find("mimic"), what, el.find("mimic").get("joint"),
+                   "<mimic> joints are not supported (Pinocchio would treat the joint as independent); "
+                   "remove the <mimic> element or the joint")
     axis_el = el.find("axis")
     axis = (np.array([1.0, 0.0, 0.0]) if axis_el is None
             else _floats(file, axis_el, "xyz", 3, what + " <axis>", "unit vector", (1, 0, 0)))
