@@ -71,6 +71,8 @@ class RotorSpec:
     Kd: np.ndarray
     eps: int
     name: str = "r"
+    parent: str = "body"          # URDF parent link of the rotor joint (a fixed link, e.g. a wing)
+    T_b_parent: np.ndarray = None  # its pose in {b} (identity for the body)
 
     @property
     def S(self):
@@ -154,8 +156,10 @@ def make_vehicle(body, rotors, fixed_links=()) -> TestVehicle:
         if rs.m <= 0:
             continue
         J = rs.M @ lie.se3(np.eye(3), rs.q)  # joint frame: on the axis, axes of {ri}
+        if rs.T_b_parent is not None:
+            J = lie.inverse(rs.T_b_parent) @ J
         xml.append(f'<link name="rotor{i}">{_inertial(rs.m, rs.c - rs.q, rs.I)}</link>'
-                   f'<joint name="j{i}" type="continuous"><parent link="body"/><child link="rotor{i}"/>'
+                   f'<joint name="j{i}" type="continuous"><parent link="{rs.parent}"/><child link="rotor{i}"/>'
                    f'{_origin(J)}<axis xyz="{_f(rs.r)}"/></joint>')
     xml.append("</robot>")
     model = pin.buildModelFromXML("".join(xml), pin.JointModelFreeFlyer())

@@ -273,3 +273,83 @@ def test_eq_3_1_11_sign_by_finite_differences():
 
 def _vee(Vm):
     return np.array([Vm[2, 1], Vm[0, 2], Vm[1, 0], Vm[0, 3], Vm[1, 3], Vm[2, 3]])
+
+
+# -- E10: eqs. 3.3.33–3.3.35, the tilt-rotor quadrotor -------------------------------------------
+
+from test_closed_form_thesis_forms import ARM, TILT_BODY, quad_tilts, tilt_state, wing_vehicle  # noqa: E402
+
+
+def _tilt_err(rotor, assembly, phi_dot, phi_ddot, form, seed=0, **kw):
+    rng = np.random.default_rng(seed)
+    tilts = quad_tilts(rng, rotor, assembly, **kw)
+    params, model = make_tiltrotor(TILT_BODY, tilts)
+    st = tilt_state(rng, phi_dot, phi_ddot)
+    ref = pin_tiltrotor(model, tilts, *st)[0]
+    return accel_error(tf.tiltrotor_acceleration(params, *st, form=form), ref, ARM)
+
+
+def test_3_3_33_is_exact_for_axisymmetric_rotors_while_the_tilt_rate_is_zero():
+    assert _tilt_err("axisymmetric", "general", 0.0, 5.0, "3.3.33") < 1e-10   # any φ̈
+
+
+def test_3_3_33_fails_when_tilting_an_assembly_not_invariant_about_its_tilt_axis():
+    assert _tilt_err("axisymmetric", "general", 2.0, 5.0, "3.3.33") > FAILS
+
+
+def test_3_3_33_is_exact_when_tilting_an_assembly_invariant_about_its_tilt_axis():
+    assert _tilt_err("isotropic", "invariant", 2.0, 5.0, "3.3.33") < 1e-10
+
+
+def test_3_3_33_fails_for_two_blade_rotors_even_at_fixed_tilt():
+    assert _tilt_err("two_blade", "general", 0.0, 0.0, "3.3.33") > FAILS
+
+
+def test_3_3_33_dropped_terms_are_the_rotation_derivatives_of_the_inertias():
+    """Pinocchio = printed 3.3.33 + Σ θ̇_i L_{S_i}(G_i^b) V_i^b + Σ φ̇_α L_{S_α}(G_α^b + G_i^b) V_α^b,
+    L_S(G) = [ad_S]ᵀ G + G [ad_S], V_α^b = V_b + S_α^b φ̇_α, V_i^b = V_α^b + S_i^b θ̇_i (all in {b})."""
+    rng = np.random.default_rng(3)
+    tilts = quad_tilts(rng, "two_blade", "general")
+    params, model = make_tiltrotor(TILT_BODY, tilts)
+    R, V, phi, phid, phidd, th, thd, thdd = st = tilt_state(rng, 2.0, 5.0)
+    L = lambda S, G: lie.ad(S).T @ G + G @ lie.ad(S)  # noqa: E731
+    extra = np.zeros(6)
+    for k, a in enumerate(params.assemblies):
+        T_ba = a.M_alpha @ lie.exp6(a.S_alpha * phi[k])
+        T_bi = T_ba @ a.rotor.M @ lie.exp6(a.rotor.S * th[k])
+        S_a, S_i = lie.adjoint(T_ba) @ a.S_alpha, lie.adjoint(T_bi) @ a.rotor.S
+        G_a = lie.transform_inertia(a.G_alpha, lie.inverse(T_ba))
+        G_i = lie.transform_inertia(a.rotor.G, lie.inverse(T_bi))
+        V_a = V + S_a * phid[k]
+        extra += thd[k] * L(S_i, G_i) @ (V_a + S_i * thd[k]) + phid[k] * L(S_a, G_a + G_i) @ V_a
+    ref = pin_tiltrotor(model, tilts, *st)[0]
+    assert accel_error(tf.tiltrotor_acceleration(params, *st, D_b=extra, form="3.3.33"), ref, ARM) < 1e-10
+    assert accel_error(tf.tiltrotor_acceleration(params, *st, form="3.3.33"), ref, ARM) > FAILS
+
+
+def test_3_3_34_is_exact_only_without_tilt_motion():
+    assert _tilt_err("axisymmetric", "general", 0.0, 0.0, "3.3.34") < 1e-10
+    # a tilt servo slewing 90° in 0.5 s needs |φ̈| ≈ 25 rad/s²; the dropped term is linear in φ̈
+    assert _tilt_err("axisymmetric", "general", 0.0, 20.0, "3.3.34") > FAILS
+
+
+def test_3_3_35_needs_massless_tilt_assemblies_too():
+    assert _tilt_err("massless", "massless", 0.0, 0.0, "3.3.35") < 1e-10
+    # "rotor masses much smaller than the body": but 3.3.35 also drops the tilt assemblies
+    assert _tilt_err("massless", "general", 0.0, 0.0, "3.3.35") > FAILS
+    assert _tilt_err("massless", "general", 0.0, 0.0, "3.3.34") < 1e-10
+
+
+# -- E11: eq. 3.3.37, the quadrotor with two fixed wings -----------------------------------------
+
+def test_3_3_37_simplified_form_is_exact_iff_rotors_are_massless():
+    for rotor_mass, expect_exact in ((0.0, True), (0.03, False)):
+        rng = np.random.default_rng(4)
+        veh, body_only, wings = wing_vehicle(rng, rotor_mass)
+        A = [rng.normal(size=6) for _ in wings]
+        A_b = sum(lie.transform_wrench(a, lie.inverse(T)) for (T, _), a in zip(wings, A))
+        R, V = pin.rpy.rpyToMatrix(0.2, -0.1, 0.4), np.array([0.5, -1.0, 0.3, 12.0, 0.5, -1.0])
+        th, thd, thdd = np.array([0.1, 0.9, 2.0, 3.1]), np.array([800.0, 750.0, 820.0, 700.0]), np.array([2e3, -1e3, 0, 5e2])
+        ref = pin_hybrid(veh, R, V, th, thd, thdd, body_wrench=A_b)[0]
+        e = accel_error(tf.fixed_wing_acceleration(body_only, wings, A, R, V, th, thd, thdd, simplified=True), ref, 0.3)
+        assert (e < 1e-10) if expect_exact else (e > FAILS)

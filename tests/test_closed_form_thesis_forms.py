@@ -1,0 +1,123 @@
+"""The printed §3.3 forms (tilt-rotor 3.3.33–35, fixed wings 3.3.37) against Pinocchio where they
+are exact, numpy and CasADi. Where they are *not* exact is tests/test_errata.py."""
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from mavpin import lie
+from mavpin.dynamics import closed_form as cf
+from mavpin.dynamics import thesis_forms as tf
+from mavpin.spatial import force_from_pin
+from test_closed_form_vehicles import (RotorSpec, TiltSpec, accel_error, make_tiltrotor, make_vehicle, pin_hybrid,
+                                       pin_tiltrotor, principal_inertia, random_body, rotation_taking_z_to)
+
+ARM = 0.2
+
+
+def quad_tilts(rng, rotor="axisymmetric", assembly="general", rotor_mass=0.03, tilt_mass=0.08):
+    """Four tilt assemblies at (∓ARM, 0, 0), (0, ∓ARM, 0): tilt axis along the arm through the
+    arm tip, rotor 3 cm above the tilt axis spinning about (0, 0, (−1)^i) of {wα}.
+
+    rotor: "axisymmetric" | "two_blade" | "isotropic" (ball at the tilt axis) | "massless";
+    assembly: "general" (COM off the tilt axis) | "invariant" (axisymmetric about the tilt axis,
+    COM on it) | "massless".
+    """
+    out = []
+    for k, p in enumerate(tf.QUAD_POSITIONS(ARM)):
+        s = (-1) ** (k + 1)
+        r_t = np.asarray(p) / ARM
+        M_a = lie.se3(np.eye(3), p)
+        if assembly == "invariant":
+            m_a, c_a, I_a = tilt_mass, np.zeros(3), principal_inertia(rng, 1e-4, r_t, "axisymmetric")
+        elif assembly == "massless":
+            m_a, c_a, I_a = 0.0, np.zeros(3), np.zeros((3, 3))
+        else:
+            m_a, c_a, I_a = tilt_mass, rng.normal(scale=0.01, size=3), principal_inertia(rng, 1e-4)
+        r = np.array([0.0, 0.0, s])
+        if rotor == "isotropic":
+            M_i, I = np.eye(4), 4e-5 * np.eye(3)
+        elif rotor == "two_blade":
+            M_i, I = lie.se3(np.eye(3), (0, 0, 0.03)), np.diag([1e-7, 6e-5, 6e-5])
+        else:
+            M_i, I = lie.se3(np.eye(3), (0, 0, 0.03)), np.diag([3e-5, 3e-5, 6e-5])
+        m_r = 0.0 if rotor == "massless" else rotor_mass
+        rs = RotorSpec(M_i, r, np.zeros(3), m_r, np.zeros(3), I if m_r > 0 else np.zeros((3, 3)),
+                       np.array([0, 0, 3.8305e-6]), np.array([0, 0, 2.2518e-8]), s, f"rotor{k}")
+        out.append(TiltSpec(M_a, r_t, m_a, c_a, I_a, rs))
+    return out
+
+
+TILT_BODY = (1.0, np.array([0.0, 0.0, -0.02]), np.diag([0.081, 0.07, 0.142]))
+
+
+def tilt_state(rng, phi_dot=0.0, phi_ddot=0.0):
+    """Cruise with tilted rotors: R_sb, V_b, φ, φ̇, φ̈, θ, θ̇, θ̈ (φ̇, φ̈ scale the tilt motion)."""
+    return (pin.rpy.rpyToMatrix(0.3, -0.2, 0.5), np.array([1.0, -2.0, 0.8, 6.0, -1.0, 1.5]),
+            np.array([0.4, -0.3, 0.2, -0.5]), phi_dot * np.array([1.0, -1.5, 0.7, 1.2]),
+            phi_ddot * np.array([1.0, 0.5, -1.0, -0.8]), np.array([0.3, 1.0, 1.7, 2.4]),
+            np.array([900.0, 700.0, 900.0, 700.0]), np.array([3000.0, -3000.0, 3000.0, -3000.0]))
+
+
+def test_3_3_33_matches_pinocchio_with_aero_wrenches_where_exact():
+    rng = np.random.default_rng(0)
+    tilts = quad_tilts(rng, "axisymmetric", "general")
+    params, model = make_tiltrotor(TILT_BODY, tilts)
+    st = tilt_state(rng, phi_dot=0.0, phi_ddot=5.0)
+    A = [rng.normal(size=6) for _ in range(4)]
+    ref = pin_tiltrotor(model, tilts, *st, A=A)[0]
+    Vd = tf.tiltrotor_acceleration(params, *st, A=A, form="3.3.33")
+    assert accel_error(Vd, ref, ARM) < 1e-10
+
+
+def test_3_3_33_casadi_equals_numpy():
+    rng = np.random.default_rng(1)
+    params, _ = make_tiltrotor(TILT_BODY, quad_tilts(rng, "two_blade", "general"))
+    syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6)] + [ca.SX.sym(f"x{k}", 4) for k in range(6)]
+    for form in tf.TILT_FORMS:
+        f = ca.Function("f", syms, [tf.tiltrotor_acceleration(params, *syms, form=form)])
+        st = tilt_state(rng, 2.0, 5.0)
+        np.testing.assert_allclose(np.array(f(*st)).ravel(), tf.tiltrotor_acceleration(params, *st, form=form),
+                                   rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="3.3.36"):
+        tf.tiltrotor_acceleration(params, *st, form="3.3.36")
+
+
+def wing_vehicle(rng, rotor_mass=0.03):
+    """Body with two fixed wings (links on fixed joints, merged by Pinocchio), two rotors on each
+    wing (rotor joints children of the wing links), §3.3.3; rotor 1 at (−d, h, w) in {b}."""
+    d, h, w = 0.15, 0.25, 0.02
+    wings = []
+    for k, y in enumerate((h, -h)):
+        T = lie.se3(pin.rpy.rpyToMatrix(0.0, 0.05, 0.0), (0.0, y, w))
+        wings.append((f"wing{k}", T, 0.12, np.array([0.01, 0.0, 0.0]), np.diag([4e-3, 2e-4, 4.1e-3])))
+    rotors = []
+    for i in range(4):
+        s = (-1) ** (i + 1)
+        name, T_bw = wings[i // 2][0], wings[i // 2][1]
+        x = -d if i % 2 == 0 else d
+        M = lie.se3(np.eye(3), (x, T_bw[1, 3], w))  # rotor frames aligned with {b} (§3.3.3)
+        I = np.diag([3e-5, 3e-5, 6e-5]) if rotor_mass > 0 else np.zeros((3, 3))
+        rotors.append(RotorSpec(M, np.array([0, 0, s]), np.zeros(3), rotor_mass, np.zeros(3), I,
+                                np.array([0, 0, 3.8305e-6]), np.array([0, 0, 2.2518e-8]), s, f"rotor{i}",
+                                parent=name, T_b_parent=T_bw))
+    body = (0.8, np.zeros(3), np.diag([0.02, 0.01, 0.03]))
+    veh = make_vehicle(body, rotors, fixed_links=wings)
+    body_only = cf.WinglessParams.make(lie.spatial_inertia(*body), veh.params.rotors)
+    return veh, body_only, [(T, lie.spatial_inertia(m, c, I)) for _, T, m, c, I in wings]
+
+
+def test_3_3_37_is_exact_with_wings_in_G_T_and_gravity():
+    rng = np.random.default_rng(2)
+    veh, body_only, wings = wing_vehicle(rng)
+    A = [rng.normal(size=6) for _ in wings]
+    # aerodynamic wrenches moved to {b} by Pinocchio itself: bMα.act(f_α)
+    A_b = sum(force_from_pin(pin.SE3(T[:3, :3], T[:3, 3]).act(pin.Force(a[3:], a[:3]))) for (T, _), a in zip(wings, A))
+    R, V = pin.rpy.rpyToMatrix(0.2, -0.1, 0.4), np.array([0.5, -1.0, 0.3, 12.0, 0.5, -1.0])
+    th, thd, thdd = np.array([0.1, 0.9, 2.0, 3.1]), np.array([800.0, 750.0, 820.0, 700.0]), np.array([2e3, -1e3, 0, 5e2])
+    ref = pin_hybrid(veh, R, V, th, thd, thdd, body_wrench=A_b)[0]
+    Vd = tf.fixed_wing_acceleration(body_only, wings, A, R, V, th, thd, thdd)
+    assert accel_error(Vd, ref, 0.3) < 1e-10
+    syms = [ca.SX.sym(n, k) for n, k in (("th", 4), ("thd", 4), ("thdd", 4))]
+    f = ca.Function("f", syms, [tf.fixed_wing_acceleration(body_only, wings, A, R, V, *syms)])
+    assert accel_error(np.array(f(th, thd, thdd)).ravel(), ref, 0.3) < 1e-10
