@@ -32,10 +32,14 @@ Drag acts along ``−x_W`` with ``x_W = v_a/V_a`` (against the airspeed); lift a
 (B&M's ``R_b^w`` transposed, rows 2 and 3 negated for ``{wα'}``), computed from the airspeed
 components without trigonometry. The wrench at ``{wα'}``, thesis order ``(τ, f)``, is
 
-    ``f = ½ρ a V_a² (−C_D x_W + C_Y y_W + C_L e_L)``,
+    ``f = ½ρ a V_a² (−C_D x_W + C_L e_L + C_Y cos β · y_W)``,
     ``τ = ½ρ a V_a² (b C_l, −c̄ C_m, −b C_n)``
 
-(roll, pitch, yaw moments about the B&M body axes, sign-flipped into ``{wα'}``). Reference lengths
+(roll, pitch, yaw moments about the B&M body axes, sign-flipped into ``{wα'}``). The side force
+carries the weight ``cos β = s/V_a`` (``s`` the chordwise speed ``√(u² + w²)``), which makes it the
+polynomial ``½ρa C_Y (u v, −s², v w)``: at ``β = 0`` it is B&M's ``½ρV_a²a C_Y``, and as the flow
+turns spanwise it fades instead of flipping direction with ``y_W`` (which is undefined there).
+Reference lengths
 are B&M's — span ``b`` for roll and yaw, chord ``c̄`` for pitch — so that coefficient values of the
 literature apply unchanged; the thesis writes ``c̄`` for all three. Coefficients:
 :mod:`mavpin.aero.coefficients`.
@@ -110,7 +114,7 @@ def air_data(V, wind=None, eps: float = AIRSPEED_EPS) -> dict:
     return {
         "v_a": va, "airspeed2": V2, "alpha": alpha, "beta": beta, "cos2_beta": s2 / (Vr * Vr),
         "x_W": va / Vr, "e_L": o.vec(-w, 0.0, u) / sr,
-        "y_W": o.vec(u * v, -s2, v * w) / (Vr * sr),
+        "y_W": o.vec(u * v, -s2, v * w) / (Vr * sr), "side": o.vec(u * v, -s2, v * w),
         "rates": (omega[0], -omega[1], -omega[2]), "Vr": Vr,
     }
 
@@ -146,7 +150,7 @@ def wing_wrench(wing: Wing, V, wind=None, *, air_density: float, eps: float = AI
     d = air_data(V, wind, eps)
     CL, CD, CY, Cl, Cm, Cn = _coefficients(wing, d)
     qa = 0.5 * air_density * wing.area * d["airspeed2"]
-    force = qa * (CL * d["e_L"] - CD * d["x_W"] + CY * d["y_W"])
+    force = qa * (CL * d["e_L"] - CD * d["x_W"]) + (0.5 * air_density * wing.area * CY) * d["side"]
     moment = qa * o.vec(wing.span * Cl, -wing.chord * Cm, -wing.span * Cn)
     return o.vec(moment, force)
 
