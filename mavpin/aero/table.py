@@ -230,4 +230,32 @@ def coefficient_table(table: TableAero) -> CoefficientTable:
     return hit[1]
 
 
-__all__ = ["TableRangeWarning", "CoefficientTable", "coefficient_table", "hermite_weights"]
+
+
+
+def tabulate(aero, aspect_ratio: float, alpha, file: str = "<tabulated>",
+             outside: str = "clamp") -> TableAero:
+    """Sample a coefficient model (e.g. :class:`~mavpin.description.types.AnalyticAero`) at the
+    angles ``alpha`` [rad] (β = 0, zero rates) into a 1-D :class:`TableAero`."""
+    from .coefficients import coefficients
+
+    alpha = np.asarray(alpha, dtype=float)
+    rows = [coefficients(aero, aspect_ratio, a, 0.0, 0.0, 0.0, 0.0) for a in alpha]
+    C = np.array(rows, dtype=float)
+    for a in (alpha, C):
+        a.setflags(write=False)
+    return TableAero(file, alpha, None, C, outside)
+
+
+def write_table_csv(path, table: TableAero, comment: str = "") -> None:
+    """Write a 1-D :class:`TableAero` in the CSV format of ``docs/vehicle-format.md``."""
+    if table.beta is not None:
+        raise ValueError("write_table_csv writes 1-D (alpha) tables only")
+    lines = [f"# {c}" for c in comment.splitlines()] if comment else []
+    lines.append("alpha,CL,CD,CY,Cl,Cm,Cn")
+    for a, c in zip(table.alpha, table.coefficients):
+        lines.append(",".join(f"{float(x):.17g}" for x in (a, *c)))
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(lines) + "\n")
+__all__ = ["TableRangeWarning", "CoefficientTable", "coefficient_table", "hermite_weights", "tabulate",
+           "write_table_csv"]
