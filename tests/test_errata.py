@@ -353,3 +353,71 @@ def test_3_3_37_simplified_form_is_exact_iff_rotors_are_massless():
         ref = pin_hybrid(veh, R, V, th, thd, thdd, body_wrench=A_b)[0]
         e = accel_error(tf.fixed_wing_acceleration(body_only, wings, A, R, V, th, thd, thdd, simplified=True), ref, 0.3)
         assert (e < 1e-10) if expect_exact else (e > FAILS)
+
+
+# -- E12: Table 3.1 on the bundled vehicles -----------------------------------------------------
+
+import mavpin  # noqa: E402
+
+BUNDLED = ["phantom2", "quad_x", "hexarotor", "octorotor"]
+
+
+def rotor_variant(p, kind):
+    """The vehicle with each rotor's inertia replaced (same mass and axial moment I_a):
+    "two_blade" (balanced, transverse moments 0.03 I_a and 0.98 I_a), "imbalance" (COM 50 µm off
+    the axis), "tilted_axis" (disc whose symmetry axis is 0.5° off the spin axis)."""
+    rotors = []
+    for r in p.rotors:
+        G, m = r.G, r.G[5, 5]
+        axis = r.S[:3]
+        Rz = rotation_taking_z_to(axis)
+        I_a = float(axis @ G[:3, :3] @ axis)  # bundled rotors: COM at the {ri} origin
+        if kind == "two_blade":
+            G = lie.spatial_inertia(m, np.zeros(3), Rz @ np.diag([0.03 * I_a, 0.98 * I_a, I_a]) @ Rz.T)
+        elif kind == "imbalance":
+            G = lie.spatial_inertia(m, Rz @ np.array([5e-5, 0, 0]), G[:3, :3])
+        elif kind == "tilted_axis":
+            Rt = Rz @ lie.exp3(np.array([np.deg2rad(0.5), 0, 0]))
+            G = lie.spatial_inertia(m, np.zeros(3), Rt @ np.diag([0.5 * I_a, 0.5 * I_a, I_a]) @ Rt.T)
+        rotors.append(cf.RotorParams(r.name, r.M, r.S, G, r.C))
+    return cf.WinglessParams.make(p.G_b, rotors, p.gravity_world)
+
+
+def table_3_1_errors(p):
+    """{(state, assumption): ε} for the hover and fast states."""
+    L = max(np.linalg.norm(r.M[:3, 3]) for r in p.rotors)
+    out = {}
+    for sname, st in (("hover", hover_state(p)), ("fast", fast_state(p))):
+        exact = cf.body_acceleration(p, *st)
+        for a in (cf.PARALLEL_AXES, cf.SYMMETRY_XY, cf.MASSLESS_ROTORS):
+            out[sname, a] = accel_error(cf.body_acceleration(p, *st, assume=[a]), exact, L)
+    return out
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_table_3_1_on_bundled_vehicles(name):
+    p = cf.WinglessParams.from_vehicle(mavpin.load_vehicle(name, drag=False))
+    e = table_3_1_errors(p)  # bundled rotors: balanced axisymmetric discs
+    for s in ("hover", "fast"):
+        assert e[s, cf.PARALLEL_AXES] < EXACT and e[s, cf.SYMMETRY_XY] < EXACT
+        assert e[s, cf.MASSLESS_ROTORS] > 1e-2  # rotors are 2–4 % of the mass
+    e = table_3_1_errors(rotor_variant(p, "two_blade"))
+    assert e["hover", cf.SYMMETRY_XY] < EXACT  # Z_i is linear in V_b: no error at rest
+    assert e["fast", cf.SYMMETRY_XY] > FAILS and e["fast", cf.PARALLEL_AXES] < EXACT
+    for kind in ("imbalance", "tilted_axis"):
+        e = table_3_1_errors(rotor_variant(p, kind))
+        assert e["hover", cf.PARALLEL_AXES] > FAILS
+
+
+def test_imbalance_error_of_Y_averages_to_zero_over_a_revolution():
+    """ad_{S^b}ᵀ G^b S^b rotates with the rotor: a once-per-revolution force/moment of zero mean."""
+    p = rotor_variant(cf.WinglessParams.from_vehicle(mavpin.load_vehicle("phantom2")), "imbalance")
+    rot = p.rotors[0]
+    o = cf.ops(0.0)
+    res = []
+    for th in np.linspace(0, 2 * np.pi, 64, endpoint=False):
+        S_b, _, G_bi, _ = cf.rotor_in_body(o, rot, th)
+        res.append(lie.ad(S_b).T @ G_bi @ S_b)
+    res = np.array(res)
+    assert np.linalg.norm(res, axis=1).min() > 1e-7
+    assert np.linalg.norm(res.mean(axis=0)) < 1e-12 * np.linalg.norm(res, axis=1).max()
