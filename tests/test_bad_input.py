@@ -279,6 +279,7 @@ def test_secure_parser_does_not_expand_entities_itself():
     ('<mavpin:vehicle air_density="1.2" density="1.2"', "<mavpin:vehicle>", "unknown attribute density"),
     ('<mavpin:rotor name="rotor0" joint="rotor0_joint"', '<mavpin:rotor name="rotor0">',
      "unknown attribute mavpin:pitch"),
+    ('<link name="base_link"', "<link>", "attribute mavpin:pitch on a URDF element"),
 ])
 def test_unknown_mavpin_elements_and_attributes(tmp_path, extra, element, value):
     if extra.endswith("/>"):
@@ -288,7 +289,7 @@ def test_unknown_mavpin_elements_and_attributes(tmp_path, extra, element, value)
     else:
         text = replaced(extra, extra + ' mavpin:pitch="0.1"')
     msg = str(load_error(tmp_path, text))
-    assert element in msg and value in msg and "allowed" in msg
+    assert element in msg and value in msg and ("allowed" in msg or "not part of the mavpin format" in msg)
 
 
 def test_mavpin_prefix_bound_to_the_wrong_namespace(tmp_path):

@@ -176,6 +176,15 @@ def extract_extension(root, file: Path | None) -> list[RawElement]:
         if not isinstance(el.tag, str):
             continue
         _check_prefix(el, file)
+        ns, local = _local(el)
+        if ns != MAVPIN_NS:
+            for key in el.attrib:
+                if etree.QName(key).namespace == MAVPIN_NS:
+                    raise VehicleFormatError(
+                        file, f"<{local}>", el.attrib[key],
+                        f"attribute mavpin:{etree.QName(key).localname} on a URDF element is not part "
+                        "of the mavpin format; use the <mavpin:...> elements under <robot>",
+                        el.sourceline)
     for el in root:
         if not isinstance(el.tag, str):
             continue
