@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Callable
 
 import numpy as np
@@ -191,15 +191,19 @@ def check_vehicle(vehicle, samples: int = 100, seed: int = 0, *, rtol: float = R
 
     ``perturb``: a relative error put into the closed form's body inertia (:func:`perturbed`),
     or a callable ``tree -> tree``, to show that the check fails when the closed form is wrong.
-    ``hooks``: closed-form wrench hooks matching the vehicle's aerodynamics; a vehicle with
-    wings or body drag and no hooks is checked with aerodynamics switched off (noted).
+    ``hooks``: closed-form wrench hooks matching the vehicle's aerodynamics; by default
+    :func:`mavpin.aero.aero_hooks` (still air) when the vehicle has wings or body drag and was
+    loaded with ``drag=True`` — the Pinocchio side then uses :func:`mavpin.aero.aero_wrenches`.
     """
     from .dynamics.recursive import TreeDynamics
 
     notes = []
     if vehicle.drag and (vehicle.wings or vehicle.body_drag) and hooks is None:
-        vehicle = replace(vehicle, drag=False)
-        notes.append("aerodynamics (wings, body drag) switched off: no closed-form hooks given")
+        from .aero import aero_hooks  # wings and body drag, still air
+
+        hooks = aero_hooks(vehicle)
+        notes.append(f"aerodynamics included ({len(vehicle.wings)} wing(s), "
+                     f"{len(vehicle.body_drag)} body-drag link(s), still air)")
     tree = TreeDynamics.from_vehicle(vehicle)
     if perturb is not None:
         tree = perturb(tree) if callable(perturb) else perturbed(tree, float(perturb))

@@ -5,7 +5,8 @@ one of five ways: a rotor body on the body, on a tilt link, on an arm link (revo
 or prismatic arm, possibly with a tilt link on the arm), or a massless frame rotor on any of
 those links. Axes are random unit vectors, joint origins are offset (rotor axes do not pass
 through the body origin), rotors are non-axisymmetric (``I_xx ≠ I_yy``, products of inertia), and
-some rotors and tilt joints carry DC motors. Inertias are valid: positive definite and satisfying
+some rotors and tilt joints carry DC motors; some vehicles have a fixed wing, wings on tilt links
+(tilt-wings) and body drag. Inertias are valid: positive definite and satisfying
 the triangle inequality, built from the second moments of a random mass distribution.
 
 ``random_vehicle(rng, name)`` returns the URDF text; ``write_random_vehicles(dir, n, seed)`` writes
@@ -123,7 +124,32 @@ def random_vehicle(rng: np.random.Generator, name: str = "random") -> str:
             b.ext.append(f'<mavpin:rotor name="rotor{i}" joint="rotor{i}_joint" '
                          f'direction="{rng.choice([-1, 1])}" {b.rotor_params()}/>')
         b.motor(f'rotor="rotor{i}"')
+    _aerodynamics(b)
     return b.text()
+
+
+def _aerodynamics(b: _Builder) -> None:
+    """Sometimes a fixed wing link (merged into the body by Pinocchio) or a wing on a tilt link,
+    and body drag on a random link: exercises the closed-form aero hooks of ``mavpin.aero``."""
+    rng = b.rng
+    links = [ln.split('"')[1] for ln in b.links]
+    if rng.random() < 0.3:
+        b.link("wing", rng.uniform(0.05, 0.3), 0.3)
+        b.joints.append(f'<joint name="wing_joint" type="fixed"><parent link="base_link"/>'
+                        f'<child link="wing"/>{_origin(rng, 0.2)}</joint>')
+        links.append("wing")
+    for link in [ln for ln in links if ln == "wing" or (ln.startswith("tilt") and rng.random() < 0.3)]:
+        b.ext.append(f'<mavpin:wing name="{link}_wing" link="{link}" area="{rng.uniform(0.05, 0.3):.6g}" '
+                     f'chord="{rng.uniform(0.1, 0.3):.6g}" rpy="{_f(rng.uniform(-0.3, 0.3, 3))}">'
+                     f'<mavpin:analytic CL0="{rng.uniform(0, 0.3):.6g}" CL_q="{rng.uniform(0, 5):.6g}" '
+                     f'Cm_alpha="{rng.uniform(-0.5, 0):.6g}" CY_beta="{rng.uniform(-0.5, 0):.6g}" '
+                     f'Cn_r="{rng.uniform(-0.2, 0):.6g}"/></mavpin:wing>')
+    if rng.random() < 0.3:
+        link = links[int(rng.integers(len(links)))]
+        b.ext.append(f'<mavpin:body_drag link="{link}" linear="{_f(rng.uniform(0, 0.1, 3))}" '
+                     f'quadratic="{_f(rng.uniform(0, 0.05, 3))}" '
+                     f'angular_linear="{_f(rng.uniform(0, 0.01, 3))}" '
+                     f'angular_quadratic="{_f(rng.uniform(0, 0.005, 3))}"/>')
 
 
 def write_random_vehicles(directory: Path, n: int, seed: int) -> list[Path]:

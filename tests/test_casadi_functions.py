@@ -23,7 +23,7 @@ from random_vehicles import random_vehicle, write_random_vehicles
 @pytest.fixture(scope="module")
 def vehicles(tmp_path_factory):
     paths = write_random_vehicles(tmp_path_factory.mktemp("rv_casadi"), 6, 99)
-    return [mavpin.load_vehicle(p) for p in paths]
+    return [mavpin.load_vehicle(p, drag=False) for p in paths]  # rotors only: factories without hooks
 
 
 def _random_state(tree, rng):
@@ -128,7 +128,7 @@ def test_jacobians_match_finite_differences_of_pinocchio_with_rotors(vehicles):
             got = np.vstack([np.array(J[f"jac_V_b_dot_{name}"]), np.array(J[f"jac_theta_ddot_{name}"])])
             fd = np.empty_like(got)
             for i in range(x0.size):
-                h = 1e-6 * max(1.0, abs(x0[i]))
+                h = 1e-4 * max(1.0, abs(x0[i]))  # quadratic in speeds: roundoff-limited
                 xp, xm = x0.copy(), x0.copy()
                 xp[i] += h
                 xm[i] -= h

@@ -3,7 +3,8 @@
 Random vehicles (``tests/random_vehicles.py``: real URDF files with mavpin elements, loaded by
 ``mavpin.load_vehicle``) and every bundled vehicle, on seeded random states; every equation
 family of :func:`mavpin.check.check_vehicle` must be within ``1e-10`` relative (``1e-9`` absolute
-near zero). The hook test checks the extra-wrench interface against Pinocchio's ``fext``.
+near zero). Vehicles with wings or body drag use ``mavpin.aero.aero_hooks`` in the closed form
+and ``mavpin.aero.aero_wrenches`` on the Pinocchio side. The hook test checks the extra-wrench interface against Pinocchio's ``fext``.
 """
 from __future__ import annotations
 
@@ -38,6 +39,8 @@ def test_random_vehicles_conform(random_paths):
         vehicle = mavpin.load_vehicle(path)
         features |= {j.role for j in vehicle.joints} | {r.kind for r in vehicle.rotors}
         features |= {"motor"} if any(r.motor for r in vehicle.rotors) else set()
+        features |= {"wing"} if vehicle.wings else set()
+        features |= {"body_drag"} if vehicle.body_drag else set()
         features |= {"prismatic"} if any(b.kind == "prismatic" for b in
                                          TreeDynamics.from_vehicle(vehicle).bodies) else set()
         report = check_vehicle(vehicle, samples=N_STATES, seed=SEED + k)
@@ -48,8 +51,10 @@ def test_random_vehicles_conform(random_paths):
         failures += _failures(report)
         states += report.samples
     assert states >= 1000
-    # the generator really exercises tilt and arm joints, prismatic joints, frame rotors, motors
-    assert {"rotor", "tilt", "arm", "joint", "frame", "motor", "prismatic"} <= features
+    # the generator really exercises tilt and arm joints, prismatic joints, frame rotors, motors,
+    # wings and body drag (closed-form aero hooks vs mavpin.aero's Pinocchio forces)
+    assert {"rotor", "tilt", "arm", "joint", "frame", "motor", "prismatic", "wing",
+            "body_drag"} <= features
     assert not failures, "\n".join(failures)
 
 
@@ -82,7 +87,7 @@ def test_wrench_hooks_match_pinocchio_fext(random_paths):
     """Hooks receive each body's twist and pose; the same wrench as Pinocchio fext agrees."""
     rng = np.random.default_rng(3)
     for path in random_paths[:6]:
-        vehicle = mavpin.load_vehicle(path)
+        vehicle = mavpin.load_vehicle(path, drag=False)  # only the test's wrenches besides rotors
         tree = TreeDynamics.from_vehicle(vehicle)
         model, data = vehicle.model, vehicle.data()
         hooks = {j: _drag_hook(j) for j in range(1, model.njoints)}
