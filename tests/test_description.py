@@ -146,6 +146,7 @@ def test_joint_infos_roles_motors_limits(tilt):
     assert prop.motor is None and arm.motor is None
     assert (tilt_j.lower, tilt_j.upper, tilt_j.effort) == (-1.5, 1.5, 2.0)
     assert (arm.lower, arm.upper, arm.effort) == (0.0, 0.1, math.inf)  # effort="0": no limit
+    assert (tilt_j.velocity, arm.velocity, prop.velocity) == (3.0, 1.0, math.inf)
     assert (prop.lower, prop.upper, prop.nq) == (-math.inf, math.inf, 2)
     for j in v.joints:
         pj = v.model.joints[j.joint_id]

@@ -157,7 +157,7 @@ def joint_infos(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple[J
 
     role: ``rotor`` (a rotor joint), ``tilt`` (a revolute/continuous joint that carries a rotor
     or wing in its subtree), ``arm`` (any other). Limits come from the URDF ``<limit>``
-    (``effort="0"``, as written by some exporters for "unspecified", means no limit).
+    (``effort="0"``/``velocity="0"``, as written by some exporters for "unspecified", mean no limit).
     """
     rotor_by_joint = {r.joint: r for r in ext.rotors if r.joint is not None}
     carried = {r.link for r in ext.rotors} | {w.link for w in ext.wings}
@@ -175,10 +175,11 @@ def joint_infos(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple[J
         lower = spec.lower if bounded and spec.lower is not None else -np.inf
         upper = spec.upper if bounded and spec.upper is not None else np.inf
         effort = spec.effort if spec.effort else np.inf
+        velocity = spec.velocity if spec.velocity else np.inf
         j = model.joints[jid]
         out.append(JointInfo(name=name, joint_id=jid, idx_q=j.idx_q, nq=j.nq, idx_v=j.idx_v,
                              role=role, motor=motor, lower=float(lower), upper=float(upper),
-                             effort=float(effort)))
+                             effort=float(effort), velocity=float(velocity)))
     return tuple(out)
 
 

@@ -155,7 +155,14 @@ RotorMode = Literal["bodies", "lumped", "ignored"]
 
 @dataclass(frozen=True, slots=True)
 class JointInfo:
-    """A non-root joint of the model (rotor, tilt, wing hinge, arm)."""
+    """A non-root joint of the model (rotor, tilt, wing hinge, arm).
+
+    joint_id : Pinocchio joint id; idx_q/nq, idx_v : its slices of ``q`` and ``v``.
+    role : ``rotor`` (a rotor joint), ``tilt`` (revolute/continuous, carries a rotor or wing in its
+        subtree), ``arm`` (any other).
+    lower, upper : position limits [rad or m] (``±inf`` for continuous joints); effort [N·m or N]
+        and velocity limits from the URDF ``<limit>`` (``inf`` when absent or written as 0).
+    """
 
     name: str
     joint_id: int
@@ -167,6 +174,7 @@ class JointInfo:
     lower: float = -np.inf
     upper: float = np.inf
     effort: float = np.inf
+    velocity: float = np.inf  # URDF <limit velocity> [rad/s or m/s]; 0 or absent: no limit
 
 
 __all__ = [
