@@ -16,4 +16,6 @@ def __getattr__(name):
         from . import description
 
         return getattr(description, name)
+    if name in ("simulate",):  # callable module: mavpin.simulate(...) (owner sim)
+        return __import__(f"{__name__}.{name}", fromlist=[name])
     raise AttributeError(f"module 'mavpin' has no attribute {name!r}")

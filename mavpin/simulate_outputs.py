@@ -1,0 +1,224 @@
+"""The result of :func:`mavpin.simulate`: trajectory, inputs, wrenches, power; CSV/NPZ export.
+
+Every array has one row per output time ``t``. Frames and orderings (``docs/conventions.md``):
+``q`` Pinocchio configuration (position of ``{b}`` in ``{s}`` [m], quaternion ``(x, y, z, w)``,
+joints), ``v`` body velocity (linear then angular in ``{b}``, then joints); wrenches are in
+``{b}``, about its origin, thesis order ``(τ, f)`` [N·m, N].
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .description.vehicle import Vehicle
+from .dynamics.pinocchio_dynamics import motor_voltages
+from .spatial import force_from_pin, force_to_pin
+from .wrenches import rotor_poses_in_body, rotor_speeds
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SimulationResult:
+    """A simulated trajectory (see module docstring for frames and orderings).
+
+    t (N,) [s]; q (N, nq); v (N, nv); input_speeds (N, n_in) [rad/s] of ``vehicle.input_rotors``;
+    joint_torques (N, nv − 6) [N·m | N] applied (voltage inputs converted); rotor_speeds
+    (N, n_rotors) [rad/s]; rotor_wrenches_b (N, n_rotors, 6) each rotor's thrust/drag wrench
+    (eq. 3.1.5) in ``{b}``; aero_wrench_b (N, 6) wings + body drag in ``{b}`` (zeros without);
+    actuator_names: the rotors then the non-rotor joints; mechanical_power (N, n_act) [W] motor
+    torque × speed (a massless rotor's motor torque balances its drag torque, ``k_d θ̇²``);
+    voltages, electrical_power (N, n_act) [V], [W] ``u = (R/k)τ + kθ̇``, ``u·i`` (eq. 3.1.22),
+    NaN for actuators without a motor. success/message: whether the final time was reached and
+    why not; steps, rejected, evaluations: integrator statistics.
+    """
+
+    vehicle: str
+    method: str
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    input_speeds: np.ndarray
+    joint_torques: np.ndarray
+    rotor_speeds: np.ndarray
+    rotor_wrenches_b: np.ndarray
+    aero_wrench_b: np.ndarray
+    actuator_names: tuple[str, ...]
+    mechanical_power: np.ndarray
+    voltages: np.ndarray
+    electrical_power: np.ndarray
+    q_names: tuple[str, ...]
+    v_names: tuple[str, ...]
+    success: bool
+    message: str
+    steps: int
+    rejected: int
+    evaluations: int
+    settings: dict = field(default_factory=dict)
+
+    # -- derived quantities ---------------------------------------------------------------
+    @property
+    def position(self) -> np.ndarray:
+        """``p_sb`` (N, 3) [m] in ``{s}``."""
+        return self.q[:, 0:3]
+
+    def rotation(self, k: int = -1) -> np.ndarray:
+        """``R_sb`` (3, 3) at output ``k``."""
+        return pin.Quaternion(self.q[k, 3:7]).normalized().matrix()
+
+    def world_velocity(self) -> np.ndarray:
+        """Velocity of the body origin in ``{s}`` (N, 3) [m/s]."""
+        return np.array([pin.Quaternion(q[3:7]).normalized().matrix() @ v[0:3]
+                         for q, v in zip(self.q, self.v)])
+
+    def path_error(self, velocity_s=None) -> np.ndarray:
+        """Distance (N,) [m] from the straight line ``p(0) + t·velocity_s`` (default: the
+        initial velocity in ``{s}``) — the drift of a hover or trim."""
+        vel = self.world_velocity()[0] if velocity_s is None else np.asarray(velocity_s, float)
+        return np.linalg.norm(self.position - (self.position[0] + np.outer(self.t, vel)), axis=1)
+
+    def attitude_error(self, R_ref=None) -> np.ndarray:
+        """Angle (N,) [rad] of ``R_refᵀ R_sb(t)`` (default ``R_ref = R_sb(0)``)."""
+        R0 = self.rotation(0) if R_ref is None else np.asarray(R_ref, float)
+        return np.array([np.linalg.norm(pin.log3(R0.T @ self.rotation(k)))
+                         for k in range(len(self.t))])
+
+    def summary(self) -> dict:
+        """Final position, drift, attitude change, maximum speeds, energy, integrator stats."""
+        vel = self.world_velocity()
+        dt = np.diff(self.t)
+        p_el = np.nansum(self.electrical_power, axis=1) if self.electrical_power.size else np.zeros(len(self.t))
+        p_mech = self.mechanical_power.sum(axis=1) if self.mechanical_power.size else np.zeros(len(self.t))
+        trap = (lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * dt))) if len(self.t) > 1 else (lambda y: 0.0)
+        return {
+            "vehicle": self.vehicle, "method": self.method, "success": self.success,
+            "message": self.message, "final_time": float(self.t[-1]),
+            "final_position": self.position[-1].tolist(),
+            "drift": float(self.path_error()[-1]),
+            "max_drift": float(self.path_error().max()),
+            "attitude_change": float(self.attitude_error()[-1]),
+            "max_speed": float(np.linalg.norm(vel, axis=1).max()),
+            "max_angular_rate": float(np.linalg.norm(self.v[:, 3:6], axis=1).max()),
+            "mean_mechanical_power": float(p_mech.mean()),
+            "electrical_energy": trap(p_el),
+            "steps": self.steps, "rejected": self.rejected, "evaluations": self.evaluations,
+        }
+
+    # -- export ----------------------------------------------------------------------------
+    def columns(self) -> tuple[list[str], np.ndarray]:
+        """Column names and the (N, m) table written by :meth:`to_csv`."""
+        names = (["t"] + list(self.q_names) + list(self.v_names)
+                 + [f"speed_{r}" for r in self._rotor_names()]
+                 + [f"tau_{n}" for n in self.v_names[6:]]
+                 + [f"P_mech_{a}" for a in self.actuator_names]
+                 + [f"P_el_{a}" for a in self.actuator_names])
+        data = np.column_stack([self.t, self.q, self.v, self.rotor_speeds, self.joint_torques,
+                                self.mechanical_power, self.electrical_power])
+        return names, data
+
+    def _rotor_names(self):
+        return self.actuator_names[: self.rotor_speeds.shape[1]]
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`columns` as CSV (SI units, header row)."""
+        names, data = self.columns()
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(names)
+            for row in data:
+                w.writerow([repr(float(x)) for x in row])
+
+    def to_npz(self, path) -> None:
+        """Write every array field (and names) to a NumPy ``.npz`` archive."""
+        arrays = {k: getattr(self, k) for k in (
+            "t", "q", "v", "input_speeds", "joint_torques", "rotor_speeds", "rotor_wrenches_b",
+            "aero_wrench_b", "mechanical_power", "voltages", "electrical_power")}
+        np.savez(path, **arrays, actuator_names=np.array(self.actuator_names),
+                 q_names=np.array(self.q_names), v_names=np.array(self.v_names),
+                 success=self.success, message=self.message)
+
+
+def state_names(vehicle: Vehicle) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Labels of the entries of ``q`` and ``v`` (``docs/conventions.md``)."""
+    qn = ["x", "y", "z", "qx", "qy", "qz", "qw"]
+    vn = ["vx_b", "vy_b", "vz_b", "wx_b", "wy_b", "wz_b"]
+    for j in vehicle.joints:
+        qn += [j.name] if j.nq == 1 else [f"{j.name}.cos", f"{j.name}.sin"]
+        vn.append(j.name)
+    return tuple(qn), tuple(vn)
+
+
+def _aero_wrench_b(vehicle, q, v, wind, t) -> np.ndarray:
+    from .aero.pinocchio_path import aero_wrenches
+
+    fext = aero_wrenches(vehicle, q, v, wind=wind, t=t)
+    data = vehicle.data()
+    pin.forwardKinematics(vehicle.model, data, q)
+    bMs = data.oMi[1].inverse()
+    F = pin.Force.Zero()
+    for j in range(1, vehicle.model.njoints):
+        F += (bMs * data.oMi[j]).act(fext[j])
+    return force_from_pin(F.vector)
+
+
+def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
+                speeds_all, wr, aero, p_mech, volts, p_el):
+    """Fill row ``k`` of the output arrays."""
+    n_rot = vehicle.n_rotors
+    tau, om = controls(t[k], v[k])
+    tau_all[k] = tau[6:]
+    if om is not None:
+        om_all[k] = om
+    w = rotor_speeds(vehicle, v[k], om)
+    speeds_all[k] = w
+    for i, (C, bMri) in enumerate(zip(coeff, rotor_poses_in_body(vehicle, q[k]))):
+        wr[k, i] = force_from_pin(bMri.act(pin.Force(force_to_pin(C * w[i] ** 2))).vector)
+    if has_aero:
+        aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k])
+    u = motor_voltages(vehicle, q[k], v[k], tau, om)
+    for i, r in enumerate(vehicle.rotors):
+        if r.joint_id is not None:
+            torque = r.direction * tau[vehicle.model.joints[r.joint_id].idx_v]
+        else:
+            torque = float(r.axis @ (r.k_drag * r.axis)) * w[i] ** 2
+        p_mech[k, i] = torque * w[i]
+        if r.name in u:
+            volts[k, i] = u[r.name]
+            p_el[k, i] = u[r.name] * torque / r.motor.torque_constant
+    for i, j in enumerate(others, start=n_rot):
+        p_mech[k, i] = tau[j.idx_v] * v[k][j.idx_v]
+        if j.name in u:
+            volts[k, i] = u[j.name]
+            p_el[k, i] = u[j.name] * tau[j.idx_v] / j.motor.torque_constant
+
+
+def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message, stats, settings):
+    """Evaluate inputs, wrenches and power at every output time; build the result."""
+    n_rot = vehicle.n_rotors
+    others = [j for j in vehicle.joints if j.role != "rotor"]
+    actuators = tuple([r.name for r in vehicle.rotors] + [j.name for j in others])
+    N = len(t)
+    n_in = len(vehicle.input_rotors)
+    om_all = np.zeros((N, n_in))
+    tau_all = np.zeros((N, vehicle.model.nv - 6))
+    speeds_all = np.zeros((N, n_rot))
+    wr = np.zeros((N, n_rot, 6))
+    aero = np.zeros((N, 6))
+    p_mech = np.zeros((N, len(actuators)))
+    volts = np.full((N, len(actuators)), np.nan)
+    p_el = np.full((N, len(actuators)), np.nan)
+    has_aero = vehicle.drag and (vehicle.wings or vehicle.body_drag)
+    coeff = [r.thrust_wrench_coefficient() for r in vehicle.rotors]
+    for k in range(N):
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverged run records inf
+            _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all,
+                        tau_all, speeds_all, wr, aero, p_mech, volts, p_el)
+    qn, vn = state_names(vehicle)
+    return SimulationResult(
+        vehicle.name, method, t, q, v, om_all, tau_all, speeds_all, wr, aero, actuators, p_mech,
+        volts, p_el, qn, vn, bool(success), message, int(stats["steps"]), int(stats["rejected"]),
+        int(stats["evaluations"]), dict(settings))
+
+
+__all__ = ["SimulationResult", "record_outputs", "state_names"]
