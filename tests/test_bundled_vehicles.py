@@ -450,3 +450,27 @@ def test_mavpin_allocation_and_hover_agree_with_the_files(name, mode):
         np.testing.assert_allclose(wrenches.gravity_wrench_body(vehicle), G_files, atol=1e-12)
         if sol.rank == A_files.shape[1]:  # square and full rank: the hover is unique
             np.testing.assert_allclose(sol.speeds, hover_from_files(name)[0], rtol=1e-7)
+
+
+def test_quad_fixed_wing_wings_can_carry_it_in_level_flight():
+    """At 20 m/s with the body 5° nose-up, the two wings' lift (mavpin.aero) exceeds the weight."""
+    load_vehicle = _load_vehicle()
+    aero = pytest.importorskip("mavpin.aero")
+    vehicle = load_vehicle("quad_fixed_wing")
+    q = vehicle.neutral()
+    pitch = math.radians(5.0)
+    R_sb = pin.rpy.rpyToMatrix(0.0, -pitch, 0.0)  # nose up: x_b turns towards +z_s
+    q[3:7] = pin.Quaternion(R_sb).coeffs()
+    v = np.zeros(vehicle.model.nv)
+    v[0:3] = R_sb.T @ np.array([20.0, 0.0, 0.0])  # level flight, body-frame velocity
+    fext = aero.aero_wrenches(vehicle, q, v)
+    data = vehicle.data()
+    pin.forwardKinematics(vehicle.model, data, q)
+    lift = sum((data.oMi[j].rotation @ fext[j].linear)[2] for j in range(1, vehicle.model.njoints))
+    assert lift > vehicle.mass * 9.81
+    # and without incidence or pitch there would be no lift: the 3° incidence is what lifts at 0°
+    q[3:7] = [0, 0, 0, 1]
+    v[0:3] = [20.0, 0.0, 0.0]
+    fext = aero.aero_wrenches(vehicle, q, v)
+    lift0 = sum(fext[j].linear[2] for j in range(1, vehicle.model.njoints))
+    assert 0 < lift0 < lift

@@ -3,9 +3,9 @@
   quad_fixed_wing: the quadrotor with two fixed wings of the thesis (Noh 2017, §3.3.3, Fig. 3.8).
 
   Two wings (left, right) on fixed joints, two rotors on each wing. All frames keep the body
-  orientation and sit at the centres of mass (thesis §3.3.3); rotor i is at (-d, h, w)-style
-  positions: rotor 1 (-d, h, w), rotor 2 (d, h, w) on the left wing, rotor 3 (d, -h, w), rotor 4
-  (-d, -h, w) on the right wing, with d = 0.28 m (booms ahead of and behind the wing), h = 0.3 m
+  orientation and sit at the centres of mass (thesis §3.3.3). Rotor 1 is at (-d, h, w) as in
+  the thesis, rotor 2 at (d, h, w) (both on the left wing), rotor 3 at (d, -h, w) and rotor 4 at
+  (-d, -h, w) (right wing), with d = 0.28 m (booms ahead of and behind the wing), h = 0.3 m
   (mid-span), w = 0.04 m (rotor plane above the wing). Spins eps_i = (-1)^i (rotors 1, 3 and 2, 4
   are diagonal pairs) and S_i as in thesis eq. 3.3.28. Rotor coefficients: thesis Table 4.1.
 
@@ -165,8 +165,8 @@
     Wing coefficients (Beard & McLain, Small Unmanned Aircraft, 2012, ch. 4 model; mavpin:analytic):
     CL0 = 0 (flat, uncambered plate); CL_alpha = 2 pi AR / (2 + sqrt(AR^2 + 4)) = 3.0199 /rad (the same
     book's finite-wing formula, AR = 2.5); CD0 = 0.03, oswald = 0.9, alpha_stall = 0.4712 rad and
-    blend_rate = 50 are the book's Aerosonde values (C_D_0, e, alpha_0, M), scaled to nothing because
-    they are dimensionless. Cm0 = Cm_alpha = 0: {wa'} (the link's centre of mass) is placed at the
+    blend_rate = 50 are the book's Aerosonde values (C_D_0, e, alpha_0, M), dimensionless and used
+    unscaled. Cm0 = Cm_alpha = 0: {wa'} (the link's centre of mass) is placed at the
     quarter chord, the aerodynamic centre of thin-airfoil theory. The Aerosonde's whole-aircraft
     stability derivatives (Cm_q, CY_beta, Cl_p, ...) describe a tail and fuselage, not a wing panel,
     and are left at 0; the rotors provide the damping and control.

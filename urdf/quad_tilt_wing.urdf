@@ -210,8 +210,8 @@
     Wing coefficients (Beard & McLain, Small Unmanned Aircraft, 2012, ch. 4 model; mavpin:analytic):
     CL0 = 0 (flat, uncambered plate); CL_alpha = 2 pi AR / (2 + sqrt(AR^2 + 4)) = 3.1416 /rad (the same
     book's finite-wing formula, AR = 2.667); CD0 = 0.03, oswald = 0.9, alpha_stall = 0.4712 rad and
-    blend_rate = 50 are the book's Aerosonde values (C_D_0, e, alpha_0, M), scaled to nothing because
-    they are dimensionless. Cm0 = Cm_alpha = 0: {wa'} (the link's centre of mass) is placed at the
+    blend_rate = 50 are the book's Aerosonde values (C_D_0, e, alpha_0, M), dimensionless and used
+    unscaled. Cm0 = Cm_alpha = 0: {wa'} (the link's centre of mass) is placed at the
     quarter chord, the aerodynamic centre of thin-airfoil theory. The Aerosonde's whole-aircraft
     stability derivatives (Cm_q, CY_beta, Cl_p, ...) describe a tail and fuselage, not a wing panel,
     and are left at 0; the rotors provide the damping and control.
