@@ -3,7 +3,8 @@
 Locking rotor joints at angle 0 must leave exactly the sub-matrix of the full mass matrix on the
 remaining joints (at any configuration of those joints), keep the mass ("lumped") or remove the
 rotor bodies' mass ("ignored"), and must not move any rotor, wing or drag frame. The loaded
-kinematics must agree with yourdfpy's independent reading of each URDF.
+kinematics and the total spatial inertia must agree with yourdfpy's independent reading of each
+URDF.
 """
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pinocchio as pin
 import pytest
 
 import mavpin
-from mavpin.description.crosscheck import kinematics_mismatch, pin_configuration
+from mavpin.description.crosscheck import inertia_mismatch, kinematics_mismatch, pin_configuration
 from random_vehicles import write_random_vehicles
 
 
@@ -66,6 +67,8 @@ def check_modes(source, rng) -> None:
     all_angles = _random_angles(full, rng)
     assert kinematics_mismatch(full, all_angles) <= 1e-12
     assert kinematics_mismatch(lumped, angles) <= 1e-12
+    for veh in (full, lumped, ignored):  # total spatial inertia vs yourdfpy's link inertials
+        assert inertia_mismatch(veh) <= 1e-12
 
 
 @pytest.mark.parametrize("name", mavpin.list_vehicles())

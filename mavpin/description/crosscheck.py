@@ -4,7 +4,9 @@ yourdfpy parses the URDF on its own (its own origin/axis handling and scene grap
 it gives for every link relative to the root link must equal Pinocchio's BODY-frame
 placements of the loaded model with the free flyer at the identity. This catches any
 disagreement between the two URDF readings (rpy convention, unnormalised axes, fixed-joint
-merging) and any mistake in the rotor-mode reductions. Used by the tests and ``mavpin check``.
+merging) and any mistake in the rotor-mode reductions; :func:`inertia_mismatch` does the same
+for the total spatial inertia (mass, COM and inertia of every link, with their ``<inertial>``
+origins). Used by the tests and available to ``mavpin check``.
 """
 from __future__ import annotations
 
@@ -58,4 +60,45 @@ def kinematics_mismatch(vehicle: Vehicle, angles: dict[str, float] | None = None
     return worst
 
 
-__all__ = ["kinematics_mismatch", "pin_configuration"]
+def inertia_mismatch(vehicle: Vehicle) -> float:
+    """Largest entry of the difference of the whole vehicle's 6x6 spatial inertia about the
+    root frame at the neutral configuration, yourdfpy's link inertials (summed) vs Pinocchio's
+    (model inertias, after fixed-joint merging and rotor-mode reduction), relative to its largest
+    entry. In ``"ignored"`` mode the rotor bodies are left out of the yourdfpy sum.
+    """
+    urdf = _load_yourdfpy(vehicle.urdf_path)
+    urdf.update_cfg(np.zeros(len(urdf.actuated_joint_names)))
+    skip: set[str] = set()
+    if vehicle.rotor_mode == "ignored":
+        for r in vehicle.rotors:
+            if r.joint_name is not None:
+                skip |= _subtree(urdf, r.joint_name)
+    total_y = pin.Inertia.Zero()
+    for name, link in urdf.link_map.items():
+        if link.inertial is None or name in skip:
+            continue
+        origin = np.eye(4) if link.inertial.origin is None else link.inertial.origin
+        T = urdf.get_transform(name, urdf.base_link) @ origin
+        R = T[:3, :3]
+        I = link.inertial.inertia if link.inertial.inertia is not None else np.zeros((3, 3))
+        total_y += pin.Inertia(float(link.inertial.mass or 0.0), T[:3, 3], R @ I @ R.T)
+    model = vehicle.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin_configuration(vehicle, {}))
+    total_p = pin.Inertia.Zero()
+    for j in range(1, model.njoints):
+        total_p += data.oMi[j].act(model.inertias[j])
+    A, B = total_y.matrix(), total_p.matrix()
+    return float(np.max(np.abs(A - B)) / max(np.max(np.abs(A)), 1e-300))
+
+
+def _subtree(urdf, joint_name: str) -> set[str]:
+    out, stack = set(), [urdf.joint_map[joint_name].child]
+    while stack:
+        link = stack.pop()
+        out.add(link)
+        stack.extend(j.child for j in urdf.joint_map.values() if j.parent == link)
+    return out
+
+
+__all__ = ["kinematics_mismatch", "inertia_mismatch", "pin_configuration"]
