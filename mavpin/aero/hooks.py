@@ -35,7 +35,9 @@ from .wing import AIRSPEED_EPS, validate_wing, wing_wrench
 def _lift(o, x):
     if o is NUMPY:
         return np.asarray(x, dtype=float)
-    return ca.DM(np.asarray(x, dtype=float)) if isinstance(x, np.ndarray) or np.ndim(x) == 0 else x
+    if isinstance(x, (np.ndarray, list, tuple, float, int)):
+        return ca.DM(np.asarray(x, dtype=float))
+    return x
 
 
 def frame_motion(V_k, R_sk, p_sk, T_kf, wind=None, t=0.0):
