@@ -334,6 +334,8 @@ def test_sidecar_errors(tmp_path):
 def test_wing_and_table_errors(tmp_path):
     msg = str(load_error(tmp_path, replaced(' oswald="0.8"', ' oswald="1.5"', tilt_urdf())))
     assert "<mavpin:analytic>" in msg and 'oswald="1.5" must be in (0, 1]' in msg
+    msg = str(load_error(tmp_path, replaced(' oswald="0.8"', ' oswald="0.8" alpha_stall="2"', tilt_urdf())))
+    assert "<mavpin:analytic>" in msg and 'alpha_stall="2" must be in (0, π/2) (rad)' in msg
     msg = str(load_error(tmp_path, replaced('<mavpin:analytic CL0="0.1" CD0="0.03" oswald="0.8"/>', "", tilt_urdf())))
     assert '<mavpin:wing name="left">' in msg and "exactly one coefficient model" in msg
     (tmp_path / "t.csv").write_text("alpha,CL,CD,CY,Cl,Cm,Cn\n0.1,1,0,0,0,0,0\n0.0,1,0,0,0,0,0\n")

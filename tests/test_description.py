@@ -328,3 +328,12 @@ def test_documented_sidecar_example_loads(tmp_path):
     np.testing.assert_array_equal(v.rotor("rotor_1").k_thrust, [0, 0, 5.84e-6])
     assert v.wing("imu_fin").span == pytest.approx(math.sqrt(0.06))
     assert v.rotor("rotor_0").motor.resistance == 0.1 and v.body_drag[0].link_name == "iris__base_link"
+
+
+def test_analytic_defaults_agree_with_the_aero_layer(tilt):
+    """One set of defaults (docs/vehicle-format.md): the loader's and mavpin.aero's agree."""
+    from mavpin.aero.coefficients import ANALYTIC_DEFAULTS, validate_analytic
+    from mavpin.description.extension import ANALYTIC_PARAMS
+
+    assert {k: d for k, (d, _) in ANALYTIC_PARAMS.items() if k != "CL_alpha"} == ANALYTIC_DEFAULTS
+    validate_analytic(mavpin.load_vehicle(tilt).wing("left").aero)

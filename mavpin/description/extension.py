@@ -28,7 +28,7 @@ ROTOR_JOINT_TYPES = ("continuous", "revolute")
 ANALYTIC_PARAMS = {
     "CL0": (0.0, None), "CL_alpha": (None, None), "CL_q": (0.0, None),
     "CD0": (0.02, "nonnegative"), "oswald": (0.85, "efficiency"), "CD_q": (0.0, None),
-    "alpha_stall": (0.35, "positive"), "blend_rate": (50.0, "positive"), "CD_plate": (1.98, "nonnegative"),
+    "alpha_stall": (0.35, "stall"), "blend_rate": (50.0, "positive"), "CD_plate": (1.98, "nonnegative"),
     "Cm0": (0.0, None), "Cm_alpha": (0.0, None), "Cm_q": (0.0, None),
     "CY_beta": (0.0, None), "CY_p": (0.0, None), "CY_r": (0.0, None),
     "Cl_beta": (0.0, None), "Cl_p": (0.0, None), "Cl_r": (0.0, None),
@@ -187,6 +187,8 @@ def _analytic(el: RawElement, aspect_ratio: float) -> AnalyticAero:
                      nonnegative=rule == "nonnegative")
         if rule == "efficiency" and not 0.0 < val <= 1.0:
             raise el.error(f"{el.describe(key)} must be in (0, 1] (Oswald efficiency)", el.attrs[key])
+        if rule == "stall" and not 0.0 < val < math.pi / 2:
+            raise el.error(f"{el.describe(key)} must be in (0, π/2) (rad)", el.attrs[key])
         params.append((key, float(val)))
     return AnalyticAero(tuple(params))
 
