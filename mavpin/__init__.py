@@ -19,3 +19,7 @@ def __getattr__(name):
     if name in ("simulate",):  # callable module: mavpin.simulate(...) (owner sim)
         return __import__(f"{__name__}.{name}", fromlist=[name])
     raise AttributeError(f"module 'mavpin' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_DESCRIPTION_EXPORTS))
