@@ -11,6 +11,7 @@ rotor modes (thesis Table 3.1).
 from __future__ import annotations
 
 import math
+import sys
 import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -23,7 +24,9 @@ from scipy.optimize import lsq_linear
 URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"
 NS = "https://mavpin.readthedocs.io/urdf/1"
 # example-robot-data is a cmeel wheel: its files live under <site-packages>/cmeel.prefix/share
-ERD = Path(pin.__file__).resolve().parents[4] / "share/example-robot-data/robots"
+ERD = next((Path(e) / "cmeel.prefix/share/example-robot-data/robots" for e in sys.path
+            if (Path(e) / "cmeel.prefix/share/example-robot-data/robots").is_dir()),
+           Path(pin.__file__).resolve().parents[4] / "share/example-robot-data/robots")
 
 URDFS = sorted(p.stem for p in URDF_DIR.glob("*.urdf"))
 SIDECARS = sorted(p.stem for p in URDF_DIR.glob("*.toml"))
@@ -474,3 +477,13 @@ def test_quad_fixed_wing_wings_can_carry_it_in_level_flight():
     fext = aero.aero_wrenches(vehicle, q, v)
     lift0 = sum(fext[j].linear[2] for j in range(1, vehicle.model.njoints))
     assert 0 < lift0 < lift
+
+
+def test_readme_documents_every_vehicle():
+    """urdf/README.md has a section with a parameter table for every bundled vehicle."""
+    text = (URDF_DIR / "README.md").read_text()
+    for name in ALL:
+        head = f"### `{name}`"
+        assert head in text, name
+        section = text.split(head, 1)[1].split("\n### ", 1)[0]
+        assert "| parameter | value | unit | source / reason |" in section, name
