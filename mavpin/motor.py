@@ -171,8 +171,43 @@ def check_limits(motor: Motor, voltage, current, name: str = "motor", tol: float
                              f"{label}_max = {lim:.6g} {unit}")
 
 
+# -- whole vehicle: voltages in, generalised forces out -------------------------------------------
+def torques_from_voltages(vehicle, v, voltages) -> np.ndarray:
+    """Generalised forces ``tau`` (nv,) of a vehicle whose motors get the ``voltages`` [V].
+
+    ``voltages`` maps rotor names (rotor bodies) and joint names (motorised tilt/arm joints) to
+    terminal voltages; each motor's torque ``τ = (k/R)(u − k θ̇)`` at the speed in ``v`` becomes its
+    joint's entry of ``tau`` (``direction · τ`` for a rotor joint, ``docs/conventions.md``); every
+    other entry is zero. With ``tau`` the forward dynamics (ABA or the closed form) gives the rotor
+    and joint accelerations through the inertias of the multibody model — the motors as states,
+    the inverse of ``pinocchio_dynamics.motor_voltages``. Massless rotors have no inertia in the
+    model: use :func:`rotor_acceleration` with an assumed rotor inertia.
+    """
+    v = np.asarray(v, dtype=float)
+    tau = np.zeros(vehicle.model.nv)
+    known = {}
+    for r in vehicle.body_rotors:
+        if r.motor is not None:
+            known[r.name] = ("rotor", r)
+    for j in vehicle.joints:
+        if j.motor is not None and j.role != "rotor":
+            known[j.name] = ("joint", j)
+    for name, u in voltages.items():
+        if name not in known:
+            raise ValueError(f"vehicle {vehicle.name!r}: no motor-driven rotor body or joint named "
+                             f"{name!r}; motors: {sorted(known)}")
+        kind, x = known[name]
+        if kind == "rotor":
+            iv = vehicle.model.joints[x.joint_id].idx_v
+            speed = x.direction * v[iv]
+            tau[iv] += x.direction * motor_torque(x.motor, float(u), speed)
+        else:
+            tau[x.idx_v] += motor_torque(x.motor, float(u), v[x.idx_v])
+    return tau
+
+
 __all__ = [
     "validate_motor", "motor_current", "motor_voltage", "electrical_power", "mechanical_power",
     "copper_loss", "motor_torque", "current_from_voltage", "rotor_acceleration", "rotor_drag_load",
-    "limit_constraints", "voltage_bounds", "clip_voltage", "check_limits",
+    "limit_constraints", "voltage_bounds", "clip_voltage", "check_limits", "torques_from_voltages",
 ]

@@ -89,3 +89,37 @@ def test_limits():
 def test_bad_motor(bad, message):
     with pytest.raises(ValueError, match=message):
         M.validate_motor(bad)
+
+
+@pytest.mark.parametrize("name", ["tiltrotor", "quad_tilt_wing"])
+def test_vehicle_voltages_round_trip_and_power_balance(name):
+    """Voltages → joint torques → (ABA) accelerations; motor_voltages of those torques gives the
+    voltages back, and every motor's power balances."""
+    import pinocchio as pin
+
+    import mavpin
+    from mavpin.dynamics.pinocchio_dynamics import forward_dynamics, motor_voltages
+
+    vehicle = mavpin.load_vehicle(name)
+    rng = np.random.default_rng(7)
+    q = pin.neutral(vehicle.model)
+    v = rng.normal(size=vehicle.model.nv)
+    for r in vehicle.body_rotors:
+        v[vehicle.model.joints[r.joint_id].idx_v] = r.direction * rng.uniform(400, 900)
+    motors = {r.name: r.motor for r in vehicle.body_rotors if r.motor}
+    motors |= {j.name: j.motor for j in vehicle.joints if j.motor and j.role != "rotor"}
+    assert any(j.role == "tilt" for j in vehicle.joints if j.name in motors)
+    volts = {n: rng.uniform(-0.5, 0.5) * (m.voltage_max or 10.0) for n, m in motors.items()}
+    tau = M.torques_from_voltages(vehicle, v, volts)
+    back = motor_voltages(vehicle, q, v, tau)
+    for n in volts:
+        assert back[n] == pytest.approx(volts[n], rel=1e-12, abs=1e-12)
+    a = forward_dynamics(vehicle, q, v, tau)  # the motors drive the rotors through their inertia
+    assert np.all(np.isfinite(a))
+    for r in vehicle.body_rotors:
+        iv = vehicle.model.joints[r.joint_id].idx_v
+        t_m, w = r.direction * tau[iv], r.direction * v[iv]
+        i = M.motor_current(r.motor, t_m)
+        assert volts[r.name] * i == pytest.approx(t_m * w + r.motor.resistance * i * i, rel=1e-12)
+    with pytest.raises(ValueError, match="no motor-driven rotor body or joint named 'nope'"):
+        M.torques_from_voltages(vehicle, v, {"nope": 1.0})
