@@ -121,3 +121,46 @@ def test_3_3_37_is_exact_with_wings_in_G_T_and_gravity():
     syms = [ca.SX.sym(n, k) for n, k in (("th", 4), ("thd", 4), ("thdd", 4))]
     f = ca.Function("f", syms, [tf.fixed_wing_acceleration(body_only, wings, A, R, V, *syms)])
     assert accel_error(np.array(f(th, thd, thdd)).ravel(), ref, 0.3) < 1e-10
+
+
+# -- the bundled tiltrotor ------------------------------------------------------------------------
+
+def bundled_tiltrotor_case(phi_dot, phi_ddot):
+    """(params, thesis state, reference V̇_b) of the bundled tiltrotor in the fast manoeuvre of
+    tests/test_errata.py (roll 30°, pitch −20°, ω = (3, −3, 1.5), v = (8, −3, 2)), tilts
+    φ = (0.4, −0.3, 0.2, −0.5) rad, tilt rates ±phi_dot, tilt accelerations ±phi_ddot, rotors
+    900/700 rad/s and ±3000 rad/s²; reference = pinocchio_dynamics.hybrid_dynamics."""
+    import mavpin
+    from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics
+    from mavpin.spatial import motion_from_pin
+
+    veh = mavpin.load_vehicle("tiltrotor", drag=False)
+    p = tf.TiltRotorParams.from_vehicle(veh)
+    m = veh.model
+    q, v, qdd = pin.neutral(m), np.zeros(m.nv), np.zeros(m.nv - 6)
+    q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(np.pi / 6, -np.pi / 9, 0)).coeffs()
+    v[:6] = [8, -3, 2, 3, -3, 1.5]
+    for k, a in enumerate(p.assemblies):
+        q[a.tilt_idx_q] = [0.4, -0.3, 0.2, -0.5][k]
+        v[a.tilt_idx_v] = phi_dot * (-1) ** k
+        qdd[a.tilt_idx_v - 6] = phi_ddot * [1, 1, -1, -1][k]
+        r = a.rotor
+        q[r.idx_q:r.idx_q + 2] = [np.cos(0.3 + 0.7 * k), np.sin(0.3 + 0.7 * k)]
+        v[r.idx_v] = r.direction * [900, 700, 900, 700][k]
+        qdd[r.idx_v - 6] = r.direction * 3000 * (-1) ** k
+    ref = motion_from_pin(hybrid_dynamics(veh, q, v, qdd)[0])
+    R, V, phi, phid, th, thd = p.state_from_pin(q, v)
+    phidd = np.array([qdd[a.tilt_idx_v - 6] for a in p.assemblies])
+    thdd = np.array([a.rotor.direction * qdd[a.rotor.idx_v - 6] for a in p.assemblies])
+    return p, (R, V, phi, phid, phidd, th, thd, thdd), ref
+
+
+def test_3_3_33_on_the_bundled_tiltrotor_at_zero_tilt_rate():
+    p, st, ref = bundled_tiltrotor_case(0.0, 25.0)
+    assert accel_error(tf.tiltrotor_acceleration(p, *st, form="3.3.33"), ref, 0.175) < 1e-10
+
+
+def test_tiltrotor_from_vehicle_rejects_a_wingless_vehicle():
+    import mavpin
+    with pytest.raises(ValueError, match="not a rotor body on a 1-dof tilt joint"):
+        tf.TiltRotorParams.from_vehicle(mavpin.load_vehicle("phantom2"))

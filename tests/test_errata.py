@@ -421,3 +421,17 @@ def test_imbalance_error_of_Y_averages_to_zero_over_a_revolution():
     res = np.array(res)
     assert np.linalg.norm(res, axis=1).min() > 1e-7
     assert np.linalg.norm(res.mean(axis=0)) < 1e-12 * np.linalg.norm(res, axis=1).max()
+
+
+def test_tilt_forms_on_the_bundled_tiltrotor():
+    """Bundled tiltrotor (disc rotors 2 cm above the tilt axis; servo limit 7.5 rad/s)."""
+    from test_closed_form_thesis_forms import bundled_tiltrotor_case
+
+    def e(phi_dot, phi_ddot, form):
+        p, st, ref = bundled_tiltrotor_case(phi_dot, phi_ddot)
+        return accel_error(tf.tiltrotor_acceleration(p, *st, form=form), ref, 0.175)
+
+    assert e(0.0, 25.0, "3.3.33") < 1e-10 and e(0.0, 0.0, "3.3.34") < 1e-10
+    assert e(7.5, 0.0, "3.3.33") > 1e-2      # tilting at the servo's speed limit
+    assert e(0.0, 25.0, "3.3.34") > FAILS    # 90° in 0.5 s
+    assert e(0.0, 0.0, "3.3.35") > 0.1       # tilt assemblies and rotors are 24 % of the mass
