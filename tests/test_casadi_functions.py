@@ -211,3 +211,27 @@ def test_rk4_matches_fine_pinocchio_integration(vehicles):
     scale = max(1.0, np.abs(ref).max())
     assert np.abs(step[16] - ref).max() < 2e-3 * scale  # Euler error O(dt)
     assert np.abs(step[16] - ref).max() > np.abs(step[16] - step[4]).max()  # RK4 is the finer one
+
+
+@pytest.mark.parametrize("symbol", [ca.SX, ca.MX])
+def test_bundled_tilt_wing_with_aero_hooks_on_sx_and_mx(symbol):
+    """The same source builds SX and MX functions; with mavpin.aero hooks (wings, body drag) they
+    reproduce Pinocchio's ABA with mavpin.aero's external forces."""
+    from mavpin.aero import aero_hooks
+
+    vehicle = mavpin.load_vehicle("quad_tilt_wing")
+    assert vehicle.wings
+    tree = TreeDynamics.from_vehicle(vehicle)
+    f = cf.forward_dynamics_function(tree, symbol=symbol, hooks=aero_hooks(vehicle))
+    assert f.is_a("MXFunction" if symbol is ca.MX else "SXFunction")
+    rng = np.random.default_rng(12)
+    for _ in range(3):
+        R, V, th, thd, tau = _random_state(tree, rng)
+        V[3:6] += np.array([8.0, 0.0, 1.0])  # forward flight: the wings carry load
+        om = [rng.uniform(300, 900, tree.n_inputs)] if tree.n_inputs else []
+        q, v = tree.state_to_pin(rng.normal(size=3), R, V, th, thd)
+        ref = _swap(pd.forward_dynamics(vehicle, q, v, np.concatenate([np.zeros(6), tau]), *om))
+        got = np.concatenate([np.array(o).ravel() for o in f.call([R, V, th, thd, tau] + om)])
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+        without_aero = np.concatenate(tree.forward(R, V, th, thd, tau, *(om or [None])))
+        assert np.abs(without_aero - ref).max() > 1e-3 * np.abs(ref).max()  # aero matters here
