@@ -13,7 +13,7 @@ validator (:mod:`mavpin.description.extension`) serves both.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from lxml import etree
