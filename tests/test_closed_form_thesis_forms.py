@@ -164,3 +164,35 @@ def test_tiltrotor_from_vehicle_rejects_a_wingless_vehicle():
     import mavpin
     with pytest.raises(ValueError, match="not a rotor body on a 1-dof tilt joint"):
         tf.TiltRotorParams.from_vehicle(mavpin.load_vehicle("phantom2"))
+
+
+def test_3_3_37_on_the_bundled_quad_fixed_wing_with_its_wing_aerodynamics():
+    """A_α from mavpin.aero (in {wα'}) as the given inputs of eq. 3.3.37; the wings are merged into
+    the body by Pinocchio, so they enter here with zero extra inertia. Reference: the Pinocchio
+    path with the same aerodynamics (pinocchio_dynamics.hybrid_dynamics, drag=True)."""
+    import mavpin
+    from mavpin.aero.pinocchio_path import frame_wrenches
+    from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics
+    from mavpin.spatial import motion_from_pin
+
+    veh = mavpin.load_vehicle("quad_fixed_wing", drag=True)
+    p = cf.WinglessParams.from_vehicle(veh)
+    q, v = pin.neutral(veh.model), np.zeros(veh.model.nv)
+    q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(0.1, 0.15, -0.2)).coeffs()
+    v[:6] = [14.0, 1.0, 1.5, 0.4, -0.6, 0.2]  # forward flight, some sideslip and rotation
+    for k, r in enumerate(veh.body_rotors):
+        j = veh.model.joints[r.joint_id]
+        q[j.idx_q:j.idx_q + 2] = [np.cos(k), np.sin(k)]
+        v[j.idx_v] = r.direction * (600.0 + 50 * k)
+    qdd = np.array([1500.0, -800.0, 0.0, 300.0])
+    ref = motion_from_pin(hybrid_dynamics(veh, q, v, qdd)[0])
+    A = frame_wrenches(veh, q, v)
+    wings = [(w.placement, np.zeros((6, 6))) for w in veh.wings]
+    A_w = [A[f"wing:{w.name}"] for w in veh.wings]
+    assert all(w.parent_joint_id == 1 for w in veh.wings) and not veh.body_drag
+    R, V, th, thd = p.state_from_pin(q, v)
+    thdd = np.array([r.direction * qdd[r.idx_v - 6] for r in p.rotors])
+    Vd = tf.fixed_wing_acceleration(p, wings, A_w, R, V, th, thd, thdd)
+    assert accel_error(Vd, ref, 0.3) < 1e-10
+    # the aerodynamic wrenches matter here (the test could fail): without them, off by > 1e-2
+    assert accel_error(cf.body_acceleration(p, R, V, th, thd, thdd), ref, 0.3) > 1e-2
