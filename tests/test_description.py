@@ -337,3 +337,10 @@ def test_analytic_defaults_agree_with_the_aero_layer(tilt):
 
     assert {k: d for k, (d, _) in ANALYTIC_PARAMS.items() if k != "CL_alpha"} == ANALYTIC_DEFAULTS
     validate_analytic(mavpin.load_vehicle(tilt).wing("left").aero)
+
+
+def test_utf8_bom_and_comments_are_accepted(tmp_path):
+    path = tmp_path / "bom.urdf"
+    text = quad_urdf().replace('<mavpin:vehicle', '<!-- a comment, <mavpin:rotor> inside is ignored -->\n  <mavpin:vehicle')
+    path.write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    assert mavpin.load_vehicle(path).n_rotors == 4

@@ -79,7 +79,7 @@ def load_vehicle(name_or_path, *, rotors: str = "bodies", drag: bool = True,
     except OSError as e:
         raise VehicleFormatError(urdf_path, None, None, f"cannot read the file: {e}") from None
     root = parse_xml(text, urdf_path)
-    text = text.decode("utf-8")
+    text = text.decode("utf-8-sig")
     tree = read_urdf_tree(root, urdf_path)
     validate_urdf(tree)
     elements = extract_extension(root, urdf_path)

@@ -87,7 +87,7 @@ def parse_xml(text: str | bytes, file: Path | None) -> etree._Element:
     """
     if isinstance(text, bytes):
         try:
-            text = text.decode("utf-8")
+            text = text.decode("utf-8-sig")
         except UnicodeDecodeError as e:
             raise VehicleFormatError(file, None, None, f"file is not UTF-8 text ({e})") from None
     # Reject DTDs before parsing at all: nothing downstream may see an entity declaration.
