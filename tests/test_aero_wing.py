@@ -228,3 +228,22 @@ def test_rates_enter_nondimensionally():
     # q > 0 in the wing frame is nose-down: B&M q̂ < 0, lift decreases for C_Lq > 0
     base = wing_coefficients(wing, twist([5.0, 0, -0.5]))
     assert c1[0] < base[0] and c1[3] < base[3]
+
+
+def test_blend_is_beard_mclain_sigmoid_and_drag_polar():
+    """w = 1 − σ with B&M eq. 4.10's σ; below stall C_D = C_D0 + C_L²/(π e AR) (B&M eq. 4.11)."""
+    M, a0 = 50.0, 0.4712
+    for a in np.linspace(-1.2, 1.2, 25):
+        e1, e2 = math.exp(-M * (a - a0)), math.exp(M * (a + a0))
+        sigma = (1 + e1 + e2) / ((1 + e1) * (1 + e2))
+        assert prestall_weight(a, a0, M) == pytest.approx(1 - sigma, abs=1e-14)
+    # B&M's finite-wing slope πAR/(1 + √(1 + (AR/2)²)) → 2π for AR → ∞
+    for AR in (2.5, 6.0, 20.0):
+        assert default_lift_slope(AR) == pytest.approx(math.pi * AR / (1 + math.sqrt(1 + (AR / 2) ** 2)),
+                                                       rel=1e-15)
+    assert default_lift_slope(1e8) == pytest.approx(2 * math.pi, rel=1e-7)
+    wing = make_wing(CL0=0.1, CD0=0.03, oswald=0.8)
+    for a in (-0.1, 0.0, 0.05, 0.1):  # 1 − w ≤ e^{−M(α₀ − |α|)} ≈ 4e−6 here
+        CL, CD, *_ = analytic_coefficients(wing.aero, 3.0, a, 0.0, 0.0, 0.0, 0.0)
+        assert CL == pytest.approx(0.1 + default_lift_slope(3.0) * a, rel=1e-5)
+        assert CD == pytest.approx(0.03 + CL**2 / (math.pi * 0.8 * 3.0), rel=1e-5)
