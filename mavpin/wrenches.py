@@ -158,21 +158,25 @@ def hover(vehicle: Vehicle, q: np.ndarray | None = None) -> HoverSolution:
         return HoverSolution(np.zeros(0), False, weight, "vehicle has no rotors", 0, cond)
     lo = np.array([r.speed_min for r in vehicle.rotors]) ** 2
     hi = np.array([r.speed_max for r in vehicle.rotors]) ** 2
-    u = np.linalg.lstsq(A, w, rcond=None)[0]
+    u_free = np.linalg.lstsq(A, w, rcond=None)[0]
+    balances = float(np.linalg.norm(A @ u_free - w)) <= 1e-9 * weight
+    u = u_free
     if np.any(u < lo - 1e-9 * hi) or np.any(u > hi * (1 + 1e-12)):
         u = _bounded_least_squares(A, w, lo, hi)
-    residual = float(np.linalg.norm(A @ u - w))
-    within = bool(np.all(u >= lo - 1e-9 * hi) and np.all(u <= hi * (1 + 1e-12)))
     u = np.clip(u, lo, hi)
     residual = float(np.linalg.norm(A @ u - w))
-    feasible = within and residual <= 1e-9 * weight
+    feasible = residual <= 1e-9 * weight
     if feasible:
         msg = "hover feasible"
-    elif not within:
-        msg = "hover needs rotor speeds outside their limits"
+    elif balances:
+        worst = int(np.argmax(np.sqrt(np.maximum(u_free, 0.0)) - np.sqrt(hi)))
+        msg = (f"hover needs rotor speeds outside their limits: e.g. rotor "
+               f"{vehicle.rotors[worst].name!r} would need {np.sqrt(max(u_free[worst], 0.0)):.1f} rad/s "
+               f"(limits {np.sqrt(lo[worst]):.1f}..{np.sqrt(hi[worst]):.1f} rad/s), and no other "
+               "combination within the limits balances gravity")
     else:
         msg = (f"the rotors cannot balance gravity at this configuration (wrench residual "
-               f"{residual:.3g} of weight {weight:.3g}; allocation rank {rank})")
+               f"{residual:.3g} N of weight {weight:.3g} N; allocation rank {rank})")
     return HoverSolution(np.sqrt(np.maximum(u, 0.0)), feasible, residual, msg, rank, cond)
 
 

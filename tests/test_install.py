@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_wheel_contains_and_finds_the_bundled_vehicles(tmp_path):
     wheel_dir = tmp_path / "wheel"
-    p = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+    p = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
                         "-w", str(wheel_dir), str(ROOT)], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout + p.stderr
     (wheel,) = wheel_dir.glob("mavpin-*.whl")

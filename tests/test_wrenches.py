@@ -153,3 +153,31 @@ def test_a_vehicle_that_cannot_hover_says_so(tmp_path):
     h = hover(mavpin.load_vehicle(p))
     assert not h.feasible
     assert "limits" in h.message
+
+
+def test_tiltrotor_thrust_follows_the_tilt_angle():
+    """Rotor 1 sits 0.02 m above its tilt axis (-x, through (-0.175, 0, 0)); tilt it by 30°.
+
+    Hand computation: rotation by φ about -x maps z to (0, sin φ, cos φ); rotor 1 (axis -z,
+    spin -1) thrusts along +z of its tilt link, so f = k_l (0, 1/2, √3/2); its centre is at
+    p = (-0.175, 0.02 sin φ, 0.02 cos φ), so p × f = k_l (0, 0.175·√3/2, -0.175/2); the drag
+    torque −k_d r with r = -(0, sin φ, cos φ) adds k_d (0, 1/2, √3/2).
+    """
+    veh = mavpin.load_vehicle("tiltrotor")
+    q = veh.neutral()
+    q[veh.joint("tilt1_joint").idx_q] = np.pi / 6
+    A = allocation_matrix(veh, q)
+    i = [r.name for r in veh.rotors].index("rotor1")
+    s3 = np.sqrt(3) / 2
+    expected = np.array([0.0, KL * 0.175 * s3 + KD * 0.5, -KL * 0.175 / 2 + KD * s3,
+                         0.0, KL * 0.5, KL * s3])
+    np.testing.assert_allclose(A[:, i], expected, rtol=1e-12, atol=1e-18)
+    # the other rotors are untouched: thrust straight up
+    for k in range(4):
+        if k != i:
+            np.testing.assert_allclose(A[3:, k], [0, 0, KL], atol=1e-18)
+    # and the direction follows the angle over the whole range
+    for phi in np.linspace(-np.pi / 2, np.pi / 2, 7):
+        q[veh.joint("tilt1_joint").idx_q] = phi
+        f = allocation_matrix(veh, q)[3:, i]
+        np.testing.assert_allclose(f / KL, [0, np.sin(phi), np.cos(phi)], atol=1e-12)
