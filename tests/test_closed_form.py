@@ -115,3 +115,13 @@ def test_bad_inputs_are_named():
     r = veh.params.rotors[0]
     with pytest.raises(ValueError, match="rotor 0.*not a pure rotation"):
         cf.WinglessParams.make(veh.params.G_b, [cf.RotorParams(r.name, r.M, 2 * r.S, r.G, r.C)])
+
+
+def test_casadi_mx_symbols_work_too():
+    veh = random_vehicle(0, n=3)
+    syms = [ca.MX.sym("R", 3, 3), ca.MX.sym("V", 6)] + [ca.MX.sym(s, 3) for s in ("th", "thd", "thdd")]
+    f = ca.Function("f", syms, list(cf.hybrid_dynamics(veh.params, *syms)))
+    state = random_state(np.random.default_rng(0), 3)
+    Vd_ref, tau_ref = pin_hybrid(veh, *state)
+    Vd, tau = (np.array(x).ravel() for x in f(*state))
+    assert _rel(Vd, Vd_ref) < RTOL and _rel(tau, tau_ref) < RTOL

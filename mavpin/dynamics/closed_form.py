@@ -193,7 +193,7 @@ def _check_assume(assume) -> frozenset:
     return a
 
 
-def _c(o, A):
+def constant(o, A):
     """A numeric constant on backend ``o`` (numpy array or CasADi DM)."""
     A = np.asarray(A, float)
     return o.block([[A]]) if A.ndim == 2 else o.to_vector(A)
@@ -201,16 +201,16 @@ def _c(o, A):
 
 def rotor_pose(o, rotor: RotorParams, theta_i):
     """``T_bi = M_i e^{[S_i] θ_i}`` (thesis eq. 3.1.1), 4x4."""
-    return _c(o, rotor.M) @ lie.exp6(_c(o, rotor.S) * theta_i)
+    return constant(o, rotor.M) @ lie.exp6(constant(o, rotor.S) * theta_i)
 
 
 def rotor_in_body(o, rotor: RotorParams, theta_i):
     """``(S_i^b, C_i^b, G_i^b, T_bi)`` of thesis eqs. 3.1.17–3.1.19 at rotor angle ``θ_i``."""
     T_bi = rotor_pose(o, rotor, theta_i)
     Ad_ib = lie.adjoint(lie.inverse(T_bi))
-    S_b = lie.adjoint(T_bi) @ _c(o, rotor.S)
-    C_b = Ad_ib.T @ _c(o, rotor.C)
-    G_bi = Ad_ib.T @ _c(o, rotor.G) @ Ad_ib
+    S_b = lie.adjoint(T_bi) @ constant(o, rotor.S)
+    C_b = Ad_ib.T @ constant(o, rotor.C)
+    G_bi = Ad_ib.T @ constant(o, rotor.G) @ Ad_ib
     return S_b, C_b, G_bi, T_bi
 
 
@@ -221,7 +221,7 @@ def gravity_wrench(G, R_sb, gravity_world):
     ``G_b`` on the left of thesis eq. 3.1.12 — the gravity of the whole vehicle.
     """
     o = ops(G, R_sb)
-    return G @ o.vec(o.zeros(3), R_sb.T @ _c(o, gravity_world))
+    return G @ o.vec(o.zeros(3), R_sb.T @ constant(o, gravity_world))
 
 
 def wingless_terms(params: WinglessParams, theta, V_b, assume=()) -> WinglessTerms:
@@ -233,7 +233,7 @@ def wingless_terms(params: WinglessParams, theta, V_b, assume=()) -> WinglessTer
     o = ops(theta, V_b)
     adV = lie.ad(V_b)
     X, Y, Z, Sb, Cb, Gb = [], [], [], [], [], []
-    G_T = _c(o, params.G_b)
+    G_T = constant(o, params.G_b)
     for i, rot in enumerate(params.rotors):
         S_b, C_b, G_bi, _ = rotor_in_body(o, rot, theta[i])
         Sb.append(S_b), Cb.append(C_b), Gb.append(G_bi)
@@ -283,16 +283,16 @@ def rotor_torques(params: WinglessParams, R_sb, V_b, V_b_dot, theta, theta_dot, 
     a massless rotor gets ``−S_iᵀ C_i θ̇_i²`` (its drag torque).
     """
     o = ops(R_sb, V_b, V_b_dot, theta, theta_dot, theta_ddot)
-    g_s = _c(o, params.gravity_world)
+    g_s = constant(o, params.gravity_world)
     out = []
     for i, rot in enumerate(params.rotors):
         T_bi = rotor_pose(o, rot, theta[i])
         Ad_ib = lie.adjoint(lie.inverse(T_bi))
-        S, G = _c(o, rot.S), _c(o, rot.G)
+        S, G = constant(o, rot.S), constant(o, rot.G)
         V_i = Ad_ib @ V_b + S * theta_dot[i]
         Vd_i = lie.ad(V_i) @ S * theta_dot[i] + Ad_ib @ V_b_dot + S * theta_ddot[i]
         R_si = R_sb @ T_bi[0:3, 0:3]
-        E_i = G @ o.vec(o.zeros(3), R_si.T @ g_s) + _c(o, rot.C) * theta_dot[i] ** 2
+        E_i = G @ o.vec(o.zeros(3), R_si.T @ g_s) + constant(o, rot.C) * theta_dot[i] ** 2
         if D is not None:
             E_i = E_i + D[i]
         B_i = G @ Vd_i - lie.ad(V_i).T @ (G @ V_i) - E_i
@@ -323,6 +323,6 @@ def hybrid_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta_d
 
 __all__ = [
     "ASSUMPTIONS", "TABLE_3_1", "IGNORE_DRAG", "PARALLEL_AXES", "SYMMETRY_XY", "MASSLESS_ROTORS",
-    "RotorParams", "WinglessParams", "WinglessTerms", "rotor_pose", "rotor_in_body", "gravity_wrench",
+    "RotorParams", "WinglessParams", "WinglessTerms", "constant", "rotor_pose", "rotor_in_body", "gravity_wrench",
     "wingless_terms", "body_acceleration", "rotor_torques", "motor_voltages", "hybrid_dynamics",
 ]
