@@ -39,15 +39,15 @@ components without trigonometry. The wrench at ``{wα'}``, thesis order ``(τ, f
 carries the weight ``cos β = s/V_a`` (``s`` the chordwise speed ``√(u² + w²)``), which makes it the
 polynomial ``½ρa C_Y (u v, −s², v w)``: at ``β = 0`` it is B&M's ``½ρV_a²a C_Y``, and as the flow
 turns spanwise it fades instead of flipping direction with ``y_W`` (which is undefined there).
-Reference lengths
-are B&M's — span ``b`` for roll and yaw, chord ``c̄`` for pitch — so that coefficient values of the
+Reference lengths are B&M's — span ``b`` for roll and yaw, chord ``c̄`` for pitch — so that coefficient values of the
 literature apply unchanged; the thesis writes ``c̄`` for all three. Coefficients:
 :mod:`mavpin.aero.coefficients`.
 
 Zero airspeed and other degenerate flows
 ----------------------------------------
 Divisions use the regularised speeds ``V_r = √(V_a² + ε²)`` and ``s_r = √(u² + w² + ε²)``
-(``ε`` = :data:`AIRSPEED_EPS`, relative change of the wrench ``≲ ε²/V_a²``: 1e−14 at 1 cm/s). The
+(``ε`` = :data:`AIRSPEED_EPS`; relative change of the wrench ``≲ ε²/V_a²``: 1e−8 at 1 cm/s, 1e−14
+at 10 m/s; both paths of the conformance tests use the same formula). The
 dynamic pressure uses the exact ``V_a²``, so the wrench goes to zero like ``V_a²`` (values and
 first derivatives finite and continuous at ``V_a = 0``). ``α`` is evaluated as ``atan2(−w, 1)``
 when the chordwise speed is below ``ε`` (where the analytic model's ``α``-terms carry the weight
