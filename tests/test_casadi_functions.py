@@ -235,3 +235,32 @@ def test_bundled_tilt_wing_with_aero_hooks_on_sx_and_mx(symbol):
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
         without_aero = np.concatenate(tree.forward(R, V, th, thd, tau, *(om or [None])))
         assert np.abs(without_aero - ref).max() > 1e-3 * np.abs(ref).max()  # aero matters here
+
+
+def test_position_input_with_a_wind_field():
+    """``position_input=True`` feeds ``p_sb`` to the hooks: a position-dependent wind field gives
+    the same accelerations as Pinocchio with mavpin.aero's forces in that field."""
+    from mavpin.aero import aero_hooks
+    from mavpin.backend import ops
+
+    def gust(p, t):
+        o = ops(p)
+        return o.vec(2.0 + 0.5 * p[2], o.sin(p[0]), -0.3 * p[1])
+
+    vehicle = mavpin.load_vehicle("quad_fixed_wing")
+    tree = TreeDynamics.from_vehicle(vehicle)
+    f = cf.forward_dynamics_function(tree, hooks=aero_hooks(vehicle, wind=gust), position_input=True)
+    assert f.name_in()[-1] == "p_sb"
+    rng = np.random.default_rng(13)
+    for _ in range(3):
+        R, V, th, thd, tau = _random_state(tree, rng)
+        V[3:6] += np.array([10.0, 0.0, 0.0])
+        p = rng.normal(size=3) * 3
+        om = [rng.uniform(300, 900, tree.n_inputs)] if tree.n_inputs else []
+        q, v = tree.state_to_pin(p, R, V, th, thd)
+        ref = _swap(pd.forward_dynamics(vehicle, q, v, np.concatenate([np.zeros(6), tau]), *om,
+                                        wind=gust))
+        got = np.concatenate([np.array(o).ravel() for o in f.call([R, V, th, thd, tau] + om + [p])])
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+        calm = _swap(pd.forward_dynamics(vehicle, q, v, np.concatenate([np.zeros(6), tau]), *om))
+        assert np.abs(calm[:6] - ref[:6]).max() > 1e-2 * np.abs(ref[:6]).max()  # the gust matters

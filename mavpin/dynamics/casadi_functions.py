@@ -16,6 +16,8 @@ name            shape      meaning
 ``theta_dot``   n          joint velocities (rotor bodies: ``direction ·`` rotor speed)
 ``tau``         n          joint torques [N·m] / forces [N] (rotors: ``direction ·`` motor torque)
 ``omega_in``    n_in       speeds of massless/locked rotors (``Vehicle.input_rotors``) [rad/s]
+``p_sb``        3          optional position of ``{b}`` in ``{s}`` [m], for position-dependent
+                           hooks (wind fields); ``position_input=True``
 ``F_ext``       6×(n+1)    optional extra wrench on every body (column 0 = ``{b}``, column ``k``
                            = Pinocchio joint ``k+1``), in that body's frame, thesis order (τ, f)
 ``V_b_dot``     6          ``V̇_b`` (thesis order)
@@ -23,7 +25,8 @@ name            shape      meaning
 ``F_b``         6          body-equation residual (inverse dynamics), in ``{b}``, thesis order
 ==============  =========  ===========================================================
 
-``omega_in`` is present only when the vehicle has input rotors, ``F_ext`` only on request.
+``omega_in`` is present only when the vehicle has input rotors, ``p_sb`` and ``F_ext`` only on
+request (in that order, after the others).
 """
 from __future__ import annotations
 
@@ -61,7 +64,8 @@ def quaternion_rate(quat, omega_b):
 class _Symbols:
     """The named symbolic inputs shared by all factories."""
 
-    def __init__(self, tree: TreeDynamics, attitude: str, fext_input: bool, symbol):
+    def __init__(self, tree: TreeDynamics, attitude: str, fext_input: bool, symbol,
+                 position_input: bool = False):
         if attitude not in ("rotation", "quaternion"):
             raise ValueError(f"attitude={attitude!r}: use 'rotation' (R_sb, 3×3) or 'quaternion' "
                              "(quat_sb = (x, y, z, w))")
@@ -76,7 +80,9 @@ class _Symbols:
         self.theta_dot = self._add("theta_dot", symbol.sym("theta_dot", n))
         self.tree = tree
         self._fext_input = fext_input
+        self._position_input = position_input
         self._symbol = symbol
+        self.p_sb = None
 
     def _add(self, name, s):
         self.names.append(name)
@@ -87,9 +93,11 @@ class _Symbols:
         return self._add(name, self._symbol.sym(name, rows, cols))
 
     def finish(self):
-        """Add ``omega_in`` and ``F_ext`` (when needed); return (omega_in, fext mapping)."""
+        """Add ``omega_in``, ``p_sb`` and ``F_ext`` (when needed); return (omega_in, fext mapping)."""
         tree = self.tree
         omega = self.add("omega_in", tree.n_inputs) if tree.n_inputs else None
+        if self._position_input:
+            self.p_sb = self.add("p_sb", 3)
         fext = None
         if self._fext_input:
             F = self.add("F_ext", 6, tree.n + 1)
@@ -98,36 +106,41 @@ class _Symbols:
 
 
 def forward_dynamics_function(vehicle, *, attitude="rotation", hooks=None, fext_input=False,
-                              symbol=ca.SX, name="forward_dynamics") -> ca.Function:
-    """``(R_sb|quat_sb, V_b, theta, theta_dot, tau[, omega_in][, F_ext]) → (V_b_dot, theta_ddot)``.
-
-    Closed-form articulated-body recursion (:meth:`TreeDynamics.forward`).
+                             position_input=False, symbol=ca.SX,
+                             name="forward_dynamics") -> ca.Function:
+    """``(R_sb|quat_sb, V_b, theta, theta_dot, tau[, omega_in][, p_sb][, F_ext])``
+    ``→ (V_b_dot, theta_ddot)``: the closed-form articulated-body recursion
+    (:meth:`TreeDynamics.forward`).
     """
-    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol)
+    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol, position_input)
     tau = s.add("tau", s.tree.n)
     omega, fext = s.finish()
-    Vd, qdd = s.tree.forward(s.R_sb, s.V_b, s.theta, s.theta_dot, tau, omega, hooks, fext)
+    Vd, qdd = s.tree.forward(s.R_sb, s.V_b, s.theta, s.theta_dot, tau, omega, hooks, fext, s.p_sb)
     return ca.Function(name, s.syms, [Vd, qdd], s.names, ["V_b_dot", "theta_ddot"])
 
 
 def hybrid_dynamics_function(vehicle, *, attitude="rotation", hooks=None, fext_input=False,
-                             symbol=ca.SX, name="hybrid_dynamics") -> ca.Function:
-    """``(…, theta_ddot[, omega_in][, F_ext]) → (V_b_dot, tau)`` (thesis eq. 3.1.12 generalised)."""
-    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol)
+                            position_input=False, symbol=ca.SX,
+                            name="hybrid_dynamics") -> ca.Function:
+    """``(…, theta_ddot[, omega_in][, p_sb][, F_ext]) → (V_b_dot, tau)`` (thesis eq. 3.1.12,
+    generalised to the whole tree: :meth:`TreeDynamics.hybrid`)."""
+    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol, position_input)
     qdd = s.add("theta_ddot", s.tree.n)
     omega, fext = s.finish()
-    Vd, tau = s.tree.hybrid(s.R_sb, s.V_b, s.theta, s.theta_dot, qdd, omega, hooks, fext)
+    Vd, tau = s.tree.hybrid(s.R_sb, s.V_b, s.theta, s.theta_dot, qdd, omega, hooks, fext, s.p_sb)
     return ca.Function(name, s.syms, [Vd, tau], s.names, ["V_b_dot", "tau"])
 
 
 def inverse_dynamics_function(vehicle, *, attitude="rotation", hooks=None, fext_input=False,
-                              symbol=ca.SX, name="inverse_dynamics") -> ca.Function:
-    """``(…, V_b_dot, theta_ddot[, omega_in][, F_ext]) → (F_b, tau)`` (Algorithm 1)."""
-    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol)
+                             position_input=False, symbol=ca.SX,
+                             name="inverse_dynamics") -> ca.Function:
+    """``(…, V_b_dot, theta_ddot[, omega_in][, p_sb][, F_ext]) → (F_b, tau)`` (Algorithm 1,
+    :meth:`TreeDynamics.inverse`)."""
+    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol, position_input)
     Vd = s.add("V_b_dot", 6)
     qdd = s.add("theta_ddot", s.tree.n)
     omega, fext = s.finish()
-    F_b, tau = s.tree.inverse(s.R_sb, s.V_b, s.theta, s.theta_dot, Vd, qdd, omega, hooks, fext)
+    F_b, tau = s.tree.inverse(s.R_sb, s.V_b, s.theta, s.theta_dot, Vd, qdd, omega, hooks, fext, s.p_sb)
     return ca.Function(name, s.syms, [F_b, tau], s.names, ["F_b", "tau"])
 
 
