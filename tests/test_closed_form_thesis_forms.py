@@ -196,3 +196,42 @@ def test_3_3_37_on_the_bundled_quad_fixed_wing_with_its_wing_aerodynamics():
     assert accel_error(Vd, ref, 0.3) < 1e-10
     # the aerodynamic wrenches matter here (the test could fail): without them, off by > 1e-2
     assert accel_error(cf.body_acceleration(p, R, V, th, thd, thdd), ref, 0.3) > 1e-2
+
+
+# -- the standard quadrotor on the bundled phantom2 ------------------------------------------------
+
+def test_3_3_29_and_3_3_31_on_the_bundled_phantom2():
+    """phantom2 is the §3.3.1 quadrotor (Table 4.1, disc rotors): 3.3.29 with the transpose and the
+    corrected 3.3.31 are exact against Pinocchio; numpy and CasADi agree."""
+    import mavpin
+    from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics, rotor_torques
+    from mavpin.spatial import motion_from_pin
+    from test_closed_form_bundled import random_pin_state
+
+    D, KL, KD = 0.175, 3.8305e-6, 2.2518e-8
+    veh = mavpin.load_vehicle("phantom2", drag=False)
+    p = cf.WinglessParams.from_vehicle(veh)
+    I_rz = float(p.rotors[0].G[2, 2])
+    rng = np.random.default_rng(42)
+    q, v = random_pin_state(veh, rng)
+    qdd = rng.normal(size=4) * 3000
+    a_pin, tau_j = hybrid_dynamics(veh, q, v, qdd)
+    ref = motion_from_pin(a_pin)
+    R, V, th, thd = p.state_from_pin(q, v)
+    thdd = np.array([r.direction * qdd[r.idx_v - 6] for r in p.rotors])
+    assert accel_error(tf.quadrotor_3329(p, R, V, thd, thdd, D, KL, KD, I_rz), ref, D) < 1e-10
+    assert accel_error(tf.quadrotor_3329(p, R, V, thd, thdd, D, KL, KD, I_rz, printed_gyro=True), ref, D) > 1e-3
+    Rm, km = p.rotors[0].resistance, p.rotors[0].torque_constant
+    u_ref = Rm / km * rotor_torques(veh, np.concatenate([np.zeros(6), tau_j])) + km * thd
+    u = tf.quadrotor_motor_voltages_3331(Rm, km, KD, I_rz, ref, thd, theta_ddot=thdd)
+    np.testing.assert_allclose(u, u_ref, rtol=1e-10)
+    np.testing.assert_allclose(cf.motor_voltages(p, cf.rotor_torques(p, R, V, ref, th, thd, thdd), thd), u_ref, rtol=1e-10)
+    # CasADi: same numbers
+    syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6), ca.SX.sym("thd", 4), ca.SX.sym("thdd", 4)]
+    f = ca.Function("f", syms, [tf.quadrotor_3329(p, *syms, D, KL, KD, I_rz),
+                                tf.quadrotor_3330(p, syms[0], syms[1], syms[2], D, KL, KD),
+                                tf.quadrotor_motor_voltages_3331(Rm, km, KD, I_rz, syms[1], syms[2], syms[3])])
+    a, b, c = (np.array(x).ravel() for x in f(R, V, thd, thdd))
+    np.testing.assert_allclose(a, tf.quadrotor_3329(p, R, V, thd, thdd, D, KL, KD, I_rz), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b, tf.quadrotor_3330(p, R, V, thd, D, KL, KD), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(c, tf.quadrotor_motor_voltages_3331(Rm, km, KD, I_rz, V, thd, thdd), rtol=1e-12)
