@@ -125,3 +125,36 @@ def test_casadi_mx_symbols_work_too():
     Vd_ref, tau_ref = pin_hybrid(veh, *state)
     Vd, tau = (np.array(x).ravel() for x in f(*state))
     assert _rel(Vd, Vd_ref) < RTOL and _rel(tau, tau_ref) < RTOL
+
+
+def test_from_vehicle_on_the_shared_random_urdf_vehicles(tmp_path):
+    """Random mavpin URDF vehicles of tests/random_vehicles.py (loaded by mavpin.load_vehicle) whose
+    rotors all sit on the body: massless frame rotors, direction = −1, offset placements."""
+    import mavpin
+    from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics, rotor_torques
+    from mavpin.spatial import motion_from_pin
+    from random_vehicles import write_random_vehicles
+    from test_closed_form_bundled import random_pin_state
+
+    checked = 0
+    for path in write_random_vehicles(tmp_path, 40, seed=123):
+        veh = mavpin.load_vehicle(path, drag=False)
+        try:
+            p = cf.WinglessParams.from_vehicle(veh)
+        except ValueError as e:
+            assert "not directly on the body" in str(e) or "is not on the body" in str(e)
+            continue
+        rng = np.random.default_rng(checked)
+        q, v = random_pin_state(veh, rng)
+        w = rng.uniform(300, 900, len(veh.input_rotors))
+        qdd = rng.normal(size=veh.model.nv - 6) * 2000
+        a_pin, tau_j = hybrid_dynamics(veh, q, v, qdd, omega_inputs=w)
+        R, V, th, thd = p.state_from_pin(q, v, omega_inputs=w)
+        thdd = np.array([0.0 if r.idx_v is None else r.direction * qdd[r.idx_v - 6] for r in p.rotors])
+        Vd, tau = cf.hybrid_dynamics(p, R, V, th, thd, thdd)
+        assert _rel(Vd, motion_from_pin(a_pin)) < RTOL
+        body = [k for k, r in enumerate(p.rotors) if r.idx_v is not None]
+        tau_ref = rotor_torques(veh, np.concatenate([np.zeros(6), tau_j]))
+        np.testing.assert_allclose(tau[body], tau_ref, rtol=1e-10, atol=1e-12)
+        checked += 1
+    assert checked >= 3

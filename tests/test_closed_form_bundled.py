@@ -65,14 +65,16 @@ def test_eq_3_1_12_on_bundled_vehicle_with_input_rotors(mode):
     assert np.linalg.norm(Vd21 - ref) < 1e-10 * np.linalg.norm(ref)
 
 
-def test_casadi_on_phantom2():
-    veh = mavpin.load_vehicle("phantom2", drag=False)
+@pytest.mark.parametrize("name", WINGLESS)
+def test_casadi_on_bundled_vehicle(name):
+    veh = mavpin.load_vehicle(name, drag=False)
     p = cf.WinglessParams.from_vehicle(veh)
-    syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6)] + [ca.SX.sym(s, 4) for s in ("th", "thd", "thdd")]
+    n = p.n_rotors
+    syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6)] + [ca.SX.sym(s, n) for s in ("th", "thd", "thdd")]
     f = ca.Function("f", syms, list(cf.hybrid_dynamics(p, *syms)))
     rng = np.random.default_rng(0)
     q, v = random_pin_state(veh, rng)
-    qdd = rng.normal(size=4) * 2000
+    qdd = rng.normal(size=n) * 2000
     R, V, th, thd = p.state_from_pin(q, v)
     thdd = np.array([r.direction * qdd[r.idx_v - 6] for r in p.rotors])
     a_pin, _ = hybrid_dynamics(veh, q, v, qdd)
