@@ -24,7 +24,7 @@ def quad_tilts(rng, rotor="axisymmetric", assembly="general", rotor_mass=0.03, t
     COM on it) | "massless".
     """
     out = []
-    for k, p in enumerate(tf.QUAD_POSITIONS(ARM)):
+    for k, p in enumerate(tf.quad_positions(ARM)):
         s = (-1) ** (k + 1)
         r_t = np.asarray(p) / ARM
         M_a = lie.se3(np.eye(3), p)

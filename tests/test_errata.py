@@ -48,7 +48,7 @@ def err(veh, state, assume, D_b=None):
 def quad_specs(m_r=0.03, I_r=(3e-5, 3e-5, 6e-5), com=(0, 0, 0), axis_tilt=0.0):
     """Standard quadrotor of §3.3.1 (eq. 3.3.28), rotor frames aligned with {b} at the rotor COM."""
     out = []
-    for i, p in enumerate(tf.QUAD_POSITIONS(D), start=1):
+    for i, p in enumerate(tf.quad_positions(D), start=1):
         s = (-1) ** i
         R_I = pin.exp3(np.array([axis_tilt, 0, 0]))
         out.append(RotorSpec(lie.se3(np.eye(3), p), np.array([0, 0, s]), np.zeros(3), m_r, np.asarray(com, float),

@@ -23,8 +23,9 @@ from mavpin.description.types import frozen_array
 from mavpin.dynamics.closed_form import (MASSLESS_ROTORS, RotorParams, WinglessParams, constant,
                                          body_acceleration, gravity_wrench, rotor_in_body)
 
-QUAD_POSITIONS = lambda d: ((-d, 0.0, 0.0), (0.0, -d, 0.0), (d, 0.0, 0.0), (0.0, d, 0.0))  # noqa: E731
-"""Rotor positions ``p_bi`` of the standard quadrotor, i = 1..4 (thesis §3.3.1, Fig. 3.6)."""
+def quad_positions(d):
+    """Rotor positions ``p_bi`` [m] of the standard quadrotor, i = 1..4 (thesis §3.3.1, Fig. 3.6)."""
+    return ((-d, 0.0, 0.0), (0.0, -d, 0.0), (d, 0.0, 0.0), (0.0, d, 0.0))
 
 
 # -- standard quadrotor (§3.3.1) ---------------------------------------------------------------
@@ -34,14 +35,14 @@ def standard_quadrotor(d, k_l, k_d, body_mass, body_inertia, rotor_mass=0.0, rot
     """The standard quadrotor of thesis §3.3.1 as :class:`WinglessParams`.
 
     Body frame at the body COM, ``body_inertia`` = (I_x, I_y, I_z) [kg·m²]; rotor ``i`` at
-    :data:`QUAD_POSITIONS`, frames aligned with ``{b}`` at the rotor COM, ``S_i = (0,0,(−1)^i,0,0,0)``
+    :func:`quad_positions`, frames aligned with ``{b}`` at the rotor COM, ``S_i = (0,0,(−1)^i,0,0,0)``
     (eq. 3.3.28), ``ε_i = (−1)^i``, ``K_l = diag(0,0,k_l)``, ``K_d = diag(0,0,k_d)``; rotor inertia
     ``diag(I_rx, I_ry, I_rz)``, mass ``rotor_mass`` (0: massless rotors).
     """
     G_b = lie.spatial_inertia(body_mass, np.zeros(3), np.diag(body_inertia))
     G_r = lie.spatial_inertia(rotor_mass, np.zeros(3), np.diag(rotor_inertia)) if rotor_mass > 0 else np.zeros((6, 6))
     rotors = []
-    for i, p in enumerate(QUAD_POSITIONS(d), start=1):
+    for i, p in enumerate(quad_positions(d), start=1):
         s = (-1) ** i
         r = np.array([0.0, 0.0, s])
         C = np.concatenate([-np.array([0, 0, k_d]) * r, s * np.array([0, 0, k_l]) * r])  # eq. 3.1.5
@@ -52,7 +53,7 @@ def standard_quadrotor(d, k_l, k_d, body_mass, body_inertia, rotor_mass=0.0, rot
 
 def quadrotor_matrices(d, k_l, k_d, I_rz):
     """The printed 6x4 matrices of §3.3.1: ``(K, X)`` with ``Σ C_i^b θ̇_i² = K θ̇²`` and
-    ``Σ −G_i^b S_i^b θ̈_i = X θ̈`` (thesis, after eq. 3.3.29; ``K`` is also the matrix of eq. 4.1.x)."""
+    ``Σ −G_i^b S_i^b θ̈_i = X θ̈`` (thesis, after eq. 3.3.29; ``K`` is also the matrix of the dynamics constraint of §4.1)."""
     K = np.array([[0, -d * k_l, 0, d * k_l],
                   [d * k_l, 0, -d * k_l, 0],
                   [k_d, -k_d, k_d, -k_d],
@@ -271,7 +272,7 @@ def fixed_wing_acceleration(params: WinglessParams, wings, A, R_sb, V_b, theta, 
 
 
 __all__ = [
-    "QUAD_POSITIONS", "standard_quadrotor", "quadrotor_matrices", "quadrotor_gyro_matrix", "quadrotor_3329",
+    "quad_positions", "standard_quadrotor", "quadrotor_matrices", "quadrotor_gyro_matrix", "quadrotor_3329",
     "quadrotor_3330", "quadrotor_motor_voltages_3331", "TiltAssembly", "TiltRotorParams", "TILT_FORMS",
     "tiltrotor_acceleration", "fixed_wing_acceleration",
 ]
