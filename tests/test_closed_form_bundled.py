@@ -85,3 +85,10 @@ def test_casadi_on_bundled_vehicle(name):
 def test_from_vehicle_rejects_rotors_on_tilt_joints():
     with pytest.raises(ValueError, match="tiltrotor.*not directly on the body"):
         cf.WinglessParams.from_vehicle(mavpin.load_vehicle("tiltrotor"))
+
+
+def test_state_from_pin_names_missing_input_speeds():
+    veh = mavpin.load_vehicle("quad_x", rotors="lumped")
+    p = cf.WinglessParams.from_vehicle(veh)
+    with pytest.raises(ValueError, match="omega_inputs has 2 entries; 4 rotors take their speed as an input"):
+        p.state_from_pin(veh.neutral(), np.zeros(veh.model.nv), omega_inputs=[1.0, 2.0])

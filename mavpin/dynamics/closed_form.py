@@ -155,7 +155,12 @@ class WinglessParams:
         q, v = np.asarray(q, float), np.asarray(v, float)
         R_sb = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
         V_b = np.concatenate([v[3:6], v[0:3]])
-        inputs = iter(np.asarray([] if omega_inputs is None else omega_inputs, float))
+        w = np.asarray([] if omega_inputs is None else omega_inputs, float).ravel()
+        n_in = sum(r.idx_q is None for r in self.rotors)
+        if w.shape != (n_in,):
+            raise ValueError(f"omega_inputs has {w.size} entries; {n_in} rotors take their speed as an input "
+                             f"({[r.name for r in self.rotors if r.idx_q is None]}) [rad/s]")
+        inputs = iter(w)
         th, thd = [], []
         for r in self.rotors:
             if r.idx_q is None:
@@ -170,10 +175,10 @@ class WinglessParams:
 
 @dataclass(frozen=True, slots=True)
 class WinglessTerms:
-    """Coefficients of eq. 3.1.12 at one state, columns per rotor (6 x n), in ``{b}``.
+    """Coefficients of eq. 3.1.12 at one state, in ``{b}``, thesis order; one list entry per rotor.
 
-    X, Y, Z : eqs. 3.1.13–3.1.15 (after the chosen simplifications); G_T : eq. 3.1.16;
-    S_b, C_b : eqs. 3.1.17–3.1.18 (6 x n); G_bi : list of eq. 3.1.19 inertias.
+    X, Y, Z : 6-vectors of eqs. 3.1.13–3.1.15 (after the chosen simplifications); G_T : 6x6 of
+    eq. 3.1.16; S_b, C_b : 6-vectors of eqs. 3.1.17–3.1.18; G_bi : 6x6 inertias of eq. 3.1.19.
     """
 
     X: list
