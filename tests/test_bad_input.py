@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
 import pytest
 
 import mavpin
@@ -358,3 +359,37 @@ def test_joint_moving_no_inertia_gives_a_singular_mass_matrix(tmp_path):
     assert '<joint name="rotor1_joint">' in msg and "moves no mass or inertia" in msg and 'link "rotor1_link"' in msg
     # locked, the massless rotor is harmless
     assert mavpin.load_vehicle(write(tmp_path, text, "ok.urdf"), rotors="lumped").mass == pytest.approx(1.03)
+
+
+def test_urdfdom_requirements_are_reported_precisely(tmp_path):
+    """What Pinocchio's URDF parser would refuse with a bare "not a valid URDF model" is caught first."""
+    msg = str(load_error(tmp_path, replaced(' effort="2"', "", tilt_urdf())))
+    assert '<joint name="tilt_joint"> <limit>' in msg and 'needs effort="..." and velocity="..."' in msg
+    msg = str(load_error(tmp_path, replaced('<robot name="test_quad"', "<robot")))
+    assert "<robot>" in msg and 'needs a non-empty name="..."' in msg
+    msg = str(load_error(tmp_path, replaced('upper="1.5"', 'upper=" 1.5 "', tilt_urdf())))
+    assert '<joint name="tilt_joint"> <limit>' in msg and 'upper=" 1.5 " must be a finite number' in msg
+
+
+def test_random_mutations_never_escape_as_other_errors(tmp_path):
+    """Seeded fuzzing: every mutated file either loads or raises VehicleFormatError (no raw
+    KeyError/OverflowError/urdfdom failure), and never through Pinocchio's bare parser error."""
+    junk = ["", "nan", "-1", "0", "abc", "1 2", "1e400", "1e300", "1e-300", "rotorX", "continuous", "fixed", " 1 "]
+    rng = np.random.default_rng(2024)
+    outcomes = {"loaded": 0, "refused": 0}
+    for base in (quad_urdf(), tilt_urdf()):
+        attrs = list(re.finditer(r'(\w+(?::\w+)?)="([^"]*)"', base))
+        for _ in range(150):
+            m = attrs[rng.integers(len(attrs))]
+            if rng.random() < 0.3:
+                text = base[:m.start()] + base[m.end():]
+            else:
+                text = base[:m.start(2)] + junk[rng.integers(len(junk))] + base[m.end(2):]
+            path = write(tmp_path, text, "fuzz.urdf")
+            try:
+                mavpin.load_vehicle(path, rotors=("bodies", "lumped", "ignored")[rng.integers(3)])
+                outcomes["loaded"] += 1
+            except VehicleFormatError as e:
+                assert "Pinocchio cannot parse" not in str(e), (m.group(0), str(e))
+                outcomes["refused"] += 1
+    assert outcomes["refused"] > 200 and outcomes["loaded"] > 10

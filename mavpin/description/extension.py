@@ -182,7 +182,7 @@ def _analytic(el: RawElement, aspect_ratio: float) -> AnalyticAero:
     params = []
     for key, (default, rule) in ANALYTIC_PARAMS.items():
         if default is None:
-            default = 2 * math.pi * aspect_ratio / (2 + math.sqrt(aspect_ratio**2 + 4))
+            default = 2 * math.pi * aspect_ratio / (2 + math.hypot(aspect_ratio, 2.0))
         val = number(el, key, "", default=default, positive=rule == "positive",
                      nonnegative=rule == "nonnegative")
         if rule == "efficiency" and not 0.0 < val <= 1.0:
@@ -204,12 +204,16 @@ def _wing(el: RawElement, tree: UrdfTree) -> WingSpec:
     area = number(el, "area", "m²", positive=True)
     chord = number(el, "chord", "m", positive=True)
     span = number(el, "span", "m", default=math.sqrt(6.0 * area), positive=True)
+    aspect_ratio = span * span / area
+    if not 0.0 < aspect_ratio < math.inf:
+        raise el.error(f"span = {span:g} m and area = {area:g} m² give the aspect ratio {aspect_ratio:g}; "
+                       "it must be a positive finite number (check the units)", el.attrs.get("span"))
     if len(el.children) != 1:
         raise el.error("a wing needs exactly one coefficient model child: <mavpin:analytic .../> "
                        f"or <mavpin:table file=.../> (found {len(el.children)})")
     child = el.children[0]
     if child.tag == "analytic":
-        aero = _analytic(child, span**2 / area)
+        aero = _analytic(child, aspect_ratio)
     else:
         check_keys(child, ("file", "outside"))
         fname = string(child, "file")

@@ -96,6 +96,8 @@ def _floats(file, el, attr, n, what, unit, default=None):
         vals = [float(t) for t in text.split()]
     except ValueError:
         vals = None
+    if n == 1 and text != text.strip():  # urdfdom reads single numbers strictly
+        vals = None
     if vals is None or len(vals) != n or not all(math.isfinite(v) for v in vals):
         raise _err(file, el, what, text,
                    f'attribute {attr}="{text}" must be '
@@ -174,6 +176,10 @@ def _joint(file, el, links) -> JointSpec:
     axis = (np.array([1.0, 0.0, 0.0]) if axis_el is None
             else _floats(file, axis_el, "xyz", 3, what + " <axis>", "unit vector", (1, 0, 0)))
     lim = el.find("limit")
+    if lim is not None and (lim.get("effort") is None or lim.get("velocity") is None):
+        raise _err(file, lim, what + " <limit>", None,
+                   '<limit> needs effort="..." and velocity="..." (URDF requires both; mavpin reads '
+                   '0 as "no limit")')
     vals = {}
     for k in ("lower", "upper", "effort", "velocity"):
         vals[k] = (None if lim is None or lim.get(k) is None
@@ -221,7 +227,11 @@ def read_urdf_tree(root, file: Path | None) -> UrdfTree:
             reason = (f"the URDF has {len(roots)} root links ({', '.join(roots)}); exactly one root link "
                       "(the vehicle body) is needed: connect the others to it with joints")
         raise VehicleFormatError(file, "<robot>", ", ".join(roots), reason, root.sourceline)
-    tree = UrdfTree(root.get("name") or "", file, links, joints, roots[0])
+    if not (root.get("name") or "").strip():
+        raise VehicleFormatError(file, "<robot>", root.get("name"),
+                                 '<robot> needs a non-empty name="..." attribute (URDF requires it)',
+                                 root.sourceline)
+    tree = UrdfTree(root.get("name"), file, links, joints, roots[0])
     reached: set[str] = set()
     stack = [roots[0]]
     while stack:
