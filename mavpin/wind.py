@@ -95,6 +95,10 @@ def _name(f) -> str:
 
 def _checked(f, w, symbolic: bool):
     """The user function's result ``w`` as a (3,) numpy array or (3, 1) CasADi column."""
+    if symbolic and not is_symbolic(w) and isinstance(w, (list, tuple, np.ndarray)):
+        items = list(np.asarray(w, dtype=object).ravel())
+        if any(is_symbolic(e) for e in items):  # e.g. np.array([p[2], 0, 0]) of CasADi entries
+            w = ca.vertcat(*items) if len(items) == np.size(w) else w
     if is_symbolic(w):
         if w.shape not in ((3, 1), (1, 3)):
             raise ValueError(f"wind: {_name(f)}(p_world, t) returned a CasADi value of shape "
@@ -107,8 +111,10 @@ def _checked(f, w, symbolic: bool):
     try:
         arr = np.asarray(w, dtype=float)
     except (TypeError, ValueError):
+        hint = (" — called with CasADi symbols, it must build its result with CasADi-aware "
+                "operations, e.g. o = mavpin.backend.ops(p); o.vec(...)") if symbolic else ""
         raise ValueError(f"wind: {_name(f)}(p_world, t) returned {w!r}; it must return the air "
-                         "velocity as a 3-vector [m/s] in the world frame") from None
+                         f"velocity as a 3-vector [m/s] in the world frame{hint}") from None
     if arr.shape not in ((3,), (3, 1), (1, 3)):
         raise ValueError(f"wind: {_name(f)}(p_world, t) returned an array of shape {arr.shape}; "
                          "it must return the air velocity as a 3-vector [m/s] in the world frame, "

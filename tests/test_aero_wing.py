@@ -247,3 +247,20 @@ def test_blend_is_beard_mclain_sigmoid_and_drag_polar():
         CL, CD, *_ = analytic_coefficients(wing.aero, 3.0, a, 0.0, 0.0, 0.0, 0.0)
         assert CL == pytest.approx(0.1 + default_lift_slope(3.0) * a, rel=1e-5)
         assert CD == pytest.approx(0.03 + CL**2 / (math.pi * 0.8 * 3.0), rel=1e-5)
+
+
+def test_longitudinal_wrench_is_beard_mclain_eq_4_18():
+    """At β = 0, B&M's body-axis forces (x fwd, z down): f_x = −D cos α + L sin α,
+    f_z = −D sin α − L cos α, pitching moment m = ½ρV²a c̄ C_m; flipped into the wing frame."""
+    wing = make_wing(**ALL_TERMS)
+    V, q_rate = 9.0, 0.4
+    for a in np.linspace(-3.1, 3.1, 32):
+        v = [V * math.cos(a), 0.0, -V * math.sin(a)]
+        F = wing_wrench(wing, twist(v, [0.0, q_rate, 0.0]), air_density=RHO)
+        q_hat = CHORD * (-q_rate) / (2 * V)
+        CL, CD, CY, Cl, Cm, Cn = analytic_coefficients(wing.aero, wing.aspect_ratio, a, 0.0, 0.0,
+                                                       q_hat, 0.0)
+        L, D, m = qbar(V) * CL, qbar(V) * CD, qbar(V) * CHORD * Cm
+        fx_bm, fz_bm = -D * math.cos(a) + L * math.sin(a), -D * math.sin(a) - L * math.cos(a)
+        np.testing.assert_allclose(F, [0.0, -m, 0.0, fx_bm, 0.0, -fz_bm], rtol=1e-12,
+                                   atol=1e-12 * qbar(V))

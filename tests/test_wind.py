@@ -57,3 +57,13 @@ def test_other_bad_winds():
         Wind.constant([np.inf, 0, 0])
     with pytest.raises(ValueError, match="depends on position, but no world position"):
         as_wind(shear).at(None, 0.0)
+
+
+def test_numpy_array_of_symbols_is_accepted():
+    """``np.array([p[2], 0, 0])`` holds CasADi entries when ``p`` is symbolic: made a column."""
+    ps = ca.SX.sym("p", 3)
+    w = as_wind(lambda p, t: np.array([p[2] * 2.0, 0.0, 1.0])).at(ps, 0.0)
+    f = ca.Function("w", [ps], [w])
+    np.testing.assert_allclose(np.array(f([1.0, 2.0, 3.0])).ravel(), [6.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match=r"returned a CasADi value of shape \(2, 1\)"):
+        as_wind(lambda p, t: [p[0], p[1]]).at(ps, 0.0)
