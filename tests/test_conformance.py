@@ -148,3 +148,18 @@ def test_hook_pose_and_position(random_paths):
         np.testing.assert_allclose(m.T_b, (data.oMi[1].inverse() * oMj).homogeneous, atol=1e-12)
         np.testing.assert_allclose(m.V, np.concatenate([data.v[j].angular, data.v[j].linear]),
                                    atol=1e-12)
+
+
+def test_bad_input_shapes_are_named():
+    tree = TreeDynamics.from_vehicle(mavpin.load_vehicle("phantom2", rotors="lumped"))
+    ok = dict(R_sb=np.eye(3), V_b=np.zeros(6), theta=np.zeros(0), theta_dot=np.zeros(0),
+              tau=np.zeros(0), omega_inputs=np.full(4, 500.0))
+    Vd, _ = tree.forward(**ok)
+    assert Vd[5] < 0  # falls, rotors too slow to hover at 500 rad/s
+    for name, bad in (("theta", np.zeros(3)), ("omega_inputs", None), ("R_sb", np.eye(4)),
+                      ("V_b", np.zeros((6, 1)))):
+        with pytest.raises(ValueError, match=f"{name} has shape .* expected"):
+            tree.forward(**{**ok, name: bad})
+    with pytest.raises(ValueError, match="free flyer|FreeFlyer"):
+        TreeDynamics.from_model(pin.buildModelFromXML(
+            '<robot name="r"><link name="a"/></robot>'))

@@ -42,7 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import lie
-from ..backend import NUMPY, ops
+from ..backend import NUMPY, is_symbolic, ops
 from ..description.types import Motor
 from ..description.vehicle import Vehicle
 
@@ -242,9 +242,6 @@ class TreeDynamics:
     # -- external wrenches ----------------------------------------------------------------
     def rotor_speeds(self, theta_dot, omega_inputs=None):
         """Speeds ``θ̇_i`` [rad/s] of all rotors (``vehicle.rotors`` order), as a list."""
-        if self.n_inputs and omega_inputs is None:
-            raise ValueError(f"{self.name!r} has {self.n_inputs} rotor(s) whose speed is an input: "
-                             "pass omega_inputs [rad/s], ordered as vehicle.input_rotors")
         return [r.speed[2] * theta_dot[r.speed[1]] if r.speed[0] == "joint"
                 else omega_inputs[r.speed[1]] for r in self.rotors]
 
@@ -271,6 +268,20 @@ class TreeDynamics:
         return E
 
     # -- the three dynamics ------------------------------------------------------------
+    def _checked(self, **args):
+        """The backend of ``args`` after checking their shapes (a clear error otherwise)."""
+        sizes = {"R_sb": (3, 3), "V_b": (6,), "V_b_dot": (6,), "omega_inputs": (self.n_inputs,)}
+        for name, x in args.items():
+            want = sizes.get(name, (self.n,))
+            shape = None if x is None else tuple(x.shape) if hasattr(x, "shape") else np.shape(x)
+            column = is_symbolic(x) and len(want) == 1 and shape == (want[0], 1)
+            if shape != want and not column and not (x is None and want == (0,)):
+                raise ValueError(
+                    f"{self.name!r}: {name} has shape {shape}, expected {want} (thesis order; "
+                    f"joints {[b.name for b in self.bodies]}; omega_inputs: speeds [rad/s] of the "
+                    f"{self.n_inputs} input rotors, ordered as vehicle.input_rotors)")
+        return ops(*args.values())
+
     def inverse(self, R_sb, V_b, theta, theta_dot, V_b_dot, theta_ddot, omega_inputs=None,
                 hooks: Mapping[int, WrenchHook] | None = None, fext=None, p_sb=None):
         """INVERSE dynamics: ``(F_b, τ)`` from ``V̇_b`` and ``θ̈`` (Algorithm 1, all bodies).
@@ -279,7 +290,8 @@ class TreeDynamics:
         ``{b}``, thesis order, that an outside agent would have to add for the given accelerations
         (zero for a consistent state) —, ``τ`` (n,) the joint torques ``S_cᵀ B_c`` (eq. 3.1.6).
         """
-        o = ops(R_sb, V_b, theta, theta_dot, V_b_dot, theta_ddot, omega_inputs)
+        o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot, V_b_dot=V_b_dot,
+                          theta_ddot=theta_ddot, omega_inputs=omega_inputs)
         a_b = _lift(o, V_b_dot) - self._gravity_acc(o, R_sb)
         return self._inverse(o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs,
                              hooks, fext, p_sb)[:2]
@@ -318,7 +330,8 @@ class TreeDynamics:
         ``X_i θ̈_i + Y_i θ̇_i² + Z_i θ̇_i`` terms of eq. 3.1.12 are inside ``F⁰``), and each joint
         adds the reaction of its subtree, ``τ_c = τ⁰_c + S_cᵀ G^c_c [Ad_{T_cb}] V̇_b``.
         """
-        o = ops(R_sb, V_b, theta, theta_dot, theta_ddot, omega_inputs)
+        o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot,
+                          theta_ddot=theta_ddot, omega_inputs=omega_inputs)
         g = self._gravity_acc(o, R_sb)
         F0, tau0, Ad = self._inverse(o, R_sb, V_b, theta, theta_dot, -g, theta_ddot,
                                      omega_inputs, hooks, fext, p_sb)
@@ -338,7 +351,8 @@ class TreeDynamics:
         ``τ_c = S_cᵀ B_c`` and folded into the parent with ``[Ad_{T_cp}]`` as in Algorithm 1;
         outward, ``V̇_b = −(Gᴬ_b)⁻¹ Pᴬ_b`` and ``θ̈_c = (τ_c − S_cᵀ(Gᴬ_c V̇'_c + Pᴬ_c)) / S_cᵀGᴬ_cS_c``.
         """
-        o = ops(R_sb, V_b, theta, theta_dot, tau, omega_inputs)
+        o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot, tau=tau,
+                          omega_inputs=omega_inputs)
         V_b = _lift(o, V_b)
         T_cp, Ad, V, _, bias = self._outward(o, theta, theta_dot, V_b, None, None)
         E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
@@ -355,14 +369,13 @@ class TreeDynamics:
             pa = PA[c] + Ia @ bias[c] + U[k] * (u[k] / D[k])
             IA[p] = IA[p] + Ad[c].T @ Ia @ Ad[c]
             PA[p] = PA[p] + Ad[c].T @ pa
-        g = self._gravity_acc(o, R_sb)
         acc = [o.to_vector(o.solve(IA[0], -PA[0]))]  # V̇_b − (0, g_b)
         qdd = []
         for k, body in enumerate(self.bodies):
             a = Ad[k + 1] @ acc[body.parent] + bias[k + 1]
             qdd.append((u[k] - o.dot(U[k], a)) / D[k])
             acc.append(a + _lift(o, body.screw) * qdd[k])
-        return acc[0] + g, (o.vcat(qdd) if self.n else o.zeros(0))
+        return acc[0] + self._gravity_acc(o, R_sb), (o.vcat(qdd) if self.n else o.zeros(0))
 
     # -- motors ---------------------------------------------------------------------------
     def motor_voltages(self, theta_dot, tau, omega_inputs=None):
