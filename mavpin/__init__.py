@@ -16,7 +16,7 @@ def __getattr__(name):
         from . import description
 
         return getattr(description, name)
-    if name in ("simulate",):  # callable module: mavpin.simulate(...) (owner sim)
+    if name in ("simulate", "trim"):  # callable modules mavpin.simulate(), mavpin.trim() (sim)
         return __import__(f"{__name__}.{name}", fromlist=[name])
     raise AttributeError(f"module 'mavpin' has no attribute {name!r}")
 

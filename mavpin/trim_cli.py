@@ -1,0 +1,72 @@
+"""``mavpin trim VEHICLE [--speed V] [--climb GAMMA] [--json]``: hover or steady-flight trim."""
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+HELP = """\
+Finds the steady straight flight of a vehicle: constant velocity V along world x tilted up by
+the climb angle GAMMA (v_s = V (cos GAMMA, 0, sin GAMMA) in the world frame {s}, z up, calm
+air), zero angular velocity, rotors at constant speed, tilt/wing joints at rest. V = 0 is the
+hover (mavpin.wrenches.hover). For V > 0 CasADi/IPOPT finds roll, pitch (R_sb = Rot(y, pitch)
+Rot(x, roll); a positive pitch lowers the nose), rotor speeds [rad/s] and joint angles [rad]
+with zero body acceleration (closed-form dynamics with wing aerodynamics), within rotor, joint
+and motor limits, minimising the rotor power sum(k_d w^3) [W]. The trim is re-checked with the
+Pinocchio dynamics: success needs IPOPT to converge and a residual acceleration <= 1e-8.
+The body angle of attack is atan2(-v_z, v_x) of the velocity in {b} (x forward, z up)."""
+
+
+def add_trim_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``mavpin trim`` (called by :mod:`mavpin.cli`)."""
+    parser.description = HELP
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("vehicle", help="bundled vehicle name (see 'mavpin list') or path to .urdf/.toml")
+    parser.add_argument("--speed", type=float, default=0.0, metavar="V",
+                        help="airspeed along the flight path [m/s] (default 0: hover)")
+    parser.add_argument("--climb", type=float, default=0.0, metavar="GAMMA",
+                        help="climb angle of the flight path [rad] (default 0: level)")
+    parser.add_argument("--rotors", choices=["bodies", "lumped", "ignored"], default="bodies",
+                        help="rotor model (thesis Table 3.1; default bodies)")
+    parser.add_argument("--no-limits", action="store_true",
+                        help="leave motor voltage/current and joint effort limits out of the "
+                             "solve (they are still checked and reported)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def _print(r) -> None:
+    print(f"vehicle          {r.vehicle}")
+    print(f"flight           speed {r.speed:g} m/s, climb {r.climb:g} rad "
+          f"({np.degrees(r.climb):.3f} deg), along world x")
+    print(f"result           {'trim found' if r.success else 'NO TRIM'}"
+          f"{'' if not r.success else (', within limits' if r.feasible else ', OUTSIDE LIMITS')}")
+    print(f"                 {r.message}")
+    print(f"attitude         roll {r.roll:+.6f} rad ({np.degrees(r.roll):+.4f} deg), "
+          f"pitch {r.pitch:+.6f} rad ({np.degrees(r.pitch):+.4f} deg)")
+    print(f"angle of attack  {r.angle_of_attack:+.6f} rad ({np.degrees(r.angle_of_attack):+.4f} deg) of {{b}}")
+    for name, a in r.joint_angles.items():
+        print(f"joint            {name}: {a:+.6f} rad ({np.degrees(a):+.4f} deg)")
+    print("rotor speeds     " + "  ".join(f"{w:.3f}" for w in r.rotor_speeds) + " rad/s")
+    print(f"rotor power      {r.power:.4f} W (sum k_d w^3); hover {r.hover_power:.4f} W; "
+          f"saved {100 * r.power_saved:+.2f} %")
+    if r.voltages:
+        print("motor voltages   " + "  ".join(f"{k} {u:.4f}" for k, u in r.voltages.items()) + " V")
+    print(f"residual         {r.residual:.3e} (max |a| of the Pinocchio dynamics, m/s^2 | rad/s^2)")
+
+
+def run_trim(args) -> int:
+    """Run ``mavpin trim``; exit code 0 for a feasible trim, 1 otherwise."""
+    from . import load_vehicle
+    from .trim import trim
+
+    veh = load_vehicle(args.vehicle, rotors=args.rotors)
+    r = trim(veh, args.speed, args.climb, limits=not args.no_limits)
+    if args.json:
+        print(json.dumps(r.as_dict(), indent=2))
+    else:
+        _print(r)
+    return 0 if r.feasible else 1
+
+
+__all__ = ["add_trim_arguments", "run_trim", "HELP"]
