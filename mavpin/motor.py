@@ -172,8 +172,9 @@ def check_limits(motor: Motor, voltage, current, name: str = "motor", tol: float
 
 
 # -- whole vehicle: voltages in, generalised forces out -------------------------------------------
-def torques_from_voltages(vehicle, v, voltages) -> np.ndarray:
-    """Generalised forces ``tau`` (nv,) of a vehicle whose motors get the ``voltages`` [V].
+def torques_from_voltages(vehicle, v, voltages):
+    """Generalised forces ``tau`` (nv,) of a vehicle whose motors get the ``voltages`` [V]
+    (numpy, or a CasADi column if ``v`` or a voltage is symbolic).
 
     ``voltages`` maps rotor names (rotor bodies) and joint names (motorised tilt/arm joints) to
     terminal voltages; each motor's torque ``τ = (k/R)(u − k θ̇)`` at the speed in ``v`` becomes its
@@ -183,8 +184,10 @@ def torques_from_voltages(vehicle, v, voltages) -> np.ndarray:
     the inverse of ``pinocchio_dynamics.motor_voltages``. Massless rotors have no inertia in the
     model: use :func:`rotor_acceleration` with an assumed rotor inertia.
     """
-    v = np.asarray(v, dtype=float)
-    tau = np.zeros(vehicle.model.nv)
+    o = ops(v, *voltages.values())
+    if o is NUMPY:
+        v = np.asarray(v, dtype=float)
+    entries = [0.0] * vehicle.model.nv
     known = {}
     for r in vehicle.body_rotors:
         if r.motor is not None:
@@ -199,12 +202,10 @@ def torques_from_voltages(vehicle, v, voltages) -> np.ndarray:
         kind, x = known[name]
         if kind == "rotor":
             iv = vehicle.model.joints[x.joint_id].idx_v
-            speed = x.direction * v[iv]
-            tau[iv] += x.direction * motor_torque(x.motor, float(u), speed)
+            entries[iv] = entries[iv] + x.direction * motor_torque(x.motor, u, x.direction * v[iv])
         else:
-            tau[x.idx_v] += motor_torque(x.motor, float(u), v[x.idx_v])
-    return tau
-
+            entries[x.idx_v] = entries[x.idx_v] + motor_torque(x.motor, u, v[x.idx_v])
+    return o.vec(*entries)
 
 __all__ = [
     "validate_motor", "motor_current", "motor_voltage", "electrical_power", "mechanical_power",

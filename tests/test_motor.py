@@ -123,3 +123,17 @@ def test_vehicle_voltages_round_trip_and_power_balance(name):
         assert volts[r.name] * i == pytest.approx(t_m * w + r.motor.resistance * i * i, rel=1e-12)
     with pytest.raises(ValueError, match="no motor-driven rotor body or joint named 'nope'"):
         M.torques_from_voltages(vehicle, v, {"nope": 1.0})
+
+
+def test_torques_from_voltages_symbolic():
+    import mavpin
+
+    vehicle = mavpin.load_vehicle("tiltrotor")
+    names = [r.name for r in vehicle.body_rotors if r.motor] + \
+        [j.name for j in vehicle.joints if j.motor and j.role != "rotor"]
+    u, v = ca.SX.sym("u", len(names)), ca.SX.sym("v", vehicle.model.nv)
+    f = ca.Function("tau", [v, u], [M.torques_from_voltages(vehicle, v, dict(zip(names, ca.vertsplit(u))))])
+    rng = np.random.default_rng(8)
+    vn, un = rng.normal(size=vehicle.model.nv) * 100, rng.normal(size=len(names))
+    np.testing.assert_allclose(np.array(f(vn, un)).ravel(),
+                               M.torques_from_voltages(vehicle, vn, dict(zip(names, un))), rtol=1e-14)
