@@ -10,7 +10,7 @@ from mavpin.dynamics import closed_form as cf
 from mavpin.dynamics import thesis_forms as tf
 from mavpin.spatial import force_from_pin
 from test_closed_form_vehicles import (RotorSpec, TiltSpec, accel_error, make_tiltrotor, make_vehicle, pin_hybrid,
-                                       pin_tiltrotor, principal_inertia, random_body, rotation_taking_z_to)
+                                       pin_tiltrotor, principal_inertia)
 
 ARM = 0.2
 

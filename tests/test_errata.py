@@ -14,9 +14,8 @@ import pytest
 from mavpin import lie
 from mavpin.dynamics import closed_form as cf
 from mavpin.dynamics import thesis_forms as tf
-from test_closed_form_vehicles import (RotorSpec, TiltSpec, accel_error, hover_speeds, make_tiltrotor, make_vehicle,
-                                       pin_hybrid, pin_tiltrotor, principal_inertia, random_body, random_rotor,
-                                       rotation, rotation_taking_z_to)
+from test_closed_form_vehicles import (RotorSpec, accel_error, hover_speeds, make_tiltrotor, make_vehicle, pin_hybrid,
+                                       pin_tiltrotor, principal_inertia, random_body, random_rotor, rotation_taking_z_to)
 
 D, KL, KD = 0.175, 3.8305e-6, 2.2518e-8  # Table 4.1
 EXACT, FAILS = 1e-11, 1e-3  # round-off level (θ̇² ~ 1e6 amplifies it) vs. a real error
