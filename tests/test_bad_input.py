@@ -141,11 +141,13 @@ def test_massless_pure_frame_link_is_allowed(tmp_path):
     '<inertia ixx="0.01" ixy="0" ixz="0" iyy="-0.01" iyz="0" izz="0.018"/>',
     '<inertia ixx="0.01" ixy="0.02" ixz="0" iyy="0.01" iyz="0" izz="0.018"/>',  # indefinite
     '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0"/>',  # singular
+    '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',  # a point mass of 1 kg
 ])
 def test_inertia_not_positive_definite(tmp_path, inertia):
     msg = str(load_error(tmp_path, replaced(BASE_INERTIA, inertia)))
     assert '<link name="base_link"> <inertia>' in msg and "not positive definite" in msg
     assert "principal moments" in msg and "all must be > 0" in msg
+    assert ("a point mass is not accepted" in msg) == ('ixx="0" ixy="0" ixz="0" iyy="0"' in inertia)
 
 
 def test_inertia_violating_triangle_inequality(tmp_path):

@@ -186,8 +186,9 @@ def _joint(file, el, links) -> JointSpec:
                    else float(_floats(file, lim, k, 1, what + " <limit>", "rad, m, N·m, N or per s")[0]))
     if jtype in ("revolute", "prismatic") and (lim is None or vals["lower"] is None or vals["upper"] is None):
         raise _err(file, el, what, jtype,
-                   f'a {jtype} joint needs <limit lower="..." upper="..."/> (use type="continuous" '
-                   "for an unbounded revolute joint)")
+                   f'a {jtype} joint needs <limit lower="..." upper="..."/> (URDF would default both '
+                   "to 0, a joint that cannot move; use type=\"continuous\" for an unbounded revolute "
+                   "joint)")
     return JointSpec(name, jtype, ends["parent"], ends["child"], _origin(file, el, what), axis,
                      vals["lower"], vals["upper"], vals["effort"], vals["velocity"], el.sourceline)
 

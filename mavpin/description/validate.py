@@ -48,7 +48,10 @@ def check_link_inertias(tree: UrdfTree) -> None:
             raise VehicleFormatError(
                 tree.file, what + " <inertia>", _fmt(I),
                 f"inertia {_named(I)} (kg·m²) is not positive definite: principal moments "
-                f"{_fmt(eig)}; all must be > 0", link.line)
+                f"{_fmt(eig)}; all must be > 0"
+                + (" (a point mass is not accepted: give the body its physical inertia, e.g. "
+                   "2/5·m·r² of a solid sphere of radius r)" if not np.abs(eig).max() > 0 else ""),
+                link.line)
         tol = TRIANGLE_RTOL * eig.sum()
         if eig[0] + eig[1] < eig[2] - tol:
             raise VehicleFormatError(
