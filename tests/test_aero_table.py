@@ -174,3 +174,28 @@ def test_bad_tables_are_rejected_with_a_clear_message(change, message):
 def test_bad_beta_grid_is_rejected():
     with pytest.raises(ValueError, match="column beta is not strictly increasing"):
         CoefficientTable(table([0.0, 0.1], np.zeros((2, 2, 6)), beta=[0.1, -0.1], file="b.csv"))
+
+
+def test_two_d_table_wing_uses_sideslip():
+    """An (α, β) table: C_Y = −0.5 β at every α; the wing's side force follows β, numpy = CasADi."""
+    a = np.linspace(-math.pi, math.pi, 13)
+    b = np.linspace(-math.pi / 2, math.pi / 2, 7)
+    C = np.zeros((13, 7, 6))
+    C[:, :, 1] = 0.05
+    C[:, :, 2] = -0.5 * b[None, :]
+    wing = Wing("t2", "link", 1, np.eye(4), 0.1, 0.13, 0.77, table(a, C, b, file="ab.csv"), 0)
+    V = 10.0
+    for beta in (-0.3, 0.0, 0.2):
+        v = [V * math.cos(beta), -V * math.sin(beta), 0.0]  # B&M β = asin(−v/V)
+        F = wing_wrench(wing, np.concatenate([np.zeros(3), v]), air_density=1.2)
+        q = 0.5 * 1.2 * 0.1 * V * V
+        # side force C_Y q cos β along y_W (y-component −cos β), plus drag's y-component q C_D sin β
+        expect = -0.5 * beta * q * math.cos(beta) * -math.cos(beta) + q * 0.05 * math.sin(beta)
+        assert F[4] == pytest.approx(expect, rel=1e-9, abs=1e-12)
+    x = ca.SX.sym("V", 6)
+    f = ca.Function("F", [x], [wing_wrench(wing, x, air_density=1.2)])
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        Vn = rng.normal(size=6) * 5
+        np.testing.assert_allclose(np.array(f(Vn)).ravel(), wing_wrench(wing, Vn, air_density=1.2),
+                                   atol=1e-12)
