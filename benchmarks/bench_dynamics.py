@@ -7,7 +7,9 @@ Variants, per vehicle (``phantom2`` with rotor bodies, ``tiltrotor``):
 * the numpy closed form (:meth:`TreeDynamics.forward`), one call;
 * the CasADi ``Function`` (SX virtual machine), one call from Python;
 * the same ``map``-ped over ``--batch`` states, cost per state;
-* compiled: CasADi C code generation + ``gcc -O2`` (``casadi.external``), one call and ``map``-ped.
+* compiled: CasADi C code generation + ``gcc -O2`` (``casadi.external``), one call and ``map``-ped;
+* ``Function.buffer()`` calls (numpy arrays bound once, then one trigger per evaluation): the
+  per-call cost without CasADi's Python argument conversion, for the VM and the compiled code.
 
 Every figure is the median over ``--repeats`` runs of the per-evaluation time. Results are
 checked against ``pin.aba`` before timing. Prints a table and writes JSON (``--json PATH``).
@@ -91,6 +93,19 @@ def compile_function(f: ca.Function, workdir: Path) -> ca.Function:
     return ca.external(f.name(), str(so))
 
 
+def buffered(f: ca.Function, args: list[np.ndarray]):
+    """``f.buffer()`` bound to column-major copies of ``args``: returns (trigger, result arrays)."""
+    buf, trigger = f.buffer()
+    keep = [np.asarray(a, dtype=float).ravel(order="F").copy() for a in args]
+    outs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+    for i, a in enumerate(keep):
+        buf.set_arg(i, memoryview(a))
+    for i, r in enumerate(outs):
+        buf.set_res(i, memoryview(r))
+    trigger._keep = (buf, keep)  # the buffers must outlive the trigger
+    return trigger, outs
+
+
 def bench_vehicle(name: str, batch: int, repeats: int, min_time: float, workdir: Path) -> dict:
     vehicle = mavpin.load_vehicle(name, rotors="bodies")
     tree = TreeDynamics.from_vehicle(vehicle)
@@ -140,6 +155,11 @@ def bench_vehicle(name: str, batch: int, repeats: int, min_time: float, workdir:
     for fn, a, label in ((f, args_dm, "casadi"), (fc, args_dm, "compiled"),
                          (fm, args_batch, "casadi map"), (fmc, args_batch, "compiled map")):
         check([np.array(o) for o in fn.call(a)], label)
+    trig, outs_vm = buffered(f, args)
+    trig_c, outs_c = buffered(fc, args)
+    for t_, o_, label in ((trig, outs_vm, "casadi buffer"), (trig_c, outs_c, "compiled buffer")):
+        t_()
+        check(o_, label)
 
     om_or_none = om if tree.n_inputs else None
     rows = {
@@ -150,7 +170,9 @@ def bench_vehicle(name: str, batch: int, repeats: int, min_time: float, workdir:
                                       1, repeats, min_time),
         "casadi Function, per call": per_eval(lambda: f.call(args_dm), 1, repeats, min_time),
         f"casadi map({batch}), per state": per_eval(lambda: fm.call(args_batch), batch, repeats, min_time),
+        "casadi Function, buffer call": per_eval(trig, 1, repeats, min_time),
         "compiled (gcc -O2), per call": per_eval(lambda: fc.call(args_dm), 1, repeats, min_time),
+        "compiled, buffer call": per_eval(trig_c, 1, repeats, min_time),
         f"compiled map({batch}), per state": per_eval(lambda: fmc.call(args_batch), batch, repeats, min_time),
     }
     return {"vehicle": name, "n_joints": tree.n, "n_rotors": vehicle.n_rotors,
@@ -187,7 +209,7 @@ def main(argv=None) -> int:
                                      for r in results["vehicles"]))
     for r in results["vehicles"]:
         t = r["seconds_per_evaluation"]
-        best = min(v for k, v in t.items() if k.startswith(("compiled", "casadi map")))
+        best = min(v for k, v in t.items() if k.startswith(("compiled", "casadi map", "casadi Function")))
         r["acceptance_best_casadi_vs_pin_aba"] = best / t["pin.aba (fext prebuilt)"]
         print(f"{r['vehicle']}: {r['n_joints']} joints, {r['sx_instructions']} SX instructions; best "
               f"CasADi variant / pin.aba = {r['acceptance_best_casadi_vs_pin_aba']:.2f} "
