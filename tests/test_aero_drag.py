@@ -120,3 +120,8 @@ def test_bad_drag_and_bad_twist():
         aero_wrenches(vehicle, np.zeros(3), np.zeros(vehicle.model.nv))
     with pytest.raises(ValueError, match=r"wind: .*returned an array of shape \(2,\)"):
         aero_wrenches(vehicle, vehicle.neutral(), np.zeros(vehicle.model.nv), wind=lambda p, t: p[:2])
+
+
+def test_small_blend_rate_is_said_to_break_periodicity():
+    with pytest.warns(UserWarning, match=r"blend_rate·\(π − alpha_stall\) = 14.2 < 36"):
+        analytic_aero(3.0, blend_rate=5.0, alpha_stall=0.3)

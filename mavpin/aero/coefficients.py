@@ -39,7 +39,8 @@ so that the wrench is finite and differentiable for *every* airspeed and documen
 
 Smoothness: every term is C^∞ in ``α`` except the flat-plate lift, which is C¹ (its second
 derivative jumps at ``α = 0`` and ``±π``, where its value and slope are zero). The model is
-``2π``-periodic in ``α`` up to ``w(±π) ≲ e^{−M(π − α₀)}`` (< 1e−60 for the defaults).
+``2π``-periodic in ``α`` up to ``w(±π) ≲ e^{−M(π − α₀)}`` (< 1e−60 for the defaults;
+:func:`validate_analytic` warns when it exceeds 2e−16, i.e. ``M(π − α₀) < 36``).
 
 Tabulated model: :class:`mavpin.aero.table.CoefficientTable` (used here for
 :class:`~mavpin.description.types.TableAero`).
@@ -49,6 +50,7 @@ Both models run on numpy and CasADi from one source (``mavpin.backend``).
 from __future__ import annotations
 
 import math
+import warnings
 
 from ..backend import ops
 from ..description.types import AnalyticAero, TableAero
@@ -109,6 +111,12 @@ def validate_analytic(aero: AnalyticAero, where: str = "analytic aero model") ->
     for k, ok, what in rules:
         if not ok:
             raise ValueError(f"{where}: {k} = {p[k]!r}; it must be {what}")
+    seam = p["blend_rate"] * (math.pi - p["alpha_stall"])
+    if seam < 36.0:
+        warnings.warn(f"{where}: blend_rate·(π − alpha_stall) = {seam:.3g} < 36, so the pre-stall "
+                      f"weight at α = ±180° is {math.exp(-seam):.1e}, not 0: the coefficients jump by "
+                      "about that much across ±180° (raise blend_rate for a periodic model)",
+                      UserWarning, stacklevel=3)
 
 
 def logistic(x):
