@@ -158,3 +158,63 @@ def test_from_vehicle_on_the_shared_random_urdf_vehicles(tmp_path):
         np.testing.assert_allclose(tau[body], tau_ref, rtol=1e-10, atol=1e-12)
         checked += 1
     assert checked >= 3
+
+
+def _pin_forward(veh, R_sb, V_b, th, thd, tau):
+    """Pinocchio ABA with the thrust wrenches; rotor joint torques ``tau`` (direction +1)."""
+    import pinocchio as pin
+    from mavpin import lie
+    from mavpin.spatial import force_to_pin, motion_from_pin, motion_to_pin
+
+    m = veh.model
+    q, v, tq = pin.neutral(m), np.zeros(m.nv), np.zeros(m.nv)
+    q[3:7] = pin.Quaternion(np.asarray(R_sb)).coeffs()
+    v[:6] = motion_to_pin(V_b)
+    fext = pin.StdVec_Force()
+    for _ in range(m.njoints):
+        fext.append(pin.Force.Zero())
+    idx = []
+    for i, rs in enumerate(veh.rotors):
+        jm = m.joints[m.getJointId(f"j{i}")]
+        q[jm.idx_q:jm.idx_q + 2] = [np.cos(th[i]), np.sin(th[i])]
+        v[jm.idx_v], tq[jm.idx_v] = thd[i], tau[i]
+        F = lie.transform_wrench(rs.C * thd[i] ** 2, lie.se3(np.eye(3), rs.q))
+        fext[m.getJointId(f"j{i}")] = pin.Force(force_to_pin(F))
+        idx.append(jm.idx_v)
+    a = pin.aba(m, m.createData(), q, v, tq, fext)
+    return motion_from_pin(a[:6]), a[idx]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_forward_dynamics_from_torques_and_voltages(seed):
+    """§3.1.5 state-space form against Pinocchio ABA; voltages through eq. 3.1.22."""
+    veh = random_vehicle(seed)
+    n = veh.params.n_rotors
+    rng = np.random.default_rng(50 + seed)
+    R, V, th, thd, _ = random_state(rng, n)
+    tau = rng.normal(size=n) * 0.05
+    Vd_ref, thdd_ref = _pin_forward(veh, R, V, th, thd, tau)
+    Vd, thdd = cf.forward_dynamics(veh.params, R, V, th, thd, tau=tau)
+    assert _rel(Vd, Vd_ref) < RTOL and _rel(thdd, thdd_ref) < RTOL
+    # hybrid dynamics at the resulting θ̈ gives back the torques
+    assert _rel(cf.hybrid_dynamics(veh.params, R, V, th, thd, thdd)[1], tau) < RTOL
+    rotors = [cf.RotorParams(r.name, r.M, r.S, r.G, r.C, resistance=0.2, torque_constant=0.01) for r in veh.params.rotors]
+    p = cf.WinglessParams.make(veh.params.G_b, rotors, veh.params.gravity_world)
+    u = cf.motor_voltages(p, tau, thd)
+    Vd_u, thdd_u = cf.forward_dynamics(p, R, V, th, thd, u=u)
+    assert _rel(Vd_u, Vd_ref) < RTOL and _rel(thdd_u, thdd_ref) < RTOL
+    syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6)] + [ca.SX.sym(s, n) for s in ("th", "thd", "u")]
+    f = ca.Function("f", syms, list(cf.forward_dynamics(p, *syms[:4], u=syms[4])))
+    a, b = (np.array(x).ravel() for x in f(R, V, th, thd, u))
+    assert _rel(a, Vd_ref) < RTOL and _rel(b, thdd_ref) < RTOL
+
+
+def test_forward_dynamics_needs_rotor_inertia_and_one_input():
+    veh = random_vehicle(1, n=2)
+    R, V, th, thd, _ = random_state(np.random.default_rng(0), 2)
+    with pytest.raises(ValueError, match="exactly one of tau"):
+        cf.forward_dynamics(veh.params, R, V, th, thd)
+    r = veh.params.rotors[0]
+    p = cf.WinglessParams.make(veh.params.G_b, [cf.RotorParams("m0", r.M, r.S, np.zeros((6, 6)), r.C)])
+    with pytest.raises(ValueError, match=r"rotors \['m0'\] have no axial inertia"):
+        cf.forward_dynamics(p, R, V, th[:1], thd[:1], tau=[0.0])

@@ -92,3 +92,31 @@ def test_state_from_pin_names_missing_input_speeds():
     p = cf.WinglessParams.from_vehicle(veh)
     with pytest.raises(ValueError, match="omega_inputs has 2 entries; 4 rotors take their speed as an input"):
         p.state_from_pin(veh.neutral(), np.zeros(veh.model.nv), omega_inputs=[1.0, 2.0])
+
+
+@pytest.mark.parametrize("name", ["phantom2", "octorotor"])
+def test_forward_dynamics_from_voltages_on_bundled_vehicle(name):
+    """§3.1.5 state-space form against pinocchio_dynamics.forward_dynamics: voltages → (V̇_b, θ̈) on
+    phantom2 (it has motors), motor torques → (V̇_b, θ̈) on the octorotor (no motors declared)."""
+    from mavpin.dynamics.pinocchio_dynamics import forward_dynamics
+
+    veh = mavpin.load_vehicle(name, drag=False)
+    p = cf.WinglessParams.from_vehicle(veh)
+    rng = np.random.default_rng(7)
+    q, v = random_pin_state(veh, rng)
+    R, V, th, thd = p.state_from_pin(q, v)
+    tau = np.zeros(veh.model.nv)
+    if name == "phantom2":
+        u = np.array([r.torque_constant * w for r, w in zip(p.rotors, thd)]) + rng.uniform(0.5, 3.0, p.n_rotors)
+        Vd, thdd = cf.forward_dynamics(p, R, V, th, thd, u=u)
+        for r, ui, w in zip(p.rotors, u, thd):
+            tau[r.idx_v] = r.direction * r.torque_constant / r.resistance * (ui - r.torque_constant * w)
+    else:
+        tau_r = rng.uniform(0.0, 0.05, p.n_rotors)
+        Vd, thdd = cf.forward_dynamics(p, R, V, th, thd, tau=tau_r)
+        for r, t in zip(p.rotors, tau_r):
+            tau[r.idx_v] = r.direction * t
+    a = forward_dynamics(veh, q, v, tau)
+    assert np.linalg.norm(Vd - motion_from_pin(a[:6])) < 1e-10 * np.linalg.norm(a[:6])
+    thdd_ref = np.array([r.direction * a[r.idx_v] for r in p.rotors])
+    np.testing.assert_allclose(thdd, thdd_ref, rtol=1e-10, atol=1e-10 * np.abs(thdd_ref).max())

@@ -15,7 +15,8 @@ result has the type of the state.
   accelerations given, body acceleration ``V̇_b`` returned; with Table 3.1 simplifications
   selectable down to eq. 3.1.21 (see :data:`ASSUMPTIONS`);
 * :func:`rotor_torques` — motor torques ``τ_i = S_iᵀ B_i`` (thesis eqs. 3.1.4, 3.1.6);
-* :func:`motor_voltages` — DC motor voltages (thesis eq. 3.1.22).
+* :func:`motor_voltages` — DC motor voltages (thesis eq. 3.1.22);
+* :func:`forward_dynamics` — the state-space form of §3.1.5: ``(V̇_b, θ̈)`` from torques or voltages.
 
 Which simplification is exact under which physical condition is established in
 ``docs/errata.md`` (tests in ``tests/test_errata.py``).
@@ -320,6 +321,43 @@ def motor_voltages(params: WinglessParams, tau, theta_dot):
     return o.vec(*out)
 
 
+def forward_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, tau=None, u=None, D_b=None):
+    """The state-space form of thesis §3.1.5: ``(V̇_b, θ̈)`` from motor torques or voltages.
+
+    Eq. 3.1.12 and the rotor equations ``τ_i = S_iᵀ B_i`` (3.1.4, 3.1.6) are linear in ``(V̇_b, θ̈)``:
+    ``[[G_T, −X], [−Xᵀ, diag(S_iᵀ G_i S_i)]] (V̇_b, θ̈) = (rhs of 3.1.12, τ − τ(V̇_b = 0, θ̈ = 0))``
+    (``X`` = the 6×n columns ``X_i`` of eq. 3.1.13; the matrix is the mass matrix). Give either
+    ``tau`` (n,) [N·m] or ``u`` (n,) [V], converted by eq. 3.1.22: ``τ_i = (k_i/R_i)(u_i − k_i θ̇_i)``.
+    Every rotor needs an axial inertia ``S_iᵀ G_i S_i > 0`` (massless rotors have no ``θ̈``).
+    Returns ``(V̇_b (6,), θ̈ (n,))`` — ``f2`` and ``f1`` of §3.1.5.
+    """
+    o = ops(R_sb, V_b, theta, theta_dot, tau, u, D_b)
+    n = params.n_rotors
+    if (tau is None) == (u is None):
+        raise ValueError("forward_dynamics: give exactly one of tau (motor torques) or u (motor voltages)")
+    if u is not None:
+        for i, rot in enumerate(params.rotors):
+            if rot.resistance is None or rot.torque_constant is None:
+                raise ValueError(f"rotor {i} ({rot.name!r}) has no motor (resistance, torque_constant) for u")
+        tau = o.vec(*[rot.torque_constant / rot.resistance * (u[i] - rot.torque_constant * theta_dot[i])
+                      for i, rot in enumerate(params.rotors)])
+    m_ax = [float(r.S @ r.G @ r.S) for r in params.rotors]
+    if any(m <= 0 for m in m_ax):
+        bad = [r.name for r, m in zip(params.rotors, m_ax) if m <= 0]
+        raise ValueError(f"forward_dynamics: rotors {bad} have no axial inertia S_iᵀ G_i S_i > 0")
+    t = wingless_terms(params, theta, V_b)
+    rhs = gravity_wrench(t.G_T, R_sb, params.gravity_world) + lie.ad(V_b).T @ (t.G_T @ V_b)
+    if D_b is not None:
+        rhs = rhs + D_b
+    for i in range(n):
+        rhs = rhs + t.Y[i] * theta_dot[i] ** 2 + t.Z[i] * theta_dot[i]
+    bias = rotor_torques(params, R_sb, V_b, o.zeros(6), theta, theta_dot, o.zeros(n))
+    X = o.hcat(t.X)
+    A = o.block([[t.G_T, -X], [-X.T, o.diag(o.vec(*m_ax))]])
+    x = o.to_vector(o.solve(A, o.vcat([o.to_vector(rhs), o.to_vector(tau - bias)])))
+    return x[0:6], x[6:6 + n]
+
+
 def hybrid_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta_ddot, D_b=None, assume=()):
     """``(V̇_b, τ)``: :func:`body_acceleration` then :func:`rotor_torques` at that acceleration."""
     Vd = body_acceleration(params, R_sb, V_b, theta, theta_dot, theta_ddot, D_b, assume)
@@ -330,4 +368,5 @@ __all__ = [
     "ASSUMPTIONS", "TABLE_3_1", "IGNORE_DRAG", "PARALLEL_AXES", "SYMMETRY_XY", "MASSLESS_ROTORS",
     "RotorParams", "WinglessParams", "WinglessTerms", "constant", "rotor_pose", "rotor_in_body", "gravity_wrench",
     "wingless_terms", "body_acceleration", "rotor_torques", "motor_voltages", "hybrid_dynamics",
+    "forward_dynamics",
 ]
