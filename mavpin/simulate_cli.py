@@ -108,7 +108,8 @@ def _print_summary(s: dict) -> None:
         ("max speed", f"{s['max_speed']:.6g}", "m/s"),
         ("max angular rate", f"{s['max_angular_rate']:.6g}", "rad/s"),
         ("mean mech. power", f"{s['mean_mechanical_power']:.6g}", "W (all actuators)"),
-        ("electrical energy", f"{s['electrical_energy']:.6g}", "J (motors with a model)"),
+        ("electrical energy", "none" if s["electrical_energy"] is None else
+         f"{s['electrical_energy']:.6g}", "J (actuators with a motor model)"),
         ("steps", f"{s['steps']} ({s['rejected']} rejected, {s['evaluations']} dynamics calls)", ""),
     ]
     for name, val, unit in rows:

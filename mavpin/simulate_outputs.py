@@ -101,7 +101,8 @@ class SimulationResult:
             "max_speed": float(np.linalg.norm(vel, axis=1).max()),
             "max_angular_rate": float(np.linalg.norm(self.v[:, 3:6], axis=1).max()),
             "mean_mechanical_power": float(p_mech.mean()),
-            "electrical_energy": trap(p_el),
+            "electrical_energy": (trap(p_el) if np.isfinite(self.electrical_power).any()
+                                  else None),
             "steps": self.steps, "rejected": self.rejected, "evaluations": self.evaluations,
         }
 
