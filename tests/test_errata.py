@@ -434,3 +434,27 @@ def test_tilt_forms_on_the_bundled_tiltrotor():
     assert e(7.5, 0.0, "3.3.33") > 1e-2      # tilting at the servo's speed limit
     assert e(0.0, 25.0, "3.3.34") > FAILS    # 90° in 0.5 s
     assert e(0.0, 0.0, "3.3.35") > 0.1       # tilt assemblies and rotors are 24 % of the mass
+
+
+# -- E13: eq. 3.1.12 has no rotor drag term --------------------------------------------------------
+
+def test_rotor_drag_enters_3_1_12_as_the_sum_of_its_body_frame_wrenches():
+    """E_i = G_i + T_i + D_i (eq. 3.1.4) carries a drag wrench D_i on each rotor body, which 3.1.12
+    does not show: it enters as Σ [Ad_{T_ib}]ᵀ D_i beside D_b (or D_b must mean the total drag)."""
+    from test_closed_form_vehicles import pin_hybrid_joints
+
+    rng = np.random.default_rng(13)
+    veh = make_vehicle(random_body(rng), [random_rotor(rng, i) for i in range(3)])
+    R, V, th, thd, thdd = fast_state(veh.params)
+    D_i = [rng.normal(size=6) * 0.5 for _ in range(3)]  # in {ri}
+    joints = {f"j{i}": (th[i], thd[i], thdd[i]) for i in range(3)}
+    fj = {f"j{i}": lie.transform_wrench(rs.C * thd[i] ** 2 + D_i[i], lie.se3(np.eye(3), rs.q))
+          for i, rs in enumerate(veh.rotors)}
+    ref, tau_ref = pin_hybrid_joints(veh.model, R, V, joints, fj)
+    D_sum = sum(lie.transform_wrench(D_i[i], lie.inverse(cf.rotor_pose(cf.ops(th), r, th[i])))
+                for i, r in enumerate(veh.params.rotors))
+    Vd = cf.body_acceleration(veh.params, R, V, th, thd, thdd, D_b=D_sum)
+    assert accel_error(Vd, ref, veh.arm) < 1e-10
+    tau = cf.rotor_torques(veh.params, R, V, Vd, th, thd, thdd, D=D_i)
+    np.testing.assert_allclose(tau, [tau_ref[f"j{i}"] for i in range(3)], rtol=1e-10)
+    assert accel_error(cf.body_acceleration(veh.params, R, V, th, thd, thdd), ref, veh.arm) > FAILS
