@@ -265,7 +265,8 @@ def body_acceleration(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta
 
     R_sb : 3x3 attitude of ``{b}`` in ``{s}``; V_b : (6,) ``(ω, v)`` in ``{b}``;
     theta, theta_dot, theta_ddot : (n,) rotor angles [rad], speeds [rad/s], accelerations [rad/s²];
-    D_b : (6,) drag (or any extra) wrench on the vehicle in ``{b}`` ``(τ, f)``, default 0;
+    D_b : (6,) drag (or any extra) wrench on the vehicle in ``{b}`` ``(τ, f)``, default 0: the body
+        drag plus the rotors' drag wrenches ``Σ [Ad_{T_ib}]ᵀ D_i`` (docs/errata.md E13);
     assume : names from :data:`ASSUMPTIONS`.
     Returns ``V̇_b`` (6,) in ``{b}``: ``(ω̇, v̇)`` (time derivatives of the body-twist components).
     """
