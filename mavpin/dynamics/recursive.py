@@ -2,9 +2,8 @@
 
 The thesis derives the body equation (3.1.12) for rotors on the body and, in Algorithm 1, folds
 rotors into wings and wings into the body. :class:`TreeDynamics` does the same for *any* tree
-the vehicle file describes — rotors on the body, on tilt links and on arm links, chains of
-revolute, continuous and prismatic joints — in the thesis's notation, written once for numpy and
-CasADi (``mavpin.lie`` + ``mavpin.backend``).
+the vehicle file describes (rotors on the body, tilt and arm links; chains of revolute, continuous
+and prismatic joints) in the thesis's notation, once for numpy and CasADi (lie + backend).
 
 Notation and orderings (``docs/conventions.md``)
 ------------------------------------------------
@@ -114,10 +113,8 @@ def _screw_of_joint(model: pin.Model, j: int) -> tuple[np.ndarray, str]:
                          "prismatic joints (one degree of freedom each)")
     data = joint.createData()
     joint.calc(data, pin.neutral(model)[joint.idx_q:joint.idx_q + joint.nq])
-    s = np.array(data.S).ravel()  # Pinocchio order (v, ω)
-    S = np.concatenate([s[3:6], s[0:3]])
-    kind = "revolute" if np.linalg.norm(S[0:3]) > 0.5 else "prismatic"
-    return S, kind
+    s = np.array(data.S).ravel()  # Pinocchio order (v, ω) → thesis order (ω, v)
+    return np.concatenate([s[3:6], s[0:3]]), "revolute" if np.linalg.norm(s[3:6]) > 0.5 else "prismatic"
 
 
 class TreeDynamics:
@@ -139,6 +136,7 @@ class TreeDynamics:
         self.n_inputs = sum(1 for r in self.rotors if r.speed[0] == "input")
         self.joint_ids = tuple(b.joint_id for b in self.bodies)
         self._Minv = tuple(lie.inverse(b.placement) for b in self.bodies)
+        self._skew = tuple(lie.skew(b.screw[0:3]) for b in self.bodies)  # [a] of revolute axes
 
     # -- construction -------------------------------------------------------------------
     @classmethod
@@ -212,7 +210,7 @@ class TreeDynamics:
         o = ops(theta_k)
         a = _lift(o, body.screw)
         if body.kind == "revolute":
-            A = lie.skew(a[0:3])
+            A = _lift(o, self._skew[k])
             R = o.eye(3) + o.sin(theta_k) * A + (1.0 - o.cos(theta_k)) * (A @ A)
             T_cc0 = lie.se3(R.T, o.zeros(3))
         else:
@@ -220,20 +218,22 @@ class TreeDynamics:
         return T_cc0 @ _lift(o, self._Minv[k])
 
     def _outward(self, o, theta, theta_dot, V_b, a_b, theta_ddot):
-        """Outward pass (eqs. 3.1.10–11): frames ``T_cp``, twists and accelerations of all bodies."""
-        T_cp, Ad, V, A, bias = [None], [None], [V_b], [a_b], [None]
+        """Outward pass (eqs. 3.1.10–11): frames ``T_cp``, ``[Ad_{T_cp}]``, twists, ``[ad_{V_c}]``,
+        accelerations and the velocity-product accelerations ``[ad_{V_c}] S_c θ̇_c`` of all bodies."""
+        T_cp, Ad, V, adV, A, bias = [None], [None], [V_b], [lie.ad(V_b)], [a_b], [None]
         for k, body in enumerate(self.bodies):
             c, p = k + 1, body.parent
             S = _lift(o, body.screw)
             T = self.joint_transform(k, theta[k])
             X = lie.adjoint(T)
             V_c = X @ V[p] + S * theta_dot[k]
-            b_c = lie.ad(V_c) @ S * theta_dot[k]
+            adV.append(lie.ad(V_c))
+            b_c = adV[c] @ S * theta_dot[k]  # velocity-product term of eq. 3.1.11
             T_cp.append(T), Ad.append(X), V.append(V_c), bias.append(b_c)
             if a_b is not None:
                 acc = X @ A[p] + b_c
                 A.append(acc + S * theta_ddot[k] if theta_ddot is not None else acc)
-        return T_cp, Ad, V, A, bias
+        return T_cp, Ad, V, adV, A, bias
 
     def _gravity_acc(self, o, R_sb):
         g_b = _lift(o, np.asarray(R_sb) if o is NUMPY else R_sb).T @ _lift(o, self.gravity_world)
@@ -299,10 +299,10 @@ class TreeDynamics:
     def _inverse(self, o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs, hooks,
                  fext, p_sb):
         V_b = _lift(o, V_b)
-        T_cp, Ad, V, A, _ = self._outward(o, theta, theta_dot, V_b, a_b, theta_ddot)
+        T_cp, Ad, V, adV, A, _ = self._outward(o, theta, theta_dot, V_b, a_b, theta_ddot)
         E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
         G = [self.G_b] + [b.inertia for b in self.bodies]
-        B = [_lift(o, G[c]) @ A[c] - lie.ad(V[c]).T @ (_lift(o, G[c]) @ V[c]) - E[c]
+        B = [_lift(o, G[c]) @ A[c] - adV[c].T @ (_lift(o, G[c]) @ V[c]) - E[c]
              for c in range(self.n + 1)]
         tau = [None] * self.n
         for k in range(self.n - 1, -1, -1):  # children before parents (depth-first order)
@@ -354,11 +354,11 @@ class TreeDynamics:
         o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot, tau=tau,
                           omega_inputs=omega_inputs)
         V_b = _lift(o, V_b)
-        T_cp, Ad, V, _, bias = self._outward(o, theta, theta_dot, V_b, None, None)
+        T_cp, Ad, V, adV, _, bias = self._outward(o, theta, theta_dot, V_b, None, None)
         E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
         G = [_lift(o, self.G_b)] + [_lift(o, b.inertia) for b in self.bodies]
         IA = list(G)
-        PA = [-lie.ad(V[c]).T @ (G[c] @ V[c]) - E[c] for c in range(self.n + 1)]
+        PA = [-adV[c].T @ (G[c] @ V[c]) - E[c] for c in range(self.n + 1)]
         U, D, u = [None] * self.n, [None] * self.n, [None] * self.n
         for k in range(self.n - 1, -1, -1):
             c, p, S = k + 1, self.bodies[k].parent, _lift(o, self.bodies[k].screw)
