@@ -34,6 +34,10 @@ Acceleration = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 """``accel(t, q, v) -> a = v̇`` (nv,): forward dynamics with the inputs at time ``t``."""
 
 
+class StepFailed(ArithmeticError):
+    """A step could not be taken (singular ``dexp``: a stage rotation of 2π)."""
+
+
 @dataclass(frozen=True, slots=True)
 class ButcherTableau:
     """An explicit Runge–Kutta method: nodes ``c``, matrix ``A`` (strictly lower), weights ``b``;
@@ -118,7 +122,12 @@ def erk_step(model: pin.Model, tableau: ButcherTableau, accel: Acceleration, t: 
         a = accel(t + tableau.c[i] * h, q, v)
         evals += 1
         J = pin.dIntegrate(model, q0, u, pin.ArgumentPosition.ARG1)
-        ku.append(np.linalg.solve(J, v))
+        try:
+            ku.append(np.linalg.solve(J, v))
+        except np.linalg.LinAlgError:
+            raise StepFailed(f"dexp is singular at stage {i + 1} of the step at t = {t:.6g} s "
+                             f"(the stage's rotation reached 2π: the state diverged or the step "
+                             f"h = {h:.3g} s is far too large)") from None
         kw.append(a)
     q_new, v_new = _combine(model, q0, v0, h, tableau.b, ku, kw)
     error = None
@@ -144,4 +153,4 @@ def error_norm(error: np.ndarray, scale: np.ndarray) -> float:
     return float(np.sqrt(np.mean((error / scale) ** 2)))
 
 
-__all__ = ["Acceleration", "ButcherTableau", "RK4", "DOPRI5", "Step", "erk_step", "error_norm"]
+__all__ = ["StepFailed", "Acceleration", "ButcherTableau", "RK4", "DOPRI5", "Step", "erk_step", "error_norm"]

@@ -37,7 +37,7 @@ import pinocchio as pin
 
 from .description.vehicle import Vehicle
 from .dynamics.pinocchio_dynamics import forward_dynamics, inverse_dynamics
-from .integrate import DOPRI5, RK4, erk_step, error_norm
+from .integrate import DOPRI5, RK4, StepFailed, erk_step, error_norm
 from .motor import motor_torque
 from .signals import as_signal
 from .simulate_outputs import SimulationResult, record_outputs
@@ -198,7 +198,7 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
                           progress, duration, dt)
     except NonFiniteState as exc:
         success, message = False, f"stopped: {exc}"
-    except _StepFailure as exc:
+    except (_StepFailure, StepFailed) as exc:
         success, message = False, f"stopped: {exc}"
     return record_outputs(vehicle, np.array(ts), np.array(qs), np.array(vs), controls, wind,
                           method=method, success=success, message=message, stats=stats,

@@ -237,3 +237,45 @@ def test_cli_simulate_json_csv(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "phantom2", "--speeds", "800"],
                          capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and "4 rotors" in bad.stderr
+
+
+@pytest.mark.parametrize("name", mavpin.list_vehicles())
+def test_every_bundled_vehicle_holds_its_hover(name):
+    veh = mavpin.load_vehicle(name, rotors="lumped")
+    ic = hover_initial_condition(veh)
+    assert ic["feasible"], ic["message"]
+    res = simulate(veh, 0.5, q0=ic["q0"], v0=ic["v0"], speeds=ic["speeds"], torques=ic["torques"],
+                   dt=0.01)
+    assert res.success
+    assert res.path_error().max() < 1e-10
+    assert res.attitude_error().max() < 1e-10
+    if veh.model.nv > 6:  # tilt/arm joints stay at rest
+        assert np.abs(res.v[:, 6:] - ic["v0"][6:]).max() < 1e-10
+
+
+def test_voltage_inputs_drive_tilt_motors_through_the_motor_model():
+    veh = mavpin.load_vehicle("tiltrotor")
+    ic = hover_initial_condition(veh)
+    motors = motor_joints(veh)
+    assert [m[0] for m in motors][:2] == ["tilt1_joint", "rotor1"]
+    u0 = np.array([m.resistance / m.torque_constant * sign * ic["torques"][iv - 6]
+                   + m.torque_constant * sign * ic["v0"][iv] for _, iv, sign, m in motors])
+    u = u0.copy()
+    u[0] += 0.5  # tilt motor 1: +0.5 V above its holding voltage
+    # the back-EMF damping k²/R on the small tilt inertia is stiff (time constant ~1e-4 s): RK4
+    # at dt = 5 ms diverges and says so; at 1 ms it is stable, and the adaptive method agrees
+    bad = simulate(veh, 0.3, q0=ic["q0"], v0=ic["v0"], voltages=u, dt=0.005)
+    assert not bad.success and "stopped" in bad.message
+    res = simulate(veh, 0.3, q0=ic["q0"], v0=ic["v0"], voltages=u, dt=0.001)
+    assert res.success
+    ada = simulate(veh, 0.3, q0=ic["q0"], v0=ic["v0"], voltages=u, dt=0.01, method="adaptive")
+    assert ada.success
+    np.testing.assert_allclose(ada.v[-1], res.v[-1], rtol=1e-5, atol=1e-6)
+    tilt = veh.joint("tilt1_joint")
+    assert abs(res.v[-1, tilt.idx_v]) > 1e-3  # the tilt joint moves
+    for (name, iv, sign, m), uk in zip(motors, u):
+        # τ = (k/R)(u − k θ̇) at every output time (thesis eq. 3.1.22 solved for τ)
+        expected = sign * m.torque_constant / m.resistance * (uk - m.torque_constant * sign * res.v[:, iv])
+        np.testing.assert_allclose(res.joint_torques[:, iv - 6], expected, rtol=1e-12, atol=1e-15)
+    k = list(res.actuator_names).index("tilt1_joint")
+    np.testing.assert_allclose(res.voltages[:, k], u[0], rtol=1e-12)
