@@ -163,3 +163,32 @@ def test_bad_input_shapes_are_named():
     with pytest.raises(ValueError, match="free flyer|FreeFlyer"):
         TreeDynamics.from_model(pin.buildModelFromXML(
             '<robot name="r"><link name="a"/></robot>'))
+
+
+def test_hybrid_agrees_with_the_wingless_closed_form_eq_3_1_12():
+    """Two closed forms: the recursion vs the explicit X_i, Y_i, Z_i form of eq. 3.1.12
+    (:mod:`mavpin.dynamics.closed_form`, rotor angles/speeds/torques about ``r_i``, rotor order)."""
+    from mavpin.dynamics import closed_form as cfm
+
+    rng = np.random.default_rng(17)
+    compared = 0
+    for name in mavpin.list_vehicles():
+        vehicle = mavpin.load_vehicle(name, drag=False)
+        if vehicle.input_rotors or any(j.role != "rotor" for j in vehicle.joints) or any(
+                vehicle.model.parents[r.joint_id] != 1 for r in vehicle.rotors):
+            continue  # rotors on tilt or arm links: outside the wingless form of §3.1
+        params = cfm.WinglessParams.from_vehicle(vehicle)
+        tree = TreeDynamics.from_vehicle(vehicle)
+        idx = [r.joint_id - 2 for r in vehicle.rotors]
+        sign = np.array([r.direction for r in vehicle.rotors], dtype=float)
+        for _ in range(5):
+            R = pin.Quaternion(*rng.normal(size=4)).normalized().toRotationMatrix()
+            V, th, qdd = rng.normal(size=6), rng.uniform(-3, 3, tree.n), rng.normal(size=tree.n) * 50
+            thd = np.array([r.direction * rng.uniform(300, 1000) for r in vehicle.rotors])
+            Vd, tau = tree.hybrid(R, V, th, thd, qdd)
+            Vd2, tau2 = cfm.hybrid_dynamics(params, R, V, sign * th[idx], sign * thd[idx], sign * qdd[idx])
+            np.testing.assert_allclose(Vd, np.asarray(Vd2).ravel(), rtol=0, atol=1e-10 * np.abs(Vd).max())
+            np.testing.assert_allclose(sign * tau[idx], np.asarray(tau2).ravel(), rtol=0,
+                                       atol=1e-10 * max(1.0, np.abs(tau).max()))
+        compared += 1
+    assert compared >= 5  # phantom2, quad_x, hexarotor, octorotor, iris, quad_fixed_wing
