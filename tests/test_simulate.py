@@ -279,3 +279,23 @@ def test_voltage_inputs_drive_tilt_motors_through_the_motor_model():
         np.testing.assert_allclose(res.joint_torques[:, iv - 6], expected, rtol=1e-12, atol=1e-15)
     k = list(res.actuator_names).index("tilt1_joint")
     np.testing.assert_allclose(res.voltages[:, k], u[0], rtol=1e-12)
+
+
+def test_cli_help_states_units_and_frames():
+    for cmd in ("simulate", "trim"):
+        out = subprocess.run([sys.executable, "-m", "mavpin.cli", cmd, "--help"], capture_output=True,
+                             text=True, check=True).stdout
+        for word in ("rad/s", "{s}", "{b}", "[m/s]" if cmd == "trim" else "[s]", "z up"):
+            assert word in out, (cmd, word)
+
+
+def test_progress_is_printed_for_long_runs_only(capsys):
+    from mavpin.simulate_cli import _progress_printer
+
+    assert _progress_printer(False, 2000) is None
+    assert _progress_printer(True, 10**6) is None
+    report = _progress_printer(False, 5000)
+    for t in np.linspace(0.001, 50.0, 5000):
+        report(float(t), 50.0)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 10 and "100 %" in err[-1] and "of 50 s" in err[0]
