@@ -101,6 +101,43 @@ def test_jacobians_match_pinocchio_aba_derivatives():
                                    atol=1e-9 * np.abs(ddq_dtau).max())
 
 
+def test_inverse_jacobians_match_pinocchio_rnea_derivatives():
+    """d(F_b, τ)/d(attitude, θ, V_b, θ̇, V̇_b, θ̈) vs pin.computeRNEADerivatives with constant fext."""
+    rng = np.random.default_rng(8)
+    for k in range(3):
+        model = pin.buildModelFromXML(random_vehicle(rng, f"rnea{k}"), pin.JointModelFreeFlyer())
+        data = model.createData()
+        tree = TreeDynamics.from_model(model)
+        f = cf.inverse_dynamics_function(tree, fext_input=True)
+        R, V, th, thd, _ = _random_state(tree, rng)
+        Vd, qdd, F = rng.normal(size=6), rng.normal(size=tree.n), rng.normal(size=(6, tree.n + 1))
+        q, v = tree.state_to_pin(rng.normal(size=3), R, V, th, thd)
+        fext = pin.StdVec_Force()
+        fext.append(pin.Force.Zero())
+        for c in range(tree.n + 1):
+            fext.append(pin.Force(np.concatenate([F[3:, c], F[:3, c]])))
+        a = np.concatenate([Vd[3:6], Vd[0:3], qdd])
+        dtau_dq, dtau_dv, dtau_da = pin.computeRNEADerivatives(model, data, q, v, a, fext)
+        J = f.jacobian()(R_sb=R, V_b=V, theta=th, theta_dot=thd, V_b_dot=Vd, theta_ddot=qdd, F_ext=F,
+                         out_F_b=0, out_tau=0)
+
+        def block(inp):  # rows in Pinocchio order: free-flyer wrench (f, τ), then joint torques
+            return _swap(np.vstack([np.array(J[f"jac_F_b_{inp}"]), np.array(J[f"jac_tau_{inp}"])]))
+
+        def pin_cols(b6, bn):  # thesis (ω, v)-ordered columns → Pinocchio (v, ω), then joints
+            return np.column_stack([b6[:, 3:6], b6[:, 0:3], bn])
+
+        scale = max(np.abs(dtau_dq).max(), np.abs(dtau_dv).max(), 1.0)
+        rot = np.column_stack([block("R_sb") @ (R @ skew(e)).ravel(order="F") for e in np.eye(3)])
+        np.testing.assert_allclose(rot, dtau_dq[:, 3:6], rtol=1e-9, atol=1e-9 * scale)
+        np.testing.assert_allclose(block("theta"), dtau_dq[:, 6:], rtol=1e-9, atol=1e-9 * scale)
+        np.testing.assert_allclose(pin_cols(block("V_b"), block("theta_dot")), dtau_dv, rtol=1e-9,
+                                   atol=1e-9 * scale)
+        M = pin_cols(block("V_b_dot"), block("theta_ddot"))
+        np.testing.assert_allclose(M, np.triu(dtau_da) + np.triu(dtau_da, 1).T, rtol=1e-9,
+                                   atol=1e-9 * np.abs(M).max())
+
+
 def test_jacobians_match_finite_differences_of_pinocchio_with_rotors(vehicles):
     """Rotor wrenches C_i θ̇_i² depend on θ̇ and omega_in: central differences of pin ABA."""
     rng = np.random.default_rng(11)
