@@ -245,6 +245,8 @@ def add_check_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--rotors", choices=["bodies", "lumped", "ignored"], default="bodies",
                         help="rotor model (thesis Table 3.1), default: bodies")
+    parser.add_argument("--no-drag", action="store_true",
+                        help="load without wing aerodynamics and body drag (rotor wrenches only)")
     parser.add_argument("--rtol", type=float, default=RTOL, help=f"relative tolerance (default {RTOL:g})")
     parser.add_argument("--atol", type=float, default=ATOL, help=f"absolute tolerance (default {ATOL:g})")
     parser.add_argument("--backend", choices=["numpy", "casadi", "both"], default="both",
@@ -260,7 +262,7 @@ def run_check(args) -> int:
 
     if args.samples < 1:
         raise SystemExit(f"mavpin check: --samples must be at least 1, got {args.samples}")
-    vehicle = load_vehicle(args.vehicle, rotors=args.rotors)
+    vehicle = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
     backends = ("numpy", "casadi") if args.backend == "both" else (args.backend,)
     report = check_vehicle(vehicle, args.samples, args.seed, rtol=args.rtol, atol=args.atol,
                            perturb=args.perturb, backends=backends)

@@ -85,6 +85,10 @@ def test_run_check_exit_codes_and_json(path, capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["passed"] and d["samples"] == 2 and {r["backend"] for r in d["rows"]} == {"numpy"}
     assert run_check(_args(str(path), "--samples", "2", "--rotors", "lumped")) == 0
+    assert run_check(_args("quad_tilt_wing", "--samples", "2")) == 0
+    assert "aerodynamics included (4 wing(s)" in capsys.readouterr().out
+    assert run_check(_args("quad_tilt_wing", "--samples", "2", "--no-drag")) == 0
+    assert "aerodynamics" not in capsys.readouterr().out
     with pytest.raises(SystemExit, match="samples"):
         run_check(_args(str(path), "--samples", "0"))
 
