@@ -1,7 +1,8 @@
 """``mavpin simulate``: integrate a vehicle's dynamics from the command line.
 
     mavpin simulate VEHICLE [--duration T] [--dt DT] [--method rk4|adaptive]
-                            [--hover | --speeds W1 W2 ...] [--csv FILE] [--npz FILE]
+                            [--hover | --speeds W1 W2 ... | --trim V [--climb GAMMA]]
+                            [--csv FILE] [--npz FILE]
                             [--plot FILE.png|.svg] [--json]
 """
 from __future__ import annotations
@@ -9,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 import numpy as np
 
@@ -18,7 +18,8 @@ Integrates the forward dynamics (Pinocchio ABA with rotor thrust and drag torque
 eq. 3.1.5, and wing/body-drag wrenches when the vehicle has them) on the configuration Lie
 group, starting level and at rest at the origin of the world frame {s} (z up).
 Inputs are held constant: --hover uses the hover rotor speeds (mavpin.wrenches.hover);
---speeds gives one speed per rotor [rad/s], in the order of 'mavpin info'. Rotors that are
+--speeds gives one speed per rotor [rad/s], in the order of 'mavpin info'; --trim V starts
+at the steady-flight trim at V [m/s] (see 'mavpin trim') instead of at rest. Rotors that are
 bodies of the model (--rotors bodies) start at these speeds and their motors apply the constant
 torque that balances their drag torque at t = 0; other rotors take the speeds as inputs.
 Units: SI (s, m, rad, rad/s, N, N*m, W, J). The summary reports the final position of {b} in
@@ -50,6 +51,12 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--hover", action="store_true", help="hold the hover rotor speeds (default)")
     group.add_argument("--speeds", type=float, nargs="+", metavar="W",
                        help="constant rotor speeds [rad/s], one per rotor")
+    group.add_argument("--trim", type=float, metavar="V",
+                       help="start at the steady-flight trim of airspeed V [m/s] along world x "
+                            "('mavpin trim') and hold its inputs; the drift is then the distance "
+                            "from the trim's straight path")
+    parser.add_argument("--climb", type=float, default=0.0, metavar="GAMMA",
+                        help="with --trim: climb angle of the path [rad] (default 0)")
     parser.add_argument("--csv", metavar="FILE", help="write the trajectory as CSV")
     parser.add_argument("--npz", metavar="FILE", help="write all arrays as NumPy .npz")
     parser.add_argument("--plot", metavar="FILE", help="plot position, attitude, speeds (.png or .svg)")
@@ -61,7 +68,7 @@ def _progress_printer(quiet: bool, n_outputs: int):
     """Prints ``t / T`` to stderr every 10 % for runs with more than 2000 output times."""
     if quiet or n_outputs <= 2000:
         return None
-    state = {"next": 0.1, "t0": time.monotonic()}
+    state = {"next": 0.1}
 
     def report(t, duration):
         if t >= state["next"] * duration - 1e-12:
@@ -123,19 +130,31 @@ def run_simulate(args) -> int:
     from .wrenches import hover
 
     veh = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
-    if args.speeds is not None:
+    if args.trim is not None:
+        from .trim import trim
+
+        tr = trim(veh, args.trim, args.climb)
+        if not tr.success:
+            print(f"mavpin simulate: error: --trim {args.trim:g}: {tr.message}", file=sys.stderr)
+            return 2
+        if not tr.feasible:
+            print(f"mavpin simulate: warning: the trim breaks limits: {tr.message}", file=sys.stderr)
+        ic = tr.initial_condition()
+        q0, v0, om, tau = ic["q0"], ic["v0"], ic["speeds"], ic["torques"]
+    elif args.speeds is not None:
         speeds = np.array(args.speeds, dtype=float)
     else:
         h = hover(veh)
         if not h.feasible:
             print(f"mavpin simulate: warning: {h.message}; using the closest speeds", file=sys.stderr)
         speeds = h.speeds
-    try:
-        q0, v0, om = state_with_rotor_speeds(veh, speeds)
-    except ValueError as exc:
-        print(f"mavpin simulate: error: --speeds: {exc}", file=sys.stderr)
-        return 2
-    tau = holding_torques(veh, q0, v0, om)
+    if args.trim is None:
+        try:
+            q0, v0, om = state_with_rotor_speeds(veh, speeds)
+        except ValueError as exc:
+            print(f"mavpin simulate: error: --speeds: {exc}", file=sys.stderr)
+            return 2
+        tau = holding_torques(veh, q0, v0, om)
     n_out = int(args.duration / args.dt) if args.dt > 0 else 0
     res = simulate(veh, args.duration, q0=q0, v0=v0, speeds=om, torques=tau, dt=args.dt,
                    method=args.method, rtol=args.rtol, atol=args.atol,
