@@ -160,3 +160,25 @@ def test_cli_trim():
     bad = subprocess.run([sys.executable, "-m", "mavpin.cli", "trim", "quad_fixed_wing", "--speed", "25",
                           "--json"], capture_output=True, text=True, env=env)
     assert bad.returncode == 1 and not json.loads(bad.stdout)["feasible"]
+
+
+def test_trim_in_a_headwind_holds_station(qfw, qfw_trim):
+    """Galilean check of the wind path: at rest in a wind of −8 m/s along x the airspeed is the
+    trim's, so the trim's attitude and inputs hold the vehicle still."""
+    ic = qfw_trim.initial_condition()
+    ic["v0"][0:3] = 0.0
+    res = simulate(qfw, 2.0, **ic, dt=0.01, wind=[-LEVEL_SPEED, 0.0, 0.0])
+    assert res.success
+    assert np.linalg.norm(res.position, axis=1).max() < 1e-9
+    assert res.attitude_error().max() < 1e-9
+    calm = simulate(qfw, 0.01, **qfw_trim.initial_condition(), dt=0.01)
+    np.testing.assert_allclose(res.aero_wrench_b[0], calm.aero_wrench_b[0], rtol=1e-12, atol=1e-14)
+
+
+def test_cli_simulate_from_trim():
+    out = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "quad_fixed_wing", "--trim",
+                          str(LEVEL_SPEED), "--duration", "1", "--json"], capture_output=True, text=True,
+                         check=True).stdout
+    s = json.loads(out)
+    assert s["success"] and s["drift"] < 1e-9 and s["attitude_change"] < 1e-9
+    assert s["final_position"][0] == pytest.approx(LEVEL_SPEED, abs=1e-9)
