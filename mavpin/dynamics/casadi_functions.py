@@ -211,3 +211,8 @@ def rk4_function(f: ca.Function, dt: float, steps: int = 1, name="rk4") -> ca.Fu
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     x = ca.vertcat(x[0:3], x[3:7] / ca.norm_2(x[3:7]), x[7:])
     return ca.Function(name, args, [x], f.name_in(), ["x_next"])
+
+
+__all__ = ["tree_of", "quaternion_to_rotation", "quaternion_rate", "forward_dynamics_function",
+           "hybrid_dynamics_function", "inverse_dynamics_function", "motor_voltage_function",
+           "state_derivative_function", "rk4_function"]
