@@ -192,3 +192,25 @@ def test_hybrid_agrees_with_the_wingless_closed_form_eq_3_1_12():
                                        atol=1e-10 * max(1.0, np.abs(tau).max()))
         compared += 1
     assert compared >= 5  # phantom2, quad_x, hexarotor, octorotor, iris, quad_fixed_wing
+
+
+def test_random_vehicles_have_the_promised_properties(random_paths):
+    """Valid, non-axisymmetric inertias; rotor axes off the body origin; 1–8 rotors."""
+    from mavpin.wrenches import rotor_poses_in_body
+
+    counts, offsets = set(), []
+    for path in random_paths:
+        vehicle = mavpin.load_vehicle(path)
+        counts.add(vehicle.n_rotors)
+        for j in range(1, vehicle.model.njoints):
+            I = vehicle.model.inertias[j]
+            ev = np.linalg.eigvalsh(I.inertia)
+            assert ev.min() > 0 and ev[0] + ev[1] >= ev[2] * (1 - 1e-12), (path.name, j)
+        for r in vehicle.body_rotors:
+            ev = np.linalg.eigvalsh(vehicle.model.inertias[r.joint_id].inertia)
+            assert np.diff(ev).min() > 1e-6 * ev.max()  # Ixx ≠ Iyy in every frame: no symmetry axis
+        for T, r in zip(rotor_poses_in_body(vehicle), vehicle.rotors):
+            a = T.rotation @ r.axis
+            offsets.append(np.linalg.norm(np.cross(T.translation, a)))  # distance of the axis line
+    assert min(counts) == 1 and max(counts) == 8
+    assert min(offsets) > 1e-3  # q_i ≠ 0: no rotor axis passes through the body origin
