@@ -19,6 +19,11 @@ local ODE is smooth, the step keeps the classical order of the tableau (4 for RK
 Dormand–Prince), and the quaternion stays on the unit sphere to rounding — no renormalisation
 needed. At stage 1 ``u = 0`` and ``J = 1``.
 
+Stages at ``c = 1`` are evaluated at the left limit of ``t + h`` (one ulp below): an input that
+jumps exactly at the end of a step (a zero-order hold whose samples lie on the step grid) is
+then constant over the step, and the step keeps its order. The FSAL acceleration is therefore a
+left limit too; a caller with discontinuous inputs must not reuse it.
+
 Error estimates of embedded pairs are tangent-space differences ``pin.difference(q_low, q)`` and
 ``v − v_low``, i.e. vectors in ``ℝ^nv × ℝ^nv`` (Pinocchio's LOCAL order, linear part first).
 """
@@ -119,7 +124,7 @@ def erk_step(model: pin.Model, tableau: ButcherTableau, accel: Acceleration, t: 
                 w += (h * aij) * dw
         q = pin.integrate(model, q0, u)
         v = v0 + w
-        a = accel(t + tableau.c[i] * h, q, v)
+        a = accel(_stage_time(t, tableau.c[i], h), q, v)
         evals += 1
         J = pin.dIntegrate(model, q0, u, pin.ArgumentPosition.ARG1)
         try:
@@ -136,6 +141,12 @@ def erk_step(model: pin.Model, tableau: ButcherTableau, accel: Acceleration, t: 
         error = np.concatenate([pin.difference(model, q_low, q_new), v_new - v_low])
     a_end = a if tableau.fsal else None
     return Step(q_new, v_new, a_end, error, evals)
+
+
+def _stage_time(t: float, c: float, h: float) -> float:
+    """``t + c h``; for ``c = 1`` the left limit (one ulp below ``t + h``), so that the step covers
+    ``[t, t + h)`` and an input that jumps at ``t + h`` (zero-order hold) is constant over it."""
+    return float(np.nextafter(t + h, t)) if c == 1.0 else t + c * h
 
 
 def _combine(model, q0, v0, h, weights, ku, kw):

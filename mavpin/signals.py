@@ -13,8 +13,9 @@
 
 Every value is checked: shape ``(n,)`` and finite; an error names the input, the shape or value
 it got and what is expected. A zero-order-hold signal is discontinuous at its samples: a fixed
-step integrator keeps its order only when its steps hit the sample times (the adaptive scheme
-finds the jumps by itself, at the cost of rejected steps).
+step integrator keeps its order only when its steps hit the sample times (the last stage of a
+step is evaluated just below its end, :mod:`mavpin.integrate`); the adaptive scheme finds jumps
+inside its steps by itself, at the cost of rejected steps.
 """
 from __future__ import annotations
 

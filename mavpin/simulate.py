@@ -120,6 +120,11 @@ class _Controls:
     voltages: object
     motors: tuple
 
+    @property
+    def continuous(self) -> bool:
+        """False if an input is a zero-order hold (it jumps at its samples)."""
+        return not any(getattr(s, "hold", False) for s in (self.speeds, self.torques, self.voltages))
+
     def __call__(self, t, v):
         tau = np.zeros(self.vehicle.model.nv)
         tau[6:] = self.torques(t)
@@ -195,7 +200,7 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
             _run_fixed(model, accel, q, v, t_out, ts, qs, vs, stats, max_steps, progress, duration)
         else:
             _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_steps,
-                          progress, duration, dt)
+                          progress, duration, dt, fsal=controls.continuous)
     except NonFiniteState as exc:
         success, message = False, f"stopped: {exc}"
     except (_StepFailure, StepFailed) as exc:
@@ -238,9 +243,10 @@ def _scale(model, q0, v0, q1, v1, rtol, atol):
 
 
 def _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_steps, progress,
-                  duration, dt):
-    """Dormand–Prince 5(4) with the standard step controller (HNW I, §II.4), FSAL; every step
-    is shortened to land on the next output time."""
+                  duration, dt, fsal=True):
+    """Dormand–Prince 5(4) with the standard step controller (HNW I, §II.4); every step is
+    shortened to land on the next output time. ``fsal``: reuse the last stage's acceleration
+    (only for continuous inputs, see :mod:`mavpin.integrate`)."""
     if not (rtol > 0 and atol > 0):
         raise ValueError(f"rtol = {rtol!r}, atol = {atol!r}; both must be > 0")
     t, h, a = 0.0, min(dt, 1e-3 * duration, 1e-2), None
@@ -258,7 +264,7 @@ def _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_
         factor = min(5.0, max(0.2, 0.9 * err ** -0.2)) if err > 0 else 5.0
         if err <= 1.0:
             t = float(t_out[k]) if lands else t + h_try
-            q, v, a = st.q, st.v, st.a_end
+            q, v, a = st.q, st.v, (st.a_end if fsal else None)
             stats["steps"] += 1
             h = max(h, h_try * factor) if lands and h_try < h else h_try * factor
             if lands:

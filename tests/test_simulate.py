@@ -182,10 +182,11 @@ def test_sampled_speeds_match_the_function_they_sample(phantom2_lumped):
     veh = phantom2_lumped
     speeds, v0 = _manoeuvre(veh)
     a = simulate(veh, 1.0, v0=v0, speeds=speeds, dt=0.01)
-    # every RK4 stage time (multiples of dt/2) is a sample: interpolation returns the samples
+    # every RK4 stage time (multiples of dt/2; c = 1 one ulp below) is a sample: interpolation
+    # returns the samples, to rounding
     grid = np.linspace(0, 1, 2001)
     b = simulate(veh, 1.0, v0=v0, speeds=np.array([speeds(t) for t in grid]), t_grid=grid, dt=0.01)
-    assert _state_error(veh, a, b) == 0.0
+    assert _state_error(veh, a, b) < 1e-13
     # stage times between samples: piecewise-linear error ~ (Δt²/8)|f''| ≈ 1e-6 relative
     grid = np.linspace(0, 1, 1501)
     c = simulate(veh, 1.0, v0=v0, speeds=np.array([speeds(t) for t in grid]), t_grid=grid, dt=0.01)
@@ -299,3 +300,26 @@ def test_progress_is_printed_for_long_runs_only(capsys):
         report(float(t), 50.0)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 10 and "100 %" in err[-1] and "of 50 s" in err[0]
+
+
+def test_zero_order_hold_inputs_with_jumps_on_the_step_grid(phantom2_lumped):
+    """Stages at c = 1 see the left limit: with jumps on the step grid RK4 keeps its order, and
+    the adaptive method with the jumps on its output grid meets its tolerance."""
+    veh = phantom2_lumped
+    h = hover_initial_condition(veh)["rotor_speeds"]
+    grid = [0.0, 0.25, 0.75]
+    vals = np.array([h, h * [1.02, 1, 1.02, 1], h * [1, 1.01, 1, 0.99]])
+    kw = dict(speeds=vals, t_grid=grid, interpolation="hold")
+    ref = simulate(veh, 1.0, **kw, dt=1 / 1024)
+    assert ref.summary()["drift"] > 1e-2  # the jumps really move the vehicle
+    e64 = _state_error(veh, ref, simulate(veh, 1.0, **kw, dt=1 / 64))
+    e32 = _state_error(veh, ref, simulate(veh, 1.0, **kw, dt=1 / 32))
+    assert e64 < 1e-9 and 12 < e32 / e64 < 20
+    ada = simulate(veh, 1.0, **kw, dt=0.25, method="adaptive", rtol=1e-9, atol=1e-9)
+    assert _state_error(veh, ref, ada) < 1e-9
+    # jumps inside steps: RK4 drops to first order, the adaptive method still converges
+    assert _state_error(veh, ref, simulate(veh, 1.0, **kw, dt=0.1)) > 1e-3
+    loose = simulate(veh, 1.0, **kw, dt=0.5, method="adaptive", rtol=1e-6, atol=1e-6)
+    tight = simulate(veh, 1.0, **kw, dt=0.5, method="adaptive", rtol=1e-9, atol=1e-9)
+    assert _state_error(veh, ref, tight) < 1e-2 * _state_error(veh, ref, loose)
+    assert tight.rejected > 0
