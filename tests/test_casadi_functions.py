@@ -301,3 +301,10 @@ def test_position_input_with_a_wind_field():
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
         calm = _swap(pd.forward_dynamics(vehicle, q, v, np.concatenate([np.zeros(6), tau]), *om))
         assert np.abs(calm[:6] - ref[:6]).max() > 1e-2 * np.abs(ref[:6]).max()  # the gust matters
+
+
+def test_module_docstring_example_runs():
+    import doctest
+
+    result = doctest.testmod(cf, verbose=False)
+    assert result.attempted >= 7 and result.failed == 0

@@ -27,6 +27,21 @@ name            shape      meaning
 
 ``omega_in`` is present only when the vehicle has input rotors, ``p_sb`` and ``F_ext`` only on
 request (in that order, after the others).
+
+Example: the DJI Phantom 2 hovers when each motor balances its rotor's drag torque
+``r_iᵀ K_d r_i θ̇_i²`` (eq. 3.1.6; rotor-body joint values are ``direction ·`` rotor values):
+
+>>> import numpy as np, mavpin
+>>> from mavpin.wrenches import hover
+>>> vehicle = mavpin.load_vehicle("phantom2")
+>>> f = forward_dynamics_function(vehicle)
+>>> speeds = hover(vehicle).speeds                                   # rad/s
+>>> d = np.array([r.direction for r in vehicle.rotors])
+>>> k_d = np.array([r.axis @ (r.k_drag * r.axis) for r in vehicle.rotors])
+>>> out = f(R_sb=np.eye(3), V_b=np.zeros(6), theta=np.zeros(4), theta_dot=d * speeds,
+...         tau=d * k_d * speeds**2)
+>>> bool(np.abs(out["V_b_dot"]).max() < 1e-9 and np.abs(out["theta_ddot"]).max() < 1e-9)
+True
 """
 from __future__ import annotations
 
