@@ -327,10 +327,9 @@ def _finish(vehicle, layout, z, v_s, speed, climb, solver_ok, msg, status, iters
     a = forward_dynamics(vehicle, q, v, tau, om)
     residual = float(np.abs(a).max())
     roll, pitch, speeds, angles = layout.split(z)
+    voltages = motor_voltages(vehicle, q, v, tau, om)
     violations = [lab for lab, gi in zip(labels, g_lim) if gi > 1e-9]
-    for r, w in zip(vehicle.rotors, speeds):
-        if w < r.speed_min - 1e-9 or w > r.speed_max + 1e-9:
-            violations.append(f"{r.name}: speed {w:.6g} rad/s outside [{r.speed_min}, {r.speed_max}]")
+    violations += _limit_violations(vehicle, layout, speeds, angles, tau, voltages, v)
     violations = tuple(dict.fromkeys(violations))
     success = bool(solver_ok) and residual <= RESIDUAL_TOL
     if not solver_ok:
@@ -347,8 +346,32 @@ def _finish(vehicle, layout, z, v_s, speed, climb, solver_ok, msg, status, iters
         vehicle.name, float(speed), float(climb), success, feasible, msg, float(roll), float(pitch),
         float(np.arctan2(-vb[2], vb[0])) if speed > 0 else 0.0, np.asarray(speeds, float).copy(),
         {j.name: float(a_) for j, a_ in zip(layout.others, angles)}, tau[6:].copy(), q, v, om,
-        float(rotor_power(vehicle, speeds)), hover_power, residual,
-        motor_voltages(vehicle, q, v, tau, om), violations, status, int(iters))
+        float(rotor_power(vehicle, speeds)), hover_power, residual, voltages, violations, status,
+        int(iters))
+
+
+def _limit_violations(vehicle, layout, speeds, angles, tau, voltages, v, tol=1e-9) -> list[str]:
+    """Every limit the trim breaks, checked on the Pinocchio-side numbers: rotor speeds, joint
+    ranges, motor voltages ``u`` and currents ``i = (u − k θ̇)/R`` (eq. 3.1.22), joint efforts."""
+    out = []
+    for r, w in zip(vehicle.rotors, speeds):
+        if w < r.speed_min - tol or w > r.speed_max + tol:
+            out.append(f"{r.name}: speed {w:.6g} rad/s outside [{r.speed_min}, {r.speed_max}]")
+    for j, a in zip(layout.others, angles):
+        if a < j.lower - tol or a > j.upper + tol:
+            out.append(f"{j.name}: angle {a:.6g} rad outside [{j.lower}, {j.upper}]")
+        if abs(tau[j.idx_v]) > j.effort * (1 + tol):
+            out.append(f"{j.name}: torque {tau[j.idx_v]:.6g} N·m above the effort {j.effort}")
+    motors = {r.name: (r.motor, w) for r, w in zip(vehicle.rotors, speeds) if r.motor is not None}
+    motors.update({j.name: (j.motor, v[j.idx_v]) for j in layout.others if j.motor is not None})
+    for name, u in voltages.items():
+        m, w = motors[name]
+        i = (u - m.torque_constant * w) / m.resistance
+        if m.voltage_max is not None and abs(u) > m.voltage_max * (1 + tol):
+            out.append(f"{name}: motor voltage {u:.6g} V above voltage_max {m.voltage_max} V")
+        if m.current_max is not None and abs(i) > m.current_max * (1 + tol):
+            out.append(f"{name}: motor current {i:.6g} A above current_max {m.current_max} A")
+    return out
 
 
 class _CallableModule(types.ModuleType):

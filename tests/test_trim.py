@@ -11,6 +11,7 @@ import pytest
 
 import mavpin
 from mavpin.aero.pinocchio_path import aero_wrenches
+from mavpin.description.registry import bundled_file
 from mavpin.dynamics.pinocchio_dynamics import forward_dynamics
 from mavpin.simulate import simulate
 from mavpin.spatial import force_from_pin
@@ -182,3 +183,19 @@ def test_cli_simulate_from_trim():
     s = json.loads(out)
     assert s["success"] and s["drift"] < 1e-9 and s["attitude_change"] < 1e-9
     assert s["final_position"][0] == pytest.approx(LEVEL_SPEED, abs=1e-9)
+
+
+def test_motor_voltage_limit_is_checked(tmp_path):
+    """phantom2 with voltage_max = 8 V: its hover needs 8.58 V per motor (eq. 3.1.22)."""
+    src = bundled_file("phantom2").read_text()
+    assert src.count('voltage_max="12.6"') == 4
+    path = tmp_path / "phantom2_8V.urdf"
+    path.write_text(src.replace('voltage_max="12.6"', 'voltage_max="8.0"'))
+    veh = mavpin.load_vehicle(str(path))
+    r = trim(veh)  # hover: speeds within limits, voltages not
+    assert r.success and not r.feasible
+    assert all(r.voltages[n] == pytest.approx(8.583, abs=1e-3) for n in r.voltages)
+    assert len(r.violations) == 4 and all("voltage_max 8.0 V" in v for v in r.violations)
+    f = trim(veh, 5.0)  # NLP: no trim within the limits; the relaxed one breaks the voltage limit
+    assert f.success and not f.feasible and "no trim within the limits" in f.message
+    assert any("motor voltage" in v for v in f.violations)
