@@ -6,7 +6,7 @@ or prismatic arm, possibly with a tilt link on the arm), or a massless frame rot
 those links. Axes are random unit vectors, joint origins are offset (rotor axes do not pass
 through the body origin), rotors are non-axisymmetric (``I_xx ≠ I_yy``, products of inertia), and
 some rotors and tilt joints carry DC motors; some vehicles have a fixed wing, wings on tilt links
-(tilt-wings) and body drag. Inertias are valid: positive definite and satisfying
+(tilt-wings) and body drag; some tilt links are pure frames (no inertia) carrying a rotor body. Inertias are valid: positive definite and satisfying
 the triangle inequality, built from the second moments of a random mass distribution.
 
 ``random_vehicle(rng, name)`` returns the URDF text; ``write_random_vehicles(dir, n, seed)`` writes
@@ -14,6 +14,7 @@ the triangle inequality, built from the second moments of a random mass distribu
 """
 from __future__ import annotations
 
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -65,10 +66,15 @@ def _origin(rng, reach: float) -> str:
 class _Builder:
     def __init__(self, rng, name):
         self.rng, self.name = rng, name
+        # a second stream for later additions, so that the main stream (and every vehicle
+        # drawn from it) stays as it was
+        state = int(rng.bit_generator.state["state"]["state"]) % 2**63  # read, not drawn
+        self.rng2 = np.random.default_rng([zlib.crc32(name.encode()), state])
         self.links, self.joints, self.ext = [], [], []
 
-    def link(self, name, mass, size):
-        self.links.append(f'<link name="{name}">{_inertial(self.rng, mass, size)}</link>')
+    def link(self, name, mass, size, massless=False):
+        inertial = "" if massless else _inertial(self.rng, mass, size)
+        self.links.append(f'<link name="{name}">{inertial}</link>')
 
     def joint(self, name, kind, parent, child, reach):
         limit = ('<limit lower="-3" upper="3" effort="100" velocity="100"/>'
@@ -109,7 +115,9 @@ def random_vehicle(rng: np.random.Generator, name: str = "random") -> str:
             b.motor(f'joint="arm{i}_joint"')
             carrier = f"arm{i}"
         if how in ("tilt", "arm_tilt") or (how == "frame" and rng.random() < 0.4):
-            b.link(f"tilt{i}", rng.uniform(0.02, 0.2), 0.1)
+            # a pure-frame (massless) tilt link when a rotor body hangs below it
+            b.link(f"tilt{i}", rng.uniform(0.02, 0.2), 0.1,
+                   massless=how != "frame" and b.rng2.random() < 0.25)
             b.joint(f"tilt{i}_joint", rng.choice(["revolute", "continuous"]), carrier, f"tilt{i}", 0.3)
             b.motor(f'joint="tilt{i}_joint"')
             carrier = f"tilt{i}"

@@ -60,12 +60,19 @@ def test_random_vehicles_conform(random_paths):
 
 @pytest.mark.parametrize("mode", ["lumped", "ignored"])
 def test_random_vehicles_rotor_modes(random_paths, mode):
-    failures = []
-    for k, path in enumerate(random_paths[:8]):
+    failures, checked = [], 0
+    for k, path in enumerate(random_paths[:10]):
+        text = path.read_text()
+        if mode == "ignored" and any(f'<link name="tilt{i}"></link>' in text for i in range(8)):
+            # a pure-frame tilt link whose rotor body is ignored moves nothing: refused on load
+            with pytest.raises(mavpin.VehicleFormatError, match="moves no mass"):
+                mavpin.load_vehicle(path, rotors=mode)
+            continue
         vehicle = mavpin.load_vehicle(path, rotors=mode)
         assert not vehicle.body_rotors
         failures += _failures(check_vehicle(vehicle, samples=5, seed=k))
-    assert not failures, "\n".join(failures)
+        checked += 1
+    assert checked >= 6 and not failures, "\n".join(failures)
 
 
 @pytest.mark.parametrize("name", mavpin.list_vehicles())
@@ -204,6 +211,9 @@ def test_random_vehicles_have_the_promised_properties(random_paths):
         counts.add(vehicle.n_rotors)
         for j in range(1, vehicle.model.njoints):
             I = vehicle.model.inertias[j]
+            if I.mass == 0.0:  # a pure frame (massless tilt link)
+                assert np.all(I.inertia == 0.0)
+                continue
             ev = np.linalg.eigvalsh(I.inertia)
             assert ev.min() > 0 and ev[0] + ev[1] >= ev[2] * (1 - 1e-12), (path.name, j)
         for r in vehicle.body_rotors:
