@@ -41,6 +41,8 @@ def test_random_vehicles_conform(random_paths):
         features |= {"motor"} if any(r.motor for r in vehicle.rotors) else set()
         features |= {"wing"} if vehicle.wings else set()
         features |= {"body_drag"} if vehicle.body_drag else set()
+        features |= {"pure_frame_link"} if any(
+            vehicle.model.inertias[j].mass == 0.0 for j in range(2, vehicle.model.njoints)) else set()
         features |= {"prismatic"} if any(b.kind == "prismatic" for b in
                                          TreeDynamics.from_vehicle(vehicle).bodies) else set()
         report = check_vehicle(vehicle, samples=N_STATES, seed=SEED + k)
@@ -54,7 +56,7 @@ def test_random_vehicles_conform(random_paths):
     # the generator really exercises tilt and arm joints, prismatic joints, frame rotors, motors,
     # wings and body drag (closed-form aero hooks vs mavpin.aero's Pinocchio forces)
     assert {"rotor", "tilt", "arm", "joint", "frame", "motor", "prismatic", "wing",
-            "body_drag"} <= features
+            "body_drag", "pure_frame_link"} <= features
     assert not failures, "\n".join(failures)
 
 
