@@ -7,7 +7,7 @@ numpy and CasADi) → simulation and optimal control. Conventions: ``docs/conven
 __version__ = "0.1.0"
 
 _DESCRIPTION_EXPORTS = ("load_vehicle", "list_vehicles", "Vehicle", "VehicleFormatError")
-__all__ = ["__version__", *_DESCRIPTION_EXPORTS]
+__all__ = ["__version__", *_DESCRIPTION_EXPORTS, "simulate", "trim"]
 
 
 def __getattr__(name):
@@ -16,10 +16,16 @@ def __getattr__(name):
         from . import description
 
         return getattr(description, name)
-    if name in ("simulate", "trim"):  # callable modules mavpin.simulate(), mavpin.trim() (sim)
-        return __import__(f"{__name__}.{name}", fromlist=[name])
+    if name == "simulate":
+        from .simulation import simulate
+
+        return simulate
+    if name == "trim":
+        from .steady_flight import trim
+
+        return trim
     raise AttributeError(f"module 'mavpin' has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_DESCRIPTION_EXPORTS))
+    return sorted(set(globals()) | set(__all__))

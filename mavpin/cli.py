@@ -161,9 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_optional(sub, "check", "mavpin.check", "add_check_arguments", "run_check",
                   "compare the closed-form Lie-group dynamics with Pinocchio on random states")
-    _add_optional(sub, "simulate", "mavpin.simulate", "add_simulate_arguments", "run_simulate",
+    _add_optional(sub, "simulate", "mavpin.simulate_cli", "add_simulate_arguments", "run_simulate",
                   "integrate the forward dynamics on the Lie group")
-    _add_optional(sub, "trim", "mavpin.trim", "add_trim_arguments", "run_trim",
+    _add_optional(sub, "trim", "mavpin.trim_cli", "add_trim_arguments", "run_trim",
                   "hover or steady (level/climbing) flight trim")
     _add_optional(sub, "plan", "optimal_control.cli_commands", "add_plan_arguments", "run_plan",
                   "plan a minimum-torque (or -energy) trajectory with CasADi/IPOPT")

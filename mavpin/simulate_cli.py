@@ -126,12 +126,12 @@ def _print_summary(s: dict) -> None:
 def run_simulate(args) -> int:
     """Run ``mavpin simulate``; returns the exit code (1 if the run failed)."""
     from . import load_vehicle
-    from .simulate import holding_torques, simulate, state_with_rotor_speeds
+    from .simulation import holding_torques, simulate, state_with_rotor_speeds
     from .wrenches import hover
 
     veh = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
     if args.trim is not None:
-        from .trim import trim
+        from .steady_flight import trim
 
         tr = trim(veh, args.trim, args.climb)
         if not tr.success:

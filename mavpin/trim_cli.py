@@ -58,7 +58,7 @@ def _print(r) -> None:
 def run_trim(args) -> int:
     """Run ``mavpin trim``; exit code 0 for a feasible trim, 1 otherwise."""
     from . import load_vehicle
-    from .trim import trim
+    from .steady_flight import trim
 
     veh = load_vehicle(args.vehicle, rotors=args.rotors)
     r = trim(veh, args.speed, args.climb, limits=not args.no_limits)

@@ -13,7 +13,7 @@ import mavpin
 from mavpin.dynamics.pinocchio_dynamics import forward_dynamics
 from mavpin.integrate import DOPRI5, erk_step, error_norm
 from mavpin.signals import as_signal
-from mavpin.simulate import _scale, hover_initial_condition, motor_joints, simulate
+from mavpin.simulation import _scale, hover_initial_condition, motor_joints, simulate
 from mavpin.wrenches import allocation_matrix
 
 

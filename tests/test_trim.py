@@ -13,9 +13,9 @@ import mavpin
 from mavpin.aero.pinocchio_path import aero_wrenches
 from mavpin.description.registry import bundled_file
 from mavpin.dynamics.pinocchio_dynamics import forward_dynamics
-from mavpin.simulate import simulate
+from mavpin.simulation import simulate
 from mavpin.spatial import force_from_pin
-from mavpin.trim import RESIDUAL_TOL, attitude, trim
+from mavpin.steady_flight import RESIDUAL_TOL, attitude, trim
 from mavpin.wrenches import allocation_matrix, gravity_wrench_body, hover
 
 LEVEL_SPEED = 8.0  # m/s: the documented level-flight trim of quad_fixed_wing (docs/simulation.md)

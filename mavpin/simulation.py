@@ -27,8 +27,6 @@ The command line (``mavpin simulate``) is in :mod:`mavpin.simulate_cli`.
 """
 from __future__ import annotations
 
-import sys
-import types
 from dataclasses import dataclass
 from typing import Callable
 
@@ -279,29 +277,9 @@ def _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_
             raise _StepFailure(f"step size {h:.3g} s too small at t = {t:.6g} s (stiff or singular)")
 
 
-class _CallableModule(types.ModuleType):
-    """``mavpin.simulate(...)`` calls :func:`simulate` even when ``mavpin.simulate`` is this module
-    (a submodule import binds the module, not the function, to the package attribute)."""
-
-    def __call__(self, *args, **kwargs):
-        return simulate(*args, **kwargs)
 
 
-sys.modules[__name__].__class__ = _CallableModule
-
-
-def add_simulate_arguments(parser):  # the CLI lives in mavpin.simulate_cli (one concept per module)
-    from .simulate_cli import add_simulate_arguments as add
-
-    return add(parser)
-
-
-def run_simulate(args) -> int:
-    from .simulate_cli import run_simulate as run
-
-    return run(args)
 
 
 __all__ = ["simulate", "SimulationResult", "METHODS", "NonFiniteState", "motor_joints",
-           "state_with_rotor_speeds", "holding_torques", "hover_initial_condition",
-           "add_simulate_arguments", "run_simulate"]
+           "state_with_rotor_speeds", "holding_torques", "hover_initial_condition"]

@@ -24,8 +24,6 @@ constraints are polished by Gauss–Newton steps on the variables that are not a
 """
 from __future__ import annotations
 
-import sys
-import types
 from dataclasses import dataclass
 
 import casadi as ca
@@ -374,27 +372,8 @@ def _limit_violations(vehicle, layout, speeds, angles, tau, voltages, v, tol=1e-
     return out
 
 
-class _CallableModule(types.ModuleType):
-    """``mavpin.trim(...)`` calls :func:`trim` even when ``mavpin.trim`` is this module."""
-
-    def __call__(self, *args, **kwargs):
-        return trim(*args, **kwargs)
 
 
-sys.modules[__name__].__class__ = _CallableModule
 
 
-def add_trim_arguments(parser):  # the CLI lives in mavpin.trim_cli
-    from .trim_cli import add_trim_arguments as add
-
-    return add(parser)
-
-
-def run_trim(args) -> int:
-    from .trim_cli import run_trim as run
-
-    return run(args)
-
-
-__all__ = ["trim", "TrimResult", "rotor_power", "attitude", "RESIDUAL_TOL", "add_trim_arguments",
-           "run_trim"]
+__all__ = ["trim", "TrimResult", "rotor_power", "attitude", "RESIDUAL_TOL"]
