@@ -1,0 +1,149 @@
+"""The outcome of one solve: trajectories, solver statistics, constraint violation, timings.
+
+A :class:`PlanResult` never claims a success it did not get: :attr:`PlanResult.success` is
+true only when the solver itself reported success (IPOPT ``return_status == "Solve_Succeeded"``,
+fatrop ``success``) **and** the maximum constraint violation, recomputed here from the NLP
+at the returned point, is at most :attr:`PlanResult.tolerance`.
+
+Trajectories are sampled at the ``N + 1`` nodes ``t_k = k tf / N``: poses ``T_sb`` (4×4),
+body twists ``V_b = (ω, v)`` [rad/s, m/s] in ``{b}``, rotor speeds [rad/s]. Between nodes the
+rotor speeds follow :attr:`PlanResult.speed_function` exactly as the transcription implies
+(piecewise linear for multiple shooting, cubic B-spline for the thesis transcription).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass
+class ReplayReport:
+    """Independent check of a plan: its inputs replayed through Pinocchio (see :mod:`.replay`).
+
+    position_error [m], rotation_error [rad] (angle of ``R_endᵀ R_target``), twist_error
+    (‖V_end − V_target‖, rad/s and m/s mixed), objective recomputed on the replay, steps used.
+    """
+
+    position_error: float
+    rotation_error: float
+    twist_error: float
+    objective: float
+    steps: int
+    integrator: str
+    times: np.ndarray = field(repr=False)
+    positions: np.ndarray = field(repr=False)
+
+    def as_dict(self) -> dict:
+        return {"position_error_m": self.position_error, "rotation_error_rad": self.rotation_error,
+                "twist_error": self.twist_error, "objective": self.objective, "steps": self.steps,
+                "integrator": self.integrator}
+
+
+@dataclass
+class PlanResult:
+    """Trajectories and statistics of one optimal-control solve."""
+
+    transcription: str
+    solver: str
+    N: int
+    duration: float
+    times: np.ndarray  # (N+1,) [s]
+    poses: np.ndarray  # (N+1, 4, 4) T_sb
+    twists: np.ndarray  # (N+1, 6) V_b = (ω, v) in {b}
+    speeds: np.ndarray  # (N+1, n) rotor speeds [rad/s]
+    speed_function: Callable[[float], np.ndarray] = field(repr=False)
+    speed_interpolation: str = "linear"
+    status: str = ""
+    solver_success: bool = False
+    iterations: int = 0
+    objective: float = float("nan")
+    hover_cost: float = float("nan")
+    max_constraint_violation: float = float("inf")
+    tolerance: float = 1e-8
+    solve_time: float = float("nan")  # perf_counter around the solver call [s]
+    solver_wall_time: float = float("nan")  # the solver's own t_wall [s]
+    build_time: float = float("nan")  # NLP construction (excluded from solve_time) [s]
+    message: str = ""
+    objective_name: str = ""
+    target_pose: np.ndarray | None = field(default=None, repr=False)
+    target_twist: np.ndarray | None = field(default=None, repr=False)
+    replay: ReplayReport | None = None
+    plant: object = field(default=None, repr=False)
+    extra: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def success(self) -> bool:
+        """Solver success *and* constraint violation ≤ tolerance (nothing else counts)."""
+        return bool(self.solver_success and self.max_constraint_violation <= self.tolerance)
+
+    @property
+    def objective_ratio(self) -> float:
+        """Objective divided by the cost of hovering for the whole horizon."""
+        return self.objective / self.hover_cost if self.hover_cost > 0 else float("nan")
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self.poses[:, :3, 3]
+
+    def summary(self) -> str:
+        verdict = "SUCCESS" if self.success else "NOT SOLVED"
+        s = (f"{verdict}: {self.transcription}/{self.solver} N={self.N} status={self.status} "
+             f"iter={self.iterations} objective={self.objective:.6g} ({self.objective_ratio:.6f}× hover) "
+             f"max violation={self.max_constraint_violation:.2e} solve={1e3 * self.solve_time:.1f} ms")
+        if self.replay is not None:
+            s += (f"; replay: |Δp|={self.replay.position_error:.2e} m, |ΔR|={self.replay.rotation_error:.2e} rad, "
+                  f"|ΔV|={self.replay.twist_error:.2e}, objective {self.replay.objective:.6g}")
+        if self.message:
+            s += f" — {self.message}"
+        return s
+
+    def as_dict(self, trajectories: bool = True) -> dict:
+        d = {
+            "transcription": self.transcription, "solver": self.solver, "N": self.N,
+            "duration_s": self.duration, "objective_name": self.objective_name,
+            "success": self.success, "solver_success": self.solver_success, "status": self.status,
+            "iterations": self.iterations, "objective": self.objective, "hover_cost": self.hover_cost,
+            "objective_over_hover": self.objective_ratio,
+            "max_constraint_violation": self.max_constraint_violation, "tolerance": self.tolerance,
+            "solve_time_s": self.solve_time, "solver_wall_time_s": self.solver_wall_time,
+            "build_time_s": self.build_time, "message": self.message,
+            "speed_interpolation": self.speed_interpolation,
+            "replay": None if self.replay is None else self.replay.as_dict(),
+        }
+        if trajectories:
+            d["frames"] = "poses T_sb ({b} in {s}, z up); twists V_b=(omega, v) in {b}; speeds rad/s"
+            d["times_s"] = self.times.tolist()
+            d["positions_m"] = self.positions.tolist()
+            d["rotations"] = self.poses[:, :3, :3].tolist()
+            d["twists"] = self.twists.tolist()
+            d["rotor_speeds_rad_s"] = self.speeds.tolist()
+        return d
+
+    def to_json(self, path, trajectories: bool = True) -> None:
+        with open(path, "w", encoding="utf-8") as fh:
+            json.dump(_jsonable(self.as_dict(trajectories)), fh, indent=2)
+
+    def to_csv(self, path) -> None:
+        """One row per node: t, position (3), rotation matrix row-major (9), twist (6), speeds (n)."""
+        n = self.speeds.shape[1]
+        head = (["t_s", "x_m", "y_m", "z_m"] + [f"R{i}{j}" for i in range(3) for j in range(3)]
+                + ["wx_rad_s", "wy_rad_s", "wz_rad_s", "vx_m_s", "vy_m_s", "vz_m_s"]
+                + [f"speed{i + 1}_rad_s" for i in range(n)])
+        rows = np.column_stack([self.times, self.positions, self.poses[:, :3, :3].reshape(-1, 9),
+                                self.twists, self.speeds])
+        np.savetxt(path, rows, delimiter=",", header=",".join(head), comments="", fmt="%.10g")
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None if np.isnan(x) else ("inf" if x > 0 else "-inf")
+    if isinstance(x, (np.floating, np.integer)):
+        return _jsonable(x.item())
+    return x

@@ -1,0 +1,183 @@
+"""Solver options and dispatch: a :class:`Planner` builds the NLP once and solves it many times.
+
+``Planner(plant, N, transcription, solver, objective)`` builds the transcription's ``SX`` NLP
+and the CasADi ``nlpsol`` (IPOPT or fatrop) once; :meth:`Planner.solve` then solves any problem
+of that family (new targets, durations, boundary values and initial guesses enter as
+parameters, bounds and ``x0``). Timings: ``solve_time`` is ``time.perf_counter()`` around the
+solver call only; ``solver_wall_time`` is the solver's own ``t_wall_total``; building is
+reported separately as ``build_time``.
+
+Solvers
+-------
+* ``"ipopt"``: exact Hessian of the Lagrangian (CasADi AD on SX), MUMPS, ``tol = 1e-8``,
+  ``constr_viol_tol = 1e-9``. Success only on ``return_status == "Solve_Succeeded"``.
+* ``"fatrop"``: the structure-exploiting interior-point solver shipped with CasADi 3.8, for
+  stage-wise NLPs (multiple shooting); CasADi detects the stages from the variable and
+  constraint layout. Success on fatrop's own ``success`` flag.
+
+Every result also has its constraint violation recomputed here from ``g(x, p)`` and the
+bounds; :attr:`PlanResult.success` needs both.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from .guess import Guess, reference_guess
+from .plant import Plant
+from .problem import OCProblem, make_objective
+from .result import PlanResult
+from .transcriptions.base import Transcription
+
+TRANSCRIPTIONS = ("shooting", "splines", "collocation")
+SOLVERS = ("ipopt", "fatrop")
+
+
+def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True) -> Transcription:
+    """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
+    (thesis-faithful cubic splines), ``"collocation"`` (Lie-group Hermite–Simpson)."""
+    if name == "shooting":
+        from .transcriptions.shooting import MultipleShooting
+
+        return MultipleShooting(plant, N, objective, compiled=compiled)
+    if name == "splines":
+        from .transcriptions.splines import ThesisSplines
+
+        return ThesisSplines(plant, N, objective)
+    if name == "collocation":
+        from .transcriptions.collocation import HermiteSimpson
+
+        return HermiteSimpson(plant, N, objective)
+    raise ValueError(f"unknown transcription {name!r}; choose one of {list(TRANSCRIPTIONS)}")
+
+
+def solver_options(solver: str, nlp, tol: float, max_iter: int, jit: bool) -> dict:
+    """CasADi ``nlpsol`` options for ``solver`` (see module docstring)."""
+    opts: dict = {"print_time": False, "calc_lam_p": False}
+    if jit:
+        opts.update({"jit": True, "compiler": "shell",
+                     "jit_options": {"flags": ["-O1"], "verbose": False}})
+    if solver == "ipopt":
+        opts["ipopt"] = {"print_level": 0, "sb": "yes", "tol": tol, "constr_viol_tol": 0.1 * tol,
+                         "max_iter": max_iter, "hessian_approximation": "exact",
+                         "linear_solver": "mumps", "mu_strategy": "adaptive"}
+    elif solver == "fatrop":
+        if not nlp.stagewise:
+            raise ValueError("fatrop needs a stage-wise NLP (transcription 'shooting')")
+        opts["structure_detection"] = "auto"
+        opts["equality"] = list(nlp.equality)
+        opts["fatrop"] = {"print_level": 0, "tol": tol, "constr_viol_tol": 0.1 * tol, "max_iter": max_iter}
+    else:
+        raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
+    return opts
+
+
+class Planner:
+    """A built NLP and its solver for one (plant, N, transcription, solver, objective).
+
+    Parameters
+    ----------
+    plant : the :class:`~optimal_control.plant.Plant`.
+    N : number of intervals.
+    transcription : ``"shooting"`` (default), ``"splines"`` or ``"collocation"``.
+    solver : ``"ipopt"`` (default) or ``"fatrop"``.
+    objective : objective name or callable (see :mod:`optimal_control.problem`).
+    tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
+    jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
+    compiled : compiled per-stage functions for the stage-wise transcription (default).
+    """
+
+    def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
+                 solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
+                 max_iter: int = 500, jit: bool = False, compiled: bool = True):
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
+        t0 = time.perf_counter()
+        self.plant = plant
+        self.objective = make_objective(objective, plant)
+        self.transcription = make_transcription(transcription, plant, N, self.objective, compiled)
+        self.solver_name = solver
+        self.tol = float(tol)
+        nlp = self.transcription.nlp
+        prob = {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}
+        opts = solver_options(solver, nlp, self.tol, max_iter, jit)
+        opts.update(nlp.options)
+        self.nlpsol = ca.nlpsol(f"{transcription}_{solver}", solver, prob, opts)
+        self._g = ca.Function("g", [nlp.x, nlp.p], [nlp.g])
+        self._J = ca.Function("J", [nlp.x, nlp.p], [nlp.J])
+        self.build_time = time.perf_counter() - t0
+
+    @property
+    def N(self) -> int:
+        return self.transcription.N
+
+    def solve(self, problem: OCProblem, guess: Guess | None = None) -> PlanResult:
+        """Solve ``problem`` from ``guess`` (default :func:`~optimal_control.guess.reference_guess`)."""
+        tr = self.transcription
+        tr.check(problem)
+        if guess is None:
+            guess = reference_guess(problem, tr.N)
+        p = tr.parameters(problem, guess)
+        lbx, ubx = tr.bounds(problem)
+        x0 = np.clip(tr.initial_point(problem, guess), lbx, ubx)
+        nlp = tr.nlp
+        bad = _boundary_speed_problem(problem)
+        if bad:
+            return self._result(problem, guess, x0, p, lbx, ubx, status="Infeasible_Boundary_Conditions",
+                                solver_success=False, iterations=0, solve_time=0.0, wall=0.0, message=bad)
+        t0 = time.perf_counter()
+        sol = self.nlpsol(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        dt = time.perf_counter() - t0
+        st = self.nlpsol.stats()
+        status = str(st.get("return_status", ""))
+        if self.solver_name == "ipopt":
+            ok = status == "Solve_Succeeded"
+        else:
+            ok = bool(st.get("success", False))
+        wall = float(st.get("t_wall_total", np.nan))
+        x = np.asarray(sol["x"]).ravel()
+        return self._result(problem, guess, x, p, lbx, ubx, status=status, solver_success=ok,
+                            iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
+                            message="" if ok else f"solver did not succeed ({status})")
+
+    def _result(self, problem, guess, x, p, lbx, ubx, *, status, solver_success, iterations,
+                solve_time, wall, message) -> PlanResult:
+        tr = self.transcription
+        nlp = tr.nlp
+        g = np.asarray(self._g(x, p)).ravel()
+        viol = max(0.0, float(np.max(np.concatenate([[0.0], nlp.lbg - g, g - nlp.ubg]))),
+                   float(np.max(np.concatenate([[0.0], lbx - x, x - ubx]))))
+        if not np.all(np.isfinite(g)):
+            viol = float("inf")
+        up = tr.unpack(problem, guess, x)
+        return PlanResult(
+            transcription=tr.name, solver=self.solver_name, N=tr.N, duration=problem.duration,
+            times=up.times, poses=up.poses, twists=up.twists, speeds=up.speeds,
+            speed_function=up.speed_function, speed_interpolation=up.interpolation,
+            status=status, solver_success=solver_success, iterations=iterations,
+            objective=float(self._J(x, p)), hover_cost=problem.hover_cost,
+            max_constraint_violation=viol, tolerance=self.tol, solve_time=solve_time,
+            solver_wall_time=wall, build_time=self.build_time, message=message,
+            objective_name=problem.objective.name, target_pose=problem.final.pose,
+            target_twist=problem.final.twist, plant=problem.plant,
+            extra={"x": x, "p": p, "guess_label": guess.label})
+
+
+def _boundary_speed_problem(problem: OCProblem) -> str:
+    """A message when a boundary rotor speed lies outside the rotor-speed bounds, else ``""``."""
+    for label, b in (("initial", problem.initial), ("final", problem.final)):
+        lo, hi = problem.speed_min, problem.speed_max
+        if np.any(b.speeds < lo - 1e-12) or np.any(b.speeds > hi + 1e-12):
+            return (f"infeasible: the {label} rotor speeds {np.round(b.speeds, 4).tolist()} rad/s lie "
+                    f"outside the bounds [{lo.min():g}, {hi.max():g}] rad/s (e.g. ω_max below the "
+                    f"hover speed {problem.plant.hover_speeds().max():.4f} rad/s): no plan exists")
+    return ""
+
+
+def plan(problem: OCProblem, N: int = 50, transcription: str = "shooting", solver: str = "ipopt",
+         guess: Guess | None = None, **kwargs) -> PlanResult:
+    """Build a :class:`Planner` for ``problem`` and solve it once (convenience)."""
+    planner = Planner(problem.plant, N, transcription, solver, problem.objective, **kwargs)
+    return planner.solve(problem, guess)
