@@ -45,12 +45,13 @@ class _Numpy:
     @staticmethod
     def mat(rows: Sequence[Sequence[Any]]) -> np.ndarray:
         """Matrix from a list of rows of scalars."""
-        return np.array([[float(e) if np.ndim(e) == 0 else e for e in r] for r in rows], dtype=float)
+        return np.array(rows, dtype=float)
 
     @staticmethod
     def block(rows: Sequence[Sequence[Any]]) -> np.ndarray:
         """Matrix from a list of rows of matrix blocks (np.block)."""
-        return np.block([[np.asarray(b, dtype=float) for b in r] for r in rows])
+        return np.concatenate([np.concatenate([np.asarray(b, dtype=float) for b in r], axis=1)
+                               for r in rows], axis=0)
 
     @staticmethod
     def zeros(n: int, m: int | None = None) -> np.ndarray:
