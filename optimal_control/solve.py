@@ -31,13 +31,13 @@ from .problem import OCProblem, make_objective
 from .result import PlanResult
 from .transcriptions.base import Transcription
 
-TRANSCRIPTIONS = ("shooting", "splines", "collocation")
+TRANSCRIPTIONS = ("shooting", "splines")
 SOLVERS = ("ipopt", "fatrop")
 
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True) -> Transcription:
-    """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
-    (thesis-faithful cubic splines), ``"collocation"`` (Lie-group Hermite–Simpson)."""
+    """Transcription by name: ``"shooting"`` (Lie-group multiple shooting) or ``"splines"``
+    (thesis-faithful cubic splines). Direct collocation is not implemented yet."""
     if name == "shooting":
         from .transcriptions.shooting import MultipleShooting
 
@@ -46,10 +46,6 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
         from .transcriptions.splines import ThesisSplines
 
         return ThesisSplines(plant, N, objective)
-    if name == "collocation":
-        from .transcriptions.collocation import HermiteSimpson
-
-        return HermiteSimpson(plant, N, objective)
     raise ValueError(f"unknown transcription {name!r}; choose one of {list(TRANSCRIPTIONS)}")
 
 
@@ -162,7 +158,7 @@ class Planner:
             solver_wall_time=wall, build_time=self.build_time, message=message,
             objective_name=problem.objective.name, target_pose=problem.final.pose,
             target_twist=problem.final.twist, plant=problem.plant,
-            extra={"x": x, "p": p, "guess_label": guess.label})
+            extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective})
 
 
 def _boundary_speed_problem(problem: OCProblem) -> str:
