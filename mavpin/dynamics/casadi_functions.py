@@ -40,7 +40,8 @@ Example: the DJI Phantom 2 hovers when each motor balances its rotor's drag torq
 >>> k_d = np.array([r.axis @ (r.k_drag * r.axis) for r in vehicle.rotors])
 >>> out = f(R_sb=np.eye(3), V_b=np.zeros(6), theta=np.zeros(4), theta_dot=d * speeds,
 ...         tau=d * k_d * speeds**2)
->>> bool(np.abs(out["V_b_dot"]).max() < 1e-9 and np.abs(out["theta_ddot"]).max() < 1e-9)
+>>> a_b, a_j = out["V_b_dot"].full(), out["theta_ddot"].full()          # casadi.DM -> numpy
+>>> bool(np.abs(a_b).max() < 1e-9 and np.abs(a_j).max() < 1e-9)
 True
 """
 from __future__ import annotations
