@@ -35,13 +35,15 @@ TRANSCRIPTIONS = ("shooting", "splines")
 SOLVERS = ("ipopt", "fatrop")
 
 
-def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True) -> Transcription:
+def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
+                       steps: int = 1, custom_derivatives: bool = True) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting) or ``"splines"``
     (thesis-faithful cubic splines). Direct collocation is not implemented yet."""
     if name == "shooting":
         from .transcriptions.shooting import MultipleShooting
 
-        return MultipleShooting(plant, N, objective, compiled=compiled)
+        return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled,
+                                custom_derivatives=custom_derivatives)
     if name == "splines":
         from .transcriptions.splines import ThesisSplines
 
@@ -83,17 +85,19 @@ class Planner:
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
     jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
     compiled : compiled per-stage functions for the stage-wise transcription (default).
+    steps : RKMK4 steps per interval of the shooting transcription (default 1).
     """
 
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
-                 max_iter: int = 500, jit: bool = False, compiled: bool = True):
+                 max_iter: int = 500, jit: bool = False, compiled: bool = True, steps: int = 1):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         t0 = time.perf_counter()
         self.plant = plant
         self.objective = make_objective(objective, plant)
-        self.transcription = make_transcription(transcription, plant, N, self.objective, compiled)
+        self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
+                                                custom_derivatives=(solver == "ipopt"))
         self.solver_name = solver
         self.tol = float(tol)
         nlp = self.transcription.nlp
@@ -132,6 +136,7 @@ class Planner:
             ok = status == "Solve_Succeeded"
         else:
             ok = bool(st.get("success", False))
+            status = f"fatrop_{'success' if ok else 'failure'} (return_status {status})"
         wall = float(st.get("t_wall_total", np.nan))
         x = np.asarray(sol["x"]).ravel()
         return self._result(problem, guess, x, p, lbx, ubx, status=status, solver_success=ok,

@@ -52,15 +52,20 @@ class MultipleShooting(Transcription):
     """Lie-group multiple shooting (see module docstring).
 
     ``steps`` RKMK4 steps per interval; ``compiled`` evaluates the stage functions as compiled C
-    (:mod:`optimal_control.compiled`, built once and cached on disk) instead of interpreted SX.
+    (:mod:`optimal_control.compiled`, built once and cached on disk) instead of interpreted SX;
+    ``custom_derivatives`` hands the solver block-wise exact derivatives
+    (:mod:`optimal_control.stagewise`), else one expanded SX NLP (needed by fatrop, whose CasADi
+    interface builds its own stage functions and takes no custom derivatives).
     """
 
     name = "shooting"
     speed_interpolation = "linear"
 
-    def __init__(self, plant, N, objective, steps: int = 1, compiled: bool = True):
+    def __init__(self, plant, N, objective, steps: int = 1, compiled: bool = True,
+                 custom_derivatives: bool = True):
         self.steps = int(steps)
         self.compiled = bool(compiled)
+        self.custom_derivatives = bool(custom_derivatives)
         super().__init__(plant, N, objective)
 
     # -- symbolic ------------------------------------------------------------------------
@@ -107,6 +112,8 @@ class MultipleShooting(Transcription):
     def _build(self) -> NLP:
         nx = 12 + self.n
         F = self._stage_function()
+        if not self.custom_derivatives:
+            return self._build_sx(F)
         step, first, hess, cost = stage_functions(F, nx, self.n)
         fast = step
         if self.compiled:
@@ -116,6 +123,27 @@ class MultipleShooting(Transcription):
         a = assemble(step, first, hess, cost, self.N, nx, self.n, _NP, self.hover_rate, step_fast=fast)
         return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
                    stagewise=True, options=a.options)
+
+    def _build_sx(self, F) -> NLP:
+        """The same NLP as one expanded SX graph (for solvers that derive their own functions)."""
+        N, n = self.N, self.n
+        nx = 12 + n
+        self.stage = F
+        tf = ca.SX.sym("tf")
+        P = ca.SX.sym("P", _NP, N)
+        X = [ca.SX.sym(f"x{k}", nx) for k in range(N + 1)]
+        U = [ca.SX.sym(f"u{k}", n) for k in range(N)]
+        g, J, w = [], 0, []
+        for k in range(N):
+            xn, Lk = F(X[k], U[k], P[:, k], tf / N)
+            g.append(X[k + 1] - xn)
+            J = J + Lk
+            w += [X[k], U[k]]
+        w.append(X[N])
+        gs = ca.vertcat(*g)
+        ng = gs.numel()
+        return NLP(x=ca.vertcat(*w), p=ca.vertcat(tf, ca.vec(P)), f=J / (self.hover_rate * tf), g=gs,
+                   lbg=np.zeros(ng), ubg=np.zeros(ng), J=J, equality=[True] * ng, stagewise=True)
 
     # -- numeric maps ------------------------------------------------------------------
     def _split(self, x):
