@@ -5,7 +5,7 @@ files, and every vehicle can hover within its rotor speed limits.
 The hover check here is computed *from the file values only* (an independent little allocation:
 Pinocchio for the kinematics at the neutral configuration, the XML/TOML for the rotor data,
 conventions of docs/conventions.md), so that it tests the data, not the description layer.
-When ``mavpin.load_vehicle`` exists, the same vehicles are also loaded through it in all three
+The same vehicles are also loaded through ``mavpin.load_vehicle`` in all three
 rotor modes (thesis Table 3.1).
 """
 from __future__ import annotations
@@ -19,7 +19,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+import yourdfpy
 from scipy.optimize import lsq_linear
+
+import mavpin
+import mavpin.aero as aero
+import mavpin.wrenches as wrenches
 
 URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"
 NS = "https://mavpin.readthedocs.io/urdf/1"
@@ -169,7 +174,6 @@ def test_urdf_loads_in_pinocchio_with_free_flyer(name):
 
 @pytest.mark.parametrize("name", EXPECTED_URDFS)
 def test_urdf_loads_in_yourdfpy(name):
-    yourdfpy = pytest.importorskip("yourdfpy")
     u = yourdfpy.URDF.load(str(URDF_DIR / f"{name}.urdf"), build_scene_graph=True, load_meshes=False)
     assert u.robot.name == name
     joints, links = urdf_joints(URDF_DIR / f"{name}.urdf")
@@ -400,18 +404,10 @@ def test_quad_fixed_wing_layout():
 
 
 # ------------------------------------------------------------------ through mavpin.load_vehicle
-def _load_vehicle():
-    mavpin = pytest.importorskip("mavpin")
-    if not hasattr(mavpin, "load_vehicle"):
-        pytest.skip("mavpin.load_vehicle is not available yet (owner: description)")
-    return mavpin.load_vehicle
-
-
 @pytest.mark.parametrize("mode", ["bodies", "lumped", "ignored"])
 @pytest.mark.parametrize("name", ALL)
 def test_loads_through_mavpin(name, mode):
-    load_vehicle = _load_vehicle()
-    vehicle = load_vehicle(name, rotors=mode)
+    vehicle = mavpin.load_vehicle(name, rotors=mode)
     _, _, rotors, _ = vehicle_spec(name)
     assert vehicle.n_rotors == len(rotors)
     assert vehicle.model.joints[1].shortname() == "JointModelFreeFlyer"
@@ -431,9 +427,6 @@ def test_loads_through_mavpin(name, mode):
 
 
 def test_list_vehicles_has_every_bundled_vehicle():
-    mavpin = pytest.importorskip("mavpin")
-    if not hasattr(mavpin, "list_vehicles"):
-        pytest.skip("mavpin.list_vehicles is not available yet (owner: description)")
     assert set(ALL) <= set(mavpin.list_vehicles())
 
 
@@ -441,9 +434,7 @@ def test_list_vehicles_has_every_bundled_vehicle():
 @pytest.mark.parametrize("name", ALL)
 def test_mavpin_allocation_and_hover_agree_with_the_files(name, mode):
     """mavpin.wrenches (owner lead) on the loaded vehicle vs the file-only computation above."""
-    load_vehicle = _load_vehicle()
-    wrenches = pytest.importorskip("mavpin.wrenches")
-    vehicle = load_vehicle(name, rotors=mode)
+    vehicle = mavpin.load_vehicle(name, rotors=mode)
     A_files, G_files, lo, hi, mass_files = allocation_from_files(name)
     np.testing.assert_allclose(wrenches.allocation_matrix(vehicle), A_files, rtol=1e-12,
                                atol=1e-12 * np.abs(A_files).max())
@@ -457,9 +448,7 @@ def test_mavpin_allocation_and_hover_agree_with_the_files(name, mode):
 
 def test_quad_fixed_wing_wings_can_carry_it_in_level_flight():
     """At 20 m/s with the body 5° nose-up, the two wings' lift (mavpin.aero) exceeds the weight."""
-    load_vehicle = _load_vehicle()
-    aero = pytest.importorskip("mavpin.aero")
-    vehicle = load_vehicle("quad_fixed_wing")
+    vehicle = mavpin.load_vehicle("quad_fixed_wing")
     q = vehicle.neutral()
     pitch = math.radians(5.0)
     R_sb = pin.rpy.rpyToMatrix(0.0, -pitch, 0.0)  # nose up: x_b turns towards +z_s
