@@ -36,7 +36,7 @@ SOLVERS = ("ipopt", "fatrop")
 
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
-                       steps: int = 1, custom_derivatives: bool = True) -> Transcription:
+                       steps: int = 2, custom_derivatives: bool = True) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting) or ``"splines"``
     (thesis-faithful cubic splines). Direct collocation is not implemented yet."""
     if name == "shooting":
@@ -85,12 +85,13 @@ class Planner:
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
     jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
     compiled : compiled per-stage functions for the stage-wise transcription (default).
-    steps : RKMK4 steps per interval of the shooting transcription (default 1).
+    steps : RKMK4 steps per interval of the shooting transcription (default 2: with 1, the
+        integration error of the plan reaches 2–3 mm on the thesis cases at N = 50).
     """
 
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
-                 max_iter: int = 500, jit: bool = False, compiled: bool = True, steps: int = 1):
+                 max_iter: int = 500, jit: bool = False, compiled: bool = True, steps: int = 2):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         t0 = time.perf_counter()
