@@ -42,8 +42,12 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", choices=["rk4", "adaptive"], default="rk4",
                         help="fixed-step RK4 on the Lie group, or adaptive Dormand-Prince 5(4) "
                              "(default rk4)")
-    parser.add_argument("--rtol", type=float, default=1e-8, help="adaptive: relative tolerance")
-    parser.add_argument("--atol", type=float, default=1e-10, help="adaptive: absolute tolerance")
+    parser.add_argument("--rtol", type=float, default=1e-8,
+                        help="adaptive: relative tolerance per step on the state's tangent "
+                             "components (default 1e-8)")
+    parser.add_argument("--atol", type=float, default=1e-10,
+                        help="adaptive: absolute tolerance per step, in the SI unit of each tangent "
+                             "component: m, rad, m/s, rad/s (default 1e-10)")
     parser.add_argument("--rotors", choices=["bodies", "lumped", "ignored"], default="bodies",
                         help="rotor model (thesis Table 3.1; default bodies)")
     parser.add_argument("--no-drag", action="store_true", help="ignore wings and body drag")
