@@ -395,3 +395,13 @@ def test_random_mutations_never_escape_as_other_errors(tmp_path):
                 assert "Pinocchio cannot parse" not in str(e), (m.group(0), str(e))
                 outcomes["refused"] += 1
     assert outcomes["refused"] > 200 and outcomes["loaded"] > 10
+
+
+def test_bad_load_options_are_named(tmp_path):
+    """A missing sidecar file and a non-boolean ``drag`` are refused, not silently ignored."""
+    missing = tmp_path / "nowhere.toml"
+    with pytest.raises(VehicleFileNotFoundError, match=r'sidecar file ".*nowhere\.toml" does not exist'):
+        mavpin.load_vehicle(write(tmp_path, quad_urdf()), sidecar=missing)
+    with pytest.raises(ValueError, match=r"drag='no' must be True or False"):
+        mavpin.load_vehicle(write(tmp_path, quad_urdf()), drag="no")
+    assert mavpin.load_vehicle(write(tmp_path, quad_urdf()), drag=np.bool_(False)).drag is False

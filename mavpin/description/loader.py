@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import VehicleFormatError
+from .errors import VehicleFileNotFoundError, VehicleFormatError
 from .extension import read_extension
 from .registry import find_vehicle_file
 from .resolve import (ROTOR_MODES, build_model, joint_infos, resolve_body_drag, resolve_rotors,
@@ -56,6 +56,8 @@ def load_vehicle(name_or_path, *, rotors: str = "bodies", drag: bool = True,
     if rotors not in ROTOR_MODES:
         raise ValueError(f"rotors={rotors!r} must be one of {', '.join(map(repr, ROTOR_MODES))} "
                          "(thesis Table 3.1)")
+    if not isinstance(drag, (bool, np.bool_)):
+        raise ValueError(f"drag={drag!r} must be True or False (apply body drag and wing aerodynamics)")
     source, name = find_vehicle_file(name_or_path)
     sc = None
     if source.suffix == ".toml":
@@ -69,6 +71,10 @@ def load_vehicle(name_or_path, *, rotors: str = "bodies", drag: bool = True,
     else:
         urdf_path = source
         if sidecar is not None:
+            if not Path(sidecar).is_file():
+                raise VehicleFileNotFoundError(None, "load_vehicle(sidecar=...)", str(sidecar),
+                                               f'sidecar file "{sidecar}" does not exist; give the '
+                                               "path of a .toml file")
             sc = read_sidecar(Path(sidecar))
             if sc.urdf is not None and sc.urdf.resolve() != urdf_path.resolve():
                 raise VehicleFormatError(sc.file, "key urdf", str(sc.urdf),
