@@ -10,9 +10,10 @@
   are diagonal pairs) and S_i as in thesis eq. 3.3.28. Rotor coefficients: thesis Table 4.1.
 
   Wings: chord along body x, span along body y, lift along body z; span 0.5 m, chord 0.2 m
-  (area 0.1 m^2, AR 2.5) each, +3 deg incidence set by the mavpin:wing rpy. Level flight: with
-  m = 1.10 kg the two wings carry the weight at alpha = 8 deg (incl. incidence) from about
-  14.5 m/s; below that the rotors make up the difference.
+  (area 0.1 m^2, AR 2.5) each, +3 deg incidence set by the mavpin:wing rpy. With m = 1.10 kg
+  the two wings would carry the weight at alpha = 8 deg (incl. incidence, body 5 deg nose-up)
+  from about 14.5 m/s; in steady level flight the z_b thrust needs a nose-down pitch instead,
+  so the rotors always carry part of the weight (mavpin trim: about 9 % power saved at 8 m/s).
 -->
 <robot name="quad_fixed_wing" xmlns:mavpin="https://mavpin.readthedocs.io/urdf/1">
   <!-- ISA sea level; standard gravity. -->
