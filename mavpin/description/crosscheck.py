@@ -6,7 +6,8 @@ placements of the loaded model with the free flyer at the identity. This catches
 disagreement between the two URDF readings (rpy convention, unnormalised axes, fixed-joint
 merging) and any mistake in the rotor-mode reductions; :func:`inertia_mismatch` does the same
 for the total spatial inertia (mass, COM and inertia of every link, with their ``<inertial>``
-origins). Used by the tests and available to ``mavpin check``.
+origins). Used by the tests (``tests/test_description.py``, ``tests/test_description_modes.py``);
+not part of loading or of ``mavpin check``.
 """
 from __future__ import annotations
 
