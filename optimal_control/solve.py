@@ -20,6 +20,7 @@ bounds; :attr:`PlanResult.success` needs both.
 """
 from __future__ import annotations
 
+import os
 import time
 
 import casadi as ca
@@ -53,7 +54,7 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
 
 def solver_options(solver: str, nlp, tol: float, max_iter: int, jit: bool) -> dict:
     """CasADi ``nlpsol`` options for ``solver`` (see module docstring)."""
-    opts: dict = {"print_time": False, "calc_lam_p": False}
+    opts: dict = {"print_time": False, "record_time": True, "calc_lam_p": False}
     if jit:
         opts.update({"jit": True, "compiler": "shell",
                      "jit_options": {"flags": ["-O1"], "verbose": False}})
@@ -84,16 +85,19 @@ class Planner:
     objective : objective name or callable (see :mod:`optimal_control.problem`).
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
     jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
-    compiled : compiled per-stage functions for the stage-wise transcription (default).
+    compiled : compiled per-stage functions for the stage-wise transcription (default ``None``:
+        compiled unless the environment sets ``MAVPIN_OCP_INTERPRETED=1``).
     steps : RKMK4 steps per interval of the shooting transcription (default 2: with 1, the
         integration error of the plan reaches 2–3 mm on the thesis cases at N = 50).
     """
 
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
-                 max_iter: int = 500, jit: bool = False, compiled: bool = True, steps: int = 2):
+                 max_iter: int = 500, jit: bool = False, compiled: bool | None = None, steps: int = 2):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
+        if compiled is None:
+            compiled = os.environ.get("MAVPIN_OCP_INTERPRETED", "") not in ("1", "true", "yes")
         t0 = time.perf_counter()
         self.plant = plant
         self.objective = make_objective(objective, plant)

@@ -129,7 +129,8 @@ def markdown_table(rows: list[dict]) -> str:
 
 
 def initial_guess_study(count: int = 10, transcription: str = "shooting", solver: str = "ipopt",
-                        N: int = THESIS_N, seed: int = 0, progress=None, tol_group: float = 1e-6) -> dict:
+                        N: int = THESIS_N, seed: int = 0, progress=None, tol_group: float = 1e-6,
+                        max_iter: int = 500) -> dict:
     """Solve :data:`STUDY_CASE` from ``count`` seeded guesses; group the optima by objective.
 
     Two optima are the same when their objectives agree to ``tol_group`` (relative) and their
@@ -138,7 +139,7 @@ def initial_guess_study(count: int = 10, transcription: str = "shooting", solver
     plant = phantom2_table_4_1()
     case = Case(*STUDY_CASE)
     problem = case.problem(plant)
-    planner = Planner(plant, N, transcription, solver)
+    planner = Planner(plant, N, transcription, solver, max_iter=max_iter)
     runs = []
     for g in perturbed_guesses(problem, N, count, seed=seed):
         r = planner.solve(problem, g)

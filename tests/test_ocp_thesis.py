@@ -1,0 +1,80 @@
+"""Thesis reproduction pieces and the command line, on small sizes (interpreted stage functions)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from optimal_control.problem import yaw_pose
+from optimal_control.thesis import POSITIONS, cases, initial_guess_study
+
+
+@pytest.fixture(autouse=True)
+def _interpreted(monkeypatch):
+    monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")
+
+
+def test_twelve_cases_and_rotation_convention():
+    cs = cases()
+    assert len(cs) == 12
+    assert {c.yaw_deg for c in cs} == {90.0, 45.0, 0.0}
+    assert [c.position for c in cs[:4]] == list(POSITIONS)
+    assert cs[0].thesis == (0.0368, 45.1) and cs[9].thesis == (0.124, 135.0)
+    # standard Rot(z, +90°): the body x axis points along world +y
+    T = yaw_pose((0, 0, 0), np.pi / 2)
+    assert np.allclose(T[:3, :3] @ [1, 0, 0], [0, 1, 0])
+    p = cs[0].problem()
+    assert np.allclose(p.final.pose[:3, 3], (7, 6, 5)) and np.allclose(p.final.twist, 0)
+    assert np.allclose(p.initial.speeds, p.plant.hover_speeds())
+
+
+def test_initial_guess_study_groups_optima():
+    study = initial_guess_study(count=3, N=10, max_iter=150)
+    assert study["guesses"] == 3
+    assert sum(o["count"] for o in study["optima"]) == study["converged"]
+    assert study["converged"] >= 2  # the reference guess and the bent one without extra turn
+    assert study["optima"][0]["objective_over_hover"] > 1.0
+    assert study["spread_percent"] >= 0.0
+
+
+def test_cli_plan_writes_outputs(tmp_path, capsys):
+    from optimal_control.cli_commands import main
+
+    js, csv = tmp_path / "plan.json", tmp_path / "plan.csv"
+    rc = main(["plan", "--to", "1", "2", "1", "--yaw", "30", "--intervals", "10",
+               "--json", str(js), "--csv", str(csv)])
+    out = capsys.readouterr().out
+    assert rc == 0 and "SUCCESS" in out
+    d = json.loads(js.read_text())
+    assert d["success"] and d["status"] == "Solve_Succeeded" and d["N"] == 10
+    assert np.allclose(d["positions_m"][-1], [1, 2, 1], atol=1e-8)
+    rows = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert rows.shape == (11, 1 + 3 + 9 + 6 + 4)
+
+
+@pytest.mark.parametrize("argv, code", [
+    (["plan", "--to", "1", "nan", "1"], 2),
+    (["plan", "no_such_vehicle"], 2),
+    (["plan", "--speed-max", "700", "--intervals", "10"], 1),
+])
+def test_cli_plan_refuses_or_reports(argv, code, capsys):
+    from optimal_control.cli_commands import main
+
+    assert main(argv) == code
+    captured = capsys.readouterr()
+    text = captured.out + captured.err
+    assert ("error" in text) if code == 2 else ("NOT SOLVED" in text and "infeasible" in text)
+
+
+def test_fatrop_agrees_with_ipopt():
+    from optimal_control.plant import phantom2_table_4_1
+    from optimal_control.problem import OCProblem
+    from optimal_control.solve import Planner
+
+    plant = phantom2_table_4_1()
+    problem = OCProblem.point_to_point(plant, (2.0, -1.0, 1.0), 45.0)
+    ri = Planner(plant, 10, "shooting", "ipopt").solve(problem)
+    rf = Planner(plant, 10, "shooting", "fatrop").solve(problem)
+    assert ri.success and rf.success, (ri.summary(), rf.summary())
+    assert rf.objective == pytest.approx(ri.objective, rel=1e-7)
