@@ -34,7 +34,7 @@ def _failures(report):
 
 
 def test_random_vehicles_conform(random_paths):
-    failures, states, features = [], 0, set()
+    failures, states, features, worst_rel = [], 0, set(), 0.0
     for k, path in enumerate(random_paths):
         vehicle = mavpin.load_vehicle(path)
         features |= {j.role for j in vehicle.joints} | {r.kind for r in vehicle.rotors}
@@ -51,8 +51,12 @@ def test_random_vehicles_conform(random_paths):
                 "inverse: body wrench residual"} <= families or not vehicle.body_rotors
         assert {r.backend for r in report.rows} == {"numpy", "casadi"}
         failures += _failures(report)
+        worst_rel = max([worst_rel] + [r.max_rel for r in report.rows])
         states += report.samples
     assert states >= 1000
+    # the pass rule also admits |e| <= 1e-9 near zero; here no sample needs it: every family is
+    # within 1e-10 relative (normwise per sample; measured 1.1e-11)
+    assert worst_rel <= 1e-10, worst_rel
     # the generator really exercises tilt and arm joints, prismatic joints, frame rotors, motors,
     # wings and body drag (closed-form aero hooks vs mavpin.aero's Pinocchio forces)
     assert {"rotor", "tilt", "arm", "joint", "frame", "motor", "prismatic", "wing",
