@@ -89,6 +89,7 @@ class TrimResult:
         return self.speed * np.array([np.cos(self.climb), 0.0, np.sin(self.climb)])
 
     def as_dict(self) -> dict:
+        """JSON-ready dict of the trim (``mavpin trim --json``): SI units, angles in rad."""
         return {"vehicle": self.vehicle, "speed": self.speed, "climb": self.climb,
                 "success": self.success, "feasible": self.feasible, "message": self.message,
                 "roll": self.roll, "pitch": self.pitch, "angle_of_attack": self.angle_of_attack,

@@ -151,6 +151,8 @@ class TiltRotorParams:
 
     @staticmethod
     def make(G_b, assemblies, gravity_world=(0.0, 0.0, -9.81)) -> "TiltRotorParams":
+        """Frozen copy: ``G_b`` (6×6, thesis order, in ``{b}``), each assembly's ``M_α`` (4×4),
+        ``S_α`` (6,), ``G_α`` (6×6), and ``g_s`` (3,) [m/s²] in ``{s}``."""
         a = tuple(TiltAssembly(frozen_array(x.M_alpha, (4, 4)), frozen_array(x.S_alpha, (6,)),
                                frozen_array(x.G_alpha, (6, 6)), x.rotor, x.tilt_idx_q, x.tilt_idx_v)
                   for x in assemblies)
