@@ -70,7 +70,7 @@ def _print_info(s: dict) -> None:
     I = np.array(s["inertia_com"])
     print("inertia   about the centre of mass, axes of {b} [kg m^2]:")
     for row in I:
-        print("            " + "  ".join(f"{x:11.4e}" for x in row))
+        print("            " + "  ".join(f"{x + 0.0:11.4e}" for x in row))
     if s["joints"]:
         print("joints    " + ", ".join(f"{j['name']} ({j['role']})" for j in s["joints"]))
     print()
