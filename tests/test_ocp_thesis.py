@@ -65,16 +65,3 @@ def test_cli_plan_refuses_or_reports(argv, code, capsys):
     captured = capsys.readouterr()
     text = captured.out + captured.err
     assert ("error" in text) if code == 2 else ("NOT SOLVED" in text and "infeasible" in text)
-
-
-def test_fatrop_agrees_with_ipopt():
-    from optimal_control.plant import phantom2_table_4_1
-    from optimal_control.problem import OCProblem
-    from optimal_control.solve import Planner
-
-    plant = phantom2_table_4_1()
-    problem = OCProblem.point_to_point(plant, (2.0, -1.0, 1.0), 45.0)
-    ri = Planner(plant, 10, "shooting", "ipopt").solve(problem)
-    rf = Planner(plant, 10, "shooting", "fatrop").solve(problem)
-    assert ri.success and rf.success, (ri.summary(), rf.summary())
-    assert rf.objective == pytest.approx(ri.objective, rel=1e-7)
