@@ -38,6 +38,9 @@ def rotor_speeds(vehicle: Vehicle, v: np.ndarray, omega_inputs=None) -> np.ndarr
         if omega_inputs.shape != (len(inputs),):
             raise ValueError(f"omega_inputs has shape {omega_inputs.shape}; vehicle {vehicle.name!r} "
                              f"needs ({len(inputs)},) for rotors {[r.name for r in inputs]}")
+        if not np.all(np.isfinite(omega_inputs)):
+            raise ValueError(f"omega_inputs holds non-finite values {omega_inputs.tolist()} (rad/s, "
+                             f"rotors {[r.name for r in inputs]}); every speed must be a finite number")
     speeds = np.empty(vehicle.n_rotors)
     k = 0
     for i, r in enumerate(vehicle.rotors):

@@ -102,6 +102,14 @@ def test_aba_after_rnea_returns_the_accelerations(name, rotors):
         # the free-flyer part of tau is the wrench a 'hand' would need; ABA gets it as torque
         a2 = forward_dynamics(veh, q, v, tau, omega_inputs=om)
         np.testing.assert_allclose(a2, a, rtol=1e-10, atol=1e-10 * (1 + np.abs(a).max()))
+    # and at the hover solution, from rest (issue 2 acceptance): rotors at their hover speeds
+    h = hover(veh)
+    assert h.feasible, h.message
+    q, v, om = _rest_state(veh, h.speeds)
+    for a in (np.zeros(veh.model.nv), rng.normal(size=veh.model.nv)):
+        tau = inverse_dynamics(veh, q, v, a, omega_inputs=om)
+        a2 = forward_dynamics(veh, q, v, tau, omega_inputs=om)
+        np.testing.assert_allclose(a2, a, rtol=0, atol=1e-10)
 
 
 def test_rotor_forces_sum_to_the_allocation_wrench():
@@ -181,3 +189,25 @@ def test_tiltrotor_thrust_follows_the_tilt_angle():
         q[veh.joint("tilt1_joint").idx_q] = phi
         f = allocation_matrix(veh, q)[3:, i]
         np.testing.assert_allclose(f / KL, [0, np.sin(phi), np.cos(phi)], atol=1e-12)
+
+
+def test_invalid_configuration_and_speeds_are_refused():
+    """A non-unit quaternion or (cos, sin) pair, or a NaN rotor speed, is an error, not a silently
+    scaled rotation or a NaN acceleration."""
+    veh = mavpin.load_vehicle("phantom2")
+    zero = np.zeros(veh.model.nv)
+    q = veh.neutral()
+    q[3:7] = [0.0, 0.0, 0.0, 2.0]
+    with pytest.raises(ValueError, match=r"root_joint q\[3:7\] has norm 2; .*unit norm"):
+        forward_dynamics(veh, q, zero, zero)
+    q = veh.neutral()
+    q[7] = 0.5  # rotor1's (cos, sin) = (0.5, 0)
+    with pytest.raises(ValueError, match=r"rotor1_joint q\[7:9\] has norm 0.5"):
+        inverse_dynamics(veh, q, zero, zero)
+    q = veh.neutral()
+    q[3:7] = [0.0, 0.0, 0.0, 1.0 + 1e-12]  # rounding drift is accepted
+    forward_dynamics(veh, q, zero, zero)
+    lumped = mavpin.load_vehicle("phantom2", rotors="lumped")
+    with pytest.raises(ValueError, match=r"omega_inputs holds non-finite values \[800.0, 800.0, 800.0, nan\]"):
+        forward_dynamics(lumped, lumped.neutral(), np.zeros(6), np.zeros(6),
+                         omega_inputs=[800.0, 800.0, 800.0, np.nan])

@@ -15,6 +15,8 @@ import pinocchio as pin
 from ..description.vehicle import Vehicle
 from ..wrenches import add_forces, rotor_external_forces, rotor_speeds
 
+Q_UNIT_TOL = 1e-8  # |norm − 1| allowed for the quaternion and (cos, sin) pairs of q
+
 
 def external_forces(vehicle: Vehicle, q, v, omega_inputs=None, fext_extra=None, wind=None,
                     t: float = 0.0) -> pin.StdVec_Force:
@@ -41,6 +43,20 @@ def _check_state(vehicle: Vehicle, q, v, name: str, x) -> tuple[np.ndarray, np.n
             raise ValueError(f"{label} has shape {arr.shape}; vehicle {vehicle.name!r} needs ({n},)")
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{label} holds non-finite values: {arr}")
+    if not pin.isNormalized(m, q, Q_UNIT_TOL):
+        bad = []
+        for jid in range(1, m.njoints):
+            if m.nqs[jid] == m.nvs[jid]:
+                continue  # no unit-norm part (revolute with limits, prismatic)
+            k = m.idx_qs[jid] + (3 if m.nqs[jid] == 7 else 0)  # free flyer: quaternion after xyz
+            k_end = m.idx_qs[jid] + m.nqs[jid]
+            norm = np.linalg.norm(q[k:k_end])
+            if abs(norm - 1.0) > Q_UNIT_TOL:
+                bad.append(f"{m.names[jid]} q[{k}:{k_end}] has norm {norm:.12g}")
+        raise ValueError(f"q is not a valid configuration of vehicle {vehicle.name!r}: "
+                         f"{'; '.join(bad) or 'not normalised'}; the free-flyer quaternion (x, y, z, w) "
+                         "and each continuous joint's (cos, sin) must have unit norm "
+                         "(docs/conventions.md; pin.normalize(model, q) fixes rounding drift)")
     return q, v, x
 
 
