@@ -228,6 +228,17 @@ def load_plant(name: str = "phantom2", *, speed_max: float | None = None) -> Pla
     loader = getattr(mavpin, "load_vehicle", None)
     if name == "phantom2":
         plant = phantom2_table_4_1(speed_max=speed_max)
+        if loader is not None:
+            try:
+                v = loader("phantom2", rotors="lumped", drag=False)
+                pv = Plant.from_vehicle(v)
+            except (OSError, ValueError, KeyError, ImportError):
+                return plant
+            from dataclasses import replace
+
+            if (np.allclose(pv.G_b, plant.G_b, rtol=1e-9, atol=1e-12)
+                    and np.allclose(pv.K, plant.K, rtol=1e-9, atol=1e-15)):
+                plant = replace(plant, vehicle=v, source=f"{plant.source}; replay through {v.source}")
         return plant
     if loader is None:
         raise ValueError(f"unknown vehicle {name!r}: only 'phantom2' (thesis Table 4.1) is available "

@@ -32,19 +32,29 @@ from .problem import OCProblem, make_objective
 from .result import PlanResult
 from .transcriptions.base import Transcription
 
-TRANSCRIPTIONS = ("shooting", "splines")
+TRANSCRIPTIONS = ("shooting", "splines", "rotor-bodies")
 SOLVERS = ("ipopt", "fatrop")
 
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
                        steps: int = 2, custom_derivatives: bool = True) -> Transcription:
-    """Transcription by name: ``"shooting"`` (Lie-group multiple shooting) or ``"splines"``
-    (thesis-faithful cubic splines). Direct collocation is not implemented yet."""
+    """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
+    (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
+    vehicle, motor torques as controls). Direct collocation is not implemented yet."""
     if name == "shooting":
         from .transcriptions.shooting import MultipleShooting
 
         return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled,
                                 custom_derivatives=custom_derivatives)
+    if name == "rotor-bodies":
+        import mavpin
+
+        from .transcriptions.rotor_bodies import RotorBodyShooting
+
+        vehicle = plant.vehicle_bodies if getattr(plant, "vehicle_bodies", None) else \
+            mavpin.load_vehicle(plant.name, rotors="bodies")
+        # interpreted: the multibody stage function is too large to compile quickly
+        return RotorBodyShooting(plant, N, objective, vehicle, steps=steps, compiled=False)
     if name == "splines":
         from .transcriptions.splines import ThesisSplines
 
@@ -109,7 +119,7 @@ class Planner:
         prob = {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}
         opts = solver_options(solver, nlp, self.tol, max_iter, jit)
         opts.update(nlp.options)
-        self.nlpsol = ca.nlpsol(f"{transcription}_{solver}", solver, prob, opts)
+        self.nlpsol = ca.nlpsol(f"{transcription.replace('-', '_')}_{solver}", solver, prob, opts)
         self._g = ca.Function("g", [nlp.x, nlp.p], [nlp.g])
         self._J = ca.Function("J", [nlp.x, nlp.p], [nlp.J])
         self.build_time = time.perf_counter() - t0

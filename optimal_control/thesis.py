@@ -175,6 +175,32 @@ def initial_guess_study(count: int = 10, transcription: str = "shooting", solver
     }
 
 
+def rotor_bodies_comparison(case: Case | None = None, N: int = THESIS_N) -> dict:
+    """Rigid plan (massless rotors, thesis) vs full-fidelity plan (rotor bodies, motor torques).
+
+    Both minimise motor torque: ``Σ (κ θ̇²)²`` for the rigid model (thesis §4.1.1), ``Σ τ²`` with
+    the rotor inertias and gyroscopic torques for the multibody model. Reports both costs, the
+    largest distance between the two paths at the nodes [m], and the largest rotor-speed
+    difference [rad/s].
+    """
+    case = case or cases()[0]
+    plant = phantom2_table_4_1()
+    problem = case.problem(plant)
+    rigid = Planner(plant, N, "shooting", "ipopt").solve(problem)
+    bodies = Planner(plant, N, "rotor-bodies", "ipopt").solve(problem)
+    return {
+        "case": case.label, "N": N,
+        "rigid": {"success": rigid.success, "status": rigid.status, "objective": rigid.objective,
+                  "objective_over_hover": rigid.objective_ratio, "time_ms": 1e3 * rigid.solve_time},
+        "rotor_bodies": {"success": bodies.success, "status": bodies.status, "objective": bodies.objective,
+                         "objective_over_hover": bodies.objective_ratio, "time_ms": 1e3 * bodies.solve_time},
+        "cost_increase_percent": 100 * (bodies.objective - rigid.objective) / rigid.objective,
+        "max_path_difference_m": float(np.max(np.linalg.norm(bodies.positions - rigid.positions, axis=1))),
+        "max_speed_difference_rad_s": float(np.max(np.abs(bodies.speeds - rigid.speeds))),
+        "_results": (rigid, bodies),
+    }
+
+
 def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"), ("splines", "ipopt")),
               guesses: int = 10, progress=print, figures: bool = True) -> dict:
     """Run the whole reproduction; write ``table.md``, ``table.json``, ``initial_guesses.json``
@@ -192,8 +218,20 @@ def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"),
            f"(thesis: 39.06 s mean, 1.25 % spread)\n\n| optimum | J/J_hover | guesses reaching it |\n|---|---|---|\n")
     for i, o in enumerate(study["optima"]):
         md += f"| {i + 1} | {o['objective_over_hover']:.6f} | {o['count']} ({'; '.join(o['guesses'])}) |\n"
+    if progress:
+        progress("full-fidelity comparison (rotor bodies) ...")
+    comp = rotor_bodies_comparison()
+    md += (f"\n## Rotor bodies vs massless rotors ({comp['case']}, N={comp['N']})\n\n"
+           f"| model | status | minimum ∫Στ² [N²m²s] | J/J_hover | time [ms] |\n|---|---|---|---|---|\n"
+           f"| massless rotors (thesis) | {comp['rigid']['status']} | {comp['rigid']['objective']:.6e} | "
+           f"{comp['rigid']['objective_over_hover']:.6f} | {comp['rigid']['time_ms']:.0f} |\n"
+           f"| rotor bodies, motor torques | {comp['rotor_bodies']['status']} | {comp['rotor_bodies']['objective']:.6e} | "
+           f"{comp['rotor_bodies']['objective_over_hover']:.6f} | {comp['rotor_bodies']['time_ms']:.0f} |\n\n"
+           f"cost increase {comp['cost_increase_percent']:.2f} %; paths differ by up to "
+           f"{comp['max_path_difference_m']:.3f} m, rotor speeds by up to {comp['max_speed_difference_rad_s']:.1f} rad/s\n")
     (out / "table.md").write_text(md, encoding="utf-8")
     payload = {"rows": rows, "initial_guess_study": {k: v for k, v in study.items() if not k.startswith("_")},
+               "rotor_bodies_comparison": {k: v for k, v in comp.items() if not k.startswith("_")},
                "convention": "standard Rot(z, psi); thesis Rot(z, pi/2), Rot(z, pi/4), Rot(z, 0) = yaw +90, +45, 0 deg"}
     (out / "table.json").write_text(json.dumps(_jsonable(payload), indent=2), encoding="utf-8")
     if figures:

@@ -101,3 +101,18 @@ def test_transcriptions_agree_as_N_grows(plant):
     # measured: 5.3e-3 at N=10, 3.9e-3 at N=20 (2.1e-3 at 40, 1.1e-3 at 80): the gap shrinks with h
     assert gaps[1] < 0.8 * gaps[0]
     assert gaps[1] < 5e-3
+
+
+def test_rotor_bodies_hover_and_translation(plant):
+    """Full fidelity (rotor bodies, motor torques): hovering is optimal at rest, moving costs more."""
+    from optimal_control.problem import make_objective
+
+    planner = Planner(plant, 10, "rotor-bodies", "ipopt")
+    rest = planner.solve(OCProblem.point_to_point(plant, (0.0, 0.0, 0.0), 0.0))
+    assert rest.success and rest.objective_ratio == pytest.approx(1.0, abs=1e-8)
+    move = planner.solve(OCProblem.point_to_point(plant, (1.0, 0.5, 0.5), 20.0))
+    assert move.success, move.summary()
+    assert move.objective_ratio > 1.0
+    assert np.allclose(move.positions[-1], (1.0, 0.5, 0.5), atol=1e-8)
+    with pytest.raises(ValueError, match="min_torque"):
+        Planner(plant, 10, "rotor-bodies", "ipopt", objective=make_objective("min_thrust2", plant))

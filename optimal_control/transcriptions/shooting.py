@@ -69,44 +69,53 @@ class MultipleShooting(Transcription):
         super().__init__(plant, N, objective)
 
     # -- symbolic ------------------------------------------------------------------------
+    def rates(self, R, V, w, u):
+        """``(V̇, ẇ)`` at attitude ``R``, twist ``V``, scaled speeds ``w``, control ``u`` (SX).
+
+        Rigid plant (thesis eq. 4.1.5): ``u = ẇ`` is the rotor-speed rate itself.
+        """
+        return self.plant.body_acceleration(R, V, (self.speed_scale * w) ** 2), u
+
+    def stage_cost(self, w, u, h):
+        """Running cost over one interval: exact for degree ≤ 5 in time on the linear speeds."""
+        L = 0
+        for tau, wt in zip(GL3_NODES, GL3_WEIGHTS):
+            L = L + wt * self.running_cost(w + (tau * h) * u)
+        return h * L
+
     def _stage_function(self) -> ca.Function:
-        n, plant, sc = self.n, self.plant, self.speed_scale
+        n = self.n
         x = ca.SX.sym("x", 12 + n)
         u = ca.SX.sym("u", n)
         pk = ca.SX.sym("pk", _NP)
         h = ca.SX.sym("h")
         xi, V, w = x[0:6], x[6:12], x[12:12 + n]
+        w_start = w
         Rbar = ca.reshape(pk[0:9], 3, 3)
         dR = ca.reshape(pk[9:18], 3, 3)
         dT = ca.vertcat(ca.horzcat(dR, pk[18:21]), ca.DM([[0, 0, 0, 1]]))
-
-        def accel(R, Vs, ws):
-            return plant.body_acceleration(R, Vs, (sc * ws) ** 2)
-
         T = lie.exp6(xi)
         hs = h / self.steps
-        for j in range(self.steps):
+        for _ in range(self.steps):
             R0 = Rbar @ T[0:3, 0:3]
-            w0 = w + (j * hs) * u
-            Ks, As = [], []
+            Ks, As, Ws = [], [], []
             for i, c in enumerate(_RK4_C):
                 if i == 0:
-                    Om, Vi = ca.SX.zeros(6), V
+                    Om, Vi, wi = ca.SX.zeros(6), V, w
                 else:
-                    Om, Vi = (c * hs) * Ks[-1], V + (c * hs) * As[-1]
+                    Om, Vi, wi = (c * hs) * Ks[-1], V + (c * hs) * As[-1], w + (c * hs) * Ws[-1]
                 Ri = R0 if i == 0 else R0 @ lie.exp3(Om[0:3])
-                As.append(accel(Ri, Vi, w0 + (c * hs) * u))
+                a, wd = self.rates(Ri, Vi, wi, u)
+                As.append(a)
+                Ws.append(wd)
                 Ks.append(Vi if i == 0 else dexp_inv_series(Om, Vi))
             Omega = hs / 6 * (Ks[0] + 2 * Ks[1] + 2 * Ks[2] + Ks[3])
             V = V + hs / 6 * (As[0] + 2 * As[1] + 2 * As[2] + As[3])
+            w = w + hs / 6 * (Ws[0] + 2 * Ws[1] + 2 * Ws[2] + Ws[3])
             T = T @ lie.exp6(Omega)
         xi_next = lie.log6(dT @ T)
-        x_next = ca.vertcat(xi_next, V, w + h * u)
-        # running cost, exact for degree ≤ 5 in time on the linear speeds
-        L = 0
-        for tau, wt in zip(GL3_NODES, GL3_WEIGHTS):
-            L = L + wt * self.running_cost(w + (tau * h) * u)
-        return ca.Function("shooting_stage", [x, u, pk, h], [x_next, h * L],
+        x_next = ca.vertcat(xi_next, V, w)
+        return ca.Function("shooting_stage", [x, u, pk, h], [x_next, self.stage_cost(w_start, u, h)],
                            ["x", "u", "p", "h"], ["x_next", "cost"])
 
     def _build(self) -> NLP:
@@ -198,8 +207,11 @@ class MultipleShooting(Transcription):
         xs = np.concatenate([np.zeros((N + 1, 6)), guess.twists, guess.speeds / sc], axis=1)
         xs[0, 6:12], xs[N, 6:12] = problem.initial.twist, problem.final.twist
         xs[0, 12:], xs[N, 12:] = problem.initial.speeds / sc, problem.final.speeds / sc
-        us = np.diff(xs[:, 12:], axis=0) / (problem.duration / N)
-        return self._join(xs, us)
+        return self._join(xs, self.initial_controls(problem, xs))
+
+    def initial_controls(self, problem: OCProblem, xs: np.ndarray) -> np.ndarray:
+        """Controls of the initial point (rigid plant: the rotor-speed rates of the guess)."""
+        return np.diff(xs[:, 12:], axis=0) / (problem.duration / self.N)
 
     def _check_guess(self, problem: OCProblem, guess: Guess) -> None:
         if guess.N != self.N:
