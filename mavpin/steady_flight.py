@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from .backend import ops
 from .description.vehicle import Vehicle
 from .dynamics.pinocchio_dynamics import forward_dynamics
 from .motor import limit_constraints
@@ -111,12 +112,9 @@ def rotor_power(vehicle: Vehicle, speeds):
 
 def attitude(roll, pitch):
     """``R_sb = Rot(y, pitch) Rot(x, roll)`` (numpy or CasADi)."""
-    o = ca if isinstance(roll, (ca.SX, ca.MX)) or isinstance(pitch, (ca.SX, ca.MX)) else np
+    o = ops(roll, pitch)
     cr, sr, cp, sp = o.cos(roll), o.sin(roll), o.cos(pitch), o.sin(pitch)
-    rows = [[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]]
-    if o is np:
-        return np.array(rows, dtype=float)
-    return ca.vertcat(*[ca.horzcat(*r) for r in rows])
+    return o.mat([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
 
 
 class _Layout:

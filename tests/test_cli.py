@@ -65,3 +65,10 @@ def test_help_states_units_and_frames():
     p = run("info", "--help")
     assert p.returncode == 0
     assert "{b}" in p.stdout and "rad/s" in p.stdout
+
+
+def test_check_passes_on_phantom2_and_fails_on_a_perturbed_closed_form(capsys):
+    assert main(["check", "phantom2", "--samples", "5"]) == 0
+    assert main(["check", "phantom2", "--samples", "5", "--perturb", "1e-6"]) != 0
+    out = capsys.readouterr().out
+    assert "FAIL" in out.upper()
