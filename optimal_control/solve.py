@@ -77,7 +77,7 @@ def solver_options(solver: str, nlp, tol: float, max_iter: int, jit: bool) -> di
             raise ValueError("fatrop needs a stage-wise NLP (transcription 'shooting')")
         opts["structure_detection"] = "auto"
         opts["equality"] = list(nlp.equality)
-        opts["fatrop"] = {"print_level": 0, "tol": tol, "constr_viol_tol": 0.1 * tol, "max_iter": max_iter}
+        opts["fatrop"] = {"print_level": int(os.environ.get("MAVPIN_FATROP_PRINT", "0")), "tol": tol, "constr_viol_tol": 0.1 * tol, "max_iter": max_iter}
     else:
         raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
     return opts

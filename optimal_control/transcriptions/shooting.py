@@ -149,9 +149,13 @@ class MultipleShooting(Transcription):
             J = J + Lk
             w += [X[k], U[k]]
         w.append(X[N])
+        # terminal state as an equality constraint (fatrop stalls on a stage whose every state is
+        # fixed by lbx = ubx), its value as parameters
+        xf = ca.SX.sym("xf", nx)
+        g.append(X[N] - xf)
         gs = ca.vertcat(*g)
         ng = gs.numel()
-        return NLP(x=ca.vertcat(*w), p=ca.vertcat(tf, ca.vec(P)), f=J / (self.hover_rate * tf), g=gs,
+        return NLP(x=ca.vertcat(*w), p=ca.vertcat(tf, ca.vec(P), xf), f=J / (self.hover_rate * tf), g=gs,
                    lbg=np.zeros(ng), ubg=np.zeros(ng), J=J, equality=[True] * ng, stagewise=True)
 
     # -- numeric maps ------------------------------------------------------------------
@@ -184,7 +188,11 @@ class MultipleShooting(Transcription):
             P[0:9, k] = Tk[:3, :3].flatten(order="F")
             P[9:18, k] = dT[:3, :3].flatten(order="F")
             P[18:21, k] = dT[:3, 3]
-        return np.concatenate([[problem.duration], P.flatten(order="F")])
+        p = np.concatenate([[problem.duration], P.flatten(order="F")])
+        if not self.custom_derivatives:
+            b = problem.final
+            p = np.concatenate([p, np.zeros(6), b.twist, b.speeds / self.speed_scale])
+        return p
 
     def bounds(self, problem: OCProblem):
         N, n, sc = self.N, self.n, self.speed_scale
@@ -193,7 +201,8 @@ class MultipleShooting(Transcription):
         hi_x = np.concatenate([np.full(12, inf), problem.speed_max / sc])
         xl = np.tile(lo_x, (N + 1, 1))
         xu = np.tile(hi_x, (N + 1, 1))
-        for k, b in ((0, problem.initial), (N, problem.final)):
+        ends = ((0, problem.initial), (N, problem.final)) if self.custom_derivatives else ((0, problem.initial),)
+        for k, b in ends:
             fixed = np.concatenate([np.zeros(6), b.twist, b.speeds / sc])
             xl[k] = fixed
             xu[k] = fixed
