@@ -57,11 +57,14 @@ class _PlantModel:
 
 
 def _dexpinv(Om: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``v + ½[Ω, v] + (1/12)[Ω, [Ω, v]]`` on Pinocchio 6-vectors (linear first)."""
-    O = pin.Motion(Om)
-    c1 = O.cross(pin.Motion(v))
+    """``v + ½[Ω, v] + (1/12)[Ω, [Ω, v]]`` on the free-flyer part (Pinocchio order, linear
+    first); joint velocities (entries 6:) are additive."""
+    O = pin.Motion(Om[:6])
+    c1 = O.cross(pin.Motion(v[:6]))
     c2 = O.cross(c1)
-    return v + 0.5 * c1.vector + c2.vector / 12.0
+    out = np.array(v, dtype=float)
+    out[:6] += 0.5 * c1.vector + c2.vector / 12.0
+    return out
 
 
 def rkmk4_step(model, q, v, h, accel):
@@ -70,7 +73,7 @@ def rkmk4_step(model, q, v, h, accel):
     Ks, As = [], []
     for i, c in enumerate(cs):
         if i == 0:
-            Om, vi, qi = np.zeros(6), v, q
+            Om, vi, qi = np.zeros(len(v)), v, q
         else:
             Om = c * h * Ks[-1]
             vi = v + c * h * As[-1]
@@ -88,6 +91,8 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     ``R_endᵀ R_target``), twist error, and the objective recomputed along the replay (5-point
     Gauss–Legendre on each of the ``N · substeps`` steps). Also stores it in ``result.replay``.
     """
+    if "torque_function" in result.extra:
+        return _replay_rotor_bodies(result, substeps)
     plant = result.plant
     pm = _PlantModel(plant)
     model = pm.pin_model
@@ -131,3 +136,47 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
 def result_objective(result: PlanResult):
     """The problem's :class:`Objective` of a result (kept by the planner in ``extra``)."""
     return result.extra["objective"]
+
+
+def _replay_rotor_bodies(result: PlanResult, substeps: int) -> ReplayReport:
+    """Replay of a rotor-body plan: its motor torques (piecewise constant) drive Pinocchio's ABA
+    of the multibody vehicle (rotor joints included); the rotor speeds are integrated states.
+    The objective recomputed is ``∫ Σ τ² dt``."""
+    from mavpin.dynamics.pinocchio_dynamics import forward_dynamics
+
+    vehicle = result.extra["vehicle_bodies"]
+    torque = result.extra["torque_function"]
+    model = vehicle.model
+    d = np.array([r.direction for r in vehicle.body_rotors], dtype=float)
+    idx = [model.joints[r.joint_id].idx_v for r in vehicle.body_rotors]
+    N, tf = result.N, result.duration
+    h = tf / (N * substeps)
+    q = pin.neutral(model)
+    q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
+    v = np.zeros(model.nv)
+    V0 = result.twists[0]
+    v[:6] = np.concatenate([V0[3:6], V0[0:3]])
+    v[idx] = d * result.speeds[0]
+    J = 0.0
+    times, positions = [0.0], [q[:3].copy()]
+    for step in range(N * substeps):
+        t0 = step * h
+        tau = np.zeros(model.nv)
+        tau[idx] = d * torque(t0 + 0.5 * h)
+        J += h * float(np.sum(torque(t0 + 0.5 * h) ** 2))
+
+        def accel(qi, vi, c, _tau=tau):
+            return forward_dynamics(vehicle, qi, vi, _tau)
+
+        q, v = rkmk4_step(model, q, v, h, accel)
+        times.append(t0 + h)
+        positions.append(q[:3].copy())
+    T_end = se3_to_matrix(pin.XYZQUATToSE3(q[:7]))
+    T_goal = result.target_pose
+    rot_err = float(np.linalg.norm(pin.log3(T_end[:3, :3].T @ T_goal[:3, :3])))
+    pos_err = float(np.linalg.norm(T_end[:3, 3] - T_goal[:3, 3]))
+    tw_err = float(np.linalg.norm(motion_from_pin(v[:6]) - result.target_twist))
+    rep = ReplayReport(pos_err, rot_err, tw_err, J, N * substeps,
+                       f"RKMK4 on pin.integrate with rotor joints, h={h:g} s", np.array(times), np.array(positions))
+    result.replay = rep
+    return rep

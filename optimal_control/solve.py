@@ -178,7 +178,7 @@ class Planner:
             solver_wall_time=wall, build_time=self.build_time, message=message,
             objective_name=problem.objective.name, target_pose=problem.final.pose,
             target_twist=problem.final.twist, plant=problem.plant,
-            extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective})
+            extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective, **up.extra})
 
 
 def _boundary_speed_problem(problem: OCProblem) -> str:

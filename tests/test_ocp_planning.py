@@ -107,12 +107,16 @@ def test_rotor_bodies_hover_and_translation(plant):
     """Full fidelity (rotor bodies, motor torques): hovering is optimal at rest, moving costs more."""
     from optimal_control.problem import make_objective
 
-    planner = Planner(plant, 10, "rotor-bodies", "ipopt")
+    planner = Planner(plant, 10, "rotor-bodies", "ipopt", steps=4)
     rest = planner.solve(OCProblem.point_to_point(plant, (0.0, 0.0, 0.0), 0.0))
     assert rest.success and rest.objective_ratio == pytest.approx(1.0, abs=1e-8)
     move = planner.solve(OCProblem.point_to_point(plant, (1.0, 0.5, 0.5), 20.0))
     assert move.success, move.summary()
     assert move.objective_ratio > 1.0
     assert np.allclose(move.positions[-1], (1.0, 0.5, 0.5), atol=1e-8)
+    # its motor torques drive Pinocchio's ABA of the multibody vehicle (rotor joints) to the target
+    rep = replay(move)
+    assert rep.position_error < 1e-4 and rep.rotation_error < 1e-4, move.summary()
+    assert rep.objective == pytest.approx(move.objective, rel=1e-9)
     with pytest.raises(ValueError, match="min_torque"):
         Planner(plant, 10, "rotor-bodies", "ipopt", objective=make_objective("min_thrust2", plant))

@@ -58,6 +58,7 @@ class Unpacked:
     speeds: np.ndarray
     speed_function: Callable[[float], np.ndarray]
     interpolation: str
+    extra: dict = field(default_factory=dict)  # e.g. a motor-torque function for rotor bodies
 
 
 class Transcription(ABC):

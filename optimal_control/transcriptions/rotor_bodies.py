@@ -62,3 +62,17 @@ class RotorBodyShooting(MultipleShooting):
     def initial_controls(self, problem, xs):
         w = 0.5 * (xs[:-1, 12:] + xs[1:, 12:])
         return w**2  # steady drag torque κ θ̇² in units of the hover torque
+
+    def unpack(self, problem, guess, x):
+        up = super().unpack(problem, guess, x)
+        _, us = self._split(np.asarray(x, dtype=float).ravel())
+        torques = self.torque_scale * us  # (N, n), piecewise constant
+        h = problem.duration / self.N
+
+        def torque_function(t: float, _tau=torques):
+            k = int(min(max(np.floor(t / h), 0), self.N - 1))
+            return _tau[k].copy()
+
+        up.interpolation = "speeds: state (integrated); torques: piecewise constant"
+        up.extra = {"torque_function": torque_function, "torques": torques, "vehicle_bodies": self.vehicle}
+        return up
