@@ -93,3 +93,69 @@ def perturbed_guesses(problem: OCProblem, N: int, count: int, seed: int = 0) -> 
                                    label=f"via ({off[0]:+.1f},{off[1]:+.1f},{off[2]:+.1f}) m, "
                                          f"{turns:+d} turn"))
     return out
+
+
+def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
+    """Dynamically consistent guess from differential flatness (multirotor thrusting along ``z_b``).
+
+    Position ``p(t) = p_0 + σ(t)(p_f − p_0)`` and yaw ``ψ(t) = ψ_0 + σ(t)(ψ_f − ψ_0)`` as in
+    :func:`reference_guess`; the attitude makes the body ``z`` axis carry the thrust
+    ``f = m (p̈ − g)`` (``x_b`` in the vertical plane of yaw ``ψ``), the body twist follows from
+    ``Rᵀ ṗ`` and the attitude rates, and the rotor speeds from ``K θ̇² = (I ω̇ + ω × I ω, 0, 0, ‖f‖)``
+    (least squares, clipped at zero). Falls back to :func:`reference_guess` when the allocation
+    matrix produces force along ``x_b`` or ``y_b`` or the thrust would point down.
+    """
+    plant = problem.plant
+    K = plant.K
+    if np.any(np.abs(K[3:5]) > 1e-12 * np.abs(K).max()) or np.any(plant.com != 0):
+        return reference_guess(problem, N)
+    tf = problem.duration
+    t = np.linspace(0.0, tf, N + 1)
+    s = t / tf
+    sig = 10 * s**3 - 15 * s**4 + 6 * s**5
+    dsig = (30 * s**2 - 60 * s**3 + 30 * s**4) / tf
+    ddsig = (60 * s - 180 * s**2 + 120 * s**3) / tf**2
+    T0, Tf = problem.initial.pose, problem.final.pose
+    p0, pf = T0[:3, 3], Tf[:3, 3]
+    psi0 = np.arctan2(T0[1, 0], T0[0, 0])
+    r = lie.log3(T0[:3, :3].T @ Tf[:3, :3])
+    if abs(r[0]) > 1e-12 or abs(r[1]) > 1e-12 or abs(T0[2, 2] - 1) > 1e-12:
+        return reference_guess(problem, N)  # boundary attitudes not level: no yaw-only path
+    dpsi = r[2]
+    g = plant.gravity_world
+    poses = np.empty((N + 1, 4, 4))
+    pdot = np.empty((N + 1, 3))
+    thrust = np.empty(N + 1)
+    for k in range(N + 1):
+        acc = ddsig[k] * (pf - p0)
+        f = plant.mass * (acc - g)
+        if f[2] <= 0:
+            return reference_guess(problem, N)
+        zb = f / np.linalg.norm(f)
+        psi = psi0 + sig[k] * dpsi
+        xc = np.array([np.cos(psi), np.sin(psi), 0.0])
+        yb = np.cross(zb, xc)
+        yb /= np.linalg.norm(yb)
+        xb = np.cross(yb, zb)
+        poses[k] = lie.se3(np.column_stack([xb, yb, zb]), p0 + sig[k] * (pf - p0))
+        pdot[k] = dsig[k] * (pf - p0)
+        thrust[k] = np.linalg.norm(f)
+    poses[0], poses[N] = T0, Tf
+    h = tf / N
+    omega = np.zeros((N + 1, 3))
+    for k in range(1, N):  # central differences of the attitude: ω ≈ log(R_{k-1}ᵀ R_{k+1}) / 2h
+        omega[k] = lie.log3(poses[k - 1][:3, :3].T @ poses[k + 1][:3, :3]) / (2 * h)
+    domega = np.gradient(omega, h, axis=0)
+    I = plant.G_b[:3, :3]
+    twists = np.empty((N + 1, 6))
+    speeds = np.empty((N + 1, plant.n_rotors))
+    Kr = np.vstack([K[0:3], K[5:6]])
+    for k in range(N + 1):
+        R = poses[k][:3, :3]
+        twists[k] = np.concatenate([omega[k], R.T @ pdot[k]])
+        tau = I @ domega[k] + np.cross(omega[k], I @ omega[k])
+        u = np.linalg.lstsq(Kr, np.concatenate([tau, [thrust[k]]]), rcond=None)[0]
+        speeds[k] = np.sqrt(np.clip(u, 0.0, None))
+    speeds[0], speeds[N] = problem.initial.speeds, problem.final.speeds
+    twists[0], twists[N] = problem.initial.twist, problem.final.twist
+    return Guess(t, poses, twists, np.clip(speeds, problem.speed_min, problem.speed_max), label)

@@ -120,3 +120,17 @@ def test_rotor_bodies_hover_and_translation(plant):
     assert rep.objective == pytest.approx(move.objective, rel=1e-9)
     with pytest.raises(ValueError, match="min_torque"):
         Planner(plant, 10, "rotor-bodies", "ipopt", objective=make_objective("min_thrust2", plant))
+
+
+def test_flat_guess_is_consistent_and_reaches_the_same_optimum(plant, shooting20):
+    from optimal_control.guess import flat_guess
+
+    problem = OCProblem.point_to_point(plant, (3.0, -2.0, 1.5), 45.0, duration=5.0)
+    g = flat_guess(problem, 20)
+    assert np.allclose(g.poses[0], problem.initial.pose) and np.allclose(g.poses[-1], problem.final.pose)
+    # mid-flight the guessed thrust axis is tilted towards the acceleration (not level)
+    assert g.poses[5][2, 2] < 1.0 - 1e-6
+    a = shooting20.solve(problem)
+    b = shooting20.solve(problem, g)
+    assert a.success and b.success
+    assert b.objective == pytest.approx(a.objective, rel=1e-8)
