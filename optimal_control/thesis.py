@@ -188,12 +188,15 @@ def rotor_bodies_comparison(case: Case | None = None, N: int = THESIS_N) -> dict
     problem = case.problem(plant)
     rigid = Planner(plant, N, "shooting", "ipopt").solve(problem)
     bodies = Planner(plant, N, "rotor-bodies", "ipopt").solve(problem)
+    replay(rigid)
+    replay(bodies)
     return {
         "case": case.label, "N": N,
         "rigid": {"success": rigid.success, "status": rigid.status, "objective": rigid.objective,
                   "objective_over_hover": rigid.objective_ratio, "time_ms": 1e3 * rigid.solve_time},
         "rotor_bodies": {"success": bodies.success, "status": bodies.status, "objective": bodies.objective,
-                         "objective_over_hover": bodies.objective_ratio, "time_ms": 1e3 * bodies.solve_time},
+                         "objective_over_hover": bodies.objective_ratio, "time_ms": 1e3 * bodies.solve_time,
+                         "replay": bodies.replay.as_dict()},
         "cost_increase_percent": 100 * (bodies.objective - rigid.objective) / rigid.objective,
         "max_path_difference_m": float(np.max(np.linalg.norm(bodies.positions - rigid.positions, axis=1))),
         "max_speed_difference_rad_s": float(np.max(np.abs(bodies.speeds - rigid.speeds))),
@@ -228,7 +231,10 @@ def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"),
            f"| rotor bodies, motor torques | {comp['rotor_bodies']['status']} | {comp['rotor_bodies']['objective']:.6e} | "
            f"{comp['rotor_bodies']['objective_over_hover']:.6f} | {comp['rotor_bodies']['time_ms']:.0f} |\n\n"
            f"cost increase {comp['cost_increase_percent']:.2f} %; paths differ by up to "
-           f"{comp['max_path_difference_m']:.3f} m, rotor speeds by up to {comp['max_speed_difference_rad_s']:.1f} rad/s\n")
+           f"{comp['max_path_difference_m']:.3f} m, rotor speeds by up to {comp['max_speed_difference_rad_s']:.1f} rad/s; "
+           f"rotor-body plan replayed through Pinocchio's multibody ABA: |Δp| = "
+           f"{comp['rotor_bodies']['replay']['position_error_m']:.1e} m, |ΔR| = "
+           f"{comp['rotor_bodies']['replay']['rotation_error_rad']:.1e} rad\n")
     (out / "table.md").write_text(md, encoding="utf-8")
     payload = {"rows": rows, "initial_guess_study": {k: v for k, v in study.items() if not k.startswith("_")},
                "rotor_bodies_comparison": {k: v for k, v in comp.items() if not k.startswith("_")},
