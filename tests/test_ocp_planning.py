@@ -134,3 +134,25 @@ def test_flat_guess_is_consistent_and_reaches_the_same_optimum(plant, shooting20
     b = shooting20.solve(problem, g)
     assert a.success and b.success
     assert b.objective == pytest.approx(a.objective, rel=1e-8)
+
+
+def test_min_energy_and_user_objective(plant):
+    """The exact motor-model energy (thesis §4.1.2 without its approximation) and a user callable."""
+    from mavpin.backend import ops
+    from mavpin.description.types import Motor
+
+    motor = Motor(resistance=0.2, torque_constant=0.0103)
+    mplant = phantom2_table_4_1(motor=motor)
+    w = mplant.hover_speeds()[0]
+    tau = 2.2518e-8 * w**2
+    power = 4 * (0.2 / 0.0103**2 * tau**2 + w * tau)  # [W] at hover
+    rest = Planner(mplant, 10, "shooting", "ipopt", objective="min_energy", compiled=False).solve(
+        OCProblem.point_to_point(mplant, (0, 0, 0), 0.0, objective="min_energy"))
+    assert rest.success and rest.objective == pytest.approx(5.0 * power, rel=1e-9)
+
+    def sum_sq(speeds, plant_):
+        return ops(speeds).sumsqr(speeds)
+
+    problem = OCProblem.point_to_point(plant, (1.0, 0.0, 0.0), 0.0, objective=sum_sq)
+    r = Planner(plant, 10, "shooting", "ipopt", objective=problem.objective, compiled=False).solve(problem)
+    assert r.success and r.objective_name == "custom:sum_sq" and r.objective_ratio > 1.0
