@@ -29,9 +29,10 @@ def _mavpin_commands():
     cmds = []
     for block in _blocks("bash"):
         for line in block.splitlines():
-            line = line.split("#")[0].strip()
-            if line.startswith("mavpin "):
-                cmds.append(line)
+            for part in line.split("#")[0].split("&&"):
+                part = part.strip()
+                if part.startswith("mavpin "):
+                    cmds.append(part)
     return cmds
 
 
@@ -43,10 +44,10 @@ def _env():
 
 def test_readme_starts_with_install_and_test_commands():
     first = _blocks("bash")[:2]
-    assert "pip install" in first[0] and "mavpin" in first[0]
+    assert "pip install" in first[0] and "mavpin plan phantom2" in first[0]
     assert first[1].strip() == "python -m pytest -q"
     ci = (ROOT / ".ci" / "run").read_text()
-    assert 'pip install -e ".[test]"' in ci and "python -m pytest -q" in ci
+    assert 'pip install -e ".[test]"' in ci and "mavpin plan phantom2" in ci and "python -m pytest -q" in ci
 
 
 @pytest.fixture(scope="module")
