@@ -20,7 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin, se3_from_matrix, se3_to_matrix
+from mavpin.spatial import (force_to_pin, inertia_to_pin, motion_from_pin, motion_to_pin, se3_from_matrix,
+                            se3_to_matrix)
 
 from .result import PlanResult, ReplayReport
 
@@ -102,7 +103,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
     v = np.zeros(model.nv)
     V0 = result.twists[0]
-    v[:6] = np.concatenate([V0[3:6], V0[0:3]])
+    v[:6] = motion_to_pin(V0)
     gl_x, gl_w = np.polynomial.legendre.leggauss(5)
     gl_x = 0.5 * (gl_x + 1.0)
     gl_w = 0.5 * gl_w
@@ -155,7 +156,7 @@ def _replay_rotor_bodies(result: PlanResult, substeps: int) -> ReplayReport:
     q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
     v = np.zeros(model.nv)
     V0 = result.twists[0]
-    v[:6] = np.concatenate([V0[3:6], V0[0:3]])
+    v[:6] = motion_to_pin(V0)
     v[idx] = d * result.speeds[0]
     J = 0.0
     times, positions = [0.0], [q[:3].copy()]

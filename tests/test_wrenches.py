@@ -5,6 +5,7 @@ import pytest
 
 import mavpin
 from mavpin.dynamics.pinocchio_dynamics import forward_dynamics, hybrid_dynamics, inverse_dynamics
+from mavpin.simulation import state_with_rotor_speeds
 from mavpin.wrenches import allocation_matrix, gravity_wrench_body, hover, rotor_external_forces
 
 # Table 4.1 (thesis): d, k_l, k_d
@@ -53,15 +54,8 @@ def _hoverable():
 
 
 def _rest_state(veh, speeds):
-    q = veh.neutral()
-    v = np.zeros(veh.model.nv)
-    omega_in = []
-    for r, w in zip(veh.rotors, speeds):
-        if r.joint_id is not None:
-            v[veh.model.joints[r.joint_id].idx_v] = r.direction * w
-        else:
-            omega_in.append(w)
-    return q, v, (np.array(omega_in) if omega_in else None)
+    q, v, om = state_with_rotor_speeds(veh, speeds)
+    return q, v, om
 
 
 def test_most_bundled_vehicles_can_hover():

@@ -30,6 +30,7 @@ import numpy as np
 from mavpin import lie
 from mavpin.backend import ops
 from mavpin.description.types import frozen_array
+from mavpin.spatial import motion_from_pin
 
 IGNORE_DRAG = "ignore_drag"
 PARALLEL_AXES = "parallel_axes"
@@ -155,7 +156,7 @@ class WinglessParams:
 
         q, v = np.asarray(q, float), np.asarray(v, float)
         R_sb = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-        V_b = np.concatenate([v[3:6], v[0:3]])
+        V_b = motion_from_pin(v[0:6])
         w = np.asarray([] if omega_inputs is None else omega_inputs, float).ravel()
         n_in = sum(r.idx_q is None for r in self.rotors)
         if w.shape != (n_in,):

@@ -44,6 +44,7 @@ from .. import lie
 from ..backend import NUMPY, is_symbolic, ops
 from ..description.types import Motor
 from ..description.vehicle import Vehicle
+from ..spatial import motion_from_pin, motion_to_pin
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,8 +114,8 @@ def _screw_of_joint(model: pin.Model, j: int) -> tuple[np.ndarray, str]:
                          "prismatic joints (one degree of freedom each)")
     data = joint.createData()
     joint.calc(data, pin.neutral(model)[joint.idx_q:joint.idx_q + joint.nq])
-    s = np.array(data.S).ravel()  # Pinocchio order (v, ω) → thesis order (ω, v)
-    return np.concatenate([s[3:6], s[0:3]]), "revolute" if np.linalg.norm(s[3:6]) > 0.5 else "prismatic"
+    S = motion_from_pin(np.array(data.S).ravel())  # thesis order (ω, v)
+    return S, "revolute" if np.linalg.norm(S[0:3]) > 0.5 else "prismatic"
 
 
 class TreeDynamics:
@@ -188,7 +189,7 @@ class TreeDynamics:
             theta.append(q[i] if b.nq == 1 else np.arctan2(q[i + 1], q[i]))
             i += b.nq
         return {"p_sb": T.translation.copy(), "R_sb": T.rotation.copy(),
-                "V_b": np.concatenate([v[3:6], v[0:3]]), "theta": np.array(theta),
+                "V_b": motion_from_pin(v[0:6]), "theta": np.array(theta),
                 "theta_dot": v[6:].copy()}
 
     def state_to_pin(self, p_sb, R_sb, V_b, theta, theta_dot) -> tuple[np.ndarray, np.ndarray]:
@@ -196,8 +197,7 @@ class TreeDynamics:
         xyzquat = pin.SE3ToXYZQUAT(pin.SE3(np.asarray(R_sb, float), np.asarray(p_sb, float)))
         joints = [[t] if b.nq == 1 else [np.cos(t), np.sin(t)] for b, t in zip(self.bodies, theta)]
         q = np.concatenate([xyzquat] + [np.array(j, dtype=float) for j in joints])
-        V_b = np.asarray(V_b, dtype=float)
-        return q, np.concatenate([V_b[3:6], V_b[0:3], np.asarray(theta_dot, float)])
+        return q, np.concatenate([motion_to_pin(np.asarray(V_b, dtype=float)), np.asarray(theta_dot, float)])
 
     # -- kinematics ---------------------------------------------------------------------
     def joint_transform(self, k: int, theta_k):

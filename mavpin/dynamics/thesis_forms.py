@@ -20,6 +20,7 @@ import numpy as np
 from mavpin import lie
 from mavpin.backend import ops
 from mavpin.description.types import frozen_array
+from mavpin.spatial import motion_from_pin
 from mavpin.dynamics.closed_form import (MASSLESS_ROTORS, RotorParams, WinglessParams, constant,
                                          body_acceleration, gravity_wrench, rotor_in_body)
 
@@ -202,7 +203,7 @@ class TiltRotorParams:
         th = np.array([r.direction * (np.arctan2(q[r.idx_q + 1], q[r.idx_q]) if r.nq == 2 else q[r.idx_q])
                        for r in (a.rotor for a in self.assemblies)])
         thd = np.array([a.rotor.direction * v[a.rotor.idx_v] for a in self.assemblies])
-        return R_sb, np.concatenate([v[3:6], v[0:3]]), phi, phid, th, thd
+        return R_sb, motion_from_pin(v[0:6]), phi, phid, th, thd
 
 
 TILT_FORMS = ("3.3.33", "3.3.34", "3.3.35")
