@@ -20,6 +20,7 @@ bounds; :attr:`PlanResult.success` needs both.
 """
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
 import time
 
@@ -99,11 +100,14 @@ class Planner:
         compiled unless the environment sets ``MAVPIN_OCP_INTERPRETED=1``).
     steps : RKMK4 steps per interval of the shooting transcription (default 2: with 1, the
         integration error of the plan reaches 2–3 mm on the thesis cases at N = 50).
+    fatrop_timeout : seconds after which a fatrop solve (run in a forked child process) is
+        stopped and reported as failed (``status="fatrop_timeout"``) instead of hanging.
     """
 
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
-                 max_iter: int = 500, jit: bool = False, compiled: bool | None = None, steps: int = 2):
+                 max_iter: int = 500, jit: bool = False, compiled: bool | None = None, steps: int = 2,
+                 fatrop_timeout: float = 60.0):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -114,6 +118,7 @@ class Planner:
         self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
                                                 custom_derivatives=(solver == "ipopt"))
         self.solver_name = solver
+        self.fatrop_timeout = float(fatrop_timeout)
         self.tol = float(tol)
         nlp = self.transcription.nlp
         prob = {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}
@@ -142,10 +147,23 @@ class Planner:
         if bad:
             return self._result(problem, guess, x0, p, lbx, ubx, status="Infeasible_Boundary_Conditions",
                                 solver_success=False, iterations=0, solve_time=0.0, wall=0.0, message=bad)
-        t0 = time.perf_counter()
-        sol = self.nlpsol(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
-        dt = time.perf_counter() - t0
-        st = self.nlpsol.stats()
+        args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        if self.solver_name == "fatrop":
+            out = _solve_with_watchdog(self.nlpsol, args, self.fatrop_timeout)
+            if out is None:
+                msg = (f"fatrop did not return within {self.fatrop_timeout:g} s and was stopped (fatrop "
+                       "1.1.8 in CasADi 3.8 can hang in its first iteration on some small problems); "
+                       "use solver 'ipopt'")
+                return self._result(problem, guess, x0, p, lbx, ubx, status="fatrop_timeout",
+                                    solver_success=False, iterations=0, solve_time=self.fatrop_timeout,
+                                    wall=float("nan"), message=msg)
+            x, st, dt = out
+        else:
+            t0 = time.perf_counter()
+            sol = self.nlpsol(**args)
+            dt = time.perf_counter() - t0
+            st = self.nlpsol.stats()
+            x = np.asarray(sol["x"]).ravel()
         status = str(st.get("return_status", ""))
         if self.solver_name == "ipopt":
             ok = status == "Solve_Succeeded"
@@ -153,7 +171,6 @@ class Planner:
             ok = bool(st.get("success", False))
             status = f"fatrop_{'success' if ok else 'failure'} (return_status {status})"
         wall = float(st.get("t_wall_total", np.nan))
-        x = np.asarray(sol["x"]).ravel()
         return self._result(problem, guess, x, p, lbx, ubx, status=status, solver_success=ok,
                             iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
                             message="" if ok else f"solver did not succeed ({status})")
@@ -179,6 +196,35 @@ class Planner:
             objective_name=problem.objective.name, target_pose=problem.final.pose,
             target_twist=problem.final.twist, plant=problem.plant,
             extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective, **up.extra})
+
+
+def _solve_with_watchdog(nlpsol, args: dict, timeout: float):
+    """Run ``nlpsol(**args)`` in a forked child; ``(x, stats, solve_time)`` or ``None`` on timeout.
+
+    A guard for a solver that may never return (fatrop): the child is stopped after ``timeout``
+    seconds. The solve time is measured in the child around the solver call only.
+    """
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+
+    def child():
+        t0 = time.perf_counter()
+        sol = nlpsol(**args)
+        dt = time.perf_counter() - t0
+        st = nlpsol.stats()
+        keep = {k: st[k] for k in ("return_status", "success", "iter_count", "t_wall_total") if k in st}
+        send.send((np.asarray(sol["x"]).ravel(), keep, dt))
+
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    try:
+        if recv.poll(timeout):
+            return recv.recv()
+        return None
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
 
 
 def _boundary_speed_problem(problem: OCProblem) -> str:

@@ -1,0 +1,57 @@
+"""A solver that never returns is stopped and reported, not waited on forever (fatrop guard)."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from optimal_control.plant import phantom2_table_4_1
+from optimal_control.problem import OCProblem
+from optimal_control.replay import replay
+from optimal_control.solve import Planner, _solve_with_watchdog
+
+
+class _Hangs:
+    def __call__(self, **kwargs):
+        time.sleep(60)
+
+    def stats(self):
+        return {}
+
+
+class _Returns:
+    def __call__(self, **kwargs):
+        return {"x": np.arange(3.0)}
+
+    def stats(self):
+        return {"return_status": "ok", "success": True, "iter_count": 4}
+
+
+def test_watchdog_stops_a_hanging_solver():
+    t0 = time.perf_counter()
+    assert _solve_with_watchdog(_Hangs(), {}, timeout=1.0) is None
+    assert time.perf_counter() - t0 < 10.0
+
+
+def test_watchdog_passes_a_result_through():
+    x, st, dt = _solve_with_watchdog(_Returns(), {}, timeout=30.0)
+    np.testing.assert_array_equal(x, [0.0, 1.0, 2.0])
+    assert st["iter_count"] == 4 and st["success"] is True and dt >= 0.0
+
+
+def test_fatrop_on_a_small_problem_returns_a_truthful_result():
+    """(2, −1, 1) m at 45° with N = 20 hangs fatrop 1.1.8's first iteration (docs/optimal-control.md).
+
+    Whatever fatrop does, the result must say so: either a timeout/failure that is not a success,
+    or a success whose plan really meets the target when replayed through Pinocchio.
+    """
+    plant = phantom2_table_4_1()
+    planner = Planner(plant, 20, "shooting", "fatrop", compiled=False, fatrop_timeout=10.0)
+    problem = OCProblem.point_to_point(plant, (2.0, -1.0, 1.0), 45.0, duration=5.0)
+    r = planner.solve(problem)
+    if r.success:
+        rep = replay(r)
+        assert rep.position_error < 1e-2
+    else:
+        assert r.status in ("fatrop_timeout",) or r.status.startswith("fatrop_failure")
+        assert r.message
