@@ -85,6 +85,15 @@ def rkmk4_step(model, q, v, h, accel):
     return pin.integrate(model, q, Om), v + h / 6 * (As[0] + 2 * As[1] + 2 * As[2] + As[3])
 
 
+def _initial_state(model: pin.Model, result: PlanResult) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio ``(q, v)`` at the plan's first node (pose and body twist; joints at rest)."""
+    q = pin.neutral(model)
+    q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
+    v = np.zeros(model.nv)
+    v[:6] = motion_to_pin(result.twists[0])
+    return q, v
+
+
 def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     """Replay ``result``'s rotor speeds from its initial state; compare the end with the target.
 
@@ -99,11 +108,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     model = pm.pin_model
     N, tf = result.N, result.duration
     h = tf / (N * substeps)
-    q = pin.neutral(model)
-    q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
-    v = np.zeros(model.nv)
-    V0 = result.twists[0]
-    v[:6] = motion_to_pin(V0)
+    q, v = _initial_state(model, result)
     gl_x, gl_w = np.polynomial.legendre.leggauss(5)
     gl_x = 0.5 * (gl_x + 1.0)
     gl_w = 0.5 * gl_w
@@ -152,11 +157,7 @@ def _replay_rotor_bodies(result: PlanResult, substeps: int) -> ReplayReport:
     idx = [model.joints[r.joint_id].idx_v for r in vehicle.body_rotors]
     N, tf = result.N, result.duration
     h = tf / (N * substeps)
-    q = pin.neutral(model)
-    q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
-    v = np.zeros(model.nv)
-    V0 = result.twists[0]
-    v[:6] = motion_to_pin(V0)
+    q, v = _initial_state(model, result)
     v[idx] = d * result.speeds[0]
     J = 0.0
     times, positions = [0.0], [q[:3].copy()]
