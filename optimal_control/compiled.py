@@ -1,20 +1,27 @@
-"""Compile small CasADi functions to C once, and keep the shared library in a disk cache.
+"""Compile CasADi functions to C once, and keep the results in a disk cache.
 
-The fast planners evaluate per-stage functions (a shooting step, its Jacobian, the Hessian of
-its Lagrangian) ``N`` times per iteration. CasADi's SX virtual machine runs them about ten
-times slower than compiled C, and compiling a whole NLP is far too slow (its C file grows with
-``N``), so only the stage functions are compiled: their code does not depend on ``N``.
+The fast planners need two kinds of compiled code:
 
-:func:`compile_functions` generates one C file for a list of functions, names the library by
-the SHA-256 of that source, compiles it with the system C compiler (``$CC`` or ``gcc``,
-``-O1``) into the cache directory (``$MAVPIN_CACHE`` or ``~/.cache/mavpin/ocp``) unless it is
-already there, and returns the loaded ``casadi.external`` functions. When no compiler works
-it returns the original (interpreted) functions and says so in :data:`last_status`.
+* **stage functions** (a shooting step, its Jacobian, the Hessian of its Lagrangian): large, but
+  their code does not depend on the number of intervals ``N``. :func:`compile_object` compiles
+  them once into an object file (and a shared library, so that they can be called as
+  ``casadi.external`` functions while the NLP is being built);
+* **the NLP oracle** (every function the solver calls: objective, constraints, gradient,
+  Jacobian, Hessian of the Lagrangian): small C that loops over the stages and calls the stage
+  functions. :func:`link_library` generates it for one ``N`` and links it with the stage object
+  into one shared library in well under a second; the solver is then created from that library
+  (``casadi.nlpsol(name, solver, library)``) and never enters CasADi's virtual machine.
+
+Each file is named by the SHA-256 of its source and compiler flags (with ``-march=native``, also
+of the CPU model) and written atomically into the cache directory (``$MAVPIN_CACHE`` or
+``~/.cache/mavpin/ocp``). The compiler is ``$CC`` or ``gcc``/``cc``; when none works,
+:class:`CompilerUnavailable` is raised and the caller falls back to interpreted functions.
 """
 from __future__ import annotations
 
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -22,42 +29,102 @@ from pathlib import Path
 
 import casadi as ca
 
-last_status = ""  # human-readable outcome of the latest compile_functions call
+DEFAULT_FLAGS = ("-O1",)  # quick to compile (≈ 30 s for the stage code); see docs/optimal-control.md
+last_status = ""  # human-readable outcome of the latest compile call
+
+
+class CompilerUnavailable(RuntimeError):
+    """No working C compiler (or compilation failed); the message says which and why."""
 
 
 def cache_dir() -> Path:
-    """Directory of compiled libraries (``$MAVPIN_CACHE`` or ``~/.cache/mavpin/ocp``)."""
+    """Directory of compiled files (``$MAVPIN_CACHE`` or ``~/.cache/mavpin/ocp``)."""
     d = os.environ.get("MAVPIN_CACHE")
     path = Path(d) if d else Path.home() / ".cache" / "mavpin" / "ocp"
     path.mkdir(parents=True, exist_ok=True)
     return path
 
 
-def compile_functions(functions: list[ca.Function], label: str, flags=("-O1",)) -> dict[str, ca.Function]:
-    """Compiled versions of ``functions`` (keyed by function name); see module docstring."""
+def default_flags() -> tuple[str, ...]:
+    """Compiler flags of the stage code: ``$MAVPIN_OCP_CFLAGS`` (split on spaces) or ``-O1``."""
+    env = os.environ.get("MAVPIN_OCP_CFLAGS", "").split()
+    return tuple(env) if env else DEFAULT_FLAGS
+
+
+def _compiler() -> str:
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise CompilerUnavailable("no C compiler found ($CC, gcc, cc)")
+    return cc
+
+
+def _cpu_tag(flags) -> bytes:
+    """CPU model when the flags tune for this machine (such code must not be shared)."""
+    if not any(f.startswith("-march=native") or f.startswith("-mtune=native") for f in flags):
+        return b""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.encode()
+    except OSError:
+        pass
+    return platform.processor().encode()
+
+
+def _generate(functions, name: str, tmp: str) -> Path:
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for f in functions:
+        cg.add(f)
+    cg.generate(tmp + os.sep)
+    return Path(tmp, f"{name}.c")
+
+
+def _run(cmd: list[str], target: Path) -> None:
     global last_status
+    part = target.with_suffix(f".{os.getpid()}.tmp")
+    proc = subprocess.run([*cmd, "-o", str(part)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        part.unlink(missing_ok=True)
+        raise CompilerUnavailable(f"compilation failed: {' '.join(cmd[:3])} …: {proc.stderr.strip()[:300]}")
+    os.replace(part, target)  # atomic: concurrent processes never load a partial file
+    last_status = f"compiled {target.name}"
+
+
+def compile_object(functions: list[ca.Function], label: str,
+                   flags=None) -> tuple[Path, dict[str, ca.Function]]:
+    """Object file of ``functions`` and the same functions loaded as ``casadi.external``.
+
+    The object is what :func:`link_library` links into NLP libraries; the externals (from a
+    shared library made of the same object) let the caller build MX expressions that *call* the
+    compiled code instead of inlining it.
+    """
+    global last_status
+    flags = tuple(default_flags() if flags is None else flags)
+    cc = _compiler()
     with tempfile.TemporaryDirectory() as tmp:
-        cname = f"{label}.c"
-        cg = ca.CodeGenerator(cname, {"with_header": False})
-        for f in functions:
-            cg.add(f)
-        cg.generate(tmp + os.sep)
-        source = Path(tmp, cname).read_bytes()
-        digest = hashlib.sha256(source + " ".join(flags).encode()).hexdigest()[:16]
-        lib = cache_dir() / f"{label}_{digest}.so"
-        if not lib.exists():
-            cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-            if cc is None:
-                last_status = "no C compiler found: stage functions run interpreted"
-                return {f.name(): f for f in functions}
-            part = lib.with_suffix(f".{os.getpid()}.tmp")
-            cmd = [cc, *flags, "-fPIC", "-shared", str(Path(tmp, cname)), "-o", str(part)]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                last_status = f"compilation failed ({proc.stderr.strip()[:200]}): stage functions run interpreted"
-                return {f.name(): f for f in functions}
-            os.replace(part, lib)  # atomic: concurrent processes never load a partial file
-            last_status = f"compiled {lib.name}"
+        src = _generate(functions, label, tmp)
+        digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode() + _cpu_tag(flags)).hexdigest()[:16]
+        obj = cache_dir() / f"{label}_{digest}.o"
+        lib = obj.with_suffix(".so")
+        if not obj.exists():
+            _run([cc, *flags, "-fPIC", "-c", str(src)], obj)
         else:
-            last_status = f"loaded cached {lib.name}"
-    return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+            last_status = f"loaded cached {obj.name}"
+    if not lib.exists():
+        _run([cc, "-shared", str(obj), "-lm"], lib)
+    return obj, {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+
+
+def link_library(functions: list[ca.Function], label: str, objects: list[Path],
+                 flags=("-O1",)) -> Path:
+    """Shared library of ``functions`` (which may call functions of ``objects``) linked with
+    those objects. Symbols bind inside the library (``-Bsymbolic``), so libraries built from
+    stage code of other vehicles never mix."""
+    cc = _compiler()
+    with tempfile.TemporaryDirectory() as tmp:
+        src = _generate(functions, label, tmp)
+        key = src.read_bytes() + " ".join(flags).encode() + b"".join(o.name.encode() for o in objects)
+        lib = cache_dir() / f"{label}_{hashlib.sha256(key).hexdigest()[:16]}.so"
+        if not lib.exists():
+            _run([cc, *flags, "-fPIC", "-shared", "-Wl,-Bsymbolic", str(src), *map(str, objects), "-lm"], lib)
+    return lib

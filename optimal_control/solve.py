@@ -38,15 +38,15 @@ SOLVERS = ("ipopt", "fatrop")
 
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
-                       steps: int = 2, custom_derivatives: bool = True) -> Transcription:
+                       steps: int = 2, solver: str = "ipopt", compiler_flags=None) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
     vehicle, motor torques as controls). Direct collocation is not implemented yet."""
     if name == "shooting":
         from .transcriptions.shooting import MultipleShooting
 
-        return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled,
-                                custom_derivatives=custom_derivatives)
+        return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled, solver=solver,
+                                compiler_flags=compiler_flags)
     if name == "rotor-bodies":
         import mavpin
 
@@ -96,8 +96,11 @@ class Planner:
     objective : objective name or callable (see :mod:`optimal_control.problem`).
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
     jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
-    compiled : compiled per-stage functions for the stage-wise transcription (default ``None``:
-        compiled unless the environment sets ``MAVPIN_OCP_INTERPRETED=1``).
+    compiled : compiled stage functions and NLP oracle library for the shooting transcription
+        (default ``None``: compiled unless the environment sets ``MAVPIN_OCP_INTERPRETED=1``).
+    compiler_flags : C compiler flags of the stage code (default ``$MAVPIN_OCP_CFLAGS`` or
+        ``-O1``; ``("-O2", "-march=native")`` runs about twice as fast and takes about two
+        minutes to compile once per vehicle and objective).
     steps : RKMK4 steps per interval of the shooting transcription (default 2: with 1, the
         integration error of the plan reaches 2–3 mm on the thesis cases at N = 50).
     fatrop_timeout : seconds after which a fatrop solve (run in a forked child process) is
@@ -107,7 +110,7 @@ class Planner:
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
                  max_iter: int = 500, jit: bool = False, compiled: bool | None = None, steps: int = 2,
-                 fatrop_timeout: float = 60.0):
+                 fatrop_timeout: float = 60.0, compiler_flags=None):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -116,7 +119,7 @@ class Planner:
         self.plant = plant
         self.objective = make_objective(objective, plant)
         self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
-                                                custom_derivatives=(solver == "ipopt"))
+                                                solver=solver, compiler_flags=compiler_flags)
         self.solver_name = solver
         self.fatrop_timeout = float(fatrop_timeout)
         self.tol = float(tol)
@@ -124,7 +127,9 @@ class Planner:
         prob = {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}
         opts = solver_options(solver, nlp, self.tol, max_iter, jit)
         opts.update(nlp.options)
-        self.nlpsol = ca.nlpsol(f"{transcription.replace('-', '_')}_{solver}", solver, prob, opts)
+        name = f"{transcription.replace('-', '_')}_{solver}"
+        # a compiled oracle library holds every function the solver calls
+        self.nlpsol = ca.nlpsol(name, solver, nlp.library if nlp.library else prob, opts)
         self._g = ca.Function("g", [nlp.x, nlp.p], [nlp.g])
         self._J = ca.Function("J", [nlp.x, nlp.p], [nlp.J])
         self.build_time = time.perf_counter() - t0

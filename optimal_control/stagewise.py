@@ -3,15 +3,23 @@
 For a shooting transcription with stage map ``x_{k+1} = F(x_k, u_k; p_k, h)`` and stage cost
 ``c_k = C(x_k, u_k; p_k, h)``, the NLP is::
 
-    w = (x_0, u_0, x_1, u_1, …, x_N),   g_k = x_{k+1} − F(x_k, u_k) = 0,   f = Σ c_k / scale.
+    w = (x_0, u_0, x_1, u_1, …, x_N)
+    g = (x_1 − F(x_0, u_0), …, x_N − F(x_{N−1}, u_{N−1}), x_N − x_f) = 0
+    f = Σ c_k / scale
+
+with ``x_0`` fixed by the simple bounds and the terminal state ``x_f`` a parameter (an
+equality row: fatrop stalls on a stage whose every state is fixed by ``lbx = ubx``). This is
+the layout fatrop's structure detection expects (gap rows with ``+I`` on ``x_{k+1}``).
 
 Its derivatives are sums of per-stage pieces: the constraint Jacobian has the blocks
-``−∂F/∂(x_k, u_k)`` and identities, the gradient stacks ``∂c_k/∂(x_k, u_k)``, and the Hessian
-of the Lagrangian ``σ f + λᵀ g`` is block diagonal with blocks
-``∇²_{(x_k,u_k)} (σ c_k / scale − λ_kᵀ F)`` (``x_N`` enters linearly). The three per-stage
-functions are exact CasADi AD on SX and are evaluated with ``map`` over the ``N`` stages, so
-the CasADi ``nlpsol`` receives exactly the derivatives it would generate itself (custom
-``grad_f``, ``jac_g``, ``hess_lag`` options), at the cost of ``N`` small compiled calls.
+``−∂F/∂(x_k, u_k)`` and identities; the gradient stacks ``∂c_k/∂(x_k, u_k)``; the Hessian of
+the Lagrangian ``σ f + λᵀ g`` is block diagonal with blocks ``∇²_{(x_k,u_k)} (σ c_k / scale −
+λ_kᵀ F)`` (``x_N`` enters linearly). :func:`stage_functions` makes the per-stage pieces (exact
+CasADi AD on SX, N-independent, compiled once), :func:`oracle_functions` the N-specific MX
+functions under the names and input/output names CasADi's solver factories ask for, so that
+they can either be handed to IPOPT as options (interpreted) or generated into one library that
+the solver is created from (:func:`optimal_control.compiled.link_library`). The block matrices
+are assembled by one constant-index gather each, not by N concatenations.
 """
 from __future__ import annotations
 
@@ -20,88 +28,147 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+SOLVER_LAYOUTS = ("ipopt", "fatrop")
+
+
+def stage_functions(F: ca.Function, nx: int, nu: int, label: str) -> list[ca.Function]:
+    """From ``F(x, u, p, h) -> (x_next, cost)`` (SX) the five stage functions (``label_*``):
+
+    * ``step(x, u, p, h) -> (x_next, cost)``;
+    * ``jac(x, u, p, h) -> ∂x_next/∂(x, u)`` (``nx × (nx+nu)``, with its structural zeros);
+    * ``cost(x, u, p, h) -> (cost, ∇_(x,u) cost)``;
+    * ``lag(x, u, p, h, σ, λ) -> (∇ L, ∇² L)`` of ``L = σ cost − λᵀ x_next`` (full symmetric,
+      with its structural zeros: they keep IPOPT's KKT matrix sparse);
+    * ``lagp(x, u, p, h, σ, λ) -> (∂L/∂p, ∂L/∂h)`` (only for the multipliers of parameters,
+      which CasADi's solver set-up asks for).
+    """
+    x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
+    p, h = ca.SX.sym("p", F.size1_in(2)), ca.SX.sym("h")
+    sig, lam = ca.SX.sym("sigma"), ca.SX.sym("lam", nx)
+    xn, c = F(x, u, p, h)
+    z = ca.vertcat(x, u)
+    L = sig * c - ca.dot(lam, xn)
+    H, gL = ca.hessian(L, z)
+    return [ca.Function(f"{label}_step", [x, u, p, h], [xn, c]),
+            ca.Function(f"{label}_jac", [x, u, p, h], [ca.jacobian(xn, z)]),
+            ca.Function(f"{label}_cost", [x, u, p, h], [c, ca.densify(ca.gradient(c, z))]),
+            ca.Function(f"{label}_lag", [x, u, p, h, sig, lam], [ca.densify(gL), H]),
+            ca.Function(f"{label}_lagp", [x, u, p, h, sig, lam],
+                        [ca.densify(ca.gradient(L, p)), ca.densify(ca.gradient(L, h))])]
+
 
 @dataclass
 class StagewiseNLP:
-    """MX NLP plus its custom derivative functions (``options`` for ``nlpsol``)."""
+    """MX symbols of the NLP and the oracle functions (name → Function)."""
 
     x: ca.MX
     p: ca.MX
     f: ca.MX
     g: ca.MX
     J: ca.MX  # unscaled objective
-    options: dict
+    functions: dict
     lbg: np.ndarray
     ubg: np.ndarray
     equality: list
 
-
-def stage_functions(F: ca.Function, nx: int, nu: int) -> list[ca.Function]:
-    """From ``F(x, u, p, h) -> (x_next, cost)`` (SX): the step, its first-order data and the
-    Lagrangian Hessian block ``H(x, u, p, h, σ, λ) = triu ∇²(σ cost − λᵀ x_next)``."""
-    x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
-    p, h = ca.SX.sym("p", F.size1_in(2)), ca.SX.sym("h")
-    sig, lam = ca.SX.sym("sigma"), ca.SX.sym("lam", nx)
-    xn, c = F(x, u, p, h)
-    z = ca.vertcat(x, u)
-    step = ca.Function(f"{F.name()}_step", [x, u, p, h], [xn, c])
-    first = ca.Function(f"{F.name()}_jac", [x, u, p, h],
-                        [ca.jacobian(xn, z), ca.gradient(c, z)])
-    cost = ca.Function(f"{F.name()}_cost", [x, u, p, h], [c, ca.gradient(c, z)])
-    hess = ca.Function(f"{F.name()}_hess", [x, u, p, h, sig, lam],
-                       [ca.triu(ca.hessian(sig * c - ca.dot(lam, xn), z)[0])])
-    return [step, first, hess, cost]
+    def ipopt_options(self) -> dict:
+        """The derivative functions as IPOPT ``nlpsol`` options (``grad_f``, ``jac_g``, ``hess_lag``)."""
+        return {"grad_f": self.functions["nlp_grad_f"], "jac_g": self.functions["nlp_jac_g"],
+                "hess_lag": self.functions["nlp_hess_l"]}
 
 
-def assemble(step: ca.Function, first: ca.Function, hess: ca.Function, cost: ca.Function, N: int,
-             nx: int, nu: int, n_stage_params: int, cost_rate: float,
-             step_fast: ca.Function | None = None) -> StagewiseNLP:
-    """The MX NLP of the module docstring; parameters ``p = (tf, vec(P))``, ``P`` of shape
-    ``(n_stage_params, N)``; objective scaled by ``cost_rate · tf``.
+def _gather(shape, rows, cols, idx, values: ca.MX) -> ca.MX:
+    """Sparse ``shape`` matrix with entries ``values[idx]`` at ``(rows, cols)`` (one MX node)."""
+    rows, cols, idx = (np.asarray(a, dtype=np.int64) for a in (rows, cols, idx))
+    order = np.lexsort((rows, cols))  # column-major order of the nonzeros
+    sp = ca.Sparsity.triplet(shape[0], shape[1], rows[order].tolist(), cols[order].tolist())
+    return ca.MX(sp, values[idx[order].tolist()])
 
-    ``step`` must be differentiable (SX): it defines ``f`` and ``g`` (CasADi derives the
-    functions it needs besides the custom ones from them). ``first``, ``hess`` and
-    ``step_fast`` (default ``step``) may be compiled externals; they are used in the custom
-    ``grad_f``/``jac_g``/``hess_lag``, which the solver calls in every iteration.
+
+def _block_entries(sp: ca.Sparsity, N: int, row_step: int, col_step: int, keep=None):
+    """Rows, columns and nonzero indices of ``N`` copies of the block pattern ``sp`` placed at
+    ``(k·row_step, k·col_step)``, as in the output of ``map(N)`` (blocks side by side, so the
+    nonzeros of block ``k`` are the ``k``-th chunk of ``sp.nnz()``)."""
+    r, c = (np.asarray(a, dtype=np.int64) for a in sp.get_triplet())
+    e = np.arange(sp.nnz())
+    if keep is not None:
+        sel = keep(r, c)
+        r, c, e = r[sel], c[sel], e[sel]
+    k = np.arange(N)[:, None]
+    return ((k * row_step + r).ravel(), (k * col_step + c).ravel(), (k * sp.nnz() + e).ravel())
+
+
+def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int, cost_rate: float,
+                     solver: str) -> StagewiseNLP:
+    """The NLP of the module docstring and its oracle functions for ``solver``'s interface.
+
+    ``stage`` maps the suffixes ``step, jac, cost, lag, lagp`` to the functions of
+    :func:`stage_functions` (SX, or compiled externals). Parameters ``p = (tf, vec(P), x_f)``
+    with ``P`` of shape ``(n_stage_params, N)``; objective scaled by ``cost_rate · tf``.
+    Function names and I/O names follow CasADi's ``nlpsol`` factories: ``nlp``, ``nlp_f``,
+    ``nlp_g``, ``nlp_grad`` (needed by the solver set-up) and, per solver, ``nlp_grad_f``,
+    ``nlp_jac_g``, ``nlp_hess_l`` (IPOPT: ``[f, grad]`` and the upper triangle of the Hessian;
+    fatrop: the dense gradient alone, and the full Hessian with the Lagrangian's gradient).
     """
+    if solver not in SOLVER_LAYOUTS:
+        raise ValueError(f"unknown solver layout {solver!r}; choose one of {list(SOLVER_LAYOUTS)}")
     nz = nx + nu
-    nw = N * nz + nx
-    w = ca.MX.sym("w", nw)
-    p = ca.MX.sym("p", 1 + n_stage_params * N)
+    nw, ng = N * nz + nx, N * nx + nx
+    w = ca.MX.sym("x", nw)
+    p = ca.MX.sym("p", 1 + n_stage_params * N + nx)
     tf = p[0]
-    P = ca.reshape(p[1:], n_stage_params, N)
+    P = ca.reshape(p[1:1 + n_stage_params * N], n_stage_params, N)
+    xf = p[1 + n_stage_params * N:]
     h = tf / N
     XU = ca.reshape(w[:N * nz], nz, N)
     X, U = XU[:nx, :], XU[nx:, :]
-    X1 = ca.horzcat(X[:, 1:], w[N * nz:])
-    XN, _ = step.map(N)(X, U, P, h)
-    g = ca.vec(X1 - XN)
-    C, Gz = cost.map(N)(X, U, P, h)
-    Jtot = ca.sum2(C)
+    xN = w[N * nz:]
+    X1 = ca.horzcat(X[:, 1:], xN)
     scale = cost_rate * tf
-    f = Jtot / scale
-    # first derivatives (and f, g again from the fast step)
-    XNf, _ = (step_fast or step).map(N)(X, U, P, h)
-    g_fast = ca.vec(X1 - XNf)
-    Jz, _ = first.map(N)(X, U, P, h)
-    blocks = ca.horzsplit(Jz, list(range(0, N * nz + 1, nz)))
-    rows, cols = [], []
-    for k in range(N):
-        for i in range(nx):
-            rows.append(k * nx + i)
-            cols.append((k + 1) * nz + i)
-    E = ca.DM(ca.Sparsity.triplet(N * nx, nw, rows, cols), 1.0)
-    jac = ca.horzcat(-ca.diagcat(*blocks), ca.MX(N * nx, nx)) + E
-    grad = ca.vertcat(ca.vec(Gz), ca.MX(nx, 1)) / scale
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", N * nx)
-    Hb = hess.map(N)(X, U, P, h, lam_f / scale, ca.reshape(lam_g, nx, N))
-    hblocks = ca.horzsplit(Hb, list(range(0, N * nz + 1, nz)))
-    H = ca.diagcat(*hblocks, ca.MX(nx, nx))
-    options = {
-        "grad_f": ca.Function("nlp_grad_f", [w, p], [f, grad]),
-        "jac_g": ca.Function("nlp_jac_g", [w, p], [g_fast, jac]),
-        "hess_lag": ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [H]),
-    }
-    ng = N * nx
-    return StagewiseNLP(x=w, p=p, f=f, g=g, J=Jtot, options=options, lbg=np.zeros(ng),
-                        ubg=np.zeros(ng), equality=[True] * ng)
+
+    XN, C = stage["step"].map(N)(X, U, P, h)
+    g = ca.vertcat(ca.vec(X1 - XN), xN - xf)
+    J = ca.sum2(C)
+    f = J / scale
+    # gradient of f: stage gradients, nothing on x_N (dense: fatrop reads it as a dense vector)
+    _, Gz = stage["cost"].map(N)(X, U, P, h)
+    grad = ca.densify(ca.vertcat(ca.vec(Gz), ca.MX(nx, 1)) / scale)
+    # Jacobian of g: −∂F/∂z_k blocks, +I on x_{k+1}, +I on x_N for the terminal rows
+    Jz = stage["jac"].map(N)(X, U, P, h)
+    jr, jc, je = _block_entries(stage["jac"].sparsity_out(0), N, nx, nz)
+    diag_r = np.arange(ng)
+    diag_c = np.concatenate([(np.arange(N)[:, None] * nz + nz + np.arange(nx)[None, :]).ravel(),
+                             N * nz + np.arange(nx)])
+    jac = _gather((ng, nw), np.concatenate([jr, diag_r]), np.concatenate([jc, diag_c]),
+                  np.concatenate([je, np.full(ng, len(je))]), ca.vertcat((-Jz).nz[:], 1))
+    # Hessian of the Lagrangian and its gradient
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", ng)
+    sig = lam_f / scale
+    Lam = ca.reshape(lam_g[:N * nx], nx, N)
+    Gl, Hb = stage["lag"].map(N)(X, U, P, h, sig, Lam)
+    E = ca.DM(ca.Sparsity.triplet(nw, ng, diag_c.tolist(), diag_r.tolist()), 1.0)  # ∂g/∂w, identity part
+    grad_lag = ca.densify(ca.vertcat(ca.vec(Gl), ca.MX(nx, 1)) + ca.mtimes(E, lam_g))
+    upper = (lambda r, c: r <= c) if solver == "ipopt" else None
+    hr, hc, he = _block_entries(stage["lag"].sparsity_out(1), N, nz, nz, upper)
+    hess = _gather((nw, nw), hr, hc, he, Hb.nz[:])
+    # gradient of the Lagrangian with respect to the parameters (tf, P, x_f)
+    Lp, Lh = stage["lagp"].map(N)(X, U, P, h, sig, Lam)
+    grad_p = ca.vertcat(ca.sum2(Lh) / N - lam_f * f / tf, ca.vec(Lp), -lam_g[N * nx:])
+
+    xp, lam = ["x", "p"], ["x", "p", "lam_f", "lam_g"]
+    fns = {"nlp": ca.Function("nlp", [w, p], [f, g], xp, ["f", "g"]),
+           "nlp_f": ca.Function("nlp_f", [w, p], [f], xp, ["f"]),
+           "nlp_g": ca.Function("nlp_g", [w, p], [g], xp, ["g"]),
+           "nlp_jac_g": ca.Function("nlp_jac_g", [w, p], [g, jac], xp, ["g", "jac_g_x"]),
+           "nlp_grad": ca.Function("nlp_grad", [w, p, lam_f, lam_g], [f, g, grad_lag, grad_p], lam,
+                                   ["f", "g", "grad_gamma_x", "grad_gamma_p"])}
+    if solver == "ipopt":
+        fns["nlp_grad_f"] = ca.Function("nlp_grad_f", [w, p], [f, grad], xp, ["f", "grad_f_x"])
+        fns["nlp_hess_l"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], lam,
+                                        ["triu_hess_gamma_x_x"])
+    else:
+        fns["nlp_grad_f"] = ca.Function("nlp_grad_f", [w, p], [grad], xp, ["grad_f_x"])
+        fns["nlp_hess_l"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [grad_lag, hess], lam,
+                                        ["grad_gamma_x", "hess_gamma_x_x"])
+    return StagewiseNLP(x=w, p=p, f=f, g=g, J=J, functions=fns, lbg=np.zeros(ng), ubg=np.zeros(ng),
+                        equality=[True] * ng)

@@ -46,6 +46,7 @@ class NLP:
     equality: list = field(default_factory=list)
     stagewise: bool = False  # True when x = (x0,u0,x1,...,xN) and g = gap constraints in order
     options: dict = field(default_factory=dict)  # extra nlpsol options (custom derivatives)
+    library: str | None = None  # compiled oracle library the solver is created from
 
 
 @dataclass

@@ -48,7 +48,7 @@ class RotorBodyShooting(MultipleShooting):
         self.fd = forward_dynamics_function(vehicle)
         self.direction = np.array([r.direction for r in body], dtype=float)
         self.torque_scale = float(np.mean(plant.rotor_torques(plant.hover_speeds())))
-        super().__init__(plant, N, objective, steps=steps, compiled=compiled, custom_derivatives=True)
+        super().__init__(plant, N, objective, steps=steps, compiled=compiled, solver="ipopt")
 
     def rates(self, R, V, w, u):
         sc, d = self.speed_scale, ca.DM(self.direction)

@@ -9,8 +9,9 @@ Decision variables (stage-wise, ``x = (x_0, u_0, x_1, u_1, …, x_N)``, the layo
   (continuous, their bounds hold on the whole horizon because they hold at the nodes).
 
 The chart centres ``T̄_k`` are the poses of the initial guess (parameters of the NLP); since
-``T̄_0 = T_0`` and ``T̄_N = T_f``, the pose boundary conditions are the simple bounds
-``ξ_0 = ξ_N = 0``.
+``T̄_0 = T_0`` and ``T̄_N = T_f``, the pose boundary conditions are ``ξ_0 = ξ_N = 0``: the
+initial state is fixed by simple bounds, the terminal state by equality rows ``x_N = x_f``
+(see :mod:`optimal_control.stagewise`).
 
 One step (gap constraint ``x_{k+1} = F(x_k, u_k)``) integrates ``Ṫ = T [V]``,
 ``V̇ = f(R, V, θ̇²)`` (thesis eq. 4.1.5–6) with the classical RK4 tableau in the Lie algebra
@@ -23,6 +24,8 @@ The running cost is integrated exactly for polynomial integrands up to degree 5 
 """
 from __future__ import annotations
 
+import re
+
 import casadi as ca
 import numpy as np
 
@@ -30,11 +33,12 @@ from mavpin import lie
 
 from ..guess import Guess
 from ..problem import OCProblem
-from ..compiled import compile_functions
-from ..stagewise import assemble, stage_functions
+from ..compiled import CompilerUnavailable, compile_object, default_flags, link_library
+from ..stagewise import oracle_functions, stage_functions
 from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked
 
 _RK4_C = (0.0, 0.5, 0.5, 1.0)
+_STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp")
 _NP = 21  # stage parameters: R̄_k (9), rotation (9) and translation (3) of T̄_{k+1}⁻¹ T̄_k
 
 
@@ -51,21 +55,25 @@ def dexp_inv_series(Omega, V):
 class MultipleShooting(Transcription):
     """Lie-group multiple shooting (see module docstring).
 
-    ``steps`` RKMK4 steps per interval; ``compiled`` evaluates the stage functions as compiled C
-    (:mod:`optimal_control.compiled`, built once and cached on disk) instead of interpreted SX;
-    ``custom_derivatives`` hands the solver block-wise exact derivatives
-    (:mod:`optimal_control.stagewise`), else one expanded SX NLP (needed by fatrop, whose CasADi
-    interface builds its own stage functions and takes no custom derivatives).
+    ``steps`` RKMK4 steps per interval. ``solver`` (``"ipopt"`` or ``"fatrop"``) selects the
+    oracle layout. ``compiled`` (default) compiles the per-stage functions to C once (cached on
+    disk, flags ``compiler_flags``, default :func:`optimal_control.compiled.default_flags`) and
+    links the N-specific NLP oracle into a library the solver is created from
+    (:mod:`optimal_control.stagewise`, :mod:`optimal_control.compiled`); otherwise IPOPT gets
+    the same block-wise exact derivatives as interpreted functions, and fatrop one expanded SX
+    NLP (its CasADi interface takes no custom derivative functions).
     """
 
     name = "shooting"
     speed_interpolation = "linear"
 
     def __init__(self, plant, N, objective, steps: int = 1, compiled: bool = True,
-                 custom_derivatives: bool = True):
+                 solver: str = "ipopt", compiler_flags=None):
         self.steps = int(steps)
         self.compiled = bool(compiled)
-        self.custom_derivatives = bool(custom_derivatives)
+        self.solver = solver
+        self.compiler_flags = compiler_flags
+        self.compile_status = "interpreted"
         super().__init__(plant, N, objective)
 
     # -- symbolic ------------------------------------------------------------------------
@@ -121,23 +129,30 @@ class MultipleShooting(Transcription):
     def _build(self) -> NLP:
         nx = 12 + self.n
         F = self._stage_function()
-        if not self.custom_derivatives:
-            return self._build_sx(F)
-        step, first, hess, cost = stage_functions(F, nx, self.n)
-        fast = step
+        self.stage = F
+        label = "ms{}_{}".format(self.steps, re.sub(r"\W", "_", self.plant.name))
+        fns = stage_functions(F, nx, self.n, label)
         if self.compiled:
-            got = compile_functions([step, first, hess], f"ocp_shooting_{self.plant.name}")
-            fast, first, hess = got[step.name()], got[first.name()], got[hess.name()]
-        self.stage = step
-        a = assemble(step, first, hess, cost, self.N, nx, self.n, _NP, self.hover_rate, step_fast=fast)
+            try:
+                obj, ext = compile_object(fns, label, self.compiler_flags)
+                stage = {k: ext[f"{label}_{k}"] for k in _STAGE_KEYS}
+                a = oracle_functions(stage, self.N, nx, self.n, _NP, self.hover_rate, self.solver)
+                lib = link_library(list(a.functions.values()), f"{label}_{self.solver}_N{self.N}", [obj])
+                self.compile_status = f"compiled ({' '.join(self.compiler_flags or default_flags())}): {lib.name}"
+                return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
+                           stagewise=True, library=str(lib))
+            except CompilerUnavailable as exc:
+                self.compile_status = f"interpreted ({exc})"
+        if self.solver == "fatrop":
+            return self._build_sx(F)
+        a = oracle_functions(dict(zip(_STAGE_KEYS, fns)), self.N, nx, self.n, _NP, self.hover_rate, "ipopt")
         return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
-                   stagewise=True, options=a.options)
+                   stagewise=True, options=a.ipopt_options())
 
     def _build_sx(self, F) -> NLP:
         """The same NLP as one expanded SX graph (for solvers that derive their own functions)."""
         N, n = self.N, self.n
         nx = 12 + n
-        self.stage = F
         tf = ca.SX.sym("tf")
         P = ca.SX.sym("P", _NP, N)
         X = [ca.SX.sym(f"x{k}", nx) for k in range(N + 1)]
@@ -188,11 +203,9 @@ class MultipleShooting(Transcription):
             P[0:9, k] = Tk[:3, :3].flatten(order="F")
             P[9:18, k] = dT[:3, :3].flatten(order="F")
             P[18:21, k] = dT[:3, 3]
-        p = np.concatenate([[problem.duration], P.flatten(order="F")])
-        if not self.custom_derivatives:
-            b = problem.final
-            p = np.concatenate([p, np.zeros(6), b.twist, b.speeds / self.speed_scale])
-        return p
+        b = problem.final  # terminal state x_f (an equality row of the NLP)
+        return np.concatenate([[problem.duration], P.flatten(order="F"), np.zeros(6), b.twist,
+                               b.speeds / self.speed_scale])
 
     def bounds(self, problem: OCProblem):
         N, n, sc = self.N, self.n, self.speed_scale
@@ -201,11 +214,8 @@ class MultipleShooting(Transcription):
         hi_x = np.concatenate([np.full(12, inf), problem.speed_max / sc])
         xl = np.tile(lo_x, (N + 1, 1))
         xu = np.tile(hi_x, (N + 1, 1))
-        ends = ((0, problem.initial), (N, problem.final)) if self.custom_derivatives else ((0, problem.initial),)
-        for k, b in ends:
-            fixed = np.concatenate([np.zeros(6), b.twist, b.speeds / sc])
-            xl[k] = fixed
-            xu[k] = fixed
+        b = problem.initial  # x_0 fixed by the bounds; x_N by the terminal equality rows
+        xl[0] = xu[0] = np.concatenate([np.zeros(6), b.twist, b.speeds / sc])
         ul = np.full((N, n), -inf)
         uu = np.full((N, n), inf)
         return self._join(xl, ul), self._join(xu, uu)
