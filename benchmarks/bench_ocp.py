@@ -5,6 +5,8 @@ Prints a table and writes JSON (``--json``, default ``benchmarks/results/bench_o
 * per case and per (transcription, solver): median solve time over ``--repeat`` solves
   (``time.perf_counter()`` around the solver call; the NLP is built once beforehand), IPOPT's own
   wall time, iterations, success, and the ratio to the thesis's time;
+* configurations: shooting with IPOPT and with fatrop, with the default stage code (``-O1``) and
+  with stage code tuned for this CPU (``-O2 -march=native``), and the thesis-faithful splines;
 * solve time of the fastest configuration against ``N ∈ {25, 50, 100, 200, 400}`` (median
   over the 12 cases);
 * the machine (CPU model, cores).
@@ -46,29 +48,55 @@ def machine() -> dict:
             "platform": platform.platform(), "load_average": os.getloadavg()}
 
 
-def bench_config(plant, transcription, solver, N, repeat):
-    t0 = time.perf_counter()
-    planner = Planner(plant, N, transcription, solver)
-    build = time.perf_counter() - t0
-    rows = []
+FAST_FLAGS = ("-O2", "-march=native")  # stage code tuned for this CPU (compiled once, ≈ 2 min)
+
+
+def label_of(transcription, solver, flags):
+    return f"{transcription}/{solver}" + (f" [{' '.join(flags)}]" if flags else "")
+
+
+def bench_configs(plant, configs, N, repeat):
+    """Solve the 12 cases with every configuration, interleaved: for each case and repeat, each
+    configuration in turn, so that all of them see the same machine (shared and noisy)."""
+    planners = []
+    for tr, so, flags, reps in configs:
+        t0 = time.perf_counter()
+        pl = Planner(plant, N, tr, so, **({"compiler_flags": flags} if flags else {}))
+        planners.append((pl, time.perf_counter() - t0, reps))
+    per = [[] for _ in configs]
     for case in cases():
         problem = case.problem(plant)
-        times, walls, res = [], [], None
-        for _ in range(repeat):
-            res = planner.solve(problem)
-            times.append(res.solve_time)
-            walls.append(res.solver_wall_time)
-        rows.append({"case": case.label, "thesis_time_s": case.thesis[1],
-                     "median_time_ms": 1e3 * statistics.median(times),
-                     "median_solver_wall_ms": 1e3 * statistics.median(walls),
-                     "iterations": res.iterations, "success": res.success, "status": res.status,
-                     "objective_over_hover": res.objective_ratio,
-                     "max_constraint_violation": res.max_constraint_violation,
-                     "speedup_vs_thesis": case.thesis[1] / statistics.median(times)})
-    return {"config": f"{transcription}/{solver}", "N": N, "build_time_s": build, "cases": rows,
-            "median_ms": statistics.median(r["median_time_ms"] for r in rows),
-            "max_ms": max(r["median_time_ms"] for r in rows),
-            "all_success": all(r["success"] for r in rows)}
+        times = [[] for _ in configs]
+        walls = [[] for _ in configs]
+        last = [None] * len(configs)
+        for r in range(repeat):
+            for i, (pl, _, reps) in enumerate(planners):
+                if r >= reps:
+                    continue
+                res = pl.solve(problem)
+                times[i].append(res.solve_time)
+                walls[i].append(res.solver_wall_time)
+                last[i] = res
+        for i, res in enumerate(last):
+            per[i].append({"case": case.label, "thesis_time_s": case.thesis[1],
+                           "median_time_ms": 1e3 * statistics.median(times[i]),
+                           "median_solver_wall_ms": 1e3 * statistics.median(walls[i]),
+                           "solves": len(times[i]),
+                           "iterations": res.iterations, "success": res.success, "status": res.status,
+                           "objective_over_hover": res.objective_ratio,
+                           "max_constraint_violation": res.max_constraint_violation,
+                           "speedup_vs_thesis": case.thesis[1] / statistics.median(times[i])})
+    out = []
+    for (tr, so, flags, _), (pl, build, _), rows in zip(configs, planners, per):
+        out.append({"config": label_of(tr, so, flags), "transcription": tr, "solver": so,
+                    "flags": list(flags or []),
+                    "compile_status": getattr(pl.transcription, "compile_status", "n/a"),
+                    "N": N, "build_time_s": build, "cases": rows,
+                    "median_ms": statistics.median(r["median_time_ms"] for r in rows),
+                    "max_ms": max(r["median_time_ms"] for r in rows),
+                    "median_iterations": statistics.median(r["iterations"] for r in rows),
+                    "all_success": all(r["success"] for r in rows)})
+    return out
 
 
 def main(argv=None) -> int:
@@ -80,33 +108,44 @@ def main(argv=None) -> int:
     plant = phantom2_table_4_1()
     info = machine()
     print(f"machine: {info['cpu']}, {info['cores']} cores, load {info['load_average']}")
-    configs = [("shooting", "ipopt"), ("shooting", "fatrop")] + ([] if args.quick else [("splines", "ipopt")])
-    out = {"machine": info, "configs": [], "scaling": []}
-    for tr, so in configs:
-        r = bench_config(plant, tr, so, 50, args.repeat if tr == "shooting" else 1)
-        out["configs"].append(r)
-        print(f"\n{r['config']} N=50 (build {r['build_time_s']:.1f} s): median {r['median_ms']:.1f} ms, "
-              f"max {r['max_ms']:.1f} ms, all success: {r['all_success']}")
-        print(f"{'case':34s} {'thesis [s]':>10s} {'ours [ms]':>10s} {'ipopt wall':>10s} {'iter':>5s} "
+    configs = [("shooting", "ipopt", None, args.repeat), ("shooting", "fatrop", None, args.repeat),
+               ("shooting", "ipopt", FAST_FLAGS, args.repeat), ("shooting", "fatrop", FAST_FLAGS, args.repeat)]
+    configs += [] if args.quick else [("splines", "ipopt", None, 1)]
+    out = {"machine": info, "configs": bench_configs(plant, configs, 50, args.repeat), "scaling": []}
+    for r in out["configs"]:
+        print(f"\n{r['config']} N=50 (build {r['build_time_s']:.1f} s, {r['compile_status']}): "
+              f"median {r['median_ms']:.1f} ms, max {r['max_ms']:.1f} ms, all success: {r['all_success']}")
+        print(f"{'case':34s} {'thesis [s]':>10s} {'ours [ms]':>10s} {'wall':>8s} {'iter':>5s} "
               f"{'speed-up':>9s} {'J/Jh':>9s} status")
         for c in r["cases"]:
             print(f"{c['case']:34s} {c['thesis_time_s']:10.1f} {c['median_time_ms']:10.1f} "
-                  f"{c['median_solver_wall_ms']:10.1f} {c['iterations']:5d} {c['speedup_vs_thesis']:8.0f}× "
+                  f"{c['median_solver_wall_ms']:8.1f} {c['iterations']:5d} {c['speedup_vs_thesis']:8.0f}× "
                   f"{c['objective_over_hover']:9.6f} {c['status']}")
-    fastest = min(out["configs"], key=lambda r: r["median_ms"])
-    tr, so = fastest["config"].split("/")
+    print("\nsummary, N = 50, 12 cases (median over repeats per case, then median/max over cases;"
+          " configurations interleaved in one run):")
+    print(f"{'configuration':38s} {'median [ms]':>11s} {'max [ms]':>9s} {'iter (med)':>10s} "
+          f"{'speed-up (min/med)':>19s} {'all ok':>6s}")
+    for r in out["configs"]:
+        sp = sorted(c["speedup_vs_thesis"] for c in r["cases"])
+        print(f"{r['config']:38s} {r['median_ms']:11.1f} {r['max_ms']:9.1f} {r['median_iterations']:10.1f} "
+              f"{sp[0]:8.0f}× / {statistics.median(sp):6.0f}× {str(r['all_success']):>6s}")
     Ns = (25, 50, 100) if args.quick else (25, 50, 100, 200, 400)
-    print(f"\nscaling of {fastest['config']} with N (median over the 12 cases, 1 solve each):")
+    scal = [("shooting", "ipopt", FAST_FLAGS, 1), ("shooting", "fatrop", FAST_FLAGS, 1)]
+    print("\nsolve time against N (median over the 12 cases, 1 solve each, both interleaved):")
+    rows = {label_of(*c[:3]): [] for c in scal}
     for N in Ns:
-        r = fastest if N == 50 else bench_config(plant, tr, so, N, 1)
-        out["scaling"].append({"N": N, "median_ms": r["median_ms"], "max_ms": r["max_ms"],
-                               "all_success": r["all_success"], "build_time_s": r["build_time_s"]})
-        print(f"  N={N:4d}: median {r['median_ms']:8.1f} ms, max {r['max_ms']:8.1f} ms, "
-              f"all success {r['all_success']}")
-    s50 = next(s for s in out["scaling"] if s["N"] == 50)["median_ms"]
-    s_last = out["scaling"][-1]
-    out["growth_50_to_last"] = s_last["median_ms"] / s50
-    print(f"growth N=50 → N={s_last['N']}: {out['growth_50_to_last']:.1f}×")
+        for r in bench_configs(plant, scal, N, 1):
+            rows[r["config"]].append({"N": N, "median_ms": r["median_ms"], "max_ms": r["max_ms"],
+                                      "median_iterations": r["median_iterations"],
+                                      "all_success": r["all_success"], "build_time_s": r["build_time_s"]})
+            print(f"  {r['config']:38s} N={N:4d}: median {r['median_ms']:8.1f} ms, max {r['max_ms']:8.1f} ms, "
+                  f"iterations (median) {r['median_iterations']:5.1f}, all success {r['all_success']}")
+    out["growth_50_to_last"] = {}
+    for label, rs in rows.items():
+        s50 = next(x for x in rs if x["N"] == 50)["median_ms"]
+        out["growth_50_to_last"][label] = rs[-1]["median_ms"] / s50
+        out["scaling"].append({"config": label, "rows": rs})
+        print(f"growth N=50 → N={rs[-1]['N']} of {label}: {rs[-1]['median_ms'] / s50:.1f}×")
     try:
         import crocoddyl  # noqa: F401
 

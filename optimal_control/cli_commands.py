@@ -15,7 +15,11 @@ PLAN_HELP = """Plan a minimum-cost point-to-point flight (hover to hover).
 Frames and units: positions in the world frame {s} (z up) [m]; yaw [deg] about z_s with the
 standard rotation Rot(z, yaw) (positive turns x towards y); start at the origin with identity
 attitude; zero body twist and hover rotor speeds at both ends; duration [s]; rotor speeds
-[rad/s]. The default objective is the thesis's minimum torque  ∫ Σ k_d² θ̇⁴ dt  [N²·m²·s]."""
+[rad/s]. The default objective is the thesis's minimum torque  ∫ Σ k_d² θ̇⁴ dt  [N²·m²·s].
+
+The first plan for a vehicle and objective compiles its stage code to C (about 30 s, cached in
+~/.cache/mavpin/ocp or $MAVPIN_CACHE). MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code
+about 1.5x faster per solve and takes about 2 min to compile once."""
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser) -> None:

@@ -24,13 +24,13 @@ import os
 import platform
 import shutil
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
 import casadi as ca
 
 DEFAULT_FLAGS = ("-O1",)  # quick to compile (≈ 30 s for the stage code); see docs/optimal-control.md
-last_status = ""  # human-readable outcome of the latest compile call
 
 
 class CompilerUnavailable(RuntimeError):
@@ -80,14 +80,12 @@ def _generate(functions, name: str, tmp: str) -> Path:
 
 
 def _run(cmd: list[str], target: Path) -> None:
-    global last_status
     part = target.with_suffix(f".{os.getpid()}.tmp")
     proc = subprocess.run([*cmd, "-o", str(part)], capture_output=True, text=True)
     if proc.returncode != 0:
         part.unlink(missing_ok=True)
         raise CompilerUnavailable(f"compilation failed: {' '.join(cmd[:3])} …: {proc.stderr.strip()[:300]}")
     os.replace(part, target)  # atomic: concurrent processes never load a partial file
-    last_status = f"compiled {target.name}"
 
 
 def compile_object(functions: list[ca.Function], label: str,
@@ -98,7 +96,6 @@ def compile_object(functions: list[ca.Function], label: str,
     shared library made of the same object) let the caller build MX expressions that *call* the
     compiled code instead of inlining it.
     """
-    global last_status
     flags = tuple(default_flags() if flags is None else flags)
     cc = _compiler()
     with tempfile.TemporaryDirectory() as tmp:
@@ -107,9 +104,9 @@ def compile_object(functions: list[ca.Function], label: str,
         obj = cache_dir() / f"{label}_{digest}.o"
         lib = obj.with_suffix(".so")
         if not obj.exists():
+            print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; cached in "
+                  f"{cache_dir()}) ...", file=sys.stderr, flush=True)
             _run([cc, *flags, "-fPIC", "-c", str(src)], obj)
-        else:
-            last_status = f"loaded cached {obj.name}"
     if not lib.exists():
         _run([cc, "-shared", str(obj), "-lm"], lib)
     return obj, {f.name(): ca.external(f.name(), str(lib)) for f in functions}
