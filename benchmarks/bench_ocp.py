@@ -11,7 +11,9 @@ Prints a table and writes JSON (``--json``, default ``benchmarks/results/bench_o
   over the 12 cases);
 * the machine (CPU model, cores).
 
-An optional crocoddyl comparison runs only if ``crocoddyl`` is importable.
+The crocoddyl comparison (:mod:`crocoddyl_comparison`: the same 12 problems in
+``SolverBoxFDDP`` with thrust controls and a terminal cost) runs only if ``crocoddyl`` is
+importable, after our configurations in the same process.
 
 Usage: ``python benchmarks/bench_ocp.py [--repeat 3] [--quick] [--json FILE]``
 """
@@ -28,6 +30,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from optimal_control.plant import phantom2_table_4_1  # noqa: E402
 from optimal_control.result import _jsonable  # noqa: E402
@@ -55,13 +58,15 @@ def label_of(transcription, solver, flags):
     return f"{transcription}/{solver}" + (f" [{' '.join(flags)}]" if flags else "")
 
 
-def bench_configs(plant, configs, N, repeat):
+def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
     """Solve the 12 cases with every configuration, interleaved: for each case and repeat, each
-    configuration in turn, so that all of them see the same machine (shared and noisy)."""
+    configuration in turn, so that all of them see the same machine (shared and noisy).
+    ``configs``: ``(transcription, solver, flags, repeats[, N])``; ``N`` overrides the default."""
     planners = []
-    for tr, so, flags, reps in configs:
+    for tr, so, flags, reps, *n in configs:
         t0 = time.perf_counter()
-        pl = Planner(plant, N, tr, so, **({"compiler_flags": flags} if flags else {}))
+        pl = Planner(plant, n[0] if n else N, tr, so, fatrop_timeout=fatrop_timeout,
+                     **({"compiler_flags": flags} if flags else {}))
         planners.append((pl, time.perf_counter() - t0, reps))
     per = [[] for _ in configs]
     for case in cases():
@@ -87,11 +92,11 @@ def bench_configs(plant, configs, N, repeat):
                            "max_constraint_violation": res.max_constraint_violation,
                            "speedup_vs_thesis": case.thesis[1] / statistics.median(times[i])})
     out = []
-    for (tr, so, flags, _), (pl, build, _), rows in zip(configs, planners, per):
+    for (tr, so, flags, *_), (pl, build, _), rows in zip(configs, planners, per):
         out.append({"config": label_of(tr, so, flags), "transcription": tr, "solver": so,
                     "flags": list(flags or []),
                     "compile_status": getattr(pl.transcription, "compile_status", "n/a"),
-                    "N": N, "build_time_s": build, "cases": rows,
+                    "N": pl.N, "build_time_s": build, "cases": rows,
                     "median_ms": statistics.median(r["median_time_ms"] for r in rows),
                     "max_ms": max(r["median_time_ms"] for r in rows),
                     "median_iterations": statistics.median(r["iterations"] for r in rows),
@@ -130,30 +135,44 @@ def main(argv=None) -> int:
         print(f"{r['config']:38s} {r['median_ms']:11.1f} {r['max_ms']:9.1f} {r['median_iterations']:10.1f} "
               f"{sp[0]:8.0f}× / {statistics.median(sp):6.0f}× {str(r['all_success']):>6s}")
     Ns = (25, 50, 100) if args.quick else (25, 50, 100, 200, 400)
-    scal = [("shooting", "ipopt", FAST_FLAGS, 1), ("shooting", "fatrop", FAST_FLAGS, 1)]
-    print("\nsolve time against N (median over the 12 cases, 1 solve each, both interleaved):")
-    rows = {label_of(*c[:3]): [] for c in scal}
-    for N in Ns:
-        for r in bench_configs(plant, scal, N, 1):
-            rows[r["config"]].append({"N": N, "median_ms": r["median_ms"], "max_ms": r["max_ms"],
-                                      "median_iterations": r["median_iterations"],
-                                      "all_success": r["all_success"], "build_time_s": r["build_time_s"]})
-            print(f"  {r['config']:38s} N={N:4d}: median {r['median_ms']:8.1f} ms, max {r['max_ms']:8.1f} ms, "
-                  f"iterations (median) {r['median_iterations']:5.1f}, all success {r['all_success']}")
+    scal = [("shooting", so, FAST_FLAGS, args.repeat, N) for so in ("ipopt", "fatrop") for N in Ns]
+    print(f"\nsolve time against N (per case the median of {args.repeat} solves, then the median over "
+          "the 12 cases; every (solver, N) interleaved per case and repeat; fatrop stopped after 10 s):")
+    res = bench_configs(plant, scal, 50, args.repeat, fatrop_timeout=10.0)
     out["growth_50_to_last"] = {}
-    for label, rs in rows.items():
-        s50 = next(x for x in rs if x["N"] == 50)["median_ms"]
-        out["growth_50_to_last"][label] = rs[-1]["median_ms"] / s50
-        out["scaling"].append({"config": label, "rows": rs})
-        print(f"growth N=50 → N={rs[-1]['N']} of {label}: {rs[-1]['median_ms'] / s50:.1f}×")
-    try:
-        import crocoddyl  # noqa: F401
+    for so in ("ipopt", "fatrop"):
+        rs = [r for r in res if r["solver"] == so]
+        label = rs[0]["config"]
+        for r in rs:
+            print(f"  {label:38s} N={r['N']:4d}: median {r['median_ms']:8.1f} ms, max {r['max_ms']:8.1f} ms, "
+                  f"iterations (median) {r['median_iterations']:5.1f}, all success {r['all_success']}")
+        s50 = next(r for r in rs if r["N"] == 50)
+        per_case = [b["median_time_ms"] / a["median_time_ms"] for a, b in zip(s50["cases"], rs[-1]["cases"])]
+        growth = rs[-1]["median_ms"] / s50["median_ms"]
+        out["growth_50_to_last"][label] = growth
+        out["scaling"].append({"config": label, "rows": [{k: r[k] for k in ("N", "median_ms", "max_ms",
+                               "median_iterations", "all_success", "build_time_s")} for r in rs],
+                               "per_case_growth": per_case})
+        print(f"growth N=50 → N={rs[-1]['N']} of {label}: {growth:.1f}× (per case: median "
+              f"{statistics.median(per_case):.1f}×, {min(per_case):.1f}–{max(per_case):.1f}×)")
+    import crocoddyl_comparison as croc  # benchmarks/, beside this script
 
-        out["crocoddyl"] = "importable; comparison not implemented"
-        print("crocoddyl importable: comparison not implemented in this script")
-    except ImportError:
+    if croc.available():
+        c = croc.run(plant, repeat=args.repeat)
+        out["crocoddyl"] = c
+        print(f"\ncrocoddyl {c['version']} {c['solver']} ({c['integrator']}, thrust controls, soft terminal "
+              f"cost weight {c['terminal_weight']:g}), same 12 problems, after ours in the same run:")
+        print(f"{'case':34s} {'croc [ms]':>10s} {'iter':>5s} {'conv':>5s} {'J/Jh':>9s} {'Δp [m]':>8s} "
+              f"{'ΔR [rad]':>8s}")
+        for r in c["cases"]:
+            print(f"{r['case']:34s} {r['solve_ms']:10.1f} {r['iterations']:5d} {str(r['converged']):>5s} "
+                  f"{r['objective_over_hover']:9.6f} {r['position_error_m']:8.1e} {r['rotation_error_rad']:8.1e}")
+        print(f"crocoddyl: median {c['median_ms']:.1f} ms, max {c['max_ms']:.1f} ms, converged "
+              f"{sum(r['converged'] for r in c['cases'])}/12")
+    else:
         out["crocoddyl"] = "not installed: comparison skipped"
-        print("note: crocoddyl is not installed; the crocoddyl comparison is skipped")
+        print("note: crocoddyl is not installed; the crocoddyl comparison is skipped "
+              "(benchmarks/crocoddyl_comparison.py says how to install it)")
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(_jsonable(out), indent=2), encoding="utf-8")
