@@ -51,6 +51,19 @@ def machine() -> dict:
             "platform": platform.platform(), "load_average": os.getloadavg()}
 
 
+def calibration_ms(repeat: int = 5) -> float:
+    """Median time [ms] of a fixed pure-Python workload: how fast the shared machine runs now
+    (it varied by 2× between runs of this benchmark); printed at the start and the end."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        s = 0
+        for i in range(1_000_000):
+            s += i
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
 FAST_FLAGS = ("-O2", "-march=native")  # stage code tuned for this CPU (compiled once, ≈ 2 min)
 
 
@@ -113,6 +126,8 @@ def main(argv=None) -> int:
     plant = phantom2_table_4_1()
     info = machine()
     print(f"machine: {info['cpu']}, {info['cores']} cores, load {info['load_average']}")
+    calib = [calibration_ms()]
+    print(f"calibration (1e6 Python additions): {calib[0]:.1f} ms")
     configs = [("shooting", "ipopt", None, args.repeat), ("shooting", "fatrop", None, args.repeat),
                ("shooting", "ipopt", FAST_FLAGS, args.repeat), ("shooting", "fatrop", FAST_FLAGS, args.repeat)]
     configs += [] if args.quick else [("splines", "ipopt", None, 1)]
@@ -173,6 +188,9 @@ def main(argv=None) -> int:
         out["crocoddyl"] = "not installed: comparison skipped"
         print("note: crocoddyl is not installed; the crocoddyl comparison is skipped "
               "(benchmarks/crocoddyl_comparison.py says how to install it)")
+    calib.append(calibration_ms())
+    out["calibration_ms"] = {"start": calib[0], "end": calib[1]}
+    print(f"calibration at the end: {calib[1]:.1f} ms (start {calib[0]:.1f} ms)")
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(_jsonable(out), indent=2), encoding="utf-8")
