@@ -2,13 +2,16 @@
 
 Prints a table and writes JSON (``--json``, default ``benchmarks/results/bench_ocp.json``):
 
-* per case and per (transcription, solver): median solve time over ``--repeat`` solves
-  (``time.perf_counter()`` around the solver call; the NLP is built once beforehand), IPOPT's own
-  wall time, iterations, success, and the ratio to the thesis's time;
+* per case and per configuration: median solve time over ``--repeat`` rounds
+  (``time.perf_counter()`` around the solver call; the NLP is built once beforehand), the
+  solver's own wall time, iterations, success, and the ratio to the thesis's time. In each round
+  every configuration solves the 12 cases back to back (warm, as a planner in a loop), the
+  configurations taking turns, so that the shared machine's slow and fast minutes fall on all;
 * configurations: shooting with IPOPT and with fatrop, with the default stage code (``-O1``) and
   with stage code tuned for this CPU (``-O2 -march=native``), and the thesis-faithful splines;
-* solve time of the fastest configuration against ``N ∈ {25, 50, 100, 200, 400}`` (median
-  over the 12 cases);
+* solve time against ``N ∈ {25, 50, 100, 200, 400}`` of both tuned shooting configurations
+  (median over the 12 cases), the growth from 50 to 400 intervals overall and per case;
+* a calibration loop at the start and the end (how fast the machine ran);
 * the machine (CPU model, cores).
 
 The crocoddyl comparison (:mod:`crocoddyl_comparison`: the same 12 problems in
@@ -72,8 +75,10 @@ def label_of(transcription, solver, flags):
 
 
 def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
-    """Solve the 12 cases with every configuration, interleaved: for each case and repeat, each
-    configuration in turn, so that all of them see the same machine (shared and noisy).
+    """Solve the 12 cases with every configuration, in rounds: in each of ``repeat`` rounds every
+    configuration solves the 12 cases back to back (as a planner used in a loop would, with its
+    code warm in the caches), the configurations one after another, so that slow and fast
+    minutes of the shared machine fall on all of them; per case the median over the rounds.
     ``configs``: ``(transcription, solver, flags, repeats[, N])``; ``N`` overrides the default."""
     planners = []
     for tr, so, flags, reps, *n in configs:
@@ -81,29 +86,31 @@ def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
         pl = Planner(plant, n[0] if n else N, tr, so, fatrop_timeout=fatrop_timeout,
                      **({"compiler_flags": flags} if flags else {}))
         planners.append((pl, time.perf_counter() - t0, reps))
-    per = [[] for _ in configs]
-    for case in cases():
-        problem = case.problem(plant)
-        times = [[] for _ in configs]
-        walls = [[] for _ in configs]
-        last = [None] * len(configs)
-        for r in range(repeat):
-            for i, (pl, _, reps) in enumerate(planners):
-                if r >= reps:
-                    continue
+    problems = [(case, case.problem(plant)) for case in cases()]
+    times = [[[] for _ in problems] for _ in configs]
+    walls = [[[] for _ in problems] for _ in configs]
+    last = [[None] * len(problems) for _ in configs]
+    for r in range(repeat):
+        for i, (pl, _, reps) in enumerate(planners):
+            if r >= reps:
+                continue
+            for j, (_, problem) in enumerate(problems):
                 res = pl.solve(problem)
-                times[i].append(res.solve_time)
-                walls[i].append(res.solver_wall_time)
-                last[i] = res
-        for i, res in enumerate(last):
+                times[i][j].append(res.solve_time)
+                walls[i][j].append(res.solver_wall_time)
+                last[i][j] = res
+    per = [[] for _ in configs]
+    for i in range(len(configs)):
+        for j, (case, _) in enumerate(problems):
+            res, t = last[i][j], times[i][j]
             per[i].append({"case": case.label, "thesis_time_s": case.thesis[1],
-                           "median_time_ms": 1e3 * statistics.median(times[i]),
-                           "median_solver_wall_ms": 1e3 * statistics.median(walls[i]),
-                           "solves": len(times[i]),
+                           "median_time_ms": 1e3 * statistics.median(t),
+                           "median_solver_wall_ms": 1e3 * statistics.median(walls[i][j]),
+                           "solves": len(t),
                            "iterations": res.iterations, "success": res.success, "status": res.status,
                            "objective_over_hover": res.objective_ratio,
                            "max_constraint_violation": res.max_constraint_violation,
-                           "speedup_vs_thesis": case.thesis[1] / statistics.median(times[i])})
+                           "speedup_vs_thesis": case.thesis[1] / statistics.median(t)})
     out = []
     for (tr, so, flags, *_), (pl, build, _), rows in zip(configs, planners, per):
         out.append({"config": label_of(tr, so, flags), "transcription": tr, "solver": so,
@@ -141,8 +148,8 @@ def main(argv=None) -> int:
             print(f"{c['case']:34s} {c['thesis_time_s']:10.1f} {c['median_time_ms']:10.1f} "
                   f"{c['median_solver_wall_ms']:8.1f} {c['iterations']:5d} {c['speedup_vs_thesis']:8.0f}× "
                   f"{c['objective_over_hover']:9.6f} {c['status']}")
-    print("\nsummary, N = 50, 12 cases (median over repeats per case, then median/max over cases;"
-          " configurations interleaved in one run):")
+    print("\nsummary, N = 50, 12 cases (per case the median over the rounds, then median/max over the"
+          " cases; configurations take turns in each round):")
     print(f"{'configuration':38s} {'median [ms]':>11s} {'max [ms]':>9s} {'iter (med)':>10s} "
           f"{'speed-up (min/med)':>19s} {'all ok':>6s}")
     for r in out["configs"]:
@@ -151,8 +158,8 @@ def main(argv=None) -> int:
               f"{sp[0]:8.0f}× / {statistics.median(sp):6.0f}× {str(r['all_success']):>6s}")
     Ns = (25, 50, 100) if args.quick else (25, 50, 100, 200, 400)
     scal = [("shooting", so, FAST_FLAGS, args.repeat, N) for so in ("ipopt", "fatrop") for N in Ns]
-    print(f"\nsolve time against N (per case the median of {args.repeat} solves, then the median over "
-          "the 12 cases; every (solver, N) interleaved per case and repeat; fatrop stopped after 10 s):")
+    print(f"\nsolve time against N (per case the median of {args.repeat} rounds, then the median over "
+          "the 12 cases; every (solver, N) takes its turn in each round; fatrop stopped after 10 s):")
     res = bench_configs(plant, scal, 50, args.repeat, fatrop_timeout=10.0)
     out["growth_50_to_last"] = {}
     for so in ("ipopt", "fatrop"):
