@@ -1,7 +1,8 @@
 """Solver options and dispatch: a :class:`Planner` builds the NLP once and solves it many times.
 
-``Planner(plant, N, transcription, solver, objective)`` builds the transcription's ``SX`` NLP
-and the CasADi ``nlpsol`` (IPOPT or fatrop) once; :meth:`Planner.solve` then solves any problem
+``Planner(plant, N, transcription, solver, objective)`` builds the transcription's NLP and the
+CasADi ``nlpsol`` (IPOPT or fatrop) once — for the compiled shooting transcription from the
+oracle library of :mod:`optimal_control.stagewise` and :mod:`optimal_control.compiled`; :meth:`Planner.solve` then solves any problem
 of that family (new targets, durations, boundary values and initial guesses enter as
 parameters, bounds and ``x0``). Timings: ``solve_time`` is ``time.perf_counter()`` around the
 solver call only; ``solver_wall_time`` is the solver's own ``t_wall_total``; building is
@@ -9,11 +10,12 @@ reported separately as ``build_time``.
 
 Solvers
 -------
-* ``"ipopt"``: exact Hessian of the Lagrangian (CasADi AD on SX), MUMPS, ``tol = 1e-8``,
+* ``"ipopt"``: exact Hessian of the Lagrangian (CasADi AD), MUMPS, ``tol = 1e-8``,
   ``constr_viol_tol = 1e-9``. Success only on ``return_status == "Solve_Succeeded"``.
 * ``"fatrop"``: the structure-exploiting interior-point solver shipped with CasADi 3.8, for
   stage-wise NLPs (multiple shooting); CasADi detects the stages from the variable and
-  constraint layout. Success on fatrop's own ``success`` flag.
+  constraint layout. Success on fatrop's own ``success`` flag. It runs in a forked child that
+  is stopped after ``fatrop_timeout`` (fatrop 1.1.8 can hang on small problems).
 
 Every result also has its constraint violation recomputed here from ``g(x, p)`` and the
 bounds; :attr:`PlanResult.success` needs both.
