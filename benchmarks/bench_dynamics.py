@@ -38,17 +38,11 @@ from mavpin.dynamics import casadi_functions as cf
 from mavpin.dynamics import pinocchio_dynamics as pd
 from mavpin.dynamics.recursive import TreeDynamics
 from mavpin.wrenches import rotor_external_forces, rotor_speeds
+from optimal_control.compiled import cpu_model
 
 
 def machine() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     return {"host": platform.node(), "cpu": cpu, "cores_available": cores,
             "python": platform.python_version(), "numpy": np.__version__,

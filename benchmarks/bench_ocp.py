@@ -35,6 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from optimal_control.compiled import cpu_model  # noqa: E402
 from optimal_control.plant import phantom2_table_4_1  # noqa: E402
 from optimal_control.result import _jsonable  # noqa: E402
 from optimal_control.solve import Planner  # noqa: E402
@@ -42,15 +43,11 @@ from optimal_control.thesis import cases  # noqa: E402
 
 
 def machine() -> dict:
-    model = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
+    import casadi
+    import pinocchio
+
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "python": platform.python_version(),
+            "casadi": casadi.__version__, "pinocchio": pinocchio.__version__,
             "platform": platform.platform(), "load_average": os.getloadavg()}
 
 

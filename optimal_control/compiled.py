@@ -58,17 +58,22 @@ def _compiler() -> str:
     return cc
 
 
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``, else :func:`platform.processor`)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def _cpu_tag(flags) -> bytes:
     """CPU model when the flags tune for this machine (such code must not be shared)."""
     if not any(f.startswith("-march=native") or f.startswith("-mtune=native") for f in flags):
         return b""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.encode()
-    except OSError:
-        pass
-    return platform.processor().encode()
+    return cpu_model().encode()
 
 
 def _generate(functions, name: str, tmp: str) -> Path:
