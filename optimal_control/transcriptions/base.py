@@ -1,7 +1,7 @@
 """What every transcription provides: a parametric NLP built once, and the maps to and from it.
 
 A transcription turns an :class:`~optimal_control.problem.OCProblem` *family* (one plant, one
-objective, one number of intervals ``N``) into a CasADi ``SX`` NLP::
+objective, one number of intervals ``N``) into a CasADi NLP (``SX`` or ``MX``; possibly with a compiled oracle library)::
 
     min_x f(x, p)   s.t.  lbg ≤ g(x, p) ≤ ubg,   lbx ≤ x ≤ ubx
 
