@@ -14,8 +14,9 @@ Solvers
   ``constr_viol_tol = 1e-9``. Success only on ``return_status == "Solve_Succeeded"``.
 * ``"fatrop"``: the structure-exploiting interior-point solver shipped with CasADi 3.8, for
   stage-wise NLPs (multiple shooting); CasADi detects the stages from the variable and
-  constraint layout. Success on fatrop's own ``success`` flag. It runs in a forked child that
-  is stopped after ``fatrop_timeout`` (fatrop 1.1.8 can hang on small problems).
+  constraint layout. Success on fatrop's own ``success`` flag. It runs in a forked child
+  process (:class:`SolverWorker`, forked once per planner and reused) that is stopped after
+  ``fatrop_timeout`` (fatrop 1.1.8 can hang on small problems).
 
 Every result also has its constraint violation recomputed here from ``g(x, p)`` and the
 bounds; :attr:`PlanResult.success` needs both.
@@ -25,6 +26,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import time
+import weakref
 
 import casadi as ca
 import numpy as np
@@ -134,6 +136,7 @@ class Planner:
         self.nlpsol = ca.nlpsol(name, solver, nlp.library if nlp.library else prob, opts)
         self._g = ca.Function("g", [nlp.x, nlp.p], [nlp.g])
         self._J = ca.Function("J", [nlp.x, nlp.p], [nlp.J])
+        self._worker = None  # fatrop runs in a SolverWorker child (created at the first solve)
         self.build_time = time.perf_counter() - t0
 
     @property
@@ -156,7 +159,9 @@ class Planner:
                                 solver_success=False, iterations=0, solve_time=0.0, wall=0.0, message=bad)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         if self.solver_name == "fatrop":
-            out = _solve_with_watchdog(self.nlpsol, args, self.fatrop_timeout)
+            if self._worker is None:
+                self._worker = SolverWorker(self.nlpsol)
+            out = self._worker.solve(args, self.fatrop_timeout)
             if out is None:
                 msg = (f"fatrop did not return within {self.fatrop_timeout:g} s and was stopped (fatrop "
                        "1.1.8 in CasADi 3.8 can hang in its first iteration on some small problems); "
@@ -205,33 +210,83 @@ class Planner:
             extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective, **up.extra})
 
 
-def _solve_with_watchdog(nlpsol, args: dict, timeout: float):
-    """Run ``nlpsol(**args)`` in a forked child; ``(x, stats, solve_time)`` or ``None`` on timeout.
+class SolverWorker:
+    """A forked child process that runs ``nlpsol(**args)`` on request, stopped if it hangs.
 
-    A guard for a solver that may never return (fatrop): the child is stopped after ``timeout``
-    seconds. The solve time is measured in the child around the solver call only.
+    A guard for a solver that may never return (fatrop 1.1.8): :meth:`solve` sends the arguments
+    to the child and waits at most ``timeout`` seconds; on timeout (or if the child died) the
+    child is killed, ``None`` is returned, and the next call forks a fresh child. The child is
+    forked once and then reused, so that its memory and caches are warm as in the parent: forking
+    anew for every solve made each fatrop solve about 35 ms slower (copy-on-write page faults),
+    measured at N = 50. The solve time is measured in the child around the solver call only.
     """
-    ctx = mp.get_context("fork")
-    recv, send = ctx.Pipe(duplex=False)
 
-    def child():
-        t0 = time.perf_counter()
-        sol = nlpsol(**args)
-        dt = time.perf_counter() - t0
-        st = nlpsol.stats()
-        keep = {k: st[k] for k in ("return_status", "success", "iter_count", "t_wall_total") if k in st}
-        send.send((np.asarray(sol["x"]).ravel(), keep, dt))
+    def __init__(self, nlpsol):
+        self.nlpsol = nlpsol
+        self._proc = None
+        self._conn = None
+        weakref.finalize(self, SolverWorker._stop_process, self.__dict__)
 
-    proc = ctx.Process(target=child, daemon=True)
-    proc.start()
-    try:
-        if recv.poll(timeout):
-            return recv.recv()
+    @staticmethod
+    def _serve(nlpsol, conn):
+        while True:
+            try:
+                args = conn.recv()
+            except EOFError:
+                return
+            t0 = time.perf_counter()
+            sol = nlpsol(**args)
+            dt = time.perf_counter() - t0
+            st = nlpsol.stats()
+            keep = {k: st[k] for k in ("return_status", "success", "iter_count", "t_wall_total") if k in st}
+            conn.send((np.asarray(sol["x"]).ravel(), keep, dt))
+
+    def _start(self) -> None:
+        ctx = mp.get_context("fork")
+        parent, child = ctx.Pipe(duplex=True)
+        proc = ctx.Process(target=SolverWorker._serve, args=(self.nlpsol, child), daemon=True)
+        proc.start()
+        child.close()
+        self._proc, self._conn = proc, parent
+
+    @staticmethod
+    def _stop_process(state: dict) -> None:
+        proc, conn = state.get("_proc"), state.get("_conn")
+        if conn is not None:
+            conn.close()
+        if proc is not None:
+            if proc.is_alive():
+                proc.kill()
+            proc.join()
+        state["_proc"] = state["_conn"] = None
+
+    def stop(self) -> None:
+        """Stop the child (a later :meth:`solve` forks a new one)."""
+        SolverWorker._stop_process(self.__dict__)
+
+    def solve(self, args: dict, timeout: float):
+        """``(x, stats, solve_time)``, or ``None`` if the solver did not return within ``timeout``
+        seconds or its process died."""
+        if self._proc is None or not self._proc.is_alive():
+            self.stop()
+            self._start()
+        try:
+            self._conn.send(args)
+            if self._conn.poll(timeout):
+                return self._conn.recv()
+        except (EOFError, OSError):
+            pass
+        self.stop()
         return None
+
+
+def _solve_with_watchdog(nlpsol, args: dict, timeout: float):
+    """One guarded solve in a fresh :class:`SolverWorker` (stopped afterwards)."""
+    worker = SolverWorker(nlpsol)
+    try:
+        return worker.solve(args, timeout)
     finally:
-        if proc.is_alive():
-            proc.kill()
-        proc.join()
+        worker.stop()
 
 
 def _boundary_speed_problem(problem: OCProblem) -> str:

@@ -1,6 +1,7 @@
 """A solver that never returns is stopped and reported, not waited on forever (fatrop guard)."""
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -8,7 +9,7 @@ import numpy as np
 from optimal_control.plant import phantom2_table_4_1
 from optimal_control.problem import OCProblem
 from optimal_control.replay import replay
-from optimal_control.solve import Planner, _solve_with_watchdog
+from optimal_control.solve import Planner, SolverWorker, _solve_with_watchdog
 
 
 class _Hangs:
@@ -17,6 +18,17 @@ class _Hangs:
 
     def stats(self):
         return {}
+
+
+class _SleepsWhenAsked:
+    """Returns its own process id; sleeps ``sleep`` seconds first when given."""
+
+    def __call__(self, sleep=0.0):
+        time.sleep(sleep)
+        return {"x": np.array([float(os.getpid())])}
+
+    def stats(self):
+        return {"return_status": "ok", "success": True, "iter_count": 1}
 
 
 class _Returns:
@@ -37,6 +49,24 @@ def test_watchdog_passes_a_result_through():
     x, st, dt = _solve_with_watchdog(_Returns(), {}, timeout=30.0)
     np.testing.assert_array_equal(x, [0.0, 1.0, 2.0])
     assert st["iter_count"] == 4 and st["success"] is True and dt >= 0.0
+
+
+def test_worker_is_reused_and_replaced_after_a_hang():
+    """One child serves consecutive solves (warm memory); a hang kills it, the next solve forks anew."""
+    w = SolverWorker(_SleepsWhenAsked())
+    try:
+        a = w.solve({}, timeout=30.0)
+        b = w.solve({}, timeout=30.0)
+        assert a is not None and b is not None
+        pid = a[0][0]
+        assert b[0][0] == pid and pid != os.getpid()
+        t0 = time.perf_counter()
+        assert w.solve({"sleep": 60.0}, timeout=1.0) is None
+        assert time.perf_counter() - t0 < 10.0
+        c = w.solve({}, timeout=30.0)
+        assert c is not None and c[0][0] not in (pid, os.getpid())
+    finally:
+        w.stop()
 
 
 def test_fatrop_on_a_small_problem_returns_a_truthful_result():
