@@ -3,12 +3,15 @@
 Prints a table and writes JSON (``--json``, default ``benchmarks/results/bench_ocp.json``):
 
 * per case and per configuration: median solve time over ``--repeat`` rounds
-  (``time.perf_counter()`` around the solver call; the NLP is built once beforehand), the
+  (``time.perf_counter()`` around the solver call, plus the time to make the initial guess; the
+  NLP is built once beforehand), the
   solver's own wall time, iterations, success, and the ratio to the thesis's time. In each round
   every configuration solves the 12 cases back to back (warm, as a planner in a loop), the
   configurations taking turns, so that the shared machine's slow and fast minutes fall on all;
 * configurations: shooting with IPOPT and with fatrop, with the default stage code (``-O1``) and
-  with stage code tuned for this CPU (``-O2 -march=native``), and the thesis-faithful splines;
+  with stage code tuned for this CPU (``-O2 -march=native``); the tuned fatrop configuration also
+  from the reference guess and with the SE(3)-exponential RK4 integrator (what the default
+  integrator and guess contribute); and the thesis-faithful splines;
 * solve time against ``N ∈ {25, 50, 100, 200, 400}`` of both tuned shooting configurations
   (median over the 12 cases), the growth from 50 to 400 intervals overall and per case;
 * a calibration loop at the start and the end (how fast the machine ran);
@@ -36,6 +39,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from optimal_control.compiled import cpu_model  # noqa: E402
+from optimal_control.guess import reference_guess  # noqa: E402
 from optimal_control.plant import phantom2_table_4_1  # noqa: E402
 from optimal_control.result import _jsonable  # noqa: E402
 from optimal_control.solve import Planner  # noqa: E402
@@ -67,8 +71,12 @@ def calibration_ms(repeat: int = 5) -> float:
 FAST_FLAGS = ("-O2", "-march=native")  # stage code tuned for this CPU (compiled once, ≈ 2 min)
 
 
-def label_of(transcription, solver, flags):
-    return f"{transcription}/{solver}" + (f" [{' '.join(flags)}]" if flags else "")
+def label_of(transcription, solver, flags, extra=None):
+    extra = extra or {}
+    notes = [" ".join(flags)] if flags else []
+    notes += [extra["integrator"]] if "integrator" in extra else []
+    notes += [f"{extra['guess']} guess"] if "guess" in extra else []
+    return f"{transcription}/{solver}" + (f" [{', '.join(notes)}]" if notes else "")
 
 
 def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
@@ -76,24 +84,38 @@ def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
     configuration solves the 12 cases back to back (as a planner used in a loop would, with its
     code warm in the caches), the configurations one after another, so that slow and fast
     minutes of the shared machine fall on all of them; per case the median over the rounds.
-    ``configs``: ``(transcription, solver, flags, repeats[, N])``; ``N`` overrides the default."""
+    ``configs``: ``(transcription, solver, flags, repeats[, extra])``; ``extra`` may set ``N``
+    (overrides the default), ``integrator`` (Planner option) and ``guess="reference"`` (solve from
+    :func:`reference_guess` instead of the planner's default :func:`flat_guess`).
+
+    The time of a solve is the solver call plus making the initial guess (``solve_time +
+    guess_time``): the guess is made before every solve, as a planner in a loop would."""
     planners = []
-    for tr, so, flags, reps, *n in configs:
+    for tr, so, flags, reps, *ex in configs:
+        extra = ex[0] if ex else {}
         t0 = time.perf_counter()
-        pl = Planner(plant, n[0] if n else N, tr, so, fatrop_timeout=fatrop_timeout,
-                     **({"compiler_flags": flags} if flags else {}))
-        planners.append((pl, time.perf_counter() - t0, reps))
+        kw = {"compiler_flags": flags} if flags else {}
+        kw.update({"integrator": extra["integrator"]} if "integrator" in extra else {})
+        pl = Planner(plant, extra.get("N", N), tr, so, fatrop_timeout=fatrop_timeout, **kw)
+        planners.append((pl, time.perf_counter() - t0, reps, extra))
     problems = [(case, case.problem(plant)) for case in cases()]
     times = [[[] for _ in problems] for _ in configs]
     walls = [[[] for _ in problems] for _ in configs]
     last = [[None] * len(problems) for _ in configs]
     for r in range(repeat):
-        for i, (pl, _, reps) in enumerate(planners):
+        for i, (pl, _, reps, extra) in enumerate(planners):
             if r >= reps:
                 continue
             for j, (_, problem) in enumerate(problems):
-                res = pl.solve(problem)
-                times[i][j].append(res.solve_time)
+                if extra.get("guess") == "reference":
+                    t0 = time.perf_counter()
+                    guess = reference_guess(problem, pl.N)
+                    tg = time.perf_counter() - t0
+                    res = pl.solve(problem, guess)
+                else:
+                    res = pl.solve(problem)
+                    tg = res.extra["guess_time"]
+                times[i][j].append(res.solve_time + tg)
                 walls[i][j].append(res.solver_wall_time)
                 last[i][j] = res
     per = [[] for _ in configs]
@@ -109,9 +131,11 @@ def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
                            "max_constraint_violation": res.max_constraint_violation,
                            "speedup_vs_thesis": case.thesis[1] / statistics.median(t)})
     out = []
-    for (tr, so, flags, *_), (pl, build, _), rows in zip(configs, planners, per):
-        out.append({"config": label_of(tr, so, flags), "transcription": tr, "solver": so,
+    for (tr, so, flags, *_), (pl, build, _, extra), rows in zip(configs, planners, per):
+        out.append({"config": label_of(tr, so, flags, extra), "transcription": tr, "solver": so,
                     "flags": list(flags or []),
+                    "integrator": getattr(pl.transcription, "integrator", "n/a"),
+                    "guess": extra.get("guess", "flat (planner default)"),
                     "compile_status": getattr(pl.transcription, "compile_status", "n/a"),
                     "N": pl.N, "build_time_s": build, "cases": rows,
                     "median_ms": statistics.median(r["median_time_ms"] for r in rows),
@@ -134,7 +158,12 @@ def main(argv=None) -> int:
     print(f"calibration (1e6 Python additions): {calib[0]:.1f} ms")
     configs = [("shooting", "ipopt", None, args.repeat), ("shooting", "fatrop", None, args.repeat),
                ("shooting", "ipopt", FAST_FLAGS, args.repeat), ("shooting", "fatrop", FAST_FLAGS, args.repeat)]
-    configs += [] if args.quick else [("splines", "ipopt", None, 1)]
+    # what the integrator and the guess contribute: the fastest configuration from the reference
+    # guess, and session 2's fastest (SE(3) exponential, two RK4 steps, reference guess)
+    configs += [] if args.quick else [
+        ("shooting", "fatrop", FAST_FLAGS, args.repeat, {"guess": "reference"}),
+        ("shooting", "fatrop", FAST_FLAGS, args.repeat, {"integrator": "se3-exp-rk4", "guess": "reference"}),
+        ("splines", "ipopt", None, 1)]
     out = {"machine": info, "configs": bench_configs(plant, configs, 50, args.repeat), "scaling": []}
     for r in out["configs"]:
         print(f"\n{r['config']} N=50 (build {r['build_time_s']:.1f} s, {r['compile_status']}): "
@@ -154,7 +183,7 @@ def main(argv=None) -> int:
         print(f"{r['config']:38s} {r['median_ms']:11.1f} {r['max_ms']:9.1f} {r['median_iterations']:10.1f} "
               f"{sp[0]:8.0f}× / {statistics.median(sp):6.0f}× {str(r['all_success']):>6s}")
     Ns = (25, 50, 100) if args.quick else (25, 50, 100, 200, 400)
-    scal = [("shooting", so, FAST_FLAGS, args.repeat, N) for so in ("ipopt", "fatrop") for N in Ns]
+    scal = [("shooting", so, FAST_FLAGS, args.repeat, {"N": N}) for so in ("ipopt", "fatrop") for N in Ns]
     print(f"\nsolve time against N (per case the median of {args.repeat} rounds, then the median over "
           "the 12 cases; every (solver, N) takes its turn in each round; fatrop stopped after 10 s):")
     res = bench_configs(plant, scal, 50, args.repeat, fatrop_timeout=10.0)

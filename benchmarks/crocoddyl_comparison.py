@@ -57,7 +57,8 @@ What differs from our NLP (``optimal_control``, multiple shooting + IPOPT/fatrop
   cannot be imposed on thrust controls (the first and last thrusts are free);
 * thrusts are piecewise constant, our rotor speeds piecewise linear (continuous), so the
   optimal objectives of the two discretisations differ slightly;
-* one RK4 step on Crocoddyl's state manifold per interval, against two RKMK4 Lie-group steps.
+* one RK4 step on Crocoddyl's state manifold per interval, against our default one step of an
+  order-5 Runge–Kutta–Munthe-Kaas method (Cayley map on SO(3) × R³).
 
 Binary compatibility: the crocoddyl 3.2.1 wheels work with ``pin`` 4.0.0; with ``pin`` 4.1.0
 (which pip picks by default) crocoddyl reads Pinocchio's data wrongly (frame placements of zero,

@@ -406,3 +406,40 @@ def dexp_inv(S):
     r, s = S[0:3], S[3:6]
     Qi = Q_inv(r)
     return o.block([[Qi, o.zeros(3, 3)], [-(Qi @ _dexp_block(o, r, s) @ Qi), Qi]])
+
+
+# --------------------------------------------------------------------------------------------
+# the Cayley map of SO(3): a rational retraction (no trigonometry, no series branches)
+
+
+def cayley3(g):
+    """``cay(g) = (1 − [g]/2)⁻¹ (1 + [g]/2) = 1 + ([g] + ½[g]²) / (1 + ‖g‖²/4)`` (3×3).
+
+    A rotation by the angle ``θ = 2 atan(‖g‖/2)`` about ``g``: ``g = 2 tan(θ/2) k`` (twice the
+    Gibbs vector), so ``cay(g) = exp3(g) + O(‖g‖³)``. Rational in ``g``: cheap, with no removable
+    singularity, and smooth everywhere; covers the rotations with ``θ < π``.
+    """
+    o = ops(g)
+    g = _vec(o, g, 3)
+    K = skew(g)
+    return o.eye(3) + (K + 0.5 * (K @ K)) / (1.0 + 0.25 * o.sumsqr(g))
+
+
+def cayley3_inv(R):
+    """``g`` with ``cayley3(g) = R``: ``g = 2 vee(R − Rᵀ) / (1 + tr R)`` (rotation angle ``< π``).
+
+    Not defined at ``θ = π`` (``tr R = −1``), as the coordinates ``2 tan(θ/2) k`` are not.
+    """
+    o = ops(R)
+    R = _mat(o, R, 3)
+    w = o.vec(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
+    return (2.0 / (1.0 + o.trace(R))) * w
+
+
+def dcayley3_inv(g, omega):
+    """``ġ = (1 + ½[g] + ¼ g gᵀ) ω`` for ``R(t) = R₀ cayley3(g(t))`` with body angular velocity
+    ``ω`` (``Rᵀ Ṙ = [ω]``): the exact inverse of the Cayley map's left-trivialised differential
+    (the Cayley counterpart of ``Q⁻¹`` for the exponential, :func:`Q_inv`)."""
+    o = ops(g, omega)
+    g, omega = _vec(o, g, 3), _vec(o, omega, 3)
+    return omega + 0.5 * o.cross(g, omega) + (0.25 * o.dot(g, omega)) * g

@@ -25,6 +25,7 @@ about 1.5x faster per solve and takes about 2 min to compile once."""
 def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     from .problem import OBJECTIVES
     from .solve import SOLVERS, TRANSCRIPTIONS
+    from .transcriptions.shooting import INTEGRATORS
 
     parser.description = PLAN_HELP
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -41,6 +42,11 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--transcription", choices=TRANSCRIPTIONS, default="shooting",
                         help="shooting: Lie-group multiple shooting (default); splines: thesis cubic splines")
     parser.add_argument("--solver", choices=SOLVERS, default="ipopt", help="NLP solver (default: ipopt)")
+    parser.add_argument("--integrator", choices=INTEGRATORS, default=INTEGRATORS[0],
+                        help="Runge-Kutta-Munthe-Kaas scheme of the shooting transcriptions: "
+                             "so3xr3-cayley-rk5 (SO(3)xR3 with the Cayley map, order 5, one step per "
+                             "interval; default, fastest), so3xr3-cayley-rk4 or se3-exp-rk4 (SE(3) with "
+                             "the exponential, the thesis's group; two RK4 steps per interval)")
     parser.add_argument("--speed-max", type=float, default=None, metavar="RAD_S",
                         help="override every rotor's maximum speed [rad/s]")
     parser.add_argument("--plot", metavar="FILE", help="write the 3-D path and rotor speeds (PNG or SVG by suffix)")
@@ -70,7 +76,8 @@ def run_plan(args) -> int:
         return 2
     print(f"building {args.transcription}/{args.solver} NLP for {plant.name} (N={args.intervals}) ...",
           file=sys.stderr, flush=True)
-    planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective)
+    planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
+                      integrator=args.integrator)
     result = planner.solve(problem)
     if not args.no_replay and result.iterations > 0:
         replay(result)

@@ -123,39 +123,47 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
         return reference_guess(problem, N)  # boundary attitudes not level: no yaw-only path
     dpsi = r[2]
     g = plant.gravity_world
-    poses = np.empty((N + 1, 4, 4))
-    pdot = np.empty((N + 1, 3))
-    thrust = np.empty(N + 1)
-    for k in range(N + 1):
-        acc = ddsig[k] * (pf - p0)
-        f = plant.mass * (acc - g)
-        if f[2] <= 0:
-            return reference_guess(problem, N)
-        zb = f / np.linalg.norm(f)
-        psi = psi0 + sig[k] * dpsi
-        xc = np.array([np.cos(psi), np.sin(psi), 0.0])
-        yb = np.cross(zb, xc)
-        yb /= np.linalg.norm(yb)
-        xb = np.cross(yb, zb)
-        poses[k] = lie.se3(np.column_stack([xb, yb, zb]), p0 + sig[k] * (pf - p0))
-        pdot[k] = dsig[k] * (pf - p0)
-        thrust[k] = np.linalg.norm(f)
-    poses[0], poses[N] = T0, Tf
+    # vectorised over the nodes (a planner calls this before every solve: about 1 ms at N = 50)
+    f = plant.mass * (ddsig[:, None] * (pf - p0)[None, :] - g[None, :])  # thrust vectors in {s}
+    if np.any(f[:, 2] <= 0):
+        return reference_guess(problem, N)
+    thrust = np.linalg.norm(f, axis=1)
+    zb = f / thrust[:, None]
+    psi = psi0 + sig * dpsi
+    xc = np.stack([np.cos(psi), np.sin(psi), np.zeros_like(psi)], axis=1)
+    yb = np.cross(zb, xc)
+    yb /= np.linalg.norm(yb, axis=1)[:, None]
+    xb = np.cross(yb, zb)
+    Rs = np.stack([xb, yb, zb], axis=2)  # columns x_b, y_b, z_b
+    Rs[0], Rs[N] = T0[:3, :3], Tf[:3, :3]
+    ps = p0[None, :] + sig[:, None] * (pf - p0)[None, :]
+    ps[0], ps[N] = p0, pf
+    poses = np.zeros((N + 1, 4, 4))
+    poses[:, :3, :3], poses[:, :3, 3], poses[:, 3, 3] = Rs, ps, 1.0
+    pdot = dsig[:, None] * (pf - p0)[None, :]
     h = tf / N
-    omega = np.zeros((N + 1, 3))
-    for k in range(1, N):  # central differences of the attitude: ω ≈ log(R_{k-1}ᵀ R_{k+1}) / 2h
-        omega[k] = lie.log3(poses[k - 1][:3, :3].T @ poses[k + 1][:3, :3]) / (2 * h)
+    omega = np.zeros((N + 1, 3))  # central differences of the attitude: ω ≈ log(R_{k-1}ᵀ R_{k+1}) / 2h
+    omega[1:N] = _log3_batch(np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])) / (2 * h)
     domega = np.gradient(omega, h, axis=0)
     I = plant.G_b[:3, :3]
-    twists = np.empty((N + 1, 6))
-    speeds = np.empty((N + 1, plant.n_rotors))
+    tau = domega @ I.T + np.cross(omega, omega @ I.T)
     Kr = np.vstack([K[0:3], K[5:6]])
-    for k in range(N + 1):
-        R = poses[k][:3, :3]
-        twists[k] = np.concatenate([omega[k], R.T @ pdot[k]])
-        tau = I @ domega[k] + np.cross(omega[k], I @ omega[k])
-        u = np.linalg.lstsq(Kr, np.concatenate([tau, [thrust[k]]]), rcond=None)[0]
-        speeds[k] = np.sqrt(np.clip(u, 0.0, None))
+    u = np.concatenate([tau, thrust[:, None]], axis=1) @ np.linalg.pinv(Kr).T  # least-norm θ̇²
+    speeds = np.sqrt(np.clip(u, 0.0, None))
+    twists = np.concatenate([omega, np.einsum("kji,kj->ki", Rs, pdot)], axis=1)  # (ω, Rᵀ ṗ)
     speeds[0], speeds[N] = problem.initial.speeds, problem.final.speeds
     twists[0], twists[N] = problem.initial.twist, problem.final.twist
     return Guess(t, poses, twists, np.clip(speeds, problem.speed_min, problem.speed_max), label)
+
+
+def _log3_batch(R: np.ndarray) -> np.ndarray:
+    """Rotation vectors of the rotations ``R`` (M×3×3); :func:`mavpin.lie.log3` for any beyond π/2."""
+    w = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    sn = np.linalg.norm(w, axis=1)
+    cs = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)
+    big = sn > 1e-6
+    f = np.where(big, np.arctan2(sn, cs) / np.where(big, sn, 1.0), 1.0 + sn**2 / 6.0)
+    out = w * f[:, None]
+    for k in np.flatnonzero(cs < 0.0):
+        out[k] = lie.log3(R[k])
+    return out

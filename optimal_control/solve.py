@@ -31,7 +31,7 @@ import weakref
 import casadi as ca
 import numpy as np
 
-from .guess import Guess, reference_guess
+from .guess import Guess, flat_guess
 from .plant import Plant
 from .problem import OCProblem, make_objective
 from .result import PlanResult
@@ -42,15 +42,18 @@ SOLVERS = ("ipopt", "fatrop")
 
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
-                       steps: int = 2, solver: str = "ipopt", compiler_flags=None) -> Transcription:
+                       steps: int | None = None, solver: str = "ipopt", compiler_flags=None,
+                       integrator: str = "so3xr3-cayley-rk5") -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
-    vehicle, motor torques as controls). Direct collocation is not implemented yet."""
+    vehicle, motor torques as controls). Direct collocation is not implemented yet. ``integrator``
+    selects the RKMK4 scheme of the shooting transcriptions
+    (:data:`optimal_control.transcriptions.shooting.INTEGRATORS`)."""
     if name == "shooting":
         from .transcriptions.shooting import MultipleShooting
 
         return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled, solver=solver,
-                                compiler_flags=compiler_flags)
+                                compiler_flags=compiler_flags, integrator=integrator)
     if name == "rotor-bodies":
         import mavpin
 
@@ -59,7 +62,8 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
         vehicle = plant.vehicle_bodies if getattr(plant, "vehicle_bodies", None) else \
             mavpin.load_vehicle(plant.name, rotors="bodies")
         # interpreted: the multibody stage function is too large to compile quickly
-        return RotorBodyShooting(plant, N, objective, vehicle, steps=steps, compiled=False)
+        return RotorBodyShooting(plant, N, objective, vehicle, steps=steps, compiled=False,
+                                 integrator=integrator)
     if name == "splines":
         from .transcriptions.splines import ThesisSplines
 
@@ -105,16 +109,23 @@ class Planner:
     compiler_flags : C compiler flags of the stage code (default ``$MAVPIN_OCP_CFLAGS`` or
         ``-O1``; ``("-O2", "-march=native")`` runs about twice as fast and takes about two
         minutes to compile once per vehicle and objective).
-    steps : RKMK4 steps per interval of the shooting transcription (default 2: with 1, the
-        integration error of the plan reaches 2–3 mm on the thesis cases at N = 50).
+    integrator : Runge–Kutta–Munthe-Kaas scheme of the shooting transcriptions
+        (:mod:`.transcriptions.shooting`): ``"so3xr3-cayley-rk5"`` (default: SO(3) × R³ with the
+        Cayley map, Butcher's order-5 tableau, the cheapest exact derivatives),
+        ``"so3xr3-cayley-rk4"``, or ``"se3-exp-rk4"`` (SE(3) with the exponential, the thesis's
+        group).
+    steps : steps per interval (default: the integrator's, 1 for rk5 and 2 for rk4; with one
+        RK4 step the plans of the thesis cases at N = 50 miss the target by up to 2.6 mm on
+        replay, with one RK5 step by 8e−6 m).
     fatrop_timeout : seconds after which a fatrop solve (run in a forked child process) is
         stopped and reported as failed (``status="fatrop_timeout"``) instead of hanging.
     """
 
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
-                 max_iter: int = 500, jit: bool = False, compiled: bool | None = None, steps: int = 2,
-                 fatrop_timeout: float = 60.0, compiler_flags=None):
+                 max_iter: int = 500, jit: bool = False, compiled: bool | None = None,
+                 steps: int | None = None, fatrop_timeout: float = 60.0, compiler_flags=None,
+                 integrator: str = "so3xr3-cayley-rk5"):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -123,7 +134,8 @@ class Planner:
         self.plant = plant
         self.objective = make_objective(objective, plant)
         self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
-                                                solver=solver, compiler_flags=compiler_flags)
+                                                solver=solver, compiler_flags=compiler_flags,
+                                                integrator=integrator)
         self.solver_name = solver
         self.fatrop_timeout = float(fatrop_timeout)
         self.tol = float(tol)
@@ -144,18 +156,27 @@ class Planner:
         return self.transcription.N
 
     def solve(self, problem: OCProblem, guess: Guess | None = None) -> PlanResult:
-        """Solve ``problem`` from ``guess`` (default :func:`~optimal_control.guess.reference_guess`)."""
+        """Solve ``problem`` from ``guess``.
+
+        The default guess is :func:`~optimal_control.guess.flat_guess` (attitudes and rotor speeds
+        from differential flatness; the smooth :func:`~optimal_control.guess.reference_guess` for
+        vehicles that are not flat in that sense); the time taken to make it is reported as
+        ``result.extra["guess_time"]`` [s], beside ``solve_time``.
+        """
         tr = self.transcription
         tr.check(problem)
+        guess_time = 0.0
         if guess is None:
-            guess = reference_guess(problem, tr.N)
+            t0 = time.perf_counter()
+            guess = flat_guess(problem, tr.N)
+            guess_time = time.perf_counter() - t0
         p = tr.parameters(problem, guess)
         lbx, ubx = tr.bounds(problem)
         x0 = np.clip(tr.initial_point(problem, guess), lbx, ubx)
         nlp = tr.nlp
         bad = _boundary_speed_problem(problem)
         if bad:
-            return self._result(problem, guess, x0, p, lbx, ubx, status="Infeasible_Boundary_Conditions",
+            return self._result(problem, guess, x0, p, lbx, ubx, guess_time, status="Infeasible_Boundary_Conditions",
                                 solver_success=False, iterations=0, solve_time=0.0, wall=0.0, message=bad)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         if self.solver_name == "fatrop":
@@ -166,7 +187,7 @@ class Planner:
                 msg = (f"fatrop did not return within {self.fatrop_timeout:g} s and was stopped (fatrop "
                        "1.1.8 in CasADi 3.8 can hang in its first iteration on some small problems); "
                        "use solver 'ipopt'")
-                return self._result(problem, guess, x0, p, lbx, ubx, status="fatrop_timeout",
+                return self._result(problem, guess, x0, p, lbx, ubx, guess_time, status="fatrop_timeout",
                                     solver_success=False, iterations=0, solve_time=self.fatrop_timeout,
                                     wall=float("nan"), message=msg)
             x, st, dt = out
@@ -183,11 +204,11 @@ class Planner:
             ok = bool(st.get("success", False))
             status = f"fatrop_{'success' if ok else 'failure'} (return_status {status})"
         wall = float(st.get("t_wall_total", np.nan))
-        return self._result(problem, guess, x, p, lbx, ubx, status=status, solver_success=ok,
+        return self._result(problem, guess, x, p, lbx, ubx, guess_time, status=status, solver_success=ok,
                             iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
                             message="" if ok else f"solver did not succeed ({status})")
 
-    def _result(self, problem, guess, x, p, lbx, ubx, *, status, solver_success, iterations,
+    def _result(self, problem, guess, x, p, lbx, ubx, guess_time, *, status, solver_success, iterations,
                 solve_time, wall, message) -> PlanResult:
         tr = self.transcription
         nlp = tr.nlp
@@ -197,7 +218,7 @@ class Planner:
         if not np.all(np.isfinite(g)):
             viol = float("inf")
         up = tr.unpack(problem, guess, x)
-        return PlanResult(
+        res = PlanResult(
             transcription=tr.name, solver=self.solver_name, N=tr.N, duration=problem.duration,
             times=up.times, poses=up.poses, twists=up.twists, speeds=up.speeds,
             speed_function=up.speed_function, speed_interpolation=up.interpolation,
@@ -208,6 +229,8 @@ class Planner:
             objective_name=problem.objective.name, target_pose=problem.final.pose,
             target_twist=problem.final.twist, plant=problem.plant,
             extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective, **up.extra})
+        res.extra["guess_time"] = guess_time
+        return res
 
 
 class SolverWorker:

@@ -49,8 +49,12 @@ def stage_functions(F: ca.Function, nx: int, nu: int, label: str) -> list[ca.Fun
     z = ca.vertcat(x, u)
     L = sig * c - ca.dot(lam, xn)
     H, gL = ca.hessian(L, z)
+    # the Jacobian by forward or by reverse sweeps, whichever is the shorter code (reverse for a
+    # step with fewer outputs than inputs: 2/3 of forward's instructions for the Cayley RK5 step)
+    jac = min((ca.Function(f"{label}_jac", [x, u, p, h], [ca.jacobian(xn, z, {mode: False})])
+               for mode in ("allow_forward", "allow_reverse")), key=lambda f: f.n_instructions())
     return [ca.Function(f"{label}_step", [x, u, p, h], [xn, c]),
-            ca.Function(f"{label}_jac", [x, u, p, h], [ca.jacobian(xn, z)]),
+            jac,
             ca.Function(f"{label}_cost", [x, u, p, h], [c, ca.densify(ca.gradient(c, z))]),
             ca.Function(f"{label}_lag", [x, u, p, h, sig, lam], [ca.densify(gL), H]),
             ca.Function(f"{label}_lagp", [x, u, p, h, sig, lam],

@@ -433,3 +433,47 @@ def test_bad_shapes_raise():
         lie.adjoint(np.eye(3))
     with pytest.raises(ValueError, match="3-vector"):
         lie.skew(ca.SX.sym("w", 4))
+
+
+# ------------------------------------------------------------------------------ Cayley map
+
+@pytest.mark.parametrize("theta", [0.0, 1e-4, 1.0, 2.5, np.pi - 1e-3])
+def test_cayley3_is_the_rotation_by_2_atan_half_norm(theta):
+    g = rng(11)
+    k = unit(g)
+    c = 2.0 * np.tan(theta / 2) * k  # Cayley coordinates of the rotation θ about k
+    R = lie.cayley3(c)
+    np.testing.assert_allclose(R, lie.exp3(theta * k), atol=1e-12)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    assert abs(np.linalg.det(R) - 1.0) < 1e-12
+    np.testing.assert_allclose(lie.cayley3_inv(R), c, rtol=1e-9, atol=1e-12)
+
+
+def test_cayley3_agrees_with_exp3_to_second_order():
+    g = rng(12)
+    r = g.normal(size=3)
+    errs = [np.abs(lie.cayley3(e * r) - lie.exp3(e * r)).max() for e in (1e-2, 1e-3)]
+    assert 500 < errs[0] / errs[1] < 2000  # O(‖g‖³)
+
+
+def test_dcayley3_inv_vs_finite_differences():
+    """``ġ = dcayley3_inv(g, ω)`` with ``ω`` the body angular velocity of ``R₀ cay(g(t))``."""
+    g = rng(13)
+    for _ in range(5):
+        c, cdot = g.normal(size=3), g.normal(size=3)
+        e = 1e-6
+        Rdot = (lie.cayley3(c + e * cdot) - lie.cayley3(c - e * cdot)) / (2 * e)
+        omega = lie.unskew(lie.cayley3(c).T @ Rdot)
+        np.testing.assert_allclose(lie.dcayley3_inv(c, omega), cdot, rtol=1e-8, atol=1e-8)
+
+
+def test_cayley_casadi_matches_numpy():
+    g = rng(14)
+    c, w = g.normal(size=3), g.normal(size=3)
+    R = lie.cayley3(c)
+    x, y = ca.SX.sym("x", 3), ca.SX.sym("y", 3)
+    f = ca.Function("f", [x, y], [lie.cayley3(x), lie.cayley3_inv(lie.cayley3(x)), lie.dcayley3_inv(x, y)])
+    Rc, cc, dc = f(c, w)
+    np.testing.assert_allclose(as_numpy(Rc), R, atol=1e-14)
+    np.testing.assert_allclose(as_numpy(cc).ravel(), c, atol=1e-13)
+    np.testing.assert_allclose(as_numpy(dc).ravel(), lie.dcayley3_inv(c, w), atol=1e-14)

@@ -1,6 +1,6 @@
 """Full-fidelity multiple shooting: rotors as bodies, motor torques as controls.
 
-The same Lie-group multiple shooting as :mod:`.shooting` (chart coordinates, RKMK4 steps), but
+The same Lie-group multiple shooting as :mod:`.shooting` (chart coordinates, Runge–Kutta–Munthe-Kaas steps), but
 the dynamics are the recursive closed form of the whole multibody vehicle
 (:func:`mavpin.dynamics.casadi_functions.forward_dynamics_function`: body and rotor inertias,
 gyroscopic and reaction torques, thrust and drag of eq. 3.1.5): ``(V̇_b, θ̈) = f(R_sb, V_b, θ,
@@ -25,7 +25,8 @@ class RotorBodyShooting(MultipleShooting):
 
     name = "shooting-rotor-bodies"
 
-    def __init__(self, plant, N, objective, vehicle, steps: int = 2, compiled: bool = True):
+    def __init__(self, plant, N, objective, vehicle, steps: int | None = None, compiled: bool = True,
+                 integrator: str = "so3xr3-cayley-rk5"):
         from mavpin.dynamics.casadi_functions import forward_dynamics_function
 
         if objective.name != "min_torque":
@@ -48,7 +49,8 @@ class RotorBodyShooting(MultipleShooting):
         self.fd = forward_dynamics_function(vehicle)
         self.direction = np.array([r.direction for r in body], dtype=float)
         self.torque_scale = float(np.mean(plant.rotor_torques(plant.hover_speeds())))
-        super().__init__(plant, N, objective, steps=steps, compiled=compiled, solver="ipopt")
+        super().__init__(plant, N, objective, steps=steps, compiled=compiled, solver="ipopt",
+                         integrator=integrator)
 
     def rates(self, R, V, w, u):
         sc, d = self.speed_scale, ca.DM(self.direction)

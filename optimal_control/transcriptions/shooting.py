@@ -1,9 +1,9 @@
-"""Multiple shooting on the Lie group SE(3) × R⁶ × Rⁿ with Runge–Kutta–Munthe-Kaas steps.
+"""Multiple shooting on a Lie group of poses with Runge–Kutta–Munthe-Kaas steps.
 
 Decision variables (stage-wise, ``x = (x_0, u_0, x_1, u_1, …, x_N)``, the layout fatrop needs):
 
-* state ``x_k = (ξ_k, V_k, w_k)``: the pose in the tangent space of a chart centre ``T̄_k``,
-  ``T_k = T̄_k exp([ξ_k])`` (``ξ = (r, s)``, thesis §2.3), the body twist ``V_k = (ω, v)`` in
+* state ``x_k = (ξ_k, V_k, w_k)``: the pose in local coordinates ``ξ_k = (r_k, s_k)`` about a
+  chart centre ``T̄_k`` (a tangent-space chart, below), the body twist ``V_k = (ω, v)`` in
   ``{b}``, and the scaled rotor speeds ``w_k = θ̇_k / θ̇_hover``;
 * control ``u_k = ẇ`` on ``[t_k, t_{k+1}]``: rotor speeds are **piecewise linear** in time
   (continuous, their bounds hold on the whole horizon because they hold at the nodes).
@@ -13,11 +13,31 @@ The chart centres ``T̄_k`` are the poses of the initial guess (parameters of th
 initial state is fixed by simple bounds, the terminal state by equality rows ``x_N = x_f``
 (see :mod:`optimal_control.stagewise`).
 
-One step (gap constraint ``x_{k+1} = F(x_k, u_k)``) integrates ``Ṫ = T [V]``,
-``V̇ = f(R, V, θ̇²)`` (thesis eq. 4.1.5–6) with the classical RK4 tableau in the Lie algebra
-(RKMK4): stage poses ``T_k exp([Ω_i])``, increments ``dexp⁻¹_{−Ω}(V) ≈ V + ½[ad_Ω]V +
-(1/12)[ad_Ω]²V`` (the next term of the series is of order 4, so the scheme is of order 4), and
-``T_{k+1} = T_k exp([Ω])``. The new chart coordinates are ``ξ_{k+1} = log(T̄_{k+1}⁻¹ T_{k+1})``.
+One interval (gap constraint ``x_{k+1} = F(x_k, u_k)``) integrates ``Ṫ = T [V]``,
+``V̇ = f(R, V, θ̇²)`` (thesis eq. 4.1.5–6) with ``steps`` explicit Runge–Kutta–Munthe-Kaas
+steps (the Runge–Kutta tableau applied in the Lie algebra). Integrators (``integrator=``,
+:data:`INTEGRATORS`):
+
+``"so3xr3-cayley-rk5"`` (default; one step per interval)
+    The pose group ``SO(3) × R³``: ``R = R̄ cay(r)``, ``p = p̄ + s`` (world frame), with the
+    Cayley map :func:`mavpin.lie.cayley3` as the coordinate map of the steps and of the chart.
+    Stage attitudes ``R_k cay(Θ_i)``, ``Θ̇ = dcay⁻¹_Θ(ω)`` (:func:`mavpin.lie.dcayley3_inv`,
+    exact, so the scheme has the order of its tableau), positions ``ṗ = R v``, and
+    ``r_{k+1} = cay⁻¹(R̄_{k+1}ᵀ R_{k+1})``. Tableau: Butcher's six-stage method of order 5
+    (:data:`BUTCHER_RK5`). Everything is rational: no trigonometry and no series branches.
+``"so3xr3-cayley-rk4"`` (two steps per interval)
+    The same with the classical RK4 tableau.
+``"se3-exp-rk4"`` (two steps per interval)
+    The thesis's group ``SE(3)`` and its exponential: ``T = T̄ exp([ξ])`` (``ξ = (r, s)``,
+    thesis §2.3), stage poses ``T_k exp([Ω_i])``, increments ``dexp⁻¹_{−Ω}(V) ≈ V + ½[ad_Ω]V
+    + (1/12)[ad_Ω]²V`` (the next term of the series is of order 4, so the scheme is of order 4),
+    ``T_{k+1} = T_k exp([Ω])`` and ``ξ_{k+1} = log(T̄_{k+1}⁻¹ T_{k+1})``.
+
+All describe the same continuous dynamics; their plans differ by the integration error, which
+the independent replay (:mod:`optimal_control.replay`) measures. On the thesis's 12 cases at
+N = 50 the replays end within 8.3e−6 m (cayley-rk5, one step), 1.6e−4 m (either rk4, two steps)
+and 2.6e−3 m (rk4, one step) of the target. The exact stage Hessians of cayley-rk5 (1 step),
+cayley-rk4 and se3-exp-rk4 (2 steps) are 59 k, 83 k and 156 k SX instructions.
 
 The running cost is integrated exactly for polynomial integrands up to degree 5 in time
 (3-point Gauss–Legendre on each interval), which covers ``θ̇⁴`` objectives on linear speeds.
@@ -38,8 +58,18 @@ from ..stagewise import oracle_functions, stage_functions
 from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked
 
 _RK4_C = (0.0, 0.5, 0.5, 1.0)
+RK4 = (((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), (1 / 6, 1 / 3, 1 / 3, 1 / 6))
+"""The classical RK4 tableau ``(A rows below the diagonal, b)``."""
+BUTCHER_RK5 = (((), (1 / 4,), (1 / 8, 1 / 8), (0.0, -1 / 2, 1.0), (3 / 16, 0.0, 0.0, 9 / 16),
+                (-3 / 7, 2 / 7, 12 / 7, -12 / 7, 8 / 7)),
+               (7 / 90, 0.0, 32 / 90, 12 / 90, 32 / 90, 7 / 90))
+"""Butcher's six-stage explicit Runge–Kutta method of order 5 (J. C. Butcher, *Numerical Methods
+for Ordinary Differential Equations*, 2nd ed., Wiley 2008, §32), ``c = (0, ¼, ¼, ½, ¾, 1)``."""
 _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp")
-_NP = 21  # stage parameters: R̄_k (9), rotation (9) and translation (3) of T̄_{k+1}⁻¹ T̄_k
+_NP = 21  # stage parameters (9 + 9 + 3), see the integrators' step methods
+INTEGRATORS = ("so3xr3-cayley-rk5", "so3xr3-cayley-rk4", "se3-exp-rk4")
+DEFAULT_STEPS = {"so3xr3-cayley-rk5": 1, "so3xr3-cayley-rk4": 2, "se3-exp-rk4": 2}
+"""Steps per interval when none is given: the replays of the thesis cases end within 1e−3 m."""
 
 
 def dexp_inv_series(Omega, V):
@@ -55,7 +85,8 @@ def dexp_inv_series(Omega, V):
 class MultipleShooting(Transcription):
     """Lie-group multiple shooting (see module docstring).
 
-    ``steps`` RKMK4 steps per interval. ``solver`` (``"ipopt"`` or ``"fatrop"``) selects the
+    ``steps`` RKMK steps per interval of ``integrator`` (:data:`INTEGRATORS`; default
+    :data:`DEFAULT_STEPS`). ``solver`` (``"ipopt"`` or ``"fatrop"``) selects the
     oracle layout. ``compiled`` (default) compiles the per-stage functions to C once (cached on
     disk, flags ``compiler_flags``, default :func:`optimal_control.compiled.default_flags`) and
     links the N-specific NLP oracle into a library the solver is created from
@@ -67,9 +98,14 @@ class MultipleShooting(Transcription):
     name = "shooting"
     speed_interpolation = "linear"
 
-    def __init__(self, plant, N, objective, steps: int = 1, compiled: bool = True,
-                 solver: str = "ipopt", compiler_flags=None):
-        self.steps = int(steps)
+    def __init__(self, plant, N, objective, steps: int | None = None, compiled: bool = True,
+                 solver: str = "ipopt", compiler_flags=None, integrator: str = INTEGRATORS[0]):
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}")
+        self.integrator = integrator
+        self.steps = DEFAULT_STEPS[integrator] if steps is None else int(steps)
+        if self.steps < 1:
+            raise ValueError(f"steps per interval must be at least 1, got {steps!r}")
         self.compiled = bool(compiled)
         self.solver = solver
         self.compiler_flags = compiler_flags
@@ -97,13 +133,22 @@ class MultipleShooting(Transcription):
         u = ca.SX.sym("u", n)
         pk = ca.SX.sym("pk", _NP)
         h = ca.SX.sym("h")
-        xi, V, w = x[0:6], x[6:12], x[12:12 + n]
-        w_start = w
+        step = self._step_se3_exp if self.integrator == "se3-exp-rk4" else self._step_so3xr3_cayley
+        xi_next, V, w = step(x[0:6], x[6:12], x[12:12 + n], u, pk, h / self.steps)
+        x_next = ca.vertcat(xi_next, V, w)
+        return ca.Function("shooting_stage", [x, u, pk, h], [x_next, self.stage_cost(x[12:12 + n], u, h)],
+                           ["x", "u", "p", "h"], ["x_next", "cost"])
+
+    def _rk4_combine(self, ks, hs):
+        return hs / 6 * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
+
+    def _step_se3_exp(self, xi, V, w, u, pk, hs):
+        """``steps`` RKMK4 steps on SE(3) with exp/log (module docstring). Stage parameters
+        ``pk``: ``R̄_k`` (9, column-major), rotation (9) and translation (3) of ``T̄_{k+1}⁻¹ T̄_k``."""
         Rbar = ca.reshape(pk[0:9], 3, 3)
         dR = ca.reshape(pk[9:18], 3, 3)
         dT = ca.vertcat(ca.horzcat(dR, pk[18:21]), ca.DM([[0, 0, 0, 1]]))
         T = lie.exp6(xi)
-        hs = h / self.steps
         for _ in range(self.steps):
             R0 = Rbar @ T[0:3, 0:3]
             Ks, As, Ws = [], [], []
@@ -117,20 +162,50 @@ class MultipleShooting(Transcription):
                 As.append(a)
                 Ws.append(wd)
                 Ks.append(Vi if i == 0 else dexp_inv_series(Om, Vi))
-            Omega = hs / 6 * (Ks[0] + 2 * Ks[1] + 2 * Ks[2] + Ks[3])
-            V = V + hs / 6 * (As[0] + 2 * As[1] + 2 * As[2] + As[3])
-            w = w + hs / 6 * (Ws[0] + 2 * Ws[1] + 2 * Ws[2] + Ws[3])
+            Omega = self._rk4_combine(Ks, hs)
+            V = V + self._rk4_combine(As, hs)
+            w = w + self._rk4_combine(Ws, hs)
             T = T @ lie.exp6(Omega)
-        xi_next = lie.log6(dT @ T)
-        x_next = ca.vertcat(xi_next, V, w)
-        return ca.Function("shooting_stage", [x, u, pk, h], [x_next, self.stage_cost(w_start, u, h)],
-                           ["x", "u", "p", "h"], ["x_next", "cost"])
+        return lie.log6(dT @ T), V, w
+
+    def _step_so3xr3_cayley(self, xi, V, w, u, pk, hs):
+        """``steps`` RKMK steps on SO(3) × R³ with the Cayley map and the integrator's tableau
+        (module docstring). Stage parameters ``pk``: ``R̄_k`` (9, column-major), ``R̄_{k+1}ᵀ R̄_k``
+        (9), ``p̄_k − p̄_{k+1}`` (3)."""
+        A, b = BUTCHER_RK5 if self.integrator == "so3xr3-cayley-rk5" else RK4
+
+        def combine(coeffs, ks):
+            return hs * sum(c * k for c, k in zip(coeffs, ks) if c != 0.0)
+
+        Rbar = ca.reshape(pk[0:9], 3, 3)
+        dR = ca.reshape(pk[9:18], 3, 3)
+        Rl, s = lie.cayley3(xi[0:3]), xi[3:6]  # R = R̄_k Rl, p = p̄_k + s
+        for _ in range(self.steps):
+            R0 = Rbar @ Rl
+            Ks, As, Ws, Ps = [], [], [], []
+            for i, row in enumerate(A):
+                if i == 0:
+                    Ri, Vi, wi = R0, V, w
+                else:
+                    Th = combine(row, Ks)
+                    Ri, Vi, wi = R0 @ lie.cayley3(Th), V + combine(row, As), w + combine(row, Ws)
+                a, wd = self.rates(Ri, Vi, wi, u)
+                As.append(a)
+                Ws.append(wd)
+                Ps.append(Ri @ Vi[3:6])
+                Ks.append(Vi[0:3] if i == 0 else lie.dcayley3_inv(Th, Vi[0:3]))
+            Rl = Rl @ lie.cayley3(combine(b, Ks))
+            s = s + combine(b, Ps)
+            V = V + combine(b, As)
+            w = w + combine(b, Ws)
+        return ca.vertcat(lie.cayley3_inv(dR @ Rl), s + pk[18:21]), V, w
 
     def _build(self) -> NLP:
         nx = 12 + self.n
         F = self._stage_function()
         self.stage = F
-        label = "ms{}_{}".format(self.steps, re.sub(r"\W", "_", self.plant.name))
+        tag = {"so3xr3-cayley-rk5": "cay5", "so3xr3-cayley-rk4": "cay4", "se3-exp-rk4": "se3"}[self.integrator]
+        label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
         fns = stage_functions(F, nx, self.n, label)
         if self.compiled:
             try:
@@ -199,10 +274,14 @@ class MultipleShooting(Transcription):
         P = np.empty((_NP, self.N))
         for k in range(self.N):
             Tk, Tk1 = guess.poses[k], guess.poses[k + 1]
-            dT = lie.inverse(Tk1) @ Tk
             P[0:9, k] = Tk[:3, :3].flatten(order="F")
-            P[9:18, k] = dT[:3, :3].flatten(order="F")
-            P[18:21, k] = dT[:3, 3]
+            if self.integrator == "se3-exp-rk4":
+                dT = lie.inverse(Tk1) @ Tk
+                P[9:18, k] = dT[:3, :3].flatten(order="F")
+                P[18:21, k] = dT[:3, 3]
+            else:
+                P[9:18, k] = (Tk1[:3, :3].T @ Tk[:3, :3]).flatten(order="F")
+                P[18:21, k] = Tk[:3, 3] - Tk1[:3, 3]
         b = problem.final  # terminal state x_f (an equality row of the NLP)
         return np.concatenate([[problem.duration], P.flatten(order="F"), np.zeros(6), b.twist,
                                b.speeds / self.speed_scale])
@@ -232,6 +311,12 @@ class MultipleShooting(Transcription):
         """Controls of the initial point (rigid plant: the rotor-speed rates of the guess)."""
         return np.diff(xs[:, 12:], axis=0) / (problem.duration / self.N)
 
+    def chart_pose(self, T_centre: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        """The pose of chart coordinates ``xi = (r, s)`` about the chart centre ``T_centre`` (4×4)."""
+        if self.integrator == "se3-exp-rk4":
+            return T_centre @ lie.exp6(xi)
+        return lie.se3(T_centre[:3, :3] @ lie.cayley3(xi[0:3]), T_centre[:3, 3] + xi[3:6])
+
     def _check_guess(self, problem: OCProblem, guess: Guess) -> None:
         if guess.N != self.N:
             raise ValueError(f"initial guess has {guess.N} intervals; the NLP has N={self.N}")
@@ -244,7 +329,7 @@ class MultipleShooting(Transcription):
         xs, us = self._split(np.asarray(x, dtype=float).ravel())
         N, n, sc = self.N, self.n, self.speed_scale
         t = np.linspace(0.0, problem.duration, N + 1)
-        poses = np.array([guess.poses[k] @ lie.exp6(xs[k, 0:6]) for k in range(N + 1)])
+        poses = np.array([self.chart_pose(guess.poses[k], xs[k, 0:6]) for k in range(N + 1)])
         speeds = sc * xs[:, 12:12 + n]
 
         def speed_function(tq: float, _t=t, _s=speeds):
