@@ -147,7 +147,8 @@ def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3, help="rounds at N = 50 (default 3)")
+    ap.add_argument("--scaling-repeat", type=int, default=5, help="rounds of the N scan (default 5)")
     ap.add_argument("--quick", action="store_true", help="skip the slow configurations and large N")
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "bench_ocp.json"))
     args = ap.parse_args(argv)
@@ -176,30 +177,32 @@ def main(argv=None) -> int:
                   f"{c['objective_over_hover']:9.6f} {c['status']}")
     print("\nsummary, N = 50, 12 cases (per case the median over the rounds, then median/max over the"
           " cases; configurations take turns in each round):")
-    print(f"{'configuration':38s} {'median [ms]':>11s} {'max [ms]':>9s} {'iter (med)':>10s} "
+    print(f"{'configuration':66s} {'median [ms]':>11s} {'max [ms]':>9s} {'iter (med)':>10s} "
           f"{'speed-up (min/med)':>19s} {'all ok':>6s}")
     for r in out["configs"]:
         sp = sorted(c["speedup_vs_thesis"] for c in r["cases"])
-        print(f"{r['config']:38s} {r['median_ms']:11.1f} {r['max_ms']:9.1f} {r['median_iterations']:10.1f} "
+        print(f"{r['config']:66s} {r['median_ms']:11.1f} {r['max_ms']:9.1f} {r['median_iterations']:10.1f} "
               f"{sp[0]:8.0f}× / {statistics.median(sp):6.0f}× {str(r['all_success']):>6s}")
     Ns = (25, 50, 100) if args.quick else (25, 50, 100, 200, 400)
-    scal = [("shooting", so, FAST_FLAGS, args.repeat, {"N": N}) for so in ("ipopt", "fatrop") for N in Ns]
-    print(f"\nsolve time against N (per case the median of {args.repeat} rounds, then the median over "
+    sr = args.scaling_repeat
+    scans = [("ipopt", {}), ("fatrop", {}), ("fatrop", {"guess": "reference"})]
+    scal = [("shooting", so, FAST_FLAGS, sr, {"N": N, **ex}) for so, ex in scans for N in Ns]
+    print(f"\nsolve time against N (per case the median of {sr} rounds, then the median over "
           "the 12 cases; every (solver, N) takes its turn in each round; fatrop stopped after 10 s):")
-    res = bench_configs(plant, scal, 50, args.repeat, fatrop_timeout=10.0)
+    res = bench_configs(plant, scal, 50, sr, fatrop_timeout=10.0)
     out["growth_50_to_last"] = {}
-    for so in ("ipopt", "fatrop"):
-        rs = [r for r in res if r["solver"] == so]
+    for si in range(len(scans)):
+        rs = res[si * len(Ns):(si + 1) * len(Ns)]
         label = rs[0]["config"]
         for r in rs:
-            print(f"  {label:38s} N={r['N']:4d}: median {r['median_ms']:8.1f} ms, max {r['max_ms']:8.1f} ms, "
+            print(f"  {label:54s} N={r['N']:4d}: median {r['median_ms']:8.1f} ms, max {r['max_ms']:8.1f} ms, "
                   f"iterations (median) {r['median_iterations']:5.1f}, all success {r['all_success']}")
         s50 = next(r for r in rs if r["N"] == 50)
         per_case = [b["median_time_ms"] / a["median_time_ms"] for a, b in zip(s50["cases"], rs[-1]["cases"])]
         growth = rs[-1]["median_ms"] / s50["median_ms"]
         out["growth_50_to_last"][label] = growth
         out["scaling"].append({"config": label, "rows": [{k: r[k] for k in ("N", "median_ms", "max_ms",
-                               "median_iterations", "all_success", "build_time_s")} for r in rs],
+                               "median_iterations", "all_success", "build_time_s", "cases")} for r in rs],
                                "per_case_growth": per_case})
         print(f"growth N=50 → N={rs[-1]['N']} of {label}: {growth:.1f}× (per case: median "
               f"{statistics.median(per_case):.1f}×, {min(per_case):.1f}–{max(per_case):.1f}×)")

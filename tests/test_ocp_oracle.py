@@ -70,7 +70,7 @@ def test_oracle_functions_equal_casadi_derivatives(plant, solver, compiled):
         from optimal_control.transcriptions.shooting import _NP, _STAGE_KEYS
 
         fns = stage_functions(tr.stage, 16, 4, "t")
-        fn = oracle_functions(dict(zip(_STAGE_KEYS, fns)), N, 16, 4, _NP, tr.hover_rate, solver).functions
+        fn = oracle_functions(dict(zip(_STAGE_KEYS, fns)), N, 16, 4, _NP, tr.objective_rate, solver).functions
     scale = 1e-12 * max(1.0, np.abs(H).max())
     assert _dense(fn["nlp_f"](x, p)) == pytest.approx(f, rel=1e-13)
     assert np.abs(_dense(fn["nlp_g"](x, p)) - g).max() <= 1e-13
@@ -100,3 +100,20 @@ def test_compiled_plans_equal_interpreted_plans(plant):
         assert r.success, (solver, r.status)
         assert r.objective == pytest.approx(ref.objective, rel=1e-7)
         assert np.abs(r.poses[-1] - problem.final.pose).max() <= 1e-9
+
+
+def test_solver_objective_is_hover_normalised_and_scaled_with_N(plant):
+    """f = (J / J_hover) · N / 50: the thesis's J/J_hover at N = 50, per-variable gradients kept."""
+    from optimal_control.transcriptions.shooting import N_REF
+
+    for n in (N_REF, 80):
+        from optimal_control.guess import reference_guess
+
+        tr = MultipleShooting(plant, n, make_objective("min_torque", plant), compiled=False)
+        problem = OCProblem.point_to_point(plant, (1.0, -0.5, 0.8), 0.7, duration=3.0)
+        guess = reference_guess(problem, n)
+        x, p = tr.initial_point(problem, guess), tr.parameters(problem, guess)
+        nlp = tr.nlp
+        f = float(ca.Function("f", [nlp.x, nlp.p], [nlp.f])(x, p))
+        J = float(ca.Function("J", [nlp.x, nlp.p], [nlp.J])(x, p))
+        assert f == pytest.approx(J / (tr.hover_rate * p[0]) * n / N_REF, rel=1e-13)
