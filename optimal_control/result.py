@@ -85,6 +85,12 @@ class PlanResult:
         return self.objective / self.hover_cost if self.hover_cost > 0 else float("nan")
 
     @property
+    def plan_time(self) -> float:
+        """``solve_time`` plus the time the planner took to make the default initial guess [s]
+        (``extra["guess_time"]``; zero when the caller passed a guess)."""
+        return self.solve_time + float(self.extra.get("guess_time", 0.0))
+
+    @property
     def positions(self) -> np.ndarray:
         return self.poses[:, :3, 3]
 

@@ -47,7 +47,7 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
     vehicle, motor torques as controls). Direct collocation is not implemented yet. ``integrator``
-    selects the RKMK4 scheme of the shooting transcriptions
+    selects the Runge–Kutta–Munthe-Kaas scheme of the shooting transcriptions
     (:data:`optimal_control.transcriptions.shooting.INTEGRATORS`)."""
     if name == "shooting":
         from .transcriptions.shooting import MultipleShooting

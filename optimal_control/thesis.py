@@ -82,7 +82,7 @@ def solve_cases(configs, N: int = THESIS_N, progress=None, replay_substeps: int 
             res.append(r)
             if progress:
                 progress(f"[{key} {i + 1:2d}/12] {case.label}: {r.status}, {r.iterations} it, "
-                         f"{1e3 * r.solve_time:.1f} ms, J/J_hover={r.objective_ratio:.6f}, "
+                         f"{1e3 * r.plan_time:.1f} ms, J/J_hover={r.objective_ratio:.6f}, "
                          f"replay |Δp|={r.replay.position_error:.1e} m")
         out[key] = res
     return out
@@ -96,8 +96,8 @@ def table_rows(results: dict[str, list[PlanResult]]) -> list[dict]:
             rows.append({
                 "case": case.label, "yaw_deg": case.yaw_deg, "position_m": list(case.position),
                 "config": key, "thesis_change_percent": change, "thesis_time_s": t_thesis,
-                "time_ms": 1e3 * r.solve_time, "solver_wall_ms": 1e3 * r.solver_wall_time,
-                "speedup_vs_thesis": t_thesis / r.solve_time if r.solve_time > 0 else None,
+                "time_ms": 1e3 * r.plan_time, "solver_wall_ms": 1e3 * r.solver_wall_time,
+                "speedup_vs_thesis": t_thesis / r.plan_time if r.plan_time > 0 else None,
                 "status": r.status, "success": r.success, "iterations": r.iterations,
                 "objective": r.objective, "objective_over_hover": r.objective_ratio,
                 "max_constraint_violation": r.max_constraint_violation,
@@ -123,8 +123,10 @@ def markdown_table(rows: list[dict]) -> str:
             f"{r['replay_twist_error']:.1e} |")
     note = ("\nYaw convention: standard Rot(z, ψ) (docs/conventions.md); the thesis's Rot(z, π/2), "
             "Rot(z, π/4), Rot(z, 0) are read as yaw +90°, +45°, 0°. Thesis times: MATLAB fmincon, "
-            "Intel Core i7 870 (Table 4.2). Our time: time.perf_counter() around the solver call "
-            "(NLP built once beforehand). J_hover: cost of hovering for 5 s.\n")
+            "Intel Core i7 870 (Table 4.2). Our time: time.perf_counter() around the solver call, plus "
+            "making the initial guess (NLP built once beforehand; one solve each, default stage code: "
+            "benchmarks/bench_ocp.py gives medians and the tuned code). J_hover: cost of hovering "
+            "for 5 s.\n")
     return head + "\n".join(lines) + "\n" + note
 
 
@@ -146,7 +148,7 @@ def initial_guess_study(count: int = 10, transcription: str = "shooting", solver
         runs.append((g.label, r))
         if progress:
             progress(f"[guess {len(runs):2d}/{count}] {g.label}: {r.status}, J/J_hover={r.objective_ratio:.6f}, "
-                     f"{1e3 * r.solve_time:.1f} ms")
+                     f"{1e3 * r.plan_time:.1f} ms")
     groups: list[dict] = []
     for label, r in runs:
         if not r.success:
@@ -166,11 +168,11 @@ def initial_guess_study(count: int = 10, transcription: str = "shooting", solver
         "guesses": count, "converged": len(ok),
         "objective_min": float(np.min(objs)), "objective_max": float(np.max(objs)),
         "spread_percent": float(100 * (np.max(objs) - np.min(objs)) / np.min(objs)),
-        "mean_time_ms": float(1e3 * np.mean([r.solve_time for _, r in runs])),
+        "mean_time_ms": float(1e3 * np.mean([r.plan_time for _, r in runs])),
         "optima": [{"objective": g["result"].objective, "objective_over_hover": g["result"].objective_ratio,
                     "count": len(g["guesses"]), "guesses": g["guesses"]} for g in groups],
         "runs": [{"guess": lab, "status": r.status, "success": r.success, "objective": r.objective,
-                  "iterations": r.iterations, "time_ms": 1e3 * r.solve_time} for lab, r in runs],
+                  "iterations": r.iterations, "time_ms": 1e3 * r.plan_time} for lab, r in runs],
         "_results": runs, "_groups": groups,
     }
 
@@ -193,9 +195,9 @@ def rotor_bodies_comparison(case: Case | None = None, N: int = THESIS_N) -> dict
     return {
         "case": case.label, "N": N,
         "rigid": {"success": rigid.success, "status": rigid.status, "objective": rigid.objective,
-                  "objective_over_hover": rigid.objective_ratio, "time_ms": 1e3 * rigid.solve_time},
+                  "objective_over_hover": rigid.objective_ratio, "time_ms": 1e3 * rigid.plan_time},
         "rotor_bodies": {"success": bodies.success, "status": bodies.status, "objective": bodies.objective,
-                         "objective_over_hover": bodies.objective_ratio, "time_ms": 1e3 * bodies.solve_time,
+                         "objective_over_hover": bodies.objective_ratio, "time_ms": 1e3 * bodies.plan_time,
                          "replay": bodies.replay.as_dict()},
         "cost_increase_percent": 100 * (bodies.objective - rigid.objective) / rigid.objective,
         "max_path_difference_m": float(np.max(np.linalg.norm(bodies.positions - rigid.positions, axis=1))),
