@@ -68,7 +68,7 @@ def calibration_ms(repeat: int = 5) -> float:
     return 1e3 * statistics.median(times)
 
 
-FAST_FLAGS = ("-O2", "-march=native")  # stage code tuned for this CPU (compiled once, ≈ 2 min)
+FAST_FLAGS = ("-O2", "-march=native")  # stage code tuned for this CPU (compiled once, ≈ 65 s)
 
 
 def label_of(transcription, solver, flags, extra=None):

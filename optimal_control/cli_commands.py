@@ -17,9 +17,10 @@ standard rotation Rot(z, yaw) (positive turns x towards y); start at the origin 
 attitude; zero body twist and hover rotor speeds at both ends; duration [s]; rotor speeds
 [rad/s]. The default objective is the thesis's minimum torque  ∫ Σ k_d² θ̇⁴ dt  [N²·m²·s].
 
-The first plan for a vehicle and objective compiles its stage code to C (about 30 s, cached in
+The first plan for a vehicle and objective compiles its stage code to C (about 35 s, cached in
 ~/.cache/mavpin/ocp or $MAVPIN_CACHE). MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code
-about 1.5x faster per solve and takes about 2 min to compile once."""
+about 1.2x faster per solve and takes about 65 s to compile once. The fastest configuration is
+--solver fatrop (IPOPT, the default, is the more robust)."""
 
 
 def add_plan_arguments(parser: argparse.ArgumentParser) -> None:

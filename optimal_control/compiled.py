@@ -30,7 +30,7 @@ from pathlib import Path
 
 import casadi as ca
 
-DEFAULT_FLAGS = ("-O1",)  # quick to compile (≈ 30 s for the stage code); see docs/optimal-control.md
+DEFAULT_FLAGS = ("-O1",)  # quick to compile (≈ 35 s for the default stage code); see docs/optimal-control.md
 
 
 class CompilerUnavailable(RuntimeError):

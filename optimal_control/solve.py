@@ -107,8 +107,8 @@ class Planner:
     compiled : compiled stage functions and NLP oracle library for the shooting transcription
         (default ``None``: compiled unless the environment sets ``MAVPIN_OCP_INTERPRETED=1``).
     compiler_flags : C compiler flags of the stage code (default ``$MAVPIN_OCP_CFLAGS`` or
-        ``-O1``; ``("-O2", "-march=native")`` runs about twice as fast and takes about two
-        minutes to compile once per vehicle and objective).
+        ``-O1``; ``("-O2", "-march=native")`` runs about 1.2× as fast and takes about 65 s instead
+        of 35 s to compile once per vehicle and objective).
     integrator : Runge–Kutta–Munthe-Kaas scheme of the shooting transcriptions
         (:mod:`.transcriptions.shooting`): ``"so3xr3-cayley-rk5"`` (default: SO(3) × R³ with the
         Cayley map, Butcher's order-5 tableau, the cheapest exact derivatives),

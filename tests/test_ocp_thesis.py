@@ -65,3 +65,23 @@ def test_cli_plan_refuses_or_reports(argv, code, capsys):
     captured = capsys.readouterr()
     text = captured.out + captured.err
     assert ("error" in text) if code == 2 else ("NOT SOLVED" in text and "infeasible" in text)
+
+
+def test_cli_plan_integrator_choice(tmp_path, capsys, monkeypatch):
+    """`--integrator` selects the shooting scheme; both reach the target and nearly the same cost."""
+    from optimal_control.cli_commands import main
+
+    monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")  # no compile for the SE(3) variant here
+    costs = {}
+    for integ in ("so3xr3-cayley-rk5", "se3-exp-rk4"):
+        js = tmp_path / f"{integ}.json"
+        rc = main(["plan", "--to", "1", "2", "1", "--yaw", "30", "--intervals", "10",
+                   "--integrator", integ, "--json", str(js)])
+        assert rc == 0 and "SUCCESS" in capsys.readouterr().out
+        d = json.loads(js.read_text())
+        assert np.allclose(d["positions_m"][-1], [1, 2, 1], atol=1e-8)
+        costs[integ] = d["objective"]
+    a, b = costs.values()
+    assert abs(a - b) < 1e-4 * abs(a)  # two integrators of the same dynamics, h = 0.5 s (5e−6 seen)
+    with pytest.raises(SystemExit):
+        main(["plan", "--integrator", "euler"])
