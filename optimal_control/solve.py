@@ -43,7 +43,7 @@ SOLVERS = ("ipopt", "fatrop")
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
                        steps: int | None = None, solver: str = "ipopt", compiler_flags=None,
-                       integrator: str = "so3xr3-cayley-rk5") -> Transcription:
+                       integrator: str | None = None) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
     vehicle, motor torques as controls). Direct collocation is not implemented yet. ``integrator``
@@ -125,7 +125,7 @@ class Planner:
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
                  max_iter: int = 500, jit: bool = False, compiled: bool | None = None,
                  steps: int | None = None, fatrop_timeout: float = 60.0, compiler_flags=None,
-                 integrator: str = "so3xr3-cayley-rk5"):
+                 integrator: str | None = None):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -301,15 +301,6 @@ class SolverWorker:
             pass
         self.stop()
         return None
-
-
-def _solve_with_watchdog(nlpsol, args: dict, timeout: float):
-    """One guarded solve in a fresh :class:`SolverWorker` (stopped afterwards)."""
-    worker = SolverWorker(nlpsol)
-    try:
-        return worker.solve(args, timeout)
-    finally:
-        worker.stop()
 
 
 def _boundary_speed_problem(problem: OCProblem) -> str:

@@ -9,7 +9,7 @@ import numpy as np
 from optimal_control.plant import phantom2_table_4_1
 from optimal_control.problem import OCProblem
 from optimal_control.replay import replay
-from optimal_control.solve import Planner, SolverWorker, _solve_with_watchdog
+from optimal_control.solve import Planner, SolverWorker
 
 
 class _Hangs:
@@ -39,14 +39,22 @@ class _Returns:
         return {"return_status": "ok", "success": True, "iter_count": 4}
 
 
+def _one_solve(nlpsol, timeout):
+    worker = SolverWorker(nlpsol)
+    try:
+        return worker.solve({}, timeout)
+    finally:
+        worker.stop()
+
+
 def test_watchdog_stops_a_hanging_solver():
     t0 = time.perf_counter()
-    assert _solve_with_watchdog(_Hangs(), {}, timeout=1.0) is None
+    assert _one_solve(_Hangs(), timeout=1.0) is None
     assert time.perf_counter() - t0 < 10.0
 
 
 def test_watchdog_passes_a_result_through():
-    x, st, dt = _solve_with_watchdog(_Returns(), {}, timeout=30.0)
+    x, st, dt = _one_solve(_Returns(), timeout=30.0)
     np.testing.assert_array_equal(x, [0.0, 1.0, 2.0])
     assert st["iter_count"] == 4 and st["success"] is True and dt >= 0.0
 

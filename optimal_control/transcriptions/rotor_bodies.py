@@ -26,7 +26,7 @@ class RotorBodyShooting(MultipleShooting):
     name = "shooting-rotor-bodies"
 
     def __init__(self, plant, N, objective, vehicle, steps: int | None = None, compiled: bool = True,
-                 integrator: str = "so3xr3-cayley-rk5"):
+                 integrator: str | None = None):
         from mavpin.dynamics.casadi_functions import forward_dynamics_function
 
         if objective.name != "min_torque":

@@ -86,8 +86,8 @@ def dexp_inv_series(Omega, V):
 class MultipleShooting(Transcription):
     """Lie-group multiple shooting (see module docstring).
 
-    ``steps`` RKMK steps per interval of ``integrator`` (:data:`INTEGRATORS`; default
-    :data:`DEFAULT_STEPS`). ``solver`` (``"ipopt"`` or ``"fatrop"``) selects the
+    ``steps`` RKMK steps per interval of ``integrator`` (:data:`INTEGRATORS`, default the first;
+    steps default :data:`DEFAULT_STEPS`). ``solver`` (``"ipopt"`` or ``"fatrop"``) selects the
     oracle layout. ``compiled`` (default) compiles the per-stage functions to C once (cached on
     disk, flags ``compiler_flags``, default :func:`optimal_control.compiled.default_flags`) and
     links the N-specific NLP oracle into a library the solver is created from
@@ -100,7 +100,8 @@ class MultipleShooting(Transcription):
     speed_interpolation = "linear"
 
     def __init__(self, plant, N, objective, steps: int | None = None, compiled: bool = True,
-                 solver: str = "ipopt", compiler_flags=None, integrator: str = INTEGRATORS[0]):
+                 solver: str = "ipopt", compiler_flags=None, integrator: str | None = None):
+        integrator = INTEGRATORS[0] if integrator is None else integrator
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}")
         self.integrator = integrator
