@@ -35,9 +35,9 @@ steps (the Runge–Kutta tableau applied in the Lie algebra). Integrators (``int
 
 All describe the same continuous dynamics; their plans differ by the integration error, which
 the independent replay (:mod:`optimal_control.replay`) measures. On the thesis's 12 cases at
-N = 50 the replays end within 8.3e−6 m (cayley-rk5, one step), 1.6e−4 m (either rk4, two steps)
+N = 50 the replays end within 8.7e−6 m (cayley-rk5, one step), 1.6e−4 m (either rk4, two steps)
 and 2.6e−3 m (rk4, one step) of the target. The exact stage Hessians of cayley-rk5 (1 step),
-cayley-rk4 and se3-exp-rk4 (2 steps) are 59 k, 83 k and 156 k SX instructions.
+cayley-rk4 and se3-exp-rk4 (2 steps) are 59 k, 84 k and 156 k SX instructions.
 
 The running cost is integrated exactly for polynomial integrands up to degree 5 in time
 (3-point Gauss–Legendre on each interval), which covers ``θ̇⁴`` objectives on linear speeds.
@@ -57,7 +57,6 @@ from ..compiled import CompilerUnavailable, compile_object, default_flags, link_
 from ..stagewise import oracle_functions, stage_functions
 from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked
 
-_RK4_C = (0.0, 0.5, 0.5, 1.0)
 RK4 = (((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), (1 / 6, 1 / 3, 1 / 3, 1 / 6))
 """The classical RK4 tableau ``(A rows below the diagonal, b)``."""
 BUTCHER_RK5 = (((), (1 / 4,), (1 / 8, 1 / 8), (0.0, -1 / 2, 1.0), (3 / 16, 0.0, 0.0, 9 / 16),
@@ -71,6 +70,11 @@ N_REF = 50  # intervals at which the solver's objective is J/J_hover (see object
 INTEGRATORS = ("so3xr3-cayley-rk5", "so3xr3-cayley-rk4", "se3-exp-rk4")
 DEFAULT_STEPS = {"so3xr3-cayley-rk5": 1, "so3xr3-cayley-rk4": 2, "se3-exp-rk4": 2}
 """Steps per interval when none is given: the replays of the thesis cases end within 1e−3 m."""
+
+
+def _combine(coeffs, ks, h):
+    """``h Σ_j coeffs_j k_j`` over the nonzero coefficients (a row of a Runge–Kutta tableau)."""
+    return sum((h * c) * k for c, k in zip(coeffs, ks) if c != 0.0)
 
 
 def dexp_inv_series(Omega, V):
@@ -153,33 +157,30 @@ class MultipleShooting(Transcription):
         return ca.Function("shooting_stage", [x, u, pk, h], [x_next, self.stage_cost(x[12:12 + n], u, h)],
                            ["x", "u", "p", "h"], ["x_next", "cost"])
 
-    def _rk4_combine(self, ks, hs):
-        return hs / 6 * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
-
     def _step_se3_exp(self, xi, V, w, u, pk, hs):
         """``steps`` RKMK4 steps on SE(3) with exp/log (module docstring). Stage parameters
         ``pk``: ``R̄_k`` (9, column-major), rotation (9) and translation (3) of ``T̄_{k+1}⁻¹ T̄_k``."""
         Rbar = ca.reshape(pk[0:9], 3, 3)
         dR = ca.reshape(pk[9:18], 3, 3)
         dT = ca.vertcat(ca.horzcat(dR, pk[18:21]), ca.DM([[0, 0, 0, 1]]))
+        A, b = RK4
         T = lie.exp6(xi)
         for _ in range(self.steps):
             R0 = Rbar @ T[0:3, 0:3]
             Ks, As, Ws = [], [], []
-            for i, c in enumerate(_RK4_C):
+            for i, row in enumerate(A):
                 if i == 0:
-                    Om, Vi, wi = ca.SX.zeros(6), V, w
+                    Ri, Vi, wi = R0, V, w
                 else:
-                    Om, Vi, wi = (c * hs) * Ks[-1], V + (c * hs) * As[-1], w + (c * hs) * Ws[-1]
-                Ri = R0 if i == 0 else R0 @ lie.exp3(Om[0:3])
+                    Om = _combine(row, Ks, hs)
+                    Ri, Vi, wi = R0 @ lie.exp3(Om[0:3]), V + _combine(row, As, hs), w + _combine(row, Ws, hs)
                 a, wd = self.rates(Ri, Vi, wi, u)
                 As.append(a)
                 Ws.append(wd)
                 Ks.append(Vi if i == 0 else dexp_inv_series(Om, Vi))
-            Omega = self._rk4_combine(Ks, hs)
-            V = V + self._rk4_combine(As, hs)
-            w = w + self._rk4_combine(Ws, hs)
-            T = T @ lie.exp6(Omega)
+            T = T @ lie.exp6(_combine(b, Ks, hs))
+            V = V + _combine(b, As, hs)
+            w = w + _combine(b, Ws, hs)
         return lie.log6(dT @ T), V, w
 
     def _step_so3xr3_cayley(self, xi, V, w, u, pk, hs):
@@ -187,10 +188,6 @@ class MultipleShooting(Transcription):
         (module docstring). Stage parameters ``pk``: ``R̄_k`` (9, column-major), ``R̄_{k+1}ᵀ R̄_k``
         (9), ``p̄_k − p̄_{k+1}`` (3)."""
         A, b = BUTCHER_RK5 if self.integrator == "so3xr3-cayley-rk5" else RK4
-
-        def combine(coeffs, ks):
-            return hs * sum(c * k for c, k in zip(coeffs, ks) if c != 0.0)
-
         Rbar = ca.reshape(pk[0:9], 3, 3)
         dR = ca.reshape(pk[9:18], 3, 3)
         Rl, s = lie.cayley3(xi[0:3]), xi[3:6]  # R = R̄_k Rl, p = p̄_k + s
@@ -201,17 +198,17 @@ class MultipleShooting(Transcription):
                 if i == 0:
                     Ri, Vi, wi = R0, V, w
                 else:
-                    Th = combine(row, Ks)
-                    Ri, Vi, wi = R0 @ lie.cayley3(Th), V + combine(row, As), w + combine(row, Ws)
+                    Th = _combine(row, Ks, hs)
+                    Ri, Vi, wi = R0 @ lie.cayley3(Th), V + _combine(row, As, hs), w + _combine(row, Ws, hs)
                 a, wd = self.rates(Ri, Vi, wi, u)
                 As.append(a)
                 Ws.append(wd)
                 Ps.append(Ri @ Vi[3:6])
                 Ks.append(Vi[0:3] if i == 0 else lie.dcayley3_inv(Th, Vi[0:3]))
-            Rl = Rl @ lie.cayley3(combine(b, Ks))
-            s = s + combine(b, Ps)
-            V = V + combine(b, As)
-            w = w + combine(b, Ws)
+            Rl = Rl @ lie.cayley3(_combine(b, Ks, hs))
+            s = s + _combine(b, Ps, hs)
+            V = V + _combine(b, As, hs)
+            w = w + _combine(b, Ws, hs)
         return ca.vertcat(lie.cayley3_inv(dR @ Rl), s + pk[18:21]), V, w
 
     def _build(self) -> NLP:
