@@ -9,46 +9,79 @@ the rows must form a complete grid (every ``alpha`` × every ``beta`` exactly on
 from __future__ import annotations
 
 import csv
-import math
+import io
 from pathlib import Path
 
 import numpy as np
 
 from .errors import VehicleFormatError
+from .grammar import NUMBER_RULE, parse_number
+from .limits import MAX_TABLE_BYTES, read_bounded
 from .types import TableAero, frozen_array
 
 COEFFICIENTS = ("CL", "CD", "CY", "Cl", "Cm", "Cn")
 
 
+def _cells(positions) -> str:
+    return ("cell " if len(positions) == 1 else "cells ") + ", ".join(str(k + 1) for k in positions)
+
+
 def read_table(path: Path, outside: str, element: str, line: int | None, vehicle_file: Path | None) -> TableAero:
-    """Load ``path`` into a :class:`~mavpin.description.types.TableAero` (arrays read-only)."""
+    """Load ``path`` into a :class:`~mavpin.description.types.TableAero` (arrays read-only).
+
+    UTF-8 (a byte-order mark is allowed), at most :data:`~.limits.MAX_TABLE_BYTES`. Messages
+    never quote the file's contents (only column names mavpin defines, row and cell numbers):
+    the file might not be a table at all.
+    """
     if not path.is_file():
         raise VehicleFormatError(vehicle_file, element, str(path),
                                  f'coefficient table file "{path}" does not exist (the path is '
                                  "relative to the vehicle file)", line)
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    data = read_bounded(path, MAX_TABLE_BYTES, "coefficient table", vehicle_file, element, line)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise VehicleFormatError(path, None, None,
+                                 f"the coefficient table is not UTF-8 text (byte 0x{e.object[e.start]:02x} "
+                                 f"at offset {e.start}); save it as UTF-8 CSV") from None
+    try:
+        rows = [r for r in csv.reader(io.StringIO(text, newline=""))
+                if r and not r[0].lstrip().startswith("#")]
+    except csv.Error as e:
+        raise VehicleFormatError(path, None, None, f"not a readable CSV file ({e}); write a header "
+                                 "row alpha,[beta,]CL,CD,CY,Cl,Cm,Cn and rows of numbers") from None
     if not rows:
         raise VehicleFormatError(path, None, None, "empty coefficient table; a header row "
                                  "alpha,[beta,]CL,CD,CY,Cl,Cm,Cn and data rows are needed")
     header = [h.strip() for h in rows[0]]
     needed = ["alpha", *COEFFICIENTS]
     missing = [c for c in needed if c not in header]
-    unknown = [c for c in header if c not in needed + ["beta"]]
-    if missing or unknown or len(set(header)) != len(header):
-        raise VehicleFormatError(path, "header", ",".join(header),
+    unknown = [k for k, c in enumerate(header) if c not in needed + ["beta"]]
+    twice = [c for c in needed + ["beta"] if header.count(c) > 1]
+    if missing or unknown or twice:
+        found = []
+        if twice:
+            found += [f"column {c} appears {header.count(c)} times "
+                      f"({_cells([k for k, h in enumerate(header) if h == c])})" for c in twice]
+        if missing:
+            found.append(f"missing: {', '.join(missing)}")
+        if unknown:
+            found.append(f"{_cells(unknown)} of the header are not column names")
+        raise VehicleFormatError(path, "header", None,
                                  f"header must name the columns alpha, optional beta, and "
-                                 f"{', '.join(COEFFICIENTS)} once each (missing: {missing or 'none'}, "
-                                 f"unknown: {unknown or 'none'})", 1)
+                                 f"{', '.join(COEFFICIENTS)} once each ({'; '.join(found)})", 1)
     data = []
     for i, r in enumerate(rows[1:], start=2):
-        try:
-            vals = [float(x) for x in r]
-        except ValueError:
-            vals = None
-        if vals is None or len(vals) != len(header) or not all(math.isfinite(v) for v in vals):
-            raise VehicleFormatError(path, f"row {i}", ",".join(r),
-                                     f"each row must hold {len(header)} finite numbers", i)
+        if len(r) != len(header):
+            raise VehicleFormatError(path, f"row {i}", None,
+                                     f"the row has {len(r)} cells; each row must hold {len(header)} "
+                                     "finite numbers, one per header column", i)
+        vals = [parse_number(x.strip(" \t")) for x in r]
+        if None in vals:
+            k = vals.index(None)
+            raise VehicleFormatError(path, f"row {i}", header[k],
+                                     f"column {header[k]} (cell {k + 1}) is not a finite number; "
+                                     f"each row must hold {len(header)} finite numbers; {NUMBER_RULE}", i)
         data.append(vals)
     if len(data) < 2:
         raise VehicleFormatError(path, None, len(data), "a coefficient table needs at least two rows")

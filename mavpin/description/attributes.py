@@ -8,10 +8,9 @@ number (N·s²/rad²)``.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from .grammar import MAX_MAGNITUDE, NUMBER_RULE, magnitude_error, parse_numbers
 from .xml_extension import RawElement
 
 REQUIRED = object()
@@ -37,45 +36,61 @@ def _unit(unit: str) -> str:
     return f" ({unit})" if unit else ""
 
 
-def _parse_floats(text: str) -> list[float] | None:
-    try:
-        return [float(t) for t in str(text).replace(",", " ").split()]
-    except ValueError:
-        return None
+SEPARATORS = " ,\t\n\r"
+"""Numbers of a vector attribute are separated by spaces or commas (TOML: an array)."""
+
+
+def _numbers(el: RawElement, key: str, what: str) -> list[float] | None:
+    """The numbers of attribute ``key``; a TOML value must be a TOML number (or array), not a string."""
+    if el.syntax == "toml" and el.kinds.get(key) == "string":
+        raise el.error(f"{el.describe(key)} is a string; it must be {what} (write it without "
+                       "quotes)", el.attrs[key])
+    return parse_numbers(el.attrs[key], SEPARATORS)
+
+
+def _check_magnitude(el: RawElement, key: str, vals, bound: float, unit: str) -> None:
+    why = magnitude_error(vals, bound, unit)
+    if why is not None:
+        raise el.error(f"{el.describe(key)} {why}", el.attrs[key])
 
 
 def number(el: RawElement, key: str, unit: str = "", *, default=REQUIRED,
-           positive: bool = False, nonnegative: bool = False):
-    """A finite float attribute; ``positive``: ``> 0``; ``nonnegative``: ``≥ 0``."""
+           positive: bool = False, nonnegative: bool = False, bound: float = MAX_MAGNITUDE):
+    """A finite float attribute; ``positive``: ``> 0``; ``nonnegative``: ``≥ 0``; ``|x| ≤ bound``."""
     if key not in el.attrs:
         if default is REQUIRED:
             raise el.error(f"missing required attribute {key}: {_requirement(positive, nonnegative)} "
                            f"number{_unit(unit)}")
         return default
-    vals = _parse_floats(el.attrs[key])
-    ok = (vals is not None and len(vals) == 1 and math.isfinite(vals[0])
-          and not (positive and vals[0] <= 0) and not (nonnegative and vals[0] < 0))
-    if not ok:
+    vals = _numbers(el, key, "a number")
+    if vals is None or len(vals) != 1:
+        raise el.error(f"{el.describe(key)} must be {_requirement(positive, nonnegative)} "
+                       f"number{_unit(unit)}; {NUMBER_RULE}", el.attrs[key])
+    if (positive and vals[0] <= 0) or (nonnegative and vals[0] < 0):
         raise el.error(f"{el.describe(key)} must be {_requirement(positive, nonnegative)} "
                        f"number{_unit(unit)}", el.attrs[key])
+    _check_magnitude(el, key, vals, bound, unit)
     return float(vals[0])
 
 
 def vector(el: RawElement, key: str, unit: str = "", *, n: int = 3, default=REQUIRED,
-           nonnegative: bool = False, allow_scalar: bool = False) -> np.ndarray:
-    """``n`` finite floats (``allow_scalar``: one number means the same on every axis)."""
+           nonnegative: bool = False, allow_scalar: bool = False,
+           bound: float = MAX_MAGNITUDE) -> np.ndarray:
+    """``n`` finite floats (``allow_scalar``: one number means the same on every axis), ``|x| ≤ bound``."""
     if key not in el.attrs:
         if default is REQUIRED:
             raise el.error(f"missing required attribute {key}: {n} numbers{_unit(unit)}")
         return np.array(default, dtype=float)
-    vals = _parse_floats(el.attrs[key])
+    count = f"one number or {n} numbers" if allow_scalar else f"{n} numbers"
+    vals = _numbers(el, key, count)
     counts = (1, n) if allow_scalar else (n,)
-    ok = (vals is not None and len(vals) in counts and all(math.isfinite(v) for v in vals)
-          and not (nonnegative and any(v < 0 for v in vals)))
-    if not ok:
-        count = f"one number or {n} numbers" if allow_scalar else f"{n} numbers"
-        qual = "finite non-negative" if nonnegative else "finite"
+    qual = "finite non-negative" if nonnegative else "finite"
+    if vals is None:
+        raise el.error(f"{el.describe(key)} must be {count}, {qual}{_unit(unit)}; {NUMBER_RULE}",
+                       el.attrs[key])
+    if len(vals) not in counts or (nonnegative and any(v < 0 for v in vals)):
         raise el.error(f"{el.describe(key)} must be {count}, {qual}{_unit(unit)}", el.attrs[key])
+    _check_magnitude(el, key, vals, bound, unit)
     return np.full(n, vals[0]) if len(vals) == 1 else np.array(vals, dtype=float)
 
 
@@ -85,7 +100,7 @@ def sign(el: RawElement, key: str, *, default=REQUIRED) -> int:
         if default is REQUIRED:
             raise el.error(f"missing required attribute {key}: 1 or -1")
         return default
-    vals = _parse_floats(el.attrs[key])
+    vals = _numbers(el, key, "1 or -1")
     if vals is None or len(vals) != 1 or vals[0] not in (1.0, -1.0):
         raise el.error(f"{el.describe(key)} must be 1 or -1", el.attrs[key])
     return int(vals[0])
@@ -98,6 +113,8 @@ def string(el: RawElement, key: str, *, default=REQUIRED, choices=None) -> str |
             extra = f" (one of {', '.join(choices)})" if choices else ""
             raise el.error(f"missing required attribute {key}{extra}")
         return default
+    if el.syntax == "toml" and el.kinds.get(key) not in (None, "string"):
+        raise el.error(f"{el.describe(key)} must be a string (in quotes)", el.attrs[key])
     v = str(el.attrs[key]).strip()
     if not v:
         raise el.error(f"{el.describe(key)} must not be empty", el.attrs[key])

@@ -9,7 +9,18 @@ the element and the offending value, and whose message says what would be right:
 """
 from __future__ import annotations
 
+import unicodedata
 from pathlib import Path
+
+
+_UNPRINTABLE = ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp")
+
+
+def printable(text: str) -> str:
+    """``text`` with every control or format character (ESC, BEL, NUL, DEL, C1 controls, bidi
+    overrides, line breaks ...) written as an escape (``\\x1b``, ``\\u202e``), so that a value
+    quoted from a file cannot drive the terminal or hide part of a message."""
+    return "".join(repr(c)[1:-1] if unicodedata.category(c) in _UNPRINTABLE else c for c in text)
 
 
 class VehicleFormatError(ValueError):
@@ -43,7 +54,7 @@ class VehicleFormatError(ValueError):
         if self.element:
             parts.append(self.element)
         parts.append(self.reason)
-        return ": ".join(parts)
+        return printable(": ".join(parts))
 
 
 class VehicleFileNotFoundError(VehicleFormatError, FileNotFoundError):
@@ -54,4 +65,4 @@ class VehicleFileNotFoundError(VehicleFormatError, FileNotFoundError):
     """
 
 
-__all__ = ["VehicleFormatError", "VehicleFileNotFoundError"]
+__all__ = ["VehicleFormatError", "VehicleFileNotFoundError", "printable"]

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PureWindowsPath
 
 import numpy as np
 
 from .aero_table import read_table
 from .attributes import check_keys, number, sign, string, vector
+from .grammar import MAX_LENGTH, MAX_SPEED
 from .types import AnalyticAero, Motor, TableAero
 from .urdf_tree import UrdfTree, origin_matrix
 from .xml_extension import RawElement
@@ -129,7 +130,7 @@ def _rotor(el: RawElement, tree: UrdfTree) -> RotorSpec:
             raise el.error(f"{el.describe('direction')} applies to joint rotors only; a massless "
                            "rotor's sense of rotation is its axis", el.attrs["direction"])
         jname, direction = None, 1
-        T = origin_matrix(vector(el, "xyz", "m", default=(0, 0, 0)),
+        T = origin_matrix(vector(el, "xyz", "m", default=(0, 0, 0), bound=MAX_LENGTH),
                           vector(el, "rpy", "rad", default=(0, 0, 0)))
         a = vector(el, "axis", "unit vector", default=(0, 0, 1))
         if not np.linalg.norm(a) > 1e-12:
@@ -139,8 +140,8 @@ def _rotor(el: RawElement, tree: UrdfTree) -> RotorSpec:
     spin = sign(el, "spin")
     k_thrust = vector(el, "k_thrust", "N·s²/rad²", nonnegative=True, allow_scalar=True)
     k_drag = vector(el, "k_drag", "N·m·s²/rad²", nonnegative=True, allow_scalar=True)
-    speed_min = number(el, "speed_min", "rad/s", default=0.0, nonnegative=True)
-    speed_max = number(el, "speed_max", "rad/s", positive=True)
+    speed_min = number(el, "speed_min", "rad/s", default=0.0, nonnegative=True, bound=MAX_SPEED)
+    speed_max = number(el, "speed_max", "rad/s", positive=True, bound=MAX_SPEED)
     if not speed_max > speed_min:
         raise el.error(f"{el.describe('speed_max')} must be greater than speed_min = {speed_min:g} "
                        "(rad/s)", el.attrs["speed_max"])
@@ -201,9 +202,9 @@ def _wing(el: RawElement, tree: UrdfTree) -> WingSpec:
         raise el.error(f"{el.describe('link')} refers to an unknown link; links: "
                        f"{', '.join(tree.links)}", link)
     R = origin_matrix((0, 0, 0), vector(el, "rpy", "rad", default=(0, 0, 0)))[:3, :3]
-    area = number(el, "area", "m²", positive=True)
-    chord = number(el, "chord", "m", positive=True)
-    span = number(el, "span", "m", default=math.sqrt(6.0 * area), positive=True)
+    area = number(el, "area", "m²", positive=True, bound=MAX_LENGTH**2)
+    chord = number(el, "chord", "m", positive=True, bound=MAX_LENGTH)
+    span = number(el, "span", "m", default=math.sqrt(6.0 * area), positive=True, bound=MAX_LENGTH)
     aspect_ratio = span * span / area
     if not 0.0 < aspect_ratio < math.inf:
         raise el.error(f"span = {span:g} m and area = {area:g} m² give the aspect ratio {aspect_ratio:g}; "
@@ -218,9 +219,31 @@ def _wing(el: RawElement, tree: UrdfTree) -> WingSpec:
         check_keys(child, ("file", "outside"))
         fname = string(child, "file")
         outside = string(child, "outside", default="clamp", choices=("clamp", "extrapolate"))
-        base = child.file.parent if child.file is not None else Path.cwd()
-        aero = read_table(base / fname, outside, child.label, child.line, child.file)
+        aero = read_table(_table_path(child, fname), outside, child.label, child.line, child.file)
     return WingSpec(name, link, R, area, chord, span, aero, el)
+
+
+def _table_path(el: RawElement, fname: str) -> Path:
+    """The table file ``fname`` of ``el``: relative to the vehicle file, and inside its folder
+    (no absolute path, no ``..``, no symbolic link out of it), so that a vehicle file cannot
+    make mavpin read, and quote in a message, an arbitrary file."""
+    base = el.file.parent if el.file is not None else Path.cwd()
+    rule = ("a table file is named relative to the vehicle file and must stay inside its folder "
+            "(docs/vehicle-format.md)")
+    win = PureWindowsPath(fname)
+    if "\0" in fname or Path(fname).is_absolute() or fname.startswith("~") or win.drive or win.root:
+        raise el.error(f"{el.describe('file')} is an absolute path; {rule}", fname)
+    if ".." in Path(fname).parts or ".." in win.parts:
+        raise el.error(f"{el.describe('file')} leaves the folder of the vehicle file; {rule}", fname)
+    path = base / fname
+    try:
+        inside = path.resolve().is_relative_to(base.resolve())
+    except (OSError, RuntimeError):  # a symbolic-link loop
+        inside = False
+    if not inside:
+        raise el.error(f"{el.describe('file')} resolves (through a symbolic link) outside the folder "
+                       f"of the vehicle file; {rule}", fname)
+    return path
 
 
 def _drag(el: RawElement, tree: UrdfTree) -> DragSpec:

@@ -20,6 +20,7 @@ import numpy as np
 
 from .errors import VehicleFileNotFoundError, VehicleFormatError
 from .extension import read_extension
+from .limits import MAX_URDF_BYTES, read_bounded
 from .registry import find_vehicle_file
 from .resolve import (ROTOR_MODES, build_model, joint_infos, resolve_body_drag, resolve_rotors,
                       resolve_wings)
@@ -28,7 +29,7 @@ from .types import frozen_array
 from .urdf_tree import read_urdf_tree
 from .validate import validate_urdf
 from .vehicle import Vehicle
-from .xml_extension import extract_extension, parse_xml
+from .xml_extension import decode_xml, extract_extension, parse_xml
 
 
 def load_vehicle(name_or_path, *, rotors: str = "bodies", drag: bool = True,
@@ -80,12 +81,8 @@ def load_vehicle(name_or_path, *, rotors: str = "bodies", drag: bool = True,
                 raise VehicleFormatError(sc.file, "key urdf", str(sc.urdf),
                                          f"the sidecar names {sc.urdf}, but it is applied to "
                                          f"{urdf_path}; remove the urdf key or make them agree")
-    try:
-        text = urdf_path.read_bytes()
-    except OSError as e:
-        raise VehicleFormatError(urdf_path, None, None, f"cannot read the file: {e}") from None
+    text = decode_xml(read_bounded(urdf_path, MAX_URDF_BYTES, "URDF file"), urdf_path)
     root = parse_xml(text, urdf_path)
-    text = text.decode("utf-8-sig")
     tree = read_urdf_tree(root, urdf_path)
     validate_urdf(tree)
     elements = extract_extension(root, urdf_path)

@@ -18,6 +18,7 @@ except ModuleNotFoundError:  # Python < 3.11
     import tomli as tomllib  # type: ignore[no-redef]
 
 from .errors import VehicleFormatError
+from .limits import MAX_SIDECAR_BYTES, MAX_TOML_DEPTH, read_bounded
 from .registry import resolve_reference
 from .xml_extension import RawElement
 
@@ -33,6 +34,10 @@ class Sidecar:
     urdf: Path | None
     name: str
     elements: list
+
+
+def _kind(value) -> str:
+    return "string" if isinstance(value, str) else "array" if isinstance(value, list) else "number"
 
 
 def _value_text(file: Path, label: str, key: str, value) -> str:
@@ -71,22 +76,47 @@ def _header_lines(text: str) -> dict:
 def _element(file: Path, tag: str, table, label: str, line: int | None = None) -> RawElement:
     if not isinstance(table, dict):
         raise VehicleFormatError(file, label, table, f"[{tag}] must be a table of keys")
-    attrs, children = {}, []
+    attrs, children, kinds = {}, [], {}
     for key, value in table.items():
         if tag == "wing" and key in ("analytic", "table"):
             children.append(_element(file, key, value, f"{label} {key}", line))
         else:
             attrs[key] = _value_text(file, label, key, value)
-    return RawElement(tag, attrs, tuple(children), file, line, "toml", label)
+            kinds[key] = _kind(value)
+    return RawElement(tag, attrs, tuple(children), file, line, "toml", label, kinds)
+
+
+def _check_depth(path: Path, doc: dict) -> None:
+    """Tables and arrays nest at most :data:`MAX_TOML_DEPTH` deep (walked without recursion)."""
+    stack = [(doc, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if depth > MAX_TOML_DEPTH:
+            raise VehicleFormatError(path, None, None,
+                                     f"tables and arrays are nested more than {MAX_TOML_DEPTH} levels "
+                                     "deep; a sidecar needs at most 4 ([[wing]] → table → key)")
+        children = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+        stack.extend((v, depth + 1) for v in children if isinstance(v, (dict, list)))
 
 
 def read_sidecar(path: Path) -> Sidecar:
     """Parse a sidecar TOML file (the ``urdf`` key is resolved, not loaded)."""
+    data = read_bounded(path, MAX_SIDECAR_BYTES, "sidecar file")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise VehicleFormatError(path, None, None,
+                                 f"the file is not UTF-8 text (byte 0x{e.object[e.start]:02x} at offset "
+                                 f"{e.start}); TOML files are UTF-8") from None
+    try:
         doc = tomllib.loads(text)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+    except RecursionError:
+        raise VehicleFormatError(path, None, None,
+                                 "tables or arrays are nested too deeply to read; a sidecar needs at "
+                                 "most 4 levels ([[wing]] → table → key)") from None
+    except ValueError as e:  # TOMLDecodeError, or an integer too long to convert
         raise VehicleFormatError(path, None, None, f"malformed TOML: {e}") from None
+    _check_depth(path, doc)
     headers = _header_lines(text)
     for key in doc:
         if key not in TOP_KEYS:

@@ -15,6 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from .errors import VehicleFormatError
+from .grammar import (MASS_RANGE, MAX_INERTIA, MAX_LENGTH, MAX_MAGNITUDE, NUMBER_RULE, magnitude_error,
+                      parse_numbers)
+from .limits import MAX_LINKS
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 MOVING_TYPES = ("revolute", "continuous", "prismatic")
@@ -61,19 +64,30 @@ class UrdfTree:
     joints: dict
     root: str
 
-    def parent_joint_of(self, link: str) -> JointSpec | None:
+    def __post_init__(self):
+        children: dict[str, list[str]] = {}
         for j in self.joints.values():
-            if j.child == link:
-                return j
-        return None
+            children.setdefault(j.parent, []).append(j.child)
+        object.__setattr__(self, "_children", children)
+        object.__setattr__(self, "_parent_joint", {j.child: j for j in self.joints.values()})
+
+    def parent_joint_of(self, link: str) -> JointSpec | None:
+        return self._parent_joint.get(link)
+
+    def child_links(self, link: str) -> list[str]:
+        """Links whose parent joint has ``link`` as parent (document order)."""
+        return self._children.get(link, [])
 
     def subtree_links(self, joint: str) -> list[str]:
         """The child link of ``joint`` and every link below it."""
-        out, stack = [], [self.joints[joint].child]
+        out, stack, seen = [], [self.joints[joint].child], set()
         while stack:
             link = stack.pop()
+            if link in seen:  # only in a cyclic file, which read_urdf_tree refuses
+                continue
+            seen.add(link)
             out.append(link)
-            stack.extend(j.child for j in self.joints.values() if j.parent == link)
+            stack.extend(self.child_links(link))
         return out
 
     def subtree_joints(self, joint: str) -> list[str]:
@@ -86,23 +100,26 @@ def _err(file, el, what, value, reason):
     return VehicleFormatError(file, what, value, reason, getattr(el, "sourceline", None))
 
 
-def _floats(file, el, attr, n, what, unit, default=None):
+def _floats(file, el, attr, n, what, unit, default=None, bound=MAX_MAGNITUDE):
+    """``n`` numbers of attribute ``attr``, as urdfdom reads them (:mod:`.grammar`: ASCII, C
+    locale; a vector is separated by spaces, a single number has no surrounding space), each
+    within ``±bound``."""
     text = el.get(attr)
     if text is None:
         if default is None:
             raise _err(file, el, what, None, f"missing attribute {attr} ({n} numbers, {unit})")
         return np.array(default, dtype=float)
-    try:
-        vals = [float(t) for t in text.split()]
-    except ValueError:
+    vals = parse_numbers(text, " ")
+    if n == 1 and text != text.strip(" "):  # urdfdom reads single numbers strictly
         vals = None
-    if n == 1 and text != text.strip():  # urdfdom reads single numbers strictly
-        vals = None
-    if vals is None or len(vals) != n or not all(math.isfinite(v) for v in vals):
+    if vals is None or len(vals) != n:
+        count = f"{n} finite numbers" if n > 1 else "a finite number"
         raise _err(file, el, what, text,
-                   f'attribute {attr}="{text}" must be '
-                   + (f"{n} finite numbers" if n > 1 else "a finite number") + f" ({unit})")
-    return np.array(vals)
+                   f'attribute {attr}="{text}" must be {count} ({unit}); {NUMBER_RULE}')
+    why = magnitude_error(vals, bound, unit)
+    if why is not None:
+        raise _err(file, el, what, text, f'attribute {attr}="{text}" {why}')
+    return np.array(vals, dtype=float)
 
 
 def origin_matrix(xyz, rpy) -> np.ndarray:
@@ -122,8 +139,8 @@ def _origin(file, parent_el, what):
     o = parent_el.find("origin")
     if o is None:
         return np.eye(4)
-    return origin_matrix(_floats(file, o, "xyz", 3, what, "m", (0, 0, 0)),
-                         _floats(file, o, "rpy", 3, what, "rad", (0, 0, 0)))
+    return origin_matrix(_floats(file, o, "xyz", 3, what + " <origin>", "m", (0, 0, 0), MAX_LENGTH),
+                         _floats(file, o, "rpy", 3, what + " <origin>", "rad", (0, 0, 0)))
 
 
 def _link(file, el) -> LinkSpec:
@@ -135,7 +152,12 @@ def _link(file, el) -> LinkSpec:
     mass_el = inertial.find("mass")
     if mass_el is None:
         raise _err(file, inertial, what, None, "<inertial> needs a <mass value=...> (kg)")
-    mass = float(_floats(file, mass_el, "value", 1, what + " <mass>", "kg")[0])
+    mass = float(_floats(file, mass_el, "value", 1, what + " <mass>", "kg", bound=MASS_RANGE[1])[0])
+    if 0.0 < mass < MASS_RANGE[0]:
+        raise _err(file, mass_el, what + " <mass>", mass_el.get("value"),
+                   f'mass value="{mass_el.get("value")}" is below the smallest mass mavpin accepts, '
+                   f"{MASS_RANGE[0]:g} kg (a link this light makes the mass matrix singular); give its "
+                   "physical mass, or mass 0 with a zero inertia for a pure frame")
     I_el = inertial.find("inertia")
     if I_el is None:
         if mass != 0.0:
@@ -143,7 +165,7 @@ def _link(file, el) -> LinkSpec:
                        "<inertial> with a non-zero mass needs an <inertia ixx=... /> (kg·m²)")
         I = np.zeros((3, 3))
     else:
-        c = {k: float(_floats(file, I_el, k, 1, what + " <inertia>", "kg·m²")[0])
+        c = {k: float(_floats(file, I_el, k, 1, what + " <inertia>", "kg·m²", bound=MAX_INERTIA)[0])
              for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
         I = np.array([[c["ixx"], c["ixy"], c["ixz"]],
                       [c["ixy"], c["iyy"], c["iyz"]],
@@ -183,7 +205,8 @@ def _joint(file, el, links) -> JointSpec:
     vals = {}
     for k in ("lower", "upper", "effort", "velocity"):
         vals[k] = (None if lim is None or lim.get(k) is None
-                   else float(_floats(file, lim, k, 1, what + " <limit>", "rad, m, N·m, N or per s")[0]))
+                   else float(_floats(file, lim, k, 1, what + " <limit>", "rad, m, N·m, N or per s",
+                                     bound=math.inf)[0]))
     if jtype in ("revolute", "prismatic") and (lim is None or vals["lower"] is None or vals["upper"] is None):
         raise _err(file, el, what, jtype,
                    f'a {jtype} joint needs <limit lower="..." upper="..."/> (URDF would default both '
@@ -193,10 +216,47 @@ def _joint(file, el, links) -> JointSpec:
                      vals["lower"], vals["upper"], vals["effort"], vals["velocity"], el.sourceline)
 
 
+# Numeric attributes urdfdom reads that mavpin does not otherwise use (visual and collision
+# geometry, colours, joint dynamics, safety controller, calibration): checked against the number
+# grammar so that urdfdom never fails on them with a bare "not a valid URDF model".
+_OTHER_NUMBERS = {
+    "origin": (("xyz", 3, "m"), ("rpy", 3, "rad")), "box": (("size", 3, "m"),),
+    "cylinder": (("radius", 1, "m"), ("length", 1, "m")), "sphere": (("radius", 1, "m"),),
+    "capsule": (("radius", 1, "m"), ("length", 1, "m")), "mesh": (("scale", 3, ""),),
+    "color": (("rgba", 4, ""),), "dynamics": (("damping", 1, ""), ("friction", 1, "")),
+    "safety_controller": (("soft_lower_limit", 1, ""), ("soft_upper_limit", 1, ""),
+                          ("k_position", 1, ""), ("k_velocity", 1, "")),
+    "calibration": (("rising", 1, ""), ("falling", 1, ""), ("reference_position", 1, "")),
+}
+
+
+def _check_other_numbers(file, root) -> None:
+    for top in root:
+        if top.tag not in ("link", "joint"):
+            continue
+        what = f'<{top.tag} name="{top.get("name")}">'
+        for el in top.iter(*_OTHER_NUMBERS):
+            for attr, n, unit in _OTHER_NUMBERS[el.tag]:
+                if el.get(attr) is not None:
+                    _floats(file, el, attr, n, f"{what} <{el.tag}>", unit or "dimensionless",
+                            bound=math.inf)
+
+
+def _too_many(file, root, tag: str, count: int) -> VehicleFormatError:
+    return VehicleFormatError(file, "<robot>", count,
+                              f"the URDF has {count} <{tag}> elements; mavpin reads at most {MAX_LINKS} "
+                              "(a vehicle has tens)", root.sourceline)
+
+
 def read_urdf_tree(root, file: Path | None) -> UrdfTree:
     """Parse and structurally check the links and joints under ``<robot>`` (``root``)."""
+    link_els, joint_els = root.findall("link"), root.findall("joint")
+    for tag, els in (("link", link_els), ("joint", joint_els)):
+        if len(els) > MAX_LINKS:
+            raise _too_many(file, root, tag, len(els))
+    _check_other_numbers(file, root)
     links: dict[str, LinkSpec] = {}
-    for el in root.findall("link"):
+    for el in link_els:
         name = el.get("name")
         if not name:
             raise _err(file, el, "<link>", None, 'every <link> needs a non-empty name="..."')
@@ -206,7 +266,7 @@ def read_urdf_tree(root, file: Path | None) -> UrdfTree:
     if not links:
         raise VehicleFormatError(file, "<robot>", None, "the URDF has no <link>; a vehicle needs at least its body link")
     joints: dict[str, JointSpec] = {}
-    for el in root.findall("joint"):
+    for el in joint_els:
         name = el.get("name")
         if not name:
             raise _err(file, el, "<joint>", None, 'every <joint> needs a non-empty name="..."')
@@ -235,10 +295,10 @@ def read_urdf_tree(root, file: Path | None) -> UrdfTree:
     tree = UrdfTree(root.get("name"), file, links, joints, roots[0])
     reached: set[str] = set()
     stack = [roots[0]]
-    while stack:
+    while stack:  # linear: every link is pushed once (one parent per link, checked above)
         link = stack.pop()
         reached.add(link)
-        stack.extend(j.child for j in joints.values() if j.parent == link and j.child not in reached)
+        stack.extend(c for c in tree.child_links(link) if c not in reached)
     if len(reached) != len(links):
         lost = [n for n in links if n not in reached]
         raise VehicleFormatError(file, "<robot>", ", ".join(lost),

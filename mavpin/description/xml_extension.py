@@ -12,8 +12,9 @@ validator (:mod:`mavpin.description.extension`) serves both.
 """
 from __future__ import annotations
 
+import codecs
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from lxml import etree
@@ -37,6 +38,8 @@ class RawElement:
     file, line : where it was written (``line`` is ``None`` for TOML).
     syntax : ``"xml"`` or ``"toml"``, for the wording of messages.
     label : how the element is named in messages, e.g. ``<mavpin:rotor name="rotor3">``.
+    kinds : TOML only: key → ``"string"``, ``"number"`` or ``"array"`` (the TOML type as written,
+        so that ``speed_max = "1000"`` is refused rather than read as a number).
     """
 
     tag: str
@@ -46,6 +49,7 @@ class RawElement:
     line: int | None = None
     syntax: str = "xml"
     label: str = ""
+    kinds: dict = field(default_factory=dict)
 
     def error(self, reason: str, value=None) -> VehicleFormatError:
         """A :class:`VehicleFormatError` located at this element."""
@@ -55,7 +59,7 @@ class RawElement:
         """``attribute k="v"`` (XML) or ``key k = v`` (TOML) for messages."""
         v = self.attrs.get(key)
         if self.syntax == "toml":
-            return f"key {key} = {v}"
+            return f'key {key} = "{v}"' if self.kinds.get(key) == "string" else f"key {key} = {v}"
         return f'attribute {key}="{v}"'
 
 
@@ -68,6 +72,63 @@ def xml_label(tag: str, attrs: dict) -> str:
 
 
 # --- parsing ------------------------------------------------------------------------------
+_BOMS = ((codecs.BOM_UTF32_LE, "utf-32-le"), (codecs.BOM_UTF32_BE, "utf-32-be"),
+         (codecs.BOM_UTF8, "utf-8"), (codecs.BOM_UTF16_LE, "utf-16-le"), (codecs.BOM_UTF16_BE, "utf-16-be"))
+_DECLARATION = re.compile(r"<\?xml\s[^<>]*?\?>")
+_ENCODING = re.compile(r"""\s+encoding\s*=\s*(["'])([^"']*)\1""")
+_HIDDEN = re.compile(r"<!--.*?-->|<!\[CDATA\[.*?\]\]>|<\?.*?\?>", re.S)
+ENCODING_RULE = ("a vehicle file is UTF-8 unless it starts with a byte-order mark or declares its "
+                 'encoding (<?xml version="1.0" encoding="ISO-8859-1"?>)')
+
+
+def _family(name: str) -> str:
+    return codecs.lookup(name).name.replace("-le", "").replace("-be", "").replace("_", "-")
+
+
+def decode_xml(data: bytes, file: Path | None) -> str:
+    """The text of an XML file, decoded as XML says (byte-order mark, else the ``encoding`` of
+    the XML declaration, else UTF-8), with the declaration's ``encoding`` removed (the text is
+    handed on as UTF-8). Raises :class:`VehicleFormatError` naming the encoding found."""
+    bom = next((enc for mark, enc in _BOMS if data.startswith(mark)), None)
+    if bom is not None:
+        data = data[len(next(m for m, e in _BOMS if e == bom)):]
+    guess = bom or ("utf-16-le" if data[:4] == b"<\0?\0" else "utf-16-be" if data[:4] == b"\0<\0?"
+                    else None)
+    head = data[:400].decode(guess or "latin-1", errors="replace")
+    m = _DECLARATION.match(head)
+    enc = _ENCODING.search(m.group()) if m else None
+    declared = enc.group(2) if enc else None
+    if declared is not None:
+        try:
+            if not codecs.lookup(declared)._is_text_encoding:
+                raise LookupError(declared)
+        except LookupError:
+            raise VehicleFormatError(file, "<?xml?>", declared,
+                                     f'the XML declaration names the unknown encoding "{declared}"; '
+                                     + ENCODING_RULE, 1) from None
+        if guess is not None and _family(declared) != _family(guess):
+            raise VehicleFormatError(file, "<?xml?>", declared,
+                                     f'the file starts as {guess.upper()} (byte-order mark or first '
+                                     f'bytes) but its XML declaration says encoding="{declared}"; make '
+                                     "them agree (" + ENCODING_RULE + ")", 1)
+    encoding = guess or declared or "utf-8"
+    try:
+        text = data.decode(encoding)
+    except UnicodeDecodeError as e:
+        found = (f"declared {declared}" if declared and not guess else
+                 f"{encoding.upper()} (byte-order mark)" if bom else
+                 f"{encoding.upper()} (no encoding declared)")
+        raise VehicleFormatError(file, None, None,
+                                 f"the file is not valid {found} text: byte 0x{e.object[e.start]:02x} "
+                                 f"at offset {e.start} cannot be decoded; {ENCODING_RULE}") from None
+    return _without_encoding(text)
+
+
+def _without_encoding(text: str) -> str:
+    m = _DECLARATION.match(text)
+    return text if m is None else _ENCODING.sub("", m.group(), count=1) + text[m.end():]
+
+
 def _line_of(text: str, pattern: str) -> int | None:
     m = re.search(pattern, text)
     return None if m is None else text.count("\n", 0, m.start()) + 1
@@ -82,17 +143,17 @@ def _secure_parser() -> etree.XMLParser:
 def parse_xml(text: str | bytes, file: Path | None) -> etree._Element:
     """Parse ``text`` securely and return the ``<robot>`` root element.
 
-    Raises :class:`VehicleFormatError` for malformed XML, for any ``<!DOCTYPE>``/``<!ENTITY>``
-    and when the root element is not ``<robot>``.
+    ``bytes`` are decoded with :func:`decode_xml` first. Raises :class:`VehicleFormatError` for
+    malformed XML, for any ``<!DOCTYPE>``/``<!ENTITY>`` and when the root element is not ``<robot>``.
     """
-    if isinstance(text, bytes):
-        try:
-            text = text.decode("utf-8-sig")
-        except UnicodeDecodeError as e:
-            raise VehicleFormatError(file, None, None, f"file is not UTF-8 text ({e})") from None
+    text = decode_xml(text, file) if isinstance(text, bytes) else _without_encoding(text)
     # Reject DTDs before parsing at all: nothing downstream may see an entity declaration.
+    # Comments, CDATA sections and processing instructions are blanked first (keeping their
+    # line breaks): "<!ENTITY" written inside a comment declares nothing. Anywhere else, a
+    # "<!" is markup (a literal "<" is not allowed in attribute values or text).
+    markup = _HIDDEN.sub(lambda m: "\n" * m.group().count("\n"), text)
     for pat, what in ((r"<!ENTITY", "<!ENTITY>"), (r"<!DOCTYPE", "<!DOCTYPE>")):
-        line = _line_of(text, pat)
+        line = _line_of(markup, pat)
         if line is not None:
             raise VehicleFormatError(
                 file, what, None,
@@ -101,15 +162,17 @@ def parse_xml(text: str | bytes, file: Path | None) -> etree._Element:
                 line)
     parser = _secure_parser()
     try:
-        root = etree.fromstring(text.encode("utf-8"), parser)
+        root = etree.fromstring(text, parser)
     except etree.XMLSyntaxError as e:
         line = e.lineno if e.lineno else None
         hint = "the file must be well-formed XML with a <robot> root element"
         if "prefix mavpin" in str(e.msg):
             hint = f'declare the namespace on <robot>: xmlns:mavpin="{MAVPIN_NS}"'
         raise VehicleFormatError(file, None, None, f"malformed XML: {e.msg}; {hint}", line) from None
-    if root.getroottree().docinfo.internalDTD is not None:  # defence in depth
-        raise VehicleFormatError(file, "<!DOCTYPE>", None,
+    except ValueError as e:  # e.g. a str with an encoding declaration that decode_xml did not see
+        raise VehicleFormatError(file, None, None, f"cannot parse the file: {e}; {ENCODING_RULE}") from None
+    if root.getroottree().docinfo.internalDTD is not None or root.getroottree().docinfo.doctype:
+        raise VehicleFormatError(file, "<!DOCTYPE>", None,  # defence in depth
                                  "DTDs are not allowed in vehicle files", None)
     if root.tag != "robot":
         raise VehicleFormatError(file, f"<{root.tag}>", root.tag,
@@ -123,13 +186,33 @@ def _local(el) -> tuple[str | None, str]:
 
 
 def _check_prefix(el, file: Path | None) -> None:
-    """An element written ``mavpin:x`` but bound to another URI is a typo, not a foreign namespace."""
+    """A near miss of the mavpin namespace is a typo, not a foreign namespace: an element written
+    ``mavpin:x`` but bound to another URI, an element under a URI that mentions mavpin but is not
+    :data:`MAVPIN_NS` (``http:``, a trailing slash, another case), and a mavpin element name
+    (``<rotor>``) written without a namespace directly under ``<robot>``. Ignoring any of them
+    would silently drop rotors."""
     ns, local = _local(el)
-    if el.prefix == "mavpin" and ns != MAVPIN_NS:
+    if ns == MAVPIN_NS:
+        return
+    declare = f'xmlns:mavpin="{MAVPIN_NS}" on <robot>'
+    written = xml_label(local, dict(el.attrib)).replace("<mavpin:", f"<{el.prefix}:" if el.prefix else "<", 1)
+    if el.prefix == "mavpin":
         raise VehicleFormatError(
-            file, f"<mavpin:{local}>", ns,
-            f'prefix mavpin is bound to "{ns}"; it must be bound to "{MAVPIN_NS}" '
-            f'(xmlns:mavpin="{MAVPIN_NS}" on <robot>)', el.sourceline)
+            file, written, ns,
+            f'prefix mavpin is bound to "{ns}"; it must be bound to "{MAVPIN_NS}" ({declare})',
+            el.sourceline)
+    if ns is not None and "mavpin" in ns.lower():
+        raise VehicleFormatError(
+            file, written, ns,
+            f'<{el.prefix + ":" if el.prefix else ""}{local}> is in the namespace "{ns}", a near miss '
+            f'of the mavpin namespace; mavpin elements must be in "{MAVPIN_NS}" exactly ({declare})',
+            el.sourceline)
+    parent = el.getparent()
+    if ns is None and local in TOP_LEVEL_TAGS and parent is not None and parent.getparent() is None:
+        raise VehicleFormatError(
+            file, written, local,
+            f"<{local}> has no namespace, so it is not a mavpin element and would be ignored; "
+            f"write <mavpin:{local} ...> with {declare}", el.sourceline)
 
 
 def _raw(el, file: Path | None, allowed: tuple[str, ...], where: str) -> RawElement:

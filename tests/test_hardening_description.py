@@ -1,0 +1,312 @@
+"""Hostile and malformed vehicle files (issue 11, description layer).
+
+One test per finding of the issue: each failed on the loader before the fix. A file either
+loads whole, exactly as written, or is refused with a ``VehicleFormatError`` that names the
+file, the element and the value and says what would be right. The property-based test at the
+end mutates a small valid vehicle thousands of times (seeded) and checks exactly that.
+"""
+from __future__ import annotations
+
+import re
+import time
+
+import numpy as np
+import pytest
+
+import mavpin
+from mavpin import VehicleFormatError
+from test_description_helpers import NS, quad_urdf, tilt_urdf, write
+
+ANALYTIC = '<mavpin:analytic CL0="0.1" CD0="0.03" oswald="0.8"/>'
+TABLE_HEADER = "alpha,CL,CD,CY,Cl,Cm,Cn"
+TABLE_ROWS = "-0.2,-0.4,0.06,0,0,0.02,0\n0,0,0.02,0,0,0,0\n0.2,0.4,0.06,0,0,-0.02,0\n"
+
+
+def load_error(path) -> VehicleFormatError:
+    with pytest.raises(VehicleFormatError) as info:
+        mavpin.load_vehicle(path)
+    return info.value
+
+
+def bad(tmp_path, text: str, name: str = "bad.urdf") -> str:
+    """Write ``text``, load it, return the message (which must start with the file name)."""
+    err = load_error(write(tmp_path, text, name))
+    assert str(err).startswith(name), str(err)
+    return str(err)
+
+
+def replaced(old: str, new: str, text: str | None = None) -> str:
+    text = quad_urdf() if text is None else text
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def plain_quad() -> str:
+    """The quad of the helpers without its mavpin elements (for sidecar tests)."""
+    return "\n".join(line for line in quad_urdf().splitlines() if not line.strip().startswith("<mavpin:"))
+
+
+SIDECAR_ROTORS = "".join(
+    f'[[rotor]]\nname = "rotor{i}"\njoint = "rotor{i}_joint"\nspin = 1\ndirection = {1 - 2 * (i % 2)}\n'
+    f"k_thrust = 3.8e-6\nk_drag = 2.2e-8\nspeed_max = 1000\n" for i in range(4))
+
+
+def sidecar(tmp_path, body: str, name: str = "side.toml"):
+    (tmp_path / "plain.urdf").write_text(plain_quad())
+    path = tmp_path / name
+    path.write_text('urdf = "plain.urdf"\n' + body)
+    return path
+
+
+# --- 1. one number grammar ------------------------------------------------------------------
+@pytest.mark.parametrize("old, new, element, value", [
+    ('<mass value="1.0"/>', '<mass value="1_0"/>', '<link name="base_link"> <mass>', 'value="1_0"'),
+    ('iyy="0.01"', 'iyy="0.0_1"', '<link name="base_link"> <inertia>', 'iyy="0.0_1"'),
+    ('<mass value="1.0"/>', '<mass value="\u0661"/>', '<link name="base_link"> <mass>', 'value="\u0661"'),
+    ('<mass value="1.0"/>', '<mass value="\uff11.0"/>', '<link name="base_link"> <mass>', 'value="\uff11.0"'),
+    ('<mass value="0.01"/>', '<mass value="0.\u0660\u0661"/>', '<link name="rotor0_link"> <mass>', 'value="0.\u0660\u0661"'),
+    ('<origin xyz="0.2 0 0.02"', '<origin xyz="0 0 1_0"', '<joint name="rotor0_joint"> <origin>', 'xyz="0 0 1_0"'),
+    ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 \uff11"/>', '<joint name="rotor0_joint"> <axis>', 'xyz="0 0 \uff11"'),
+    ('speed_max="1000"', 'speed_max="1_000"', '<mavpin:rotor name="rotor0">', 'speed_max="1_000"'),
+    ('k_thrust="3.8e-6"', 'k_thrust="\u0663.8e-6"', '<mavpin:rotor name="rotor0">', 'k_thrust="\u0663.8e-6"'),
+    ('air_density="1.2"', 'air_density="0x1p0"', "<mavpin:vehicle>", 'air_density="0x1p0"'),
+])
+def test_numbers_follow_the_urdf_grammar(tmp_path, old, new, element, value):
+    """Python's float() reads 1_0, Arabic-Indic and full-width digits; urdfdom does not (Pinocchio
+    built the model with that mass set to 0, exit 0). Refused, naming element and value."""
+    msg = bad(tmp_path, replaced(old, new))
+    assert element in msg and value in msg, msg
+    assert "ASCII" in msg and "'_'" in msg, msg  # says what is allowed
+    assert "moves no mass" not in msg and "not a valid URDF" not in msg
+
+
+def test_numbers_of_visual_geometry_follow_the_grammar(tmp_path):
+    """Numbers only urdfdom reads (visual geometry) are checked too: no bare "not a valid URDF model"."""
+    text = replaced('<link name="base_link">', '<link name="base_link"><visual><geometry>'
+                    '<box size="0.1 0.1 0_1"/></geometry></visual>')
+    msg = bad(tmp_path, text)
+    assert '<link name="base_link"> <box>' in msg and 'size="0.1 0.1 0_1"' in msg and "ASCII" in msg
+
+
+def test_table_numbers_follow_the_grammar(tmp_path):
+    (tmp_path / "t.csv").write_text(f"{TABLE_HEADER}\n-0.2,-0.4,0.06,0,0,0.02,0\n0,0,0.0_2,0,0,0,0\n")
+    msg = table_vehicle(tmp_path, "t.csv")
+    assert "t.csv:3: row 3: column CD (cell 3) is not a finite number" in msg and "ASCII" in msg
+
+
+# --- 2. namespaces ------------------------------------------------------------------------
+def test_rotor_elements_without_namespace_are_refused(tmp_path):
+    """``<rotor ...>`` without the prefix dropped all four rotors silently (a 0-rotor vehicle)."""
+    text = quad_urdf().replace("<mavpin:", "<")
+    msg = bad(tmp_path, text)
+    assert '<rotor name="rotor0">' in msg and "no namespace" in msg and f'xmlns:mavpin="{NS}"' in msg
+
+
+@pytest.mark.parametrize("uri", [NS + "/", NS.upper(), NS.replace("https", "http"),
+                                 NS.replace("/1", "/2"), "https://mavpin.readthedocs.io/"])
+def test_near_miss_namespace_is_refused(tmp_path, uri):
+    """Under another prefix and a URI that is nearly mavpin's, the rotors were silently ignored."""
+    text = quad_urdf().replace("mavpin:", "mp:").replace("xmlns:mavpin", "xmlns:mp").replace(NS, uri)
+    msg = bad(tmp_path, text)
+    assert '<mp:rotor name="rotor0">' in msg and f'"{uri}"' in msg and f'"{NS}" exactly' in msg
+
+
+def test_foreign_namespaces_are_still_left_alone(tmp_path):
+    text = replaced("<robot ", '<robot xmlns:gz="http://gazebosim.org/schema" ').replace(
+        "\n</robot>", '\n<gz:plugin name="x"><gz:rotor name="r"/></gz:plugin>\n</robot>')
+    assert mavpin.load_vehicle(write(tmp_path, text)).n_rotors == 4
+    msg = bad(tmp_path, quad_urdf(extra='<mavpin:propeller name="p"/>'))  # unknown mavpin element
+    assert '<mavpin:propeller name="p">' in msg and "unknown mavpin element" in msg
+
+
+# --- 3. TOML ----------------------------------------------------------------------------
+def test_sidecar_loads(tmp_path):
+    assert mavpin.load_vehicle(sidecar(tmp_path, SIDECAR_ROTORS)).n_rotors == 4
+
+
+def test_toml_string_is_not_a_number(tmp_path):
+    path = sidecar(tmp_path, SIDECAR_ROTORS.replace("speed_max = 1000", 'speed_max = "1000"', 1))
+    msg = str(load_error(path))
+    assert msg.startswith("side.toml:") and '[[rotor]] #1 name="rotor0"' in msg
+    assert 'key speed_max = "1000" is a string; it must be a number' in msg
+    path = sidecar(tmp_path, SIDECAR_ROTORS.replace("spin = 1", 'spin = "1"', 1))
+    assert 'key spin = "1" is a string; it must be 1 or -1' in str(load_error(path))
+    path = sidecar(tmp_path, SIDECAR_ROTORS.replace('name = "rotor0"', "name = 7", 1))
+    assert "key name = 7 must be a string" in str(load_error(path))
+
+
+@pytest.mark.parametrize("depth", [8, 5000])
+def test_deeply_nested_toml(tmp_path, depth):
+    """5000 nested arrays ended in a RecursionError traceback."""
+    path = sidecar(tmp_path, "[vehicle]\ngravity = " + "[" * depth + "1" + "]" * depth + "\n")
+    msg = str(load_error(path))
+    assert msg.startswith("side.toml: ") and "nested" in msg and "at most 4" in msg
+
+
+# --- 4. table files -------------------------------------------------------------------------
+def table_vehicle(tmp_path, file: str, name: str = "t.urdf") -> str:
+    """Load a vehicle whose wing uses table ``file``; the message names the vehicle file (a bad
+    reference) or the table file (a bad table)."""
+    err = load_error(write(tmp_path, replaced(ANALYTIC, f'<mavpin:table file="{file}"/>', tilt_urdf()), name))
+    assert str(err).startswith((name, file.rsplit("/", 1)[-1])), str(err)
+    return str(err)
+
+
+def test_table_paths_stay_in_the_vehicle_folder(tmp_path):
+    outside = tmp_path / "secret.csv"
+    outside.write_text("TOP-SECRET-ROW\n" + TABLE_ROWS)
+    folder = tmp_path / "vehicle"
+    folder.mkdir()
+    for file, why in ((str(outside), "is an absolute path"), ("../secret.csv", "leaves the folder"),
+                      ("/etc/passwd", "is an absolute path"), ("/proc/self/environ", "is an absolute path"),
+                      ("sub/../../secret.csv", "leaves the folder")):
+        msg = table_vehicle(folder, file)
+        assert f'<mavpin:table file="{file}">' in msg and why in msg and "inside its folder" in msg, msg
+        assert "TOP-SECRET" not in msg and "root:" not in msg and "PATH=" not in msg
+    (folder / "link.csv").symlink_to(outside)
+    msg = table_vehicle(folder, "link.csv")
+    assert "symbolic link" in msg and "TOP-SECRET" not in msg
+    (folder / "side.toml").write_text(
+        'urdf = "plain.urdf"\n[[wing]]\nname = "w"\nlink = "base_link"\narea = 0.1\nchord = 0.1\n'
+        'table = { file = "../secret.csv" }\n')
+    (folder / "plain.urdf").write_text(plain_quad())
+    msg = str(load_error(folder / "side.toml"))
+    assert re.match(r'side\.toml:\d+: \[\[wing\]\] #1 name="w" table: key file = "\.\./secret\.csv" leaves '
+                    "the folder", msg), msg
+
+
+@pytest.mark.parametrize("content", [
+    "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n",
+    "PATH=/usr/bin\x00HOME=/root\x00SECRET_TOKEN=abc123\x00",
+    f"{TABLE_HEADER}\n0,0,0.02,0,0,0,0\n0.1,SECRET_TOKEN=abc123,0,0,0,0,0\n",
+    f"alpha,CL,CD,CY,Cl,Cm,SECRET_TOKEN\n{TABLE_ROWS}",
+])
+def test_table_errors_never_echo_the_file(tmp_path, content):
+    (tmp_path / "t.csv").write_text(content)
+    msg = table_vehicle(tmp_path, "t.csv")
+    for secret in ("root:x", "daemon", "/bin/bash", "PATH", "HOME", "SECRET", "abc123"):
+        assert secret not in msg, msg
+    assert "t.csv" in msg
+
+
+def test_table_encoding_bom_and_duplicates(tmp_path):
+    (tmp_path / "latin.csv").write_bytes(f"# r\xe9sum\xe9\n{TABLE_HEADER}\n{TABLE_ROWS}".encode("latin-1"))
+    msg = table_vehicle(tmp_path, "latin.csv")
+    assert msg.startswith("latin.csv: ") and "not UTF-8 text (byte 0xe9 at offset 3)" in msg
+    (tmp_path / "bom.csv").write_bytes(b"\xef\xbb\xbf" + f"{TABLE_HEADER}\n{TABLE_ROWS}".encode())
+    text = replaced(ANALYTIC, '<mavpin:table file="bom.csv"/>', tilt_urdf())
+    (wing,) = mavpin.load_vehicle(write(tmp_path, text, "bom.urdf")).wings
+    np.testing.assert_array_equal(wing.aero.alpha, [-0.2, 0.0, 0.2])
+    (tmp_path / "dup.csv").write_text(f"alpha,CL,CD,CY,Cl,Cm,Cn,CL\n{TABLE_ROWS}")
+    msg = table_vehicle(tmp_path, "dup.csv")
+    assert "column CL appears 2 times (cells 2, 8)" in msg and "none" not in msg
+
+
+def test_table_file_size_is_bounded(tmp_path):
+    from mavpin.description.limits import MAX_TABLE_BYTES
+
+    row = "0.1,0.2,0.02,0,0,0,0\n"
+    (tmp_path / "big.csv").write_text(TABLE_HEADER + "\n" + row * (MAX_TABLE_BYTES // len(row) + 1))
+    msg = table_vehicle(tmp_path, "big.csv")
+    assert '<mavpin:table file="big.csv">' in msg and "larger than 4 MiB" in msg
+
+
+# --- 5. control characters ----------------------------------------------------------------
+def test_control_characters_are_escaped_in_messages(tmp_path):
+    path = sidecar(tmp_path, SIDECAR_ROTORS.replace('joint = "rotor0_joint"',
+                                                    'joint = "\\u001b[2J\\u0007rotor0_joint"', 1))
+    msg = str(load_error(path))
+    assert "\x1b" not in msg and "\x07" not in msg and "\\x1b[2J\\x07rotor0_joint" in msg, msg
+    # XML 1.0 allows DEL and the C1 controls (U+009B is the 8-bit CSI of terminals)
+    text = replaced('<link name="rotor3_link">', '<link name="rotor3\x9b31m\x7f_link">')
+    msg = bad(tmp_path, text.replace('<child link="rotor3_link"/>', '<child link="rotor3_link "/>'))
+    assert "\x9b" not in msg and "\x7f" not in msg and "rotor3\\x9b31m\\x7f_link" in msg, msg
+
+
+# --- 6. sizes -------------------------------------------------------------------------------
+def star_urdf(n_links: int) -> str:
+    links = "".join(f'<link name="l{i}"/>' for i in range(n_links))
+    joints = "".join(f'<joint name="j{i}" type="fixed"><parent link="l0"/><child link="l{i}"/></joint>'
+                     for i in range(1, n_links))
+    return f'<robot name="big" xmlns:mavpin="{NS}">{links}{joints}</robot>'
+
+
+def test_a_huge_urdf_is_refused_quickly(tmp_path):
+    path = write(tmp_path, star_urdf(20000), "big.urdf")
+    start = time.perf_counter()
+    msg = str(load_error(path))
+    assert time.perf_counter() - start < 2.0
+    assert msg.startswith("big.urdf:1: <robot>: ") and "20000 <link> elements" in msg and "at most 1000" in msg
+
+
+def test_the_reachability_walk_is_linear(monkeypatch):
+    """Below the bound as above it: reading a 20 000-link tree took 19.5 s (quadratic walk)."""
+    from mavpin.description import urdf_tree
+    from mavpin.description.xml_extension import parse_xml
+
+    monkeypatch.setattr(urdf_tree, "MAX_LINKS", 10**6, raising=False)
+    root = parse_xml(star_urdf(20000), None)
+    start = time.perf_counter()
+    tree = urdf_tree.read_urdf_tree(root, None)
+    assert time.perf_counter() - start < 2.0 and len(tree.links) == 20000
+
+
+def test_urdf_file_size_is_bounded(tmp_path):
+    from mavpin.description.limits import MAX_URDF_BYTES
+
+    text = quad_urdf(extra="<!--" + "x" * MAX_URDF_BYTES + "-->")
+    msg = str(load_error(write(tmp_path, text, "huge.urdf")))
+    assert msg.startswith("huge.urdf: ") and "larger than 16 MiB" in msg
+
+
+# --- 7. wording and blame -------------------------------------------------------------------
+def test_absurd_magnitudes_blame_the_right_element(tmp_path):
+    msg = bad(tmp_path, replaced('<origin xyz="0.2 0 0.02"', '<origin xyz="1e300 0 0.02"'))
+    assert '<joint name="rotor0_joint"> <origin>' in msg and 'xyz="1e300 0 0.02"' in msg
+    assert "within ±1000 m" in msg and "base_link" not in msg
+    msg = bad(tmp_path, replaced('xyz="-0.3 0 0.02"', 'xyz="-1e300 0 0.02"', tilt_urdf()))
+    assert '<mavpin:rotor name="fixed">' in msg and "within ±1000 m" in msg
+    msg = bad(tmp_path, replaced('speed_max="1000"', 'speed_max="1e308"'))
+    assert '<mavpin:rotor name="rotor0">' in msg and 'speed_max="1e308"' in msg and "within ±100000 rad/s" in msg
+
+
+def test_tiny_mass_is_below_a_stated_minimum(tmp_path):
+    msg = bad(tmp_path, replaced('<mass value="1.0"/>', '<mass value="1e-300"/>'))
+    assert '<link name="base_link"> <mass>' in msg and 'value="1e-300"' in msg
+    assert "below the smallest mass" in msg and "1e-09 kg" in msg and "non-positive" not in msg
+    assert "must be positive" not in msg
+
+
+# --- 8. valid files that were refused -------------------------------------------------------
+def test_entity_in_a_comment_is_not_a_declaration(tmp_path):
+    text = replaced("<robot ", "<!-- no <!ENTITY or <!DOCTYPE here -->\n<robot ")
+    assert mavpin.load_vehicle(write(tmp_path, text)).n_rotors == 4
+    text = replaced("<robot ", '<!DOCTYPE robot [<!ENTITY x "1">]>\n<!-- <!ENTITY -->\n<robot ')
+    msg = bad(tmp_path, text)
+    assert "<!ENTITY>" in msg and "not allowed" in msg and msg.startswith("bad.urdf:2: ")
+
+
+@pytest.mark.parametrize("encoding, declare, bom", [
+    ("latin-1", "ISO-8859-1", b""), ("utf-16-le", "UTF-16", b"\xff\xfe"), ("utf-16-be", None, b"\xfe\xff"),
+    ("utf-16-le", "UTF-16", b""), ("utf-8", "utf-8", b"\xef\xbb\xbf"), ("cp1252", "windows-1252", b""),
+])
+def test_declared_encodings_are_decoded(tmp_path, encoding, declare, bom):
+    text = replaced('name="test_quad"', 'name="test_quad_\xe9"')
+    decl = f'<?xml version="1.0" encoding="{declare}"?>' if declare else '<?xml version="1.0"?>'
+    path = tmp_path / "enc.urdf"
+    path.write_bytes(bom + text.replace('<?xml version="1.0"?>', decl).encode(encoding))
+    v = mavpin.load_vehicle(path)
+    assert v.n_rotors == 4 and v.model.name == "test_quad_\xe9"
+
+
+@pytest.mark.parametrize("data, found", [
+    (quad_urdf().replace('name="test_quad"', 'name="t\xe9"').encode("latin-1"), "UTF-8 (no encoding declared)"),
+    (quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="klingon"?>').encode(), 'unknown encoding "klingon"'),
+    (b"\xff\xfe" + quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="latin-1"?>').encode("utf-16-le"),
+     'UTF-16-LE (byte-order mark or first bytes) but its XML declaration says encoding="latin-1"'),
+])
+def test_undecodable_files_name_the_encoding(tmp_path, data, found):
+    path = tmp_path / "enc.urdf"
+    path.write_bytes(data)
+    msg = str(load_error(path))
+    assert msg.startswith("enc.urdf") and found in msg and "UTF-8 unless" in msg, msg
