@@ -16,9 +16,17 @@ Each file is named by the SHA-256 of its source and compiler flags (with ``-marc
 of the CPU model) and written atomically into the cache directory (``$MAVPIN_CACHE`` or
 ``~/.cache/mavpin/ocp``). The compiler is ``$CC`` or ``gcc``/``cc``; when none works,
 :class:`CompilerUnavailable` is raised and the caller falls back to interpreted functions.
+
+A cache that cannot be written (read-only, or a path that cannot be created) is still read:
+files already in it are used. What must be compiled goes, instead, into a temporary directory
+of this process (removed at exit), with one note on stderr; this is decided **before**
+compiling, so no compile is lost. If not even a temporary directory can be written,
+:class:`CompilerUnavailable` is raised (the interpreted fallback).
 """
 from __future__ import annotations
 
+import atexit
+import functools
 import hashlib
 import os
 import platform
@@ -38,11 +46,58 @@ class CompilerUnavailable(RuntimeError):
 
 
 def cache_dir() -> Path:
-    """Directory of compiled files (``$MAVPIN_CACHE`` or ``~/.cache/mavpin/ocp``)."""
+    """Directory of compiled files (``$MAVPIN_CACHE`` or ``~/.cache/mavpin/ocp``), created if
+    possible (it may be missing or read-only; see :func:`write_dir`)."""
     d = os.environ.get("MAVPIN_CACHE")
     path = Path(d) if d else Path.home() / ".cache" / "mavpin" / "ocp"
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        pass  # reported by write_dir when something has to be written
     return path
+
+
+def _unwritable(path: Path) -> str | None:
+    """Why no file can be created in ``path`` (``None`` if one can): probed by creating one."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(dir=path, prefix=".probe-")
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    os.close(fd)
+    os.unlink(name)
+    return None
+
+
+@functools.cache
+def _fallback_dir(cache: Path) -> Path:
+    """The temporary directory used for this process when ``cache`` cannot be written."""
+    reason = _unwritable(cache)
+    if reason is None:
+        return cache
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix="mavpin-ocp-"))
+    except OSError as exc:
+        raise CompilerUnavailable(f"the compile cache {cache} cannot be written ({reason}) and no "
+                                  f"temporary directory can be made ({exc.strerror or exc})") from None
+    atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+    print(f"mavpin: note: the compile cache {cache} cannot be written ({reason}); compiling into "
+          f"the temporary directory {tmp} for this process only (set MAVPIN_CACHE to a writable "
+          "directory to keep compiled code)", file=sys.stderr, flush=True)
+    return tmp
+
+
+def write_dir() -> Path:
+    """Where new compiled files go: :func:`cache_dir` if it can be written, else a temporary
+    directory of this process (one stderr note; :class:`CompilerUnavailable` if none can)."""
+    return _fallback_dir(cache_dir())
+
+
+def _locate(name: str) -> Path:
+    """``name`` in the cache if it is there (a read-only cache is still read), else where it
+    is to be written (:func:`write_dir`)."""
+    cached = cache_dir() / name
+    return cached if cached.exists() else write_dir() / name
 
 
 def default_flags() -> tuple[str, ...]:
@@ -90,7 +145,11 @@ def _run(cmd: list[str], target: Path) -> None:
     if proc.returncode != 0:
         part.unlink(missing_ok=True)
         raise CompilerUnavailable(f"compilation failed: {' '.join(cmd[:3])} …: {proc.stderr.strip()[:300]}")
-    os.replace(part, target)  # atomic: concurrent processes never load a partial file
+    try:
+        os.replace(part, target)  # atomic: concurrent processes never load a partial file
+    except OSError as exc:
+        part.unlink(missing_ok=True)
+        raise CompilerUnavailable(f"cannot write {target}: {exc.strerror or exc}") from None
 
 
 def compile_object(functions: list[ca.Function], label: str,
@@ -106,12 +165,12 @@ def compile_object(functions: list[ca.Function], label: str,
     with tempfile.TemporaryDirectory() as tmp:
         src = _generate(functions, label, tmp)
         digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode() + _cpu_tag(flags)).hexdigest()[:16]
-        obj = cache_dir() / f"{label}_{digest}.o"
-        lib = obj.with_suffix(".so")
+        obj = _locate(f"{label}_{digest}.o")
         if not obj.exists():
             print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; cached in "
-                  f"{cache_dir()}) ...", file=sys.stderr, flush=True)
+                  f"{obj.parent}) ...", file=sys.stderr, flush=True)
             _run([cc, *flags, "-fPIC", "-c", str(src)], obj)
+    lib = _locate(obj.with_suffix(".so").name)
     if not lib.exists():
         _run([cc, "-shared", str(obj), "-lm"], lib)
     return obj, {f.name(): ca.external(f.name(), str(lib)) for f in functions}
@@ -126,7 +185,7 @@ def link_library(functions: list[ca.Function], label: str, objects: list[Path],
     with tempfile.TemporaryDirectory() as tmp:
         src = _generate(functions, label, tmp)
         key = src.read_bytes() + " ".join(flags).encode() + b"".join(o.name.encode() for o in objects)
-        lib = cache_dir() / f"{label}_{hashlib.sha256(key).hexdigest()[:16]}.so"
+        lib = _locate(f"{label}_{hashlib.sha256(key).hexdigest()[:16]}.so")
         if not lib.exists():
             _run([cc, *flags, "-fPIC", "-shared", "-Wl,-Bsymbolic", str(src), *map(str, objects), "-lm"], lib)
     return lib
