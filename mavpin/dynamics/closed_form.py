@@ -111,7 +111,10 @@ class WinglessParams:
         Rotor joints (``rotors="bodies"``) become rotor bodies with their Pinocchio inertia;
         massless, lumped or ignored rotors get ``G_i = 0`` (their speed is an input). Fixed links
         are already merged into the body by Pinocchio. Raises ``ValueError`` for a rotor on a
-        moving joint other than the root (tilt rotors: use :mod:`mavpin.dynamics.thesis_forms`).
+        moving joint other than the root (tilt rotors: use :mod:`mavpin.dynamics.thesis_forms`),
+        and for a moving joint that is no rotor's (a payload arm, a tilt or wing hinge): the
+        wingless form has no term for its mass or motion, so it would silently drop them; such
+        vehicles need the recursive closed form :class:`mavpin.dynamics.recursive.TreeDynamics`.
         """
         from mavpin.spatial import inertia_from_pin, se3_to_matrix
 
@@ -144,6 +147,19 @@ class WinglessParams:
                                       None if mot is None else mot.resistance,
                                       None if mot is None else mot.torque_constant,
                                       *idx, rot.direction))
+        # rotors are checked first (their message says more); then joints that carry none
+        rotor_joints = {r.joint_id for r in vehicle.rotors if r.joint_id is not None}
+        extra = [j for j in vehicle.joints if j.joint_id not in rotor_joints]
+        if extra:
+            j = extra[0]
+            moved = model.inertias[j.joint_id].mass
+            raise ValueError(
+                f"vehicle {vehicle.name!r}: joint {j.name!r} ({j.role} joint; its link has {moved:.6g} kg) "
+                f"carries no rotor; the wingless closed form (thesis §3.1) has only the body "
+                f"and its rotors and would drop that joint and its mass"
+                + (f" (other such joints: {', '.join(x.name for x in extra[1:])})" if extra[1:] else "")
+                + ". Use the recursive closed form mavpin.dynamics.recursive.TreeDynamics"
+                ".from_vehicle(vehicle), which handles any tree of joints")
         return WinglessParams.make(G_b, rotors, vehicle.gravity_world)
 
     def state_from_pin(self, q, v, omega_inputs=None):
