@@ -12,14 +12,17 @@ with zero angular velocity and every joint at rest except the spinning rotors:
   acceleration of the closed-form hybrid dynamics (thesis eq. 3.1.12 / Algorithm 1,
   :class:`mavpin.dynamics.recursive.TreeDynamics`, with the aerodynamic hooks of
   :func:`mavpin.aero.hooks.aero_hooks`) is zero, ``V̇_b = 0``, with all joint accelerations zero
-  and ``V_b = (0, R_sbᵀ v_s)``. Bounds: rotor speed limits, joint limits, motor voltage and
-  current limits (eq. 3.1.22), joint efforts. Objective: rotor mechanical power
+  and ``V_b = (0, R_sbᵀ v_s)``. Bounds: rotor speed limits (and the URDF velocity limit of a
+  rotor's joint, :func:`mavpin.wrenches.rotor_speed_bounds`), joint limits, motor voltage and
+  current limits (eq. 3.1.22), joint efforts (rotor joints too). Objective: rotor mechanical power
   ``Σ (r_iᵀ K_d r_i) θ̇_i³`` [W] (the drag torque times the speed, eq. 3.1.5).
 
 A result never claims more than it got: ``success`` needs IPOPT's ``Solve_Succeeded`` (hover:
 the hover solution's own feasibility) **and** the residual acceleration ``‖a‖∞`` of the
 *Pinocchio* path (ABA with the closed-form joint torques, :mod:`mavpin.dynamics.pinocchio_dynamics`)
-at most ``1e−8``; ``feasible`` additionally needs every limit to hold. After IPOPT the equality
+at most ``1e−8``; ``feasible`` additionally needs every limit to hold (a rotor on a revolute
+joint whose range is less than one turn cannot spin: always a violation). Without a trim the
+dictionary form (:meth:`TrimResult.as_dict`) has no figures of the trim (``None``). After IPOPT the equality
 constraints are polished by Gauss–Newton steps on the variables that are not at a bound.
 """
 from __future__ import annotations
@@ -90,14 +93,22 @@ class TrimResult:
         return self.speed * np.array([np.cos(self.climb), 0.0, np.sin(self.climb)])
 
     def as_dict(self) -> dict:
-        """JSON-ready dict of the trim (``mavpin trim --json``): SI units, angles in rad."""
+        """JSON-ready dict of the trim (``mavpin trim --json``): SI units, angles in rad.
+
+        Without a trim (``success`` false) every figure of the trim is ``None`` (JSON null):
+        they would describe the solver's last iterate, which is no trim.
+        """
+        ok = self.success
         return {"vehicle": self.vehicle, "speed": self.speed, "climb": self.climb,
                 "success": self.success, "feasible": self.feasible, "message": self.message,
-                "roll": self.roll, "pitch": self.pitch, "angle_of_attack": self.angle_of_attack,
-                "rotor_speeds": self.rotor_speeds.tolist(), "joint_angles": self.joint_angles,
-                "joint_torques": self.joint_torques.tolist(), "power": self.power,
-                "hover_power": self.hover_power, "power_saved": self.power_saved,
-                "residual": self.residual, "voltages": self.voltages,
+                "roll": self.roll if ok else None, "pitch": self.pitch if ok else None,
+                "angle_of_attack": self.angle_of_attack if ok else None,
+                "rotor_speeds": self.rotor_speeds.tolist() if ok else None,
+                "joint_angles": self.joint_angles if ok else None,
+                "joint_torques": self.joint_torques.tolist() if ok else None,
+                "power": self.power if ok else None, "hover_power": self.hover_power,
+                "power_saved": self.power_saved if ok else None,
+                "residual": self.residual if ok else None, "voltages": self.voltages if ok else None,
                 "violations": list(self.violations), "solver_status": self.solver_status,
                 "iterations": self.iterations}
 
@@ -147,9 +158,14 @@ class _Layout:
         return theta, theta_dot, om
 
     def bounds(self):
+        """Bounds of ``z``: attitude within ±π/2, rotor speeds within their limits and their
+        joints' velocity limits (:func:`mavpin.wrenches.rotor_speed_bounds`), joint ranges."""
+        from .wrenches import rotor_speed_bounds
+
         veh = self.vehicle
-        lo = [-np.pi / 2, -np.pi / 2] + [r.speed_min for r in veh.rotors]
-        hi = [np.pi / 2, np.pi / 2] + [r.speed_max for r in veh.rotors]
+        w_lo, w_hi = rotor_speed_bounds(veh)
+        lo = [-np.pi / 2, -np.pi / 2] + list(w_lo)
+        hi = [np.pi / 2, np.pi / 2] + list(w_hi)
         for j in self.others:
             lo.append(max(j.lower, -np.pi) if np.isfinite(j.lower) else -np.pi)
             hi.append(min(j.upper, np.pi) if np.isfinite(j.upper) else np.pi)
@@ -201,7 +217,7 @@ def _nlp(vehicle: Vehicle, layout: _Layout, v_s: np.ndarray, hover_power: float)
             limits.append(g[k])
             labels.append(f"{name}: motor {'voltage' if k < 2 and m.voltage_max is not None else 'current'} limit")
     for k, j in enumerate(vehicle.joints):
-        if j.joint_id not in layout.rotor_of_joint and np.isfinite(j.effort):
+        if np.isfinite(j.effort):  # rotor joints too: their torque is the motor's
             limits += [tau[k] - j.effort, -tau[k] - j.effort]
             labels += [f"{j.name}: effort limit"] * 2
     g_lim = ca.vertcat(*limits) if limits else ca.SX(0, 1)
@@ -259,7 +275,7 @@ def trim(vehicle: Vehicle, speed: float = 0.0, climb: float = 0.0, *, limits: bo
         # is there a trim outside the limits? (rotor speeds up to 3x their maximum, no motor or
         # effort limits) -- reported as success without feasibility, with what it breaks
         hi = hi.copy()
-        hi[2:2 + nr] *= 3.0
+        hi[2:2 + nr] = 3.0 * np.array([r.speed_max for r in vehicle.rotors])
         zr, status_r, iters_r, ok_r = _solve({"x": z_sym, "f": J, "g": Vd}, [z] + guesses, lo, hi,
                                              np.zeros(6), np.zeros(6), max_iter)
         if ok_r:
@@ -348,12 +364,27 @@ def _finish(vehicle, layout, z, v_s, speed, climb, solver_ok, msg, status, iters
 
 
 def _limit_violations(vehicle, layout, speeds, angles, tau, voltages, v, tol=1e-9) -> list[str]:
-    """Every limit the trim breaks, checked on the Pinocchio-side numbers: rotor speeds, joint
-    ranges, motor voltages ``u`` and currents ``i = (u − k θ̇)/R`` (eq. 3.1.22), joint efforts."""
+    """Every limit the trim breaks, checked on the Pinocchio-side numbers: rotor speeds (their
+    limits, and the velocity limit, range and effort of a rotor's joint), joint ranges, motor
+    voltages ``u`` and currents ``i = (u − k θ̇)/R`` (eq. 3.1.22), joint efforts."""
     out = []
+    joint = {j.joint_id: j for j in vehicle.joints}
     for r, w in zip(vehicle.rotors, speeds):
         if w < r.speed_min - tol or w > r.speed_max + tol:
             out.append(f"{r.name}: speed {w:.6g} rad/s outside [{r.speed_min}, {r.speed_max}]")
+        j = joint.get(r.joint_id)
+        if j is None:
+            continue
+        if abs(w) > j.velocity * (1 + tol):
+            out.append(f"{r.name}: speed {w:.6g} rad/s above the <limit velocity=\"{j.velocity:g}\"> "
+                       f"of its joint {j.name}")
+        if j.nq == 1 and j.upper - j.lower < 2 * np.pi and abs(w) > tol:
+            out.append(f"{r.name}: its joint {j.name} only turns within [{j.lower:g}, {j.upper:g}] rad "
+                       f"(less than one turn), so the rotor cannot spin at {w:.6g} rad/s; a rotor "
+                       "joint must be continuous (or revolute with a range of many turns)")
+        if abs(tau[j.idx_v]) > j.effort * (1 + tol):
+            out.append(f"{r.name}: motor torque {tau[j.idx_v]:.6g} N·m above the effort {j.effort} "
+                       f"of its joint {j.name}")
     for j, a in zip(layout.others, angles):
         if a < j.lower - tol or a > j.upper + tol:
             out.append(f"{j.name}: angle {a:.6g} rad outside [{j.lower}, {j.upper}]")

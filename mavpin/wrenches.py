@@ -126,12 +126,35 @@ def gravity_wrench_body(vehicle: Vehicle, q: np.ndarray | None = None) -> np.nda
     return F
 
 
+def rotor_speed_bounds(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest and highest allowed speed [rad/s] of every rotor (``vehicle.rotors`` order).
+
+    The rotor's ``speed_min``/``speed_max``, and for a rotor on a joint of the model also its
+    joint's URDF ``<limit velocity>``: ``hi = min(speed_max, velocity)``, ``lo = min(speed_min, hi)``
+    (a velocity limit below ``speed_min`` leaves the single speed ``hi``, which breaks ``speed_min``).
+    """
+    velocity = {j.joint_id: j.velocity for j in vehicle.joints}
+    hi = np.array([min(r.speed_max, velocity.get(r.joint_id, np.inf)) for r in vehicle.rotors])
+    lo = np.minimum(np.array([r.speed_min for r in vehicle.rotors]), hi)
+    return lo, hi
+
+
+def _speed_limit_text(vehicle: Vehicle, i: int, lo: float, hi: float) -> str:
+    """``"limits 0..1000 rad/s"``, naming the joint velocity limit when it is the tighter one."""
+    r = vehicle.rotors[i]
+    text = f"limits {lo:.1f}..{hi:.1f} rad/s"
+    if hi < r.speed_max:
+        text += f": speed_max {r.speed_max:g}, but its joint {r.joint_name!r} has <limit velocity=\"{hi:g}\">"
+    return text
+
+
 @dataclass(frozen=True, slots=True)
 class HoverSolution:
     """Rotor speeds that hold the vehicle at rest, level, neutral joints.
 
     speeds [rad/s] ordered as ``vehicle.rotors``; ``feasible`` is True only when the speeds
-    are within every rotor's limits and the body-wrench residual is below ``1e-9`` of the
+    are within every rotor's limits (:func:`rotor_speed_bounds`: speed limits and the velocity
+    limit of a rotor's joint) and the body-wrench residual is below ``1e-9`` of the
     weight; ``residual`` [N and N·m] is ``‖A θ̇² + G_grav‖``; ``message`` says why not.
     """
 
@@ -159,8 +182,8 @@ def hover(vehicle: Vehicle, q: np.ndarray | None = None) -> HoverSolution:
     cond = float(sv[0] / sv[rank - 1]) if rank else float("inf")
     if n == 0:
         return HoverSolution(np.zeros(0), False, weight, "vehicle has no rotors", 0, cond)
-    lo = np.array([r.speed_min for r in vehicle.rotors]) ** 2
-    hi = np.array([r.speed_max for r in vehicle.rotors]) ** 2
+    w_lo, w_hi = rotor_speed_bounds(vehicle)
+    lo, hi = w_lo ** 2, w_hi ** 2
     u_free = np.linalg.lstsq(A, w, rcond=None)[0]
     balances = float(np.linalg.norm(A @ u_free - w)) <= 1e-9 * weight
     u = u_free
@@ -172,15 +195,30 @@ def hover(vehicle: Vehicle, q: np.ndarray | None = None) -> HoverSolution:
     if feasible:
         msg = "hover feasible"
     elif balances:
-        worst = int(np.argmax(np.sqrt(np.maximum(u_free, 0.0)) - np.sqrt(hi)))
-        msg = (f"hover needs rotor speeds outside their limits: e.g. rotor "
-               f"{vehicle.rotors[worst].name!r} would need {np.sqrt(max(u_free[worst], 0.0)):.1f} rad/s "
-               f"(limits {np.sqrt(lo[worst]):.1f}..{np.sqrt(hi[worst]):.1f} rad/s), and no other "
-               "combination within the limits balances gravity")
+        msg = (f"hover needs rotor speeds outside their limits: {_rotors_outside(vehicle, u_free, w_lo, w_hi)}, "
+               "and no other combination within the limits balances gravity")
     else:
         msg = (f"the rotors cannot balance gravity at this configuration (wrench residual "
                f"{residual:.3g} N of weight {weight:.3g} N; allocation rank {rank})")
     return HoverSolution(np.sqrt(np.maximum(u, 0.0)), feasible, residual, msg, rank, cond)
+
+
+def _rotors_outside(vehicle: Vehicle, u, w_lo, w_hi) -> str:
+    """What each rotor outside its limits would need in the minimum-norm hover ``u = θ̇²``.
+
+    A negative ``u`` is a thrust against the rotor's thrust direction, which no speed gives (a
+    rotor's thrust is ``k θ̇²``, one sign only): it is called a reversed thrust, not a speed.
+    """
+    lo, hi = w_lo ** 2, w_hi ** 2
+    out = []
+    for i in np.flatnonzero((u < lo - 1e-9 * hi) | (u > hi * (1 + 1e-12))):
+        name, limits = vehicle.rotors[i].name, _speed_limit_text(vehicle, i, w_lo[i], w_hi[i])
+        if u[i] < 0:
+            out.append(f"rotor {name!r} would need a reversed thrust ({u[i]:.4g} rad^2/s^2 in place "
+                       f"of its squared speed: it would have to pull the other way; {limits})")
+        else:
+            out.append(f"rotor {name!r} would need {np.sqrt(u[i]):.1f} rad/s ({limits})")
+    return "; ".join(out)
 
 
 def _bounded_least_squares(A, w, lo, hi) -> np.ndarray:
