@@ -8,7 +8,7 @@ joints), ``v`` body velocity (linear then angular in ``{b}``, then joints); wren
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -30,8 +30,12 @@ class SimulationResult:
     actuator_names: the rotors then the non-rotor joints; mechanical_power (N, n_act) [W] motor
     torque × speed (a massless rotor's motor torque balances its drag torque, ``k_d θ̇²``);
     voltages, electrical_power (N, n_act) [V], [W] ``u = (R/k)τ + kθ̇``, ``u·i`` (eq. 3.1.22),
-    NaN for actuators without a motor. success/message: whether the final time was reached and
-    why not; steps, rejected, evaluations: integrator statistics.
+    NaN for actuators without a motor; currents (N, n_act) [A] ``i = τ/k`` (NaN without a motor).
+    integration_ok: the final time was reached with a finite state; violations: every limit the
+    trajectory breaks (:func:`limit_violations`: rotor speed limits, joint position, velocity and
+    effort limits, motor voltage and current limits), plus any a caller adds
+    (:meth:`with_violations`); success: ``integration_ok`` and no violation; message: why not.
+    steps, rejected, evaluations: integrator statistics.
     """
 
     vehicle: str
@@ -56,6 +60,19 @@ class SimulationResult:
     rejected: int
     evaluations: int
     settings: dict = field(default_factory=dict)
+    currents: np.ndarray | None = None
+    integration_ok: bool = True
+    violations: tuple[str, ...] = ()
+
+    def with_violations(self, extra) -> "SimulationResult":
+        """This result with the violations ``extra`` (strings) added: ``success`` becomes False.
+        For what only the caller knows, e.g. that the run was meant to hold a hover it cannot."""
+        extra = tuple(v for v in extra if v not in self.violations)
+        if not extra:
+            return self
+        allv = self.violations + extra
+        return replace(self, violations=allv, success=False,
+                       message=_status_message(self.integration_ok, self.message, allv))
 
     # -- derived quantities ---------------------------------------------------------------
     @property
@@ -93,6 +110,7 @@ class SimulationResult:
         trap = (lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * dt))) if len(self.t) > 1 else (lambda y: 0.0)
         return {
             "vehicle": self.vehicle, "method": self.method, "success": self.success,
+            "integration_ok": self.integration_ok, "violations": list(self.violations),
             "message": self.message, "final_time": float(self.t[-1]),
             "final_position": self.position[-1].tolist(),
             "drift": float(self.path_error()[-1]),
@@ -137,7 +155,8 @@ class SimulationResult:
             "aero_wrench_b", "mechanical_power", "voltages", "electrical_power")}
         np.savez(path, **arrays, actuator_names=np.array(self.actuator_names),
                  q_names=np.array(self.q_names), v_names=np.array(self.v_names),
-                 success=self.success, message=self.message)
+                 success=self.success, integration_ok=self.integration_ok,
+                 violations=np.array(self.violations, dtype=str), message=self.message)
 
 
 def state_names(vehicle: Vehicle) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -164,7 +183,7 @@ def _aero_wrench_b(vehicle, q, v, wind, t) -> np.ndarray:
 
 
 def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
-                speeds_all, wr, aero, p_mech, volts, p_el):
+                speeds_all, wr, aero, p_mech, volts, p_el, amps):
     """Fill row ``k`` of the output arrays."""
     n_rot = vehicle.n_rotors
     tau, om = controls(t[k], v[k])
@@ -186,12 +205,14 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
         p_mech[k, i] = torque * w[i]
         if r.name in u:
             volts[k, i] = u[r.name]
-            p_el[k, i] = u[r.name] * torque / r.motor.torque_constant
+            amps[k, i] = torque / r.motor.torque_constant
+            p_el[k, i] = u[r.name] * amps[k, i]
     for i, j in enumerate(others, start=n_rot):
         p_mech[k, i] = tau[j.idx_v] * v[k][j.idx_v]
         if j.name in u:
             volts[k, i] = u[j.name]
-            p_el[k, i] = u[j.name] * tau[j.idx_v] / j.motor.torque_constant
+            amps[k, i] = tau[j.idx_v] / j.motor.torque_constant
+            p_el[k, i] = u[j.name] * amps[k, i]
 
 
 def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message, stats, settings):
@@ -209,17 +230,88 @@ def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message
     p_mech = np.zeros((N, len(actuators)))
     volts = np.full((N, len(actuators)), np.nan)
     p_el = np.full((N, len(actuators)), np.nan)
+    amps = np.full((N, len(actuators)), np.nan)
     has_aero = vehicle.drag and (vehicle.wings or vehicle.body_drag)
     coeff = [r.thrust_wrench_coefficient() for r in vehicle.rotors]
     for k in range(N):
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged run records inf
             _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all,
-                        tau_all, speeds_all, wr, aero, p_mech, volts, p_el)
+                        tau_all, speeds_all, wr, aero, p_mech, volts, p_el, amps)
     qn, vn = state_names(vehicle)
+    violations = tuple(limit_violations(vehicle, t, q, v, speeds_all, tau_all, volts, amps))
     return SimulationResult(
         vehicle.name, method, t, q, v, om_all, tau_all, speeds_all, wr, aero, actuators, p_mech,
-        volts, p_el, qn, vn, bool(success), message, int(stats["steps"]), int(stats["rejected"]),
-        int(stats["evaluations"]), dict(settings))
+        volts, p_el, qn, vn, bool(success) and not violations,
+        _status_message(success, message, violations), int(stats["steps"]),
+        int(stats["rejected"]), int(stats["evaluations"]), dict(settings), amps, bool(success),
+        violations)
 
 
-__all__ = ["SimulationResult", "record_outputs", "state_names"]
+def _status_message(integration_ok: bool, message: str, violations) -> str:
+    """The integrator's message, then what the trajectory breaks."""
+    if not violations:
+        return message
+    return f"{message}, but the run breaks {len(violations)} limit(s): " + "; ".join(violations)
+
+
+def _first_breach(t, bad, what: str) -> str:
+    """``what`` (which states the worst value) and the first output time of the rows ``bad``."""
+    k_first = int(np.argmax(bad))
+    return f"{what} (first at t = {t[k_first]:.6g} s)"
+
+
+def limit_violations(vehicle, t, q, v, speeds, joint_torques, voltages, currents,
+                     rtol: float = 1e-9) -> list[str]:
+    """Every limit a trajectory breaks at its output times, one message per limit and element.
+
+    Checked: rotor speeds against ``[speed_min, speed_max]``; every joint's position range
+    (revolute/prismatic), velocity and effort limits of the URDF ``<limit>`` (rotor joints too:
+    a rotor's speed is its joint's velocity); motor voltages against ``voltage_max`` and currents
+    against ``current_max`` (saturation: the simulation applies the inputs unclipped). Arrays as
+    in :class:`SimulationResult`; the actuator columns of ``voltages``/``currents`` are the rotors
+    then the non-rotor joints. ``rtol``: relative slack on each limit. Non-finite rows (a run
+    that diverged, already reported as such) are skipped.
+    """
+    out = []
+
+    def check(x, lo, hi, what):
+        slack = rtol * max(abs(lo) if np.isfinite(lo) else 0.0, abs(hi) if np.isfinite(hi) else 0.0, 1.0)
+        with np.errstate(invalid="ignore"):
+            bad = np.isfinite(x) & ((x < lo - slack) | (x > hi + slack))
+        if bad.any():
+            worst = x[bad][np.argmax(np.abs(x[bad]))]
+            out.append(f"{what(worst)} (first at t = {t[int(np.argmax(bad))]:.6g} s)")
+
+    for i, r in enumerate(vehicle.rotors):
+        check(speeds[:, i], r.speed_min, r.speed_max,
+              lambda w, r=r: f"{r.name}: speed {w:.6g} rad/s outside its limits "
+                             f"[{r.speed_min:g}, {r.speed_max:g}] rad/s")
+    for k, j in enumerate(vehicle.joints):
+        if j.nq == 1 and (np.isfinite(j.lower) or np.isfinite(j.upper)):
+            check(q[:, j.idx_q], j.lower, j.upper,
+                  lambda x, j=j: f"joint {j.name}: position {x:.6g} outside its <limit> "
+                                 f"[{j.lower:g}, {j.upper:g}]")
+        if np.isfinite(j.velocity):
+            check(v[:, j.idx_v], -j.velocity, j.velocity,
+                  lambda x, j=j: f"joint {j.name}: velocity {x:.6g} beyond its "
+                                 f"<limit velocity=\"{j.velocity:g}\">")
+        if np.isfinite(j.effort):
+            check(joint_torques[:, k], -j.effort, j.effort,
+                  lambda x, j=j: f"joint {j.name}: torque/force {x:.6g} beyond its "
+                                 f"<limit effort=\"{j.effort:g}\">")
+    others = [j for j in vehicle.joints if j.role != "rotor"]
+    motors = [(r.name, r.motor) for r in vehicle.rotors] + [(j.name, j.motor) for j in others]
+    for c, (name, m) in enumerate(motors):
+        if m is None:
+            continue
+        for arr, lim, what, unit in ((voltages, m.voltage_max, "voltage", "V"),
+                                     (currents, m.current_max, "current", "A")):
+            if lim is not None:
+                check(arr[:, c], -lim, lim,
+                      lambda x, name=name, what=what, unit=unit, lim=lim:
+                      f"{name}: motor {what} {x:.6g} {unit} beyond {what}_max {lim:g} {unit} "
+                      "(saturation: the input is applied unclipped)")
+    return out
+
+
+__all__ = ["SimulationResult", "record_outputs", "state_names", "limit_violations"]

@@ -21,7 +21,11 @@ Inputs (each a constant, a callable ``t → array`` or samples on a time grid ``
 
 The :class:`SimulationResult` holds the trajectory and, at every output time, the inputs, rotor
 speeds, rotor wrenches and the aerodynamic wrench in ``{b}`` (thesis order (τ, f)), and the
-mechanical and electrical power. A non-finite state stops the run with ``success=False``.
+mechanical and electrical power. A non-finite state stops the run with ``integration_ok=False``;
+every limit the trajectory breaks (rotor speed limits, joint position/velocity/effort limits,
+motor voltage/current limits: the inputs are applied unclipped) is listed in ``violations``, and
+``success`` needs both: the final time reached and no violation. A run records at most
+:data:`MAX_OUTPUT_SAMPLES` output times (``duration / dt``); more is refused before any work.
 
 The command line (``mavpin simulate``) is in :mod:`mavpin.simulate_cli`.
 """
@@ -41,6 +45,25 @@ from .signals import as_signal
 from .simulate_outputs import SimulationResult, record_outputs
 
 METHODS = ("rk4", "adaptive")
+MAX_OUTPUT_SAMPLES = 1_000_000
+"""Most output times (``duration / dt + 1``) one run may record. Every output time stores the
+state, inputs, rotor wrenches and powers (about 1 kB for an octorotor), so this bounds a run's
+memory near 1 GB; longer runs need a larger ``dt`` or several shorter runs."""
+
+
+def output_count(duration: float, dt: float) -> int:
+    """Number of output times of a run of ``duration`` [s] sampled every ``dt`` [s]
+    (``0, dt, 2 dt, …`` and ``duration``); raises ``ValueError`` when it exceeds
+    :data:`MAX_OUTPUT_SAMPLES`."""
+    n = int(np.floor(duration / dt + 1e-9)) + 1
+    if n * dt < duration - 1e-12 * duration:
+        n += 1
+    if n > MAX_OUTPUT_SAMPLES:
+        raise ValueError(f"a duration of {duration:g} s sampled every dt = {dt:g} s gives {float(n):.3g} "
+                         f"output times; at most {MAX_OUTPUT_SAMPLES:,} are allowed (each stores the state, "
+                         f"inputs, wrenches and powers): shorten the duration or raise dt to at least "
+                         f"{duration / (MAX_OUTPUT_SAMPLES - 1):.3g} s")
+    return n
 
 
 class NonFiniteState(ArithmeticError):
@@ -148,6 +171,8 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
         ``rtol``/``atol`` on the tangent-space error, see :func:`_scale`; output every ``dt``).
     wind : constant world wind [m/s] or ``f(p_s, t)`` (:mod:`mavpin.wind`), for wings/body drag.
     progress : optional ``progress(t, duration)`` called after every output time.
+    Raises ``ValueError`` for a bad argument, and when ``duration / dt`` exceeds
+    :data:`MAX_OUTPUT_SAMPLES` (before allocating anything).
     """
     if method not in METHODS:
         raise ValueError(f"method={method!r}: use one of {METHODS}")
@@ -155,6 +180,7 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
         raise ValueError(f"duration = {duration!r} s; it must be a finite number > 0")
     if not (np.isfinite(dt) and 0 < dt):
         raise ValueError(f"dt = {dt!r} s; it must be a finite number > 0")
+    output_count(duration, dt)
     model = vehicle.model
     q = vehicle.neutral() if q0 is None else np.array(q0, dtype=float)
     v = np.zeros(model.nv) if v0 is None else np.array(v0, dtype=float)
@@ -186,7 +212,7 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
             raise NonFiniteState(f"the acceleration became non-finite at t = {t:.6g} s")
         return a
 
-    n_out = int(np.floor(duration / dt + 1e-9))
+    n_out = int(np.floor(duration / dt + 1e-9))  # output_count() checked the total above
     t_out = np.arange(n_out + 1) * dt
     if t_out[-1] < duration - 1e-12 * duration:
         t_out = np.append(t_out, duration)
@@ -281,5 +307,5 @@ def _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_
 
 
 
-__all__ = ["simulate", "SimulationResult", "METHODS", "NonFiniteState", "motor_joints",
+__all__ = ["simulate", "SimulationResult", "METHODS", "MAX_OUTPUT_SAMPLES", "output_count", "NonFiniteState", "motor_joints",
            "state_with_rotor_speeds", "holding_torques", "hover_initial_condition"]

@@ -3,8 +3,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 import numpy as np
+
+from .simulate_cli import airspeed, climb_angle
 
 HELP = """\
 Finds the steady straight flight of a vehicle: constant velocity V along world x tilted up by
@@ -15,7 +18,12 @@ Rot(x, roll); a positive pitch lowers the nose), rotor speeds [rad/s] and joint 
 with zero body acceleration (closed-form dynamics with wing aerodynamics), within rotor, joint
 and motor limits, minimising the rotor power sum(k_d w^3) [W]. The trim is re-checked with the
 Pinocchio dynamics: success needs IPOPT to converge and a residual acceleration <= 1e-8.
-The body angle of attack is atan2(-v_z, v_x) of the velocity in {b} (x forward, z up)."""
+The body angle of attack is atan2(-v_z, v_x) of the velocity in {b} (x forward, z up).
+Rotor joints: a rotor's speed is bounded by its joint's <limit velocity> as well as by its
+speed limits, and a rotor on a revolute joint whose range is less than one turn cannot spin
+(reported as a violation). Without a trim (success false) the JSON has null for every figure of
+the trim (attitude, speeds, power, power saved, ...). Exit code 0 for a trim within all limits,
+1 otherwise, 2 for bad arguments."""
 
 
 def add_trim_arguments(parser: argparse.ArgumentParser) -> None:
@@ -23,10 +31,11 @@ def add_trim_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = HELP
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("vehicle", help="bundled vehicle name (see 'mavpin list') or path to .urdf/.toml")
-    parser.add_argument("--speed", type=float, default=0.0, metavar="V",
-                        help="airspeed along the flight path [m/s] (default 0: hover)")
-    parser.add_argument("--climb", type=float, default=0.0, metavar="GAMMA",
-                        help="climb angle of the flight path [rad] (default 0: level)")
+    parser.add_argument("--speed", type=airspeed, default=0.0, metavar="V",
+                        help="airspeed along the flight path [m/s], >= 0 (default 0: hover)")
+    parser.add_argument("--climb", type=climb_angle, default=0.0, metavar="GAMMA",
+                        help="climb angle of the flight path [rad], in (-pi/2, pi/2) "
+                             "(default 0: level)")
     parser.add_argument("--rotors", choices=["bodies", "lumped", "ignored"], default="bodies",
                         help="rotor model (thesis Table 3.1; default bodies)")
     parser.add_argument("--no-limits", action="store_true",
@@ -42,6 +51,9 @@ def _print(r) -> None:
     print(f"result           {'trim found' if r.success else 'NO TRIM'}"
           f"{'' if not r.success else (', within limits' if r.feasible else ', OUTSIDE LIMITS')}")
     print(f"                 {r.message}")
+    if not r.success:
+        print(f"hover power      {r.hover_power:.4f} W (sum k_d w^3)")
+        return
     print(f"attitude         roll {r.roll:+.6f} rad ({np.degrees(r.roll):+.4f} deg), "
           f"pitch {r.pitch:+.6f} rad ({np.degrees(r.pitch):+.4f} deg)")
     print(f"angle of attack  {r.angle_of_attack:+.6f} rad ({np.degrees(r.angle_of_attack):+.4f} deg) of {{b}}")
@@ -61,7 +73,11 @@ def run_trim(args) -> int:
     from .steady_flight import trim
 
     veh = load_vehicle(args.vehicle, rotors=args.rotors)
-    r = trim(veh, args.speed, args.climb, limits=not args.no_limits)
+    try:
+        r = trim(veh, args.speed, args.climb, limits=not args.no_limits)
+    except ValueError as exc:
+        print(f"mavpin trim: error: {exc}", file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps(r.as_dict(), indent=2))
     else:
