@@ -114,9 +114,12 @@ def _output_files(args) -> dict[str, str]:
     return files
 
 
-def _plot_suffixes() -> set[str]:
-    from matplotlib.backend_bases import FigureCanvasBase
-
+def _plot_suffixes() -> set[str] | None:
+    """File types matplotlib can write, or ``None`` if matplotlib is not installed."""
+    try:
+        from matplotlib.backend_bases import FigureCanvasBase
+    except ModuleNotFoundError:
+        return None
     return {"." + k for k in FigureCanvasBase.get_supported_filetypes()}
 
 
@@ -240,10 +243,16 @@ def _check_arguments(args) -> str | None:
         output_count(args.duration, args.dt)
     except ValueError as exc:
         return f"--duration/--dt: {exc}"
+    suffixes = None
+    if args.plot:
+        suffixes = _plot_suffixes()
+        if suffixes is None:
+            return (f"--plot {args.plot}: plotting needs matplotlib, which is not installed "
+                    "(pip install 'mavpin[plot]')")
     for option, path in (("--csv", args.csv), ("--npz", _output_files(args).get("npz")),
                          ("--plot", args.plot)):
         if path:
-            err = output_path_error(option, path, _plot_suffixes() if option == "--plot" else None)
+            err = output_path_error(option, path, suffixes if option == "--plot" else None)
             if err:
                 return err
     return None
@@ -290,9 +299,13 @@ def run_simulate(args) -> int:
             return 2
         tau = holding_torques(veh, q0, v0, om)
     n_out = int(args.duration / args.dt)
-    res = simulate(veh, args.duration, q0=q0, v0=v0, speeds=om, torques=tau, dt=args.dt,
-                   method=args.method, rtol=args.rtol, atol=args.atol,
-                   progress=_progress_printer(args.quiet or args.json, n_out))
+    try:
+        res = simulate(veh, args.duration, q0=q0, v0=v0, speeds=om, torques=tau, dt=args.dt,
+                       method=args.method, rtol=args.rtol, atol=args.atol,
+                       progress=_progress_printer(args.quiet or args.json, n_out))
+    except ValueError as exc:  # the library's own argument checks
+        print(f"mavpin simulate: error: {exc}", file=sys.stderr)
+        return 2
     res = res.with_violations(intended)
     files = _output_files(args)
     if args.csv:

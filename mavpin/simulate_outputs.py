@@ -251,7 +251,8 @@ def _status_message(integration_ok: bool, message: str, violations) -> str:
     """The integrator's message, then what the trajectory breaks."""
     if not violations:
         return message
-    return f"{message}, but the run breaks {len(violations)} limit(s): " + "; ".join(violations)
+    more = f" (and {len(violations) - 1} more, see violations)" if len(violations) > 1 else ""
+    return f"{message}, but the run breaks a limit: {violations[0]}{more}"
 
 
 def _first_breach(t, bad, what: str) -> str:

@@ -175,7 +175,7 @@ def test_simulate_fails_when_the_vehicle_cannot_hover(capsys, weak_rotors):
     assert any(v.startswith("hover not held: hover needs rotor speeds outside their limits")
                for v in s["violations"]), s["violations"]
     assert s["final_position"][2] < -0.1  # it falls: ½ g t² ≈ 0.2 m
-    assert "hover not held" in s["message"]
+    assert s["message"].startswith("integration reached the final time, but the run breaks a limit: ")
 
 
 def test_simulate_fails_at_a_thousand_times_speed_max(capsys):
