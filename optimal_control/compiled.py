@@ -80,11 +80,17 @@ def _fallback_dir(cache: Path) -> Path:
     except OSError as exc:
         raise CompilerUnavailable(f"the compile cache {cache} cannot be written ({reason}) and no "
                                   f"temporary directory can be made ({exc.strerror or exc})") from None
-    atexit.register(shutil.rmtree, tmp, ignore_errors=True)
+    atexit.register(_remove_if_owner, tmp, os.getpid())
     print(f"mavpin: note: the compile cache {cache} cannot be written ({reason}); compiling into "
           f"the temporary directory {tmp} for this process only (set MAVPIN_CACHE to a writable "
           "directory to keep compiled code)", file=sys.stderr, flush=True)
     return tmp
+
+
+def _remove_if_owner(path: Path, pid: int) -> None:
+    """Remove the fallback directory at exit of the process that made it (not of a forked child)."""
+    if os.getpid() == pid:
+        shutil.rmtree(path, ignore_errors=True)
 
 
 def write_dir() -> Path:
