@@ -1,31 +1,39 @@
-"""The rigid-body plant an optimal-control problem is posed on (thesis eq. 4.1.5).
+"""The plant an optimal-control problem is posed on: the whole vehicle (thesis eq. 4.1.5, 3.1.12).
 
-A :class:`Plant` is the constant data the transcriptions need: mass, spatial inertia of the
-whole vehicle at the body frame ``{b}``, the allocation matrix ``K`` (body wrench per squared
-rotor speed), rotor drag-torque and thrust coefficients, rotor-speed bounds and motors. It is
-built either from a loaded :class:`mavpin.description.vehicle.Vehicle` (rotors lumped into the
-body, or ignored) or, for the thesis experiments, from the constants of Table 4.1
-(:func:`phantom2_table_4_1`).
+A :class:`Plant` is built from a loaded :class:`mavpin.description.vehicle.Vehicle` (rotors
+lumped into their carrier links) by :meth:`Plant.from_vehicle`, and holds everything of the
+vehicle file that the dynamics of a plan need:
+
+* the rotors (massless; their speeds are inputs): allocation at the neutral configuration ``K``
+  (body wrench per squared rotor speed, thesis eq. 3.3.29), drag-torque and thrust coefficients,
+  speed bounds and DC motors;
+* the actuated joints (tilt rotors, tilt wings, arms; ``Vehicle.joints`` order) with the URDF's
+  position, velocity and effort limits; they are torque-controlled;
+* the wings and body-drag links (when ``vehicle.drag``), and a wind (constant, or a callable of
+  world position and time, :mod:`mavpin.wind`);
+* the recursive closed-form dynamics of the whole tree, on numpy and CasADi
+  (:class:`mavpin.dynamics.recursive.TreeDynamics`, verified against Pinocchio).
+
+A rigid multirotor (no joint, no aerodynamic wrench) is the special case :attr:`Plant.rigid`:
+its tree is one body and its dynamics reduce to the thesis's eq. 4.1.5,
+``G_grav(R_sb) + K diag(θ̇) θ̇ = G_b V̇ − [ad_V]ᵀ G_b V``, which :meth:`Plant.body_acceleration`
+evaluates with the constant ``G_b⁻¹`` (the fast path of the same plant; a test checks it
+against the tree). :func:`phantom2_table_4_1` keeps the constants of the thesis's Table 4.1 for
+the tests that prove the bundled ``phantom2`` URDF carries them.
 
 Conventions (``docs/conventions.md``): twist ``V = (ω, v)`` in ``{b}``, wrench ``(τ, f)`` in
 ``{b}`` (thesis order); ``T_sb`` the pose of ``{b}`` in the world ``{s}``, ``z`` up; SI units.
-
-The body dynamics (thesis eq. 4.1.5, 3.3.30)::
-
-    G_grav(R_sb) + K diag(θ̇) θ̇ = G_b V̇ − [ad_V]ᵀ G_b V
-
-is written once (:meth:`Plant.body_acceleration`) for numpy and CasADi.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from mavpin import lie
 from mavpin.backend import ops
-from mavpin.description.types import Motor, frozen_array
+from mavpin.description.types import JointInfo, Motor, frozen_array
 
 # Table 4.1 of the thesis (DJI Phantom 2).
 TABLE_4_1 = {
@@ -40,17 +48,26 @@ TABLE_4_1 = {
 THESIS_HOVER_SPEED = 800.1628  # rad/s, thesis §4.3 (ω_hv)
 
 
+ACTUATIONS = ("acceleration", "torque")
+
+
+class PlantError(ValueError):
+    """A vehicle the planner cannot represent; the message names what (joint, rotor, limit)."""
+
+
 @dataclass(frozen=True)
 class Plant:
-    """Rigid multirotor for optimal control.
+    """A vehicle for optimal control (see the module docstring).
 
     Attributes
     ----------
     name : vehicle name.
     mass : total mass [kg].
-    com : centre of mass in ``{b}`` [m] (3,).
-    G_b : 6×6 spatial inertia of the whole vehicle about the origin of ``{b}``, thesis order.
-    K : 6×n allocation matrix, body wrench in ``{b}`` (τ, f) per ``θ̇_i²`` (thesis eq. 3.3.29).
+    com : centre of mass in ``{b}`` at the neutral configuration [m] (3,).
+    G_b : 6×6 spatial inertia of the whole vehicle about the origin of ``{b}`` at the neutral
+        configuration, thesis order (the body's own inertia when the plant is rigid).
+    K : 6×n allocation matrix at the neutral configuration, body wrench in ``{b}`` (τ, f) per
+        ``θ̇_i²`` (thesis eq. 3.3.29).
     drag_torque : (n,) ``κ_i = r_iᵀ K_d r_i`` [N·m·s²/rad²]: motor torque of a massless rotor
         in steady rotation is ``κ_i θ̇_i²`` (thesis §4.1.1, ``|S_iᵀ C_i| = k_d``).
     thrust : (n,) ``‖K_l r_i‖`` [N·s²/rad²]: thrust magnitude per ``θ̇_i²``.
@@ -58,8 +75,19 @@ class Plant:
     motors : per rotor, its DC motor (thesis eq. 3.1.22) or ``None``.
     gravity_world : (3,) gravity in ``{s}`` [m/s²].
     rotor_names : names, in the order of the columns of ``K``.
-    vehicle : the :class:`Vehicle` it came from (used by the Pinocchio replay), or ``None``.
-    source : human-readable origin ("Table 4.1 of the thesis", a file path).
+    joints : the actuated joints (``Vehicle.joints`` order): limits ``lower``/``upper`` [rad or
+        m], ``velocity`` [rad/s or m/s], ``effort`` [N·m or N], optional ``motor``.
+    vehicle : the :class:`Vehicle` it came from (its Pinocchio model replays every plan), or
+        ``None`` for the Table 4.1 constants.
+    tree : its :class:`~mavpin.dynamics.recursive.TreeDynamics` (``None`` without a vehicle).
+    aero : whether wing or body-drag wrenches act (``vehicle.drag`` and any wing or drag link).
+    wind : the :class:`mavpin.wind.Wind` the plant flies in (``None``: still air).
+    source : human-readable origin (a file path, "Table 4.1 of the thesis").
+    actuation : how the joints are driven: ``"acceleration"`` (default; an ideal servo that
+        follows a commanded joint acceleration, the torque it takes follows from the hybrid
+        dynamics, thesis eq. 3.1.12, and is held to the effort limit) or ``"torque"`` (the joint
+        torques are the inputs; forward dynamics). Servo links are light, so torque control makes
+        the joint equations stiff: the integrator then needs many more steps per interval.
     """
 
     name: str
@@ -74,13 +102,31 @@ class Plant:
     motors: tuple[Motor | None, ...]
     gravity_world: np.ndarray
     rotor_names: tuple[str, ...]
+    joints: tuple[JointInfo, ...] = ()
     vehicle: Any = field(default=None, compare=False, repr=False)
+    tree: Any = field(default=None, compare=False, repr=False)
+    aero: bool = False
+    wind: Any = field(default=None, compare=False, repr=False)
     source: str = ""
+    actuation: str = "acceleration"
 
     # -- derived constants -------------------------------------------------------------
     @property
     def n_rotors(self) -> int:
         return int(self.K.shape[1])
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joints)
+
+    @property
+    def rigid(self) -> bool:
+        """No actuated joint and no aerodynamic wrench: the thesis's rigid body (eq. 4.1.5)."""
+        return not self.joints and not self.aero
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
 
     @property
     def G_inv(self) -> np.ndarray:
@@ -100,9 +146,14 @@ class Plant:
     def body_acceleration(self, R_sb, V_b, speeds_sq):
         """``V̇_b = G_b⁻¹ (G_grav(R_sb) + K θ̇² + [ad_V]ᵀ G_b V)`` (thesis eq. 4.1.5 / 4.2.7).
 
-        ``R_sb`` 3×3, ``V_b`` (6,) twist in ``{b}`` (ω, v), ``speeds_sq`` (n,) squared rotor
-        speeds [rad²/s²]. Returns the time derivative of the body twist [rad/s², m/s²].
+        The rigid plant's fast path. ``R_sb`` 3×3, ``V_b`` (6,) twist in ``{b}`` (ω, v),
+        ``speeds_sq`` (n,) squared rotor speeds [rad²/s²]. Returns ``V̇_b`` [rad/s², m/s²].
+        Refused for a plant with joints or aerodynamics (use :meth:`accelerations`).
         """
+        if not self.rigid:
+            raise PlantError(f"plant {self.name!r} has joints {list(self.joint_names)} or aerodynamic "
+                             "wrenches: its body acceleration is not the rigid eq. 4.1.5; use "
+                             "Plant.accelerations")
         o = ops(R_sb, V_b, speeds_sq)
         G, K, Gi = self.G_b, self.K, self.G_inv
         if o.name == "casadi":
@@ -112,18 +163,102 @@ class Plant:
         F = self.gravity_wrench(R_sb) + K @ speeds_sq + lie.ad(V_b).T @ (G @ V_b)
         return Gi @ F
 
-    def hover_speeds(self) -> np.ndarray:
-        """Rotor speeds [rad/s] that hold the level vehicle at rest (minimum ``Σ θ̇⁴``).
+    def accelerations(self, R_sb, V_b, theta, theta_dot, speeds, tau, p_sb=None, t=0.0):
+        """``(V̇_b, θ̈)``: forward dynamics of the whole vehicle (thesis eq. 3.1.12, Algorithm 1).
 
-        Solves ``K u = −G_grav(1)`` for ``u = θ̇²`` in the least-norm sense; raises
-        ``ValueError`` when no non-negative solution balances gravity.
+        ``R_sb`` 3×3 and ``p_sb`` (3,) [m] the pose of ``{b}`` in ``{s}``, ``V_b`` (6,) the body
+        twist ``(ω, v)`` in ``{b}``, ``theta``/``theta_dot`` (m,) the joint positions and rates,
+        ``speeds`` (n,) the rotor speeds [rad/s], ``tau`` (m,) the joint torques [N·m or N], ``t``
+        [s] the time (for a wind that varies). numpy or CasADi (backend of the inputs).
+        The rigid plant takes the fast path :meth:`body_acceleration`.
         """
-        w = -self.gravity_wrench(np.eye(3))
-        u = np.linalg.lstsq(self.K, w, rcond=None)[0]
-        residual = float(np.linalg.norm(self.K @ u - w))
-        if residual > 1e-9 * max(1.0, float(np.linalg.norm(w))) or np.any(u < 0):
-            raise ValueError(f"plant {self.name!r}: the rotors cannot hold the level vehicle at rest "
-                             f"(wrench residual {residual:.3g}, squared speeds {u})")
+        o = ops(R_sb, V_b, speeds)
+        if self.rigid:
+            return self.body_acceleration(R_sb, V_b, speeds * speeds), o.zeros(0)
+        if self.tree is None:
+            raise PlantError(f"plant {self.name!r} has no vehicle tree")
+        from mavpin.aero.hooks import aero_hooks
+
+        hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
+        return self.tree.forward(R_sb, V_b, theta, theta_dot, tau, speeds, hooks=hooks, p_sb=p_sb)
+
+    def configuration(self, theta=None):
+        """``(K, c)`` at joint positions ``theta`` (m,) (``None`` or zero: the stored neutral
+        values): the allocation matrix (6×n, thesis order, in ``{b}``) and the centre of mass of
+        the whole vehicle in ``{b}`` [m], from the Pinocchio model
+        (:func:`mavpin.wrenches.allocation_matrix`)."""
+        if theta is None or not self.joints or np.allclose(theta, 0.0):
+            return self.K, np.asarray(self.com)
+        import pinocchio as pin
+
+        from mavpin.wrenches import allocation_matrix
+
+        q = self.tree.state_to_pin(np.zeros(3), np.eye(3), np.zeros(6), np.asarray(theta, float),
+                                   np.zeros(self.n_joints))[0]
+        model = self.vehicle.model
+        return allocation_matrix(self.vehicle, q), np.asarray(pin.centerOfMass(model, model.createData(), q))
+
+    def hybrid(self, R_sb, V_b, theta, theta_dot, speeds, theta_ddot, p_sb=None, t=0.0):
+        """``(V̇_b, τ)``: hybrid dynamics of the whole vehicle (thesis eq. 3.1.12 generalised):
+        body acceleration and the joint torques [N·m or N] that produce the joint accelerations
+        ``theta_ddot`` (m,). Arguments as :meth:`accelerations`; numpy or CasADi."""
+        if self.tree is None:
+            raise PlantError(f"plant {self.name!r} has no vehicle tree")
+        from mavpin.aero.hooks import aero_hooks
+
+        hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
+        return self.tree.hybrid(R_sb, V_b, theta, theta_dot, theta_ddot, speeds, hooks=hooks, p_sb=p_sb)
+
+    def with_actuation(self, actuation: str) -> "Plant":
+        """The same plant with its joints driven by ``"acceleration"`` (servo) or ``"torque"``."""
+        if actuation not in ACTUATIONS:
+            raise PlantError(f"joint actuation {actuation!r}: choose one of {list(ACTUATIONS)}")
+        return replace(self, actuation=actuation)
+
+    def hover_speeds(self, theta=None, R_sb=None, bounded: bool = True) -> np.ndarray:
+        """Rotor speeds [rad/s] that hold the vehicle at rest — level, or at attitude ``R_sb`` —
+        at joint positions ``theta`` (m,) (default: the neutral configuration; joints held by
+        their torques), within the speed bounds (failed rotors at 0), of least ``Σ θ̇⁴``
+        (thesis §4.3).
+
+        Solves ``K u = −G_grav`` for ``u = θ̇²``: the least-norm solution when it lies within the
+        bounds, else a bounded least-squares QP (as :func:`mavpin.wrenches.hover`). Raises
+        :class:`PlantError` naming the unbalanced component and the allocation rank when no
+        speeds within the bounds balance gravity. ``bounded=False`` keeps only ``θ̇ ≥ 0`` and the
+        failed rotors (``speed_max = 0``), so that a ``speed_max`` below the hover speed shows as an
+        infeasible boundary condition instead.
+        """
+        from mavpin.wrenches import _bounded_least_squares
+
+        K, c = self.configuration(theta)
+        R = np.eye(3) if R_sb is None else np.asarray(R_sb, dtype=float)
+        f = self.mass * (R.T @ self.gravity_world)
+        w = -np.concatenate([np.cross(c, f), f])
+        lo, hi = np.asarray(self.speed_min) ** 2, np.asarray(self.speed_max) ** 2
+        if not bounded:
+            big = (10.0 * max(float(np.max(self.speed_max, initial=0.0)), 1.0)) ** 2
+            lo, hi = np.zeros_like(lo), np.where(hi > 0, big, 0.0)
+        u = np.linalg.lstsq(K, w, rcond=None)[0]
+        if np.any(u < lo - 1e-9 * hi) or np.any(u > hi * (1 + 1e-12)):
+            u = _bounded_least_squares(K, w, lo, hi)
+        u = np.clip(u, lo, hi)
+        r = K @ u - w
+        weight = max(1.0, float(np.linalg.norm(w)))
+        if float(np.linalg.norm(r)) > 1e-9 * weight:
+            active = np.asarray(self.speed_max) > 0
+            Ka = K[:, active]
+            sv = np.linalg.svd(Ka, compute_uv=False) if Ka.size else np.zeros(0)
+            rank = int(np.sum(sv > 1e-12 * sv[0])) if sv.size else 0
+            names = ("roll moment", "pitch moment", "yaw moment", "x force", "y force", "z force")
+            worst = int(np.argmax(np.abs(r) / np.where(np.arange(6) < 3, 0.1, 1.0)))
+            failed = [n for n, a in zip(self.rotor_names, active) if not a]
+            where = "level" if R_sb is None else "at the requested attitude"
+            raise PlantError(
+                f"plant {self.name!r}: no rotor speeds within the bounds hold the vehicle at rest ({where})"
+                + (f" with rotors {failed} failed" if failed else "")
+                + f": the {names[worst]} in {{b}} stays unbalanced by {abs(r[worst]):.3g} "
+                f"{'N·m' if worst < 3 else 'N'} (allocation rank {rank} with {int(active.sum())} working "
+                f"rotors; rotor speeds are ≥ 0, so each rotor's drag torque has one sign)")
         return np.sqrt(u)
 
     def rotor_torques(self, speeds):
@@ -132,38 +267,76 @@ class Plant:
         kappa = self.drag_torque if o.name == "numpy" else o.vec(*self.drag_torque)
         return kappa * speeds * speeds
 
+    def with_speed_max(self, speed_max: float) -> "Plant":
+        """The same plant with every rotor's maximum speed set to ``speed_max`` [rad/s]."""
+        return replace(self, speed_max=frozen_array(np.full(self.n_rotors, float(speed_max))))
+
+    def with_wind(self, wind) -> "Plant":
+        """The same plant in ``wind`` (anything :func:`mavpin.wind.as_wind` takes; ``None``: still).
+
+        Wind acts through the wings and body drag only; a plant without them is unchanged
+        except for the record of the wind.
+        """
+        from mavpin.wind import as_wind
+
+        w = None if wind is None else as_wind(wind)
+        return replace(self, wind=w)
+
+    def with_failed_rotors(self, names) -> "Plant":
+        """The same plant with the rotors ``names`` failed: their speed bounds are ``[0, 0]``."""
+        names = list(names)
+        unknown = [n for n in names if n not in self.rotor_names]
+        if unknown:
+            raise PlantError(f"vehicle {self.name!r} has no rotor {unknown}; rotors: {list(self.rotor_names)}")
+        lo, hi = np.array(self.speed_min), np.array(self.speed_max)
+        for n in names:
+            i = self.rotor_names.index(n)
+            lo[i] = hi[i] = 0.0
+        return replace(self, speed_min=frozen_array(lo), speed_max=frozen_array(hi))
+
     # -- constructors --------------------------------------------------------------------
     @classmethod
     def from_vehicle(cls, vehicle) -> "Plant":
-        """Plant of a loaded :class:`Vehicle` (rotor bodies lumped into the body, as Table 3.1).
+        """Plant of a loaded :class:`Vehicle` with massless rotors (``rotors="lumped"`` or
+        ``"ignored"``): every joint of the model becomes an actuated joint of the plan, every wing
+        and drag link (when ``vehicle.drag``) an aerodynamic wrench.
 
-        Uses :func:`mavpin.wrenches.allocation_matrix` for ``K`` and the Pinocchio model's
-        composite inertia at the neutral configuration for ``G_b``.
+        ``K`` and ``G_b`` are the neutral-configuration allocation
+        (:func:`mavpin.wrenches.allocation_matrix`) and composite inertia. Raises
+        :class:`PlantError` for what the planner cannot represent (rotor bodies, joints with more
+        than one degree of freedom), naming it.
         """
         import pinocchio as pin
 
+        from mavpin.dynamics.recursive import TreeDynamics
         from mavpin.spatial import inertia_from_pin
         from mavpin.wrenches import allocation_matrix
 
+        if vehicle.body_rotors:
+            raise PlantError(
+                f"vehicle {vehicle.name!r} was loaded with rotors='bodies' (rotors "
+                f"{[r.name for r in vehicle.body_rotors]} are joints); the planner treats rotors as "
+                f"massless with their speeds as inputs: load it with rotors='lumped' (the 'rotor-bodies' "
+                f"transcription plans rigid vehicles with rotor bodies)")
+        for j in vehicle.joints:
+            if vehicle.model.joints[j.joint_id].nv != 1:
+                raise PlantError(f"vehicle {vehicle.name!r}: joint {j.name!r} has "
+                                 f"{vehicle.model.joints[j.joint_id].nv} degrees of freedom; the planner "
+                                 "handles revolute, continuous and prismatic joints")
         model = vehicle.model
         data = model.createData()
-        q0 = vehicle.neutral()
-        pin.forwardKinematics(model, data, q0)
+        pin.forwardKinematics(model, data, vehicle.neutral())
         Y = pin.Inertia.Zero()
         bMs = data.oMi[1].inverse()
         for j in range(1, model.njoints):
             Y += (bMs * data.oMi[j]).act(model.inertias[j])
-        if vehicle.body_rotors and vehicle.rotor_mode == "bodies":
-            raise ValueError(
-                f"vehicle {vehicle.name!r} was loaded with rotors='bodies'; the rigid OCP plant needs "
-                f"rotors='lumped' or 'ignored' (the full-fidelity variant uses the rotor bodies)")
-        G_b = np.asarray(inertia_from_pin(Y), dtype=float)
         rotors = vehicle.rotors
+        aero = bool(vehicle.drag and (vehicle.wings or vehicle.body_drag))
         return cls(
             name=vehicle.name,
             mass=float(Y.mass),
             com=frozen_array(Y.lever),
-            G_b=frozen_array(G_b),
+            G_b=frozen_array(np.asarray(inertia_from_pin(Y), dtype=float)),
             K=frozen_array(allocation_matrix(vehicle)),
             drag_torque=frozen_array([float(r.axis @ (r.k_drag * r.axis)) for r in rotors]),
             thrust=frozen_array([float(np.linalg.norm(r.k_thrust * r.axis)) for r in rotors]),
@@ -172,7 +345,10 @@ class Plant:
             motors=tuple(r.motor for r in rotors),
             gravity_world=frozen_array(vehicle.gravity_world),
             rotor_names=tuple(r.name for r in rotors),
+            joints=tuple(vehicle.joints),
             vehicle=vehicle,
+            tree=TreeDynamics.from_vehicle(vehicle),
+            aero=aero,
             source=str(vehicle.source),
         )
 
@@ -215,42 +391,56 @@ def phantom2_table_4_1(speed_max: float | None = None, motor: Motor | None = Non
     )
 
 
-def load_plant(name: str = "phantom2", *, speed_max: float | None = None) -> Plant:
-    """Plant by vehicle name or file.
+def rotor_joint_limits(vehicle) -> list[str]:
+    """Reasons why rotors of ``vehicle`` cannot turn as the plan assumes (empty when they can).
 
-    ``"phantom2"`` is the thesis Table 4.1 vehicle; when the bundled ``phantom2`` vehicle loads
-    (``mavpin.load_vehicle``) and agrees with Table 4.1, it is attached for the Pinocchio replay.
-    Any other name or path is loaded with ``mavpin.load_vehicle(name, rotors="lumped")``.
-    Raises ``ValueError`` naming the vehicle when it cannot be loaded.
+    A rotor on a revolute joint with position limits cannot spin continuously (a range of more
+    than an hour of turns at ``speed_max``, such as Gazebo's ±1e16, counts as none); a rotor joint's
+    velocity limit below the rotor's ``speed_max`` caps its speed. The lumped model has no rotor
+    joints, so the file is read again with its rotor bodies to see their limits.
     """
     import mavpin
 
-    loader = getattr(mavpin, "load_vehicle", None)
-    if name == "phantom2":
-        plant = phantom2_table_4_1(speed_max=speed_max)
-        if loader is not None:
-            try:
-                v = loader("phantom2", rotors="lumped", drag=False)
-                pv = Plant.from_vehicle(v)
-            except (OSError, ValueError, KeyError, ImportError):
-                return plant
-            from dataclasses import replace
+    if not any(r.kind == "joint" for r in vehicle.rotors):
+        return []
+    bodies = mavpin.load_vehicle(vehicle.source, rotors="bodies", drag=vehicle.drag)
+    out = []
+    for r in bodies.body_rotors:
+        j = bodies.joint(r.joint_name)
+        if j.upper - j.lower < 3600.0 * r.speed_max:  # less than an hour of turning at full speed
+            out.append(f"rotor {r.name!r} sits on joint {j.name!r} limited to [{j.lower:g}, {j.upper:g}] "
+                       f"rad: it cannot spin (declare the joint 'continuous' or remove its limits)")
+        elif 0 < j.velocity < r.speed_max:
+            out.append(f"rotor {r.name!r}: its joint {j.name!r} has a velocity limit of {j.velocity:g} "
+                       f"rad/s, below the rotor's speed_max {r.speed_max:g} rad/s (make them agree)")
+    return out
 
-            if (np.allclose(pv.G_b, plant.G_b, rtol=1e-9, atol=1e-12)
-                    and np.allclose(pv.K, plant.K, rtol=1e-9, atol=1e-15)):
-                plant = replace(plant, vehicle=v, source=f"{plant.source}; replay through {v.source}")
-        return plant
-    if loader is None:
-        raise ValueError(f"unknown vehicle {name!r}: only 'phantom2' (thesis Table 4.1) is available "
-                         f"until mavpin.load_vehicle lands")
+
+def load_plant(name: str = "phantom2", *, speed_max: float | None = None, wind=None,
+               failed_rotors=(), drag: bool = True, actuation: str = "acceleration") -> Plant:
+    """Plant by bundled vehicle name or file path (``mavpin.load_vehicle(name, rotors="lumped")``).
+
+    Every plant comes from its URDF (``phantom2``'s carries the constants of Table 4.1).
+    ``speed_max`` overrides every rotor's maximum speed [rad/s]; ``wind`` as in
+    :func:`mavpin.wind.as_wind`; ``failed_rotors`` names rotors held at zero speed; ``drag=False``
+    drops the wing and body-drag wrenches (stated in the plant's ``aero``); ``actuation`` of the
+    joints, see :class:`Plant`. Raises
+    :class:`PlantError` naming the vehicle and what is wrong when it cannot be planned on.
+    """
+    import mavpin
+
     try:
-        vehicle = loader(name, rotors="lumped")
+        vehicle = mavpin.load_vehicle(name, rotors="lumped", drag=drag)
     except (OSError, ValueError, KeyError) as exc:
-        known = ", ".join(mavpin.list_vehicles()) if hasattr(mavpin, "list_vehicles") else "phantom2"
-        raise ValueError(f"unknown or invalid vehicle {name!r} ({exc}); bundled vehicles: {known}") from exc
+        raise PlantError(f"cannot load vehicle {name!r}: {exc}") from exc
+    bad = rotor_joint_limits(vehicle)
+    if bad:
+        raise PlantError(f"vehicle {vehicle.name!r} ({vehicle.source}): " + "; ".join(bad))
     plant = Plant.from_vehicle(vehicle)
     if speed_max is not None:
-        from dataclasses import replace
-
-        plant = replace(plant, speed_max=frozen_array(np.full(plant.n_rotors, float(speed_max))))
-    return plant
+        plant = plant.with_speed_max(speed_max)
+    if wind is not None:
+        plant = plant.with_wind(wind)
+    if failed_rotors:
+        plant = plant.with_failed_rotors(failed_rotors)
+    return plant.with_actuation(actuation)

@@ -19,10 +19,14 @@ Objectives (per unit time, summed over rotors, integrated over the horizon):
 * ``"min_thrust2"``: ``Σ f_i²`` [N²] with ``f_i = ‖K_l r_i‖ θ̇_i²``;
 * a user callable ``f(speeds, plant) -> scalar`` written with :mod:`mavpin.backend` operations
   (numpy and CasADi), ``speeds`` an (n,) vector [rad/s].
+
+Vehicles with actuated joints (tilt rotors, tilt wings, arms) add the joints' effort: for
+``"min_energy"`` the electrical power ``(R/k²) τ_j² + θ̇_j τ_j`` of each joint motor (every joint
+needs a motor), for every other objective ``Σ τ_j²`` [N²·m²] (the joint torques of the plan).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -55,6 +59,35 @@ class Objective:
     def __call__(self, speeds, plant: Plant):
         return self.integrand(speeds, plant)
 
+    def joint_cost(self, tau, theta_dot, plant: Plant, theta_ddot=None):
+        """Running cost of the joints at torques ``tau`` (m,) and rates ``theta_dot`` (m,)
+        (module docstring): motor power for ``min_energy``, else ``Σ τ_j²``; plus, for joints
+        driven by acceleration, ``ε Σ θ̈_j²`` with ``ε`` = :func:`joint_acceleration_weight`."""
+        o = ops(tau)
+        if self.name == "min_energy":
+            from mavpin.motor import electrical_power
+
+            total = 0.0
+            for k, j in enumerate(plant.joints):
+                total = total + electrical_power(j.motor, tau[k], theta_dot[k])
+        else:
+            total = o.sumsqr(tau)
+        if theta_ddot is not None:
+            total = total + joint_acceleration_weight(self, plant) * o.sumsqr(theta_ddot)
+        return total
+
+
+JOINT_ACCELERATION_REFERENCE = 10.0  # rad/s² (or m/s²)
+JOINT_ACCELERATION_SHARE = 1e-3
+
+
+def joint_acceleration_weight(objective: Objective, plant: Plant) -> float:
+    """``ε`` of the joint-acceleration term: holding a joint acceleration of
+    :data:`JOINT_ACCELERATION_REFERENCE` costs :data:`JOINT_ACCELERATION_SHARE` of hovering
+    (keeps servo-driven joints from moving for free when their torque costs almost nothing)."""
+    hover = float(objective(plant.hover_speeds(bounded=False), plant))
+    return JOINT_ACCELERATION_SHARE * hover / JOINT_ACCELERATION_REFERENCE**2
+
 
 def _min_torque(speeds, plant):
     o = ops(speeds)
@@ -69,11 +102,12 @@ def _min_thrust2(speeds, plant):
 
 
 def _min_energy(speeds, plant):
-    o = ops(speeds)
+    from mavpin.motor import electrical_power
+
     tau = plant.rotor_torques(speeds)
     total = 0.0
     for i, m in enumerate(plant.motors):
-        total = total + (m.resistance / m.torque_constant**2) * tau[i] ** 2 + speeds[i] * tau[i]
+        total = total + electrical_power(m, tau[i], speeds[i])
     return total
 
 
@@ -96,6 +130,12 @@ def make_objective(objective, plant: Plant) -> Objective:
                 f"vehicle {plant.name!r} ({plant.source}) has none for {missing}. Add <mavpin:motor> "
                 f"elements to the vehicle file, or build the plant with explicit motors "
                 f"(optimal_control.plant.phantom2_table_4_1(motor=Motor(resistance, torque_constant))).")
+        no_motor = [j.name for j in plant.joints if j.motor is None]
+        if no_motor:
+            raise ProblemError(
+                f"objective 'min_energy' needs a DC motor for every actuated joint; vehicle "
+                f"{plant.name!r} has none for joints {no_motor}. Add <mavpin:motor joint=...> elements, "
+                f"or use 'min_torque'.")
         return Objective("min_energy", _min_energy, "J")
     raise ProblemError(f"unknown objective {objective!r}; choose one of {list(OBJECTIVES)} or pass a "
                        f"callable f(speeds, plant) -> scalar")
@@ -103,11 +143,15 @@ def make_objective(objective, plant: Plant) -> Objective:
 
 @dataclass(frozen=True)
 class BoundaryState:
-    """``X = (T_sb, V_b, θ̇)`` at one end of the horizon: pose 4×4, twist (6,), speeds (n,)."""
+    """``X = (T_sb, V_b, θ, θ̇_j, θ̇_rotor)`` at one end of the horizon: pose 4×4 ``T_sb``, body
+    twist (6,) ``(ω, v)`` in ``{b}``, rotor speeds (n,) [rad/s], joint positions and rates (m,)
+    [rad or m, rad/s or m/s] (empty for a rigid vehicle)."""
 
     pose: np.ndarray
     twist: np.ndarray
     speeds: np.ndarray
+    joint_positions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    joint_rates: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def yaw_pose(position, yaw_rad: float) -> np.ndarray:
@@ -131,7 +175,10 @@ class OCProblem:
     """A point-to-point optimal-control problem for a :class:`Plant`.
 
     plant, duration ``tf`` [s], initial and final :class:`BoundaryState`, rotor-speed bounds
-    ``speed_min``/``speed_max`` (n,) [rad/s], and the :class:`Objective`.
+    ``speed_min``/``speed_max`` (n,) [rad/s], and the :class:`Objective`. The actuated joints'
+    position, velocity and effort limits are the plant's (``Plant.joints``, from the URDF);
+    ``min_altitude`` [m] bounds the height ``z_s`` of ``{b}`` at every node (``None``: none);
+    ``hold_level`` keeps the body level (zero roll and pitch, yaw free) at every node.
     """
 
     plant: Plant
@@ -141,9 +188,11 @@ class OCProblem:
     speed_min: np.ndarray
     speed_max: np.ndarray
     objective: Objective
+    min_altitude: float | None = None
+    hold_level: bool = False
 
     def __post_init__(self):
-        n = self.plant.n_rotors
+        n, m = self.plant.n_rotors, self.plant.n_joints
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ProblemError(f"duration must be a positive finite number of seconds, got {self.duration!r}")
         for label, b in (("initial", self.initial), ("final", self.final)):
@@ -153,40 +202,83 @@ class OCProblem:
                 raise ProblemError(f"{label} pose: rotation block is not a rotation matrix: {R.tolist()}")
             _finite(f"{label} twist", b.twist, (6,))
             _finite(f"{label} rotor speeds", b.speeds, (n,))
+            q = _finite(f"{label} joint positions", b.joint_positions, (m,))
+            _finite(f"{label} joint rates", b.joint_rates, (m,))
+            for k, j in enumerate(self.plant.joints):
+                if not (j.lower - 1e-12 <= q[k] <= j.upper + 1e-12):
+                    raise ProblemError(f"{label} position {q[k]:g} of joint {j.name!r} lies outside its "
+                                       f"limits [{j.lower:g}, {j.upper:g}] (URDF <limit>)")
+        if self.hold_level:
+            for label, b in (("initial", self.initial), ("final", self.final)):
+                if abs(b.pose[2, 2] - 1.0) > 1e-12:
+                    raise ProblemError(f"hold_level: the {label} attitude is not level")
+        if self.min_altitude is not None and not np.isfinite(self.min_altitude):
+            raise ProblemError(f"min_altitude must be finite [m], got {self.min_altitude!r}")
         lo = _finite("speed_min", self.speed_min, (n,))
         hi = _finite("speed_max", self.speed_max, (n,))
-        if np.any(lo < 0) or np.any(hi <= lo):
-            raise ProblemError(f"rotor-speed bounds need 0 ≤ speed_min < speed_max, got {lo} and {hi}")
+        if np.any(lo < 0) or np.any(hi < lo) or np.any((hi == lo) & (hi != 0)):
+            raise ProblemError(f"rotor-speed bounds need 0 ≤ speed_min < speed_max (or both 0 for a "
+                               f"failed rotor), got {lo} and {hi}")
 
     @property
     def hover_cost(self) -> float:
         """Objective of hovering for the whole horizon at :meth:`Plant.hover_speeds` (normaliser)."""
-        return float(self.objective(self.plant.hover_speeds(), self.plant)) * self.duration
+        return float(self.objective(self.plant.hover_speeds(bounded=False), self.plant)) * self.duration
 
     @classmethod
     def point_to_point(cls, plant: Plant, position, yaw_deg: float = 0.0, *, duration: float = 5.0,
                        objective="min_torque", start_position=(0.0, 0.0, 0.0),
-                       start_yaw_deg: float = 0.0) -> "OCProblem":
-        """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in {s}
-        with yaw ``yaw_deg`` [deg]: zero twist and hover rotor speeds at both ends (thesis §4.3).
+                       start_yaw_deg: float = 0.0, pitch_deg: float = 0.0, start_joints=None,
+                       target_joints=None, min_altitude: float | None = None,
+                       hold_level: bool = False) -> "OCProblem":
+        """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in
+        ``{s}`` with yaw ``yaw_deg`` [deg] and pitch ``pitch_deg`` [deg] (``Rot(z, ψ) Rot(y, θ)``):
+        zero twist, joints at rest at ``start_joints``/``target_joints`` (m,) [rad or m] (default:
+        zero, the URDF's neutral configuration), and at both ends the hover rotor speeds of that
+        pose and configuration (thesis §4.3).
 
-        A hover speed outside ``[speed_min, speed_max]`` is kept as the boundary value: the
-        problem is then infeasible and the solver reports so (never a false success).
+        Raises :class:`ProblemError` (naming the reason: allocation rank, an unbalanced moment) when
+        no rotor speeds within the bounds hold the vehicle at an end.
         """
+        from .plant import PlantError
+
         p = _finite("target position", position, (3,))
         p0 = _finite("start position", start_position, (3,))
         yaw = float(_finite("target yaw", yaw_deg, ()))
         yaw0 = float(_finite("start yaw", start_yaw_deg, ()))
+        pitch = float(_finite("target pitch", pitch_deg, ()))
+        for label, a in (("target yaw", yaw), ("start yaw", yaw0), ("target pitch", pitch)):
+            if abs(a) > 3600:
+                raise ProblemError(f"{label} {a:g}° is beyond ±3600° (ten turns); give an angle in degrees")
+        m = plant.n_joints
+        q0 = np.zeros(m) if start_joints is None else _finite("start joint positions", start_joints, (m,))
+        qf = np.zeros(m) if target_joints is None else _finite("target joint positions", target_joints, (m,))
         obj = make_objective(objective, plant)
-        w = -plant.gravity_wrench(np.eye(3))
-        u = np.linalg.lstsq(plant.K, w, rcond=None)[0]
-        if np.any(u < 0) or np.linalg.norm(plant.K @ u - w) > 1e-9 * max(1.0, np.linalg.norm(w)):
-            raise ProblemError(f"vehicle {plant.name!r} cannot hover (no rotor speeds balance gravity)")
-        hover = np.sqrt(u)
+        T0, Tf = yaw_pose(p0, np.radians(yaw0)), yaw_pose(p, np.radians(yaw))
+        if pitch:
+            c, s = np.cos(np.radians(pitch)), np.sin(np.radians(pitch))
+            Tf[:3, :3] = Tf[:3, :3] @ np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        Rf = None if not pitch else Tf[:3, :3]
+        try:
+            hover0 = _hover(plant, q0, None)
+            hoverf = hover0 if (np.allclose(q0, qf) and not pitch) else _hover(plant, qf, Rf)
+        except PlantError as exc:
+            raise ProblemError(f"infeasible: {exc}") from exc
         zero = np.zeros(6)
         return cls(plant=plant, duration=float(duration),
-                   initial=BoundaryState(yaw_pose(p0, np.radians(yaw0)), zero, hover),
-                   final=BoundaryState(yaw_pose(p, np.radians(yaw)), zero, hover),
+                   initial=BoundaryState(T0, zero, hover0, q0, np.zeros(m)),
+                   final=BoundaryState(Tf, zero, hoverf, qf, np.zeros(m)),
                    speed_min=np.asarray(plant.speed_min, dtype=float),
                    speed_max=np.asarray(plant.speed_max, dtype=float),
-                   objective=obj)
+                   objective=obj, min_altitude=min_altitude, hold_level=bool(hold_level))
+
+
+def _hover(plant: Plant, theta, R_sb):
+    """Hover speeds within the bounds; if only ``speed_max`` is in the way, the unbounded ones
+    (the planner then reports the boundary condition infeasible, naming the speeds)."""
+    from .plant import PlantError
+
+    try:
+        return plant.hover_speeds(theta, R_sb)
+    except PlantError:
+        return plant.hover_speeds(theta, R_sb, bounded=False)

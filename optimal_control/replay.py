@@ -11,9 +11,9 @@ model is reused except the rotor-speed trajectory, so a wrong dynamics, a wrong 
 wrong interpolation shows up as a terminal error.
 
 The dynamics model is the plant's :class:`~mavpin.description.vehicle.Vehicle` (via
-:func:`mavpin.dynamics.pinocchio_dynamics.forward_dynamics`) when it has one, else a
-one-body Pinocchio model built from the plant's mass and inertia with the wrench ``K θ̇²``
-applied to the free-flyer joint.
+:func:`mavpin.dynamics.pinocchio_dynamics.forward_dynamics`: joints, rotor, wing and body-drag
+wrenches, wind) when it has one, else (the Table 4.1 constants) a one-body Pinocchio model built
+from the plant's mass and inertia with the wrench ``K θ̇²`` applied to the free-flyer joint.
 """
 from __future__ import annotations
 
@@ -41,12 +41,13 @@ class _PlantModel:
             self.model = m
             self.data = m.createData()
 
-    def acceleration(self, q, v, speeds):
+    def acceleration(self, q, v, speeds, tau=None, t: float = 0.0):
         if self.vehicle is not None:
             from mavpin.dynamics.pinocchio_dynamics import forward_dynamics
 
-            tau = np.zeros(self.vehicle.model.nv)
-            return forward_dynamics(self.vehicle, q, v, tau, omega_inputs=speeds)
+            tau = np.zeros(self.vehicle.model.nv) if tau is None else tau
+            return forward_dynamics(self.vehicle, q, v, tau, omega_inputs=speeds,
+                                    wind=getattr(self.plant, "wind", None), t=t)
         fext = pin.StdVec_Force()
         fext.append(pin.Force.Zero())
         fext.append(pin.Force(force_to_pin(self.plant.K @ (speeds * speeds))))
@@ -86,7 +87,16 @@ def rkmk4_step(model, q, v, h, accel):
 
 
 def _initial_state(model: pin.Model, result: PlanResult) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio ``(q, v)`` at the plan's first node (pose and body twist; joints at rest)."""
+    """Pinocchio ``(q, v)`` at the plan's first node (pose, body twist, joint positions and
+    rates; joints the plan does not hold are at rest at zero)."""
+    plant = result.plant
+    tree = getattr(plant, "tree", None)
+    if tree is not None and model is plant.vehicle.model:
+        m = plant.n_joints
+        th = result.joint_positions[0] if m else np.zeros(0)
+        thd = result.joint_rates[0] if m else np.zeros(0)
+        T = result.poses[0]
+        return tree.state_to_pin(T[:3, 3], T[:3, :3], result.twists[0], th, thd)
     q = pin.neutral(model)
     q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
     v = np.zeros(model.nv)
@@ -94,12 +104,31 @@ def _initial_state(model: pin.Model, result: PlanResult) -> tuple[np.ndarray, np
     return q, v
 
 
-def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
-    """Replay ``result``'s rotor speeds from its initial state; compare the end with the target.
+def _limit_violations(plant, t, q, v, tol: float = 1e-6) -> list[str]:
+    """Limits of the plant broken at state ``(q, v)`` at time ``t`` (joint positions and rates)."""
+    out = []
+    for j in getattr(plant, "joints", ()):
+        if plant.vehicle.model.joints[j.joint_id].nq != 1:
+            continue  # continuous joint: no position limit
+        x, xd = q[j.idx_q], v[j.idx_v]
+        if x < j.lower - tol or x > j.upper + tol:
+            out.append(f"joint {j.name!r} at {x:.6g} outside [{j.lower:g}, {j.upper:g}] at t={t:.3f} s")
+        if j.velocity > 0 and abs(xd) > j.velocity * (1 + 1e-6) + tol:
+            out.append(f"joint {j.name!r} rate {xd:.6g} beyond ±{j.velocity:g} at t={t:.3f} s")
+    return out
 
-    Returns the terminal position error [m], rotation error [rad] (angle of
-    ``R_endᵀ R_target``), twist error, and the objective recomputed along the replay (5-point
-    Gauss–Legendre on each of the ``N · substeps`` steps). Also stores it in ``result.replay``.
+
+def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
+    """Replay ``result``'s inputs from its initial state; compare the end with the target.
+
+    Inputs: rotor speeds as the transcription interpolates them, and joint torques (piecewise
+    constant) for a plant with actuated joints; the dynamics are Pinocchio's ABA of the plant's
+    vehicle with rotor, wing and body-drag wrenches and the plant's wind
+    (:func:`mavpin.dynamics.pinocchio_dynamics.forward_dynamics`). Returns the terminal position
+    error [m], rotation error [rad] (angle of ``R_endᵀ R_target``), twist and joint errors, the
+    limits broken along the way (checked at every step), and the objective recomputed along the
+    replay (5-point Gauss–Legendre on each of the ``N · substeps`` steps). Also stores it in
+    ``result.replay``, so that :attr:`PlanResult.success` accounts for it.
     """
     if "torque_function" in result.extra:
         return _replay_rotor_bodies(result, substeps)
@@ -109,32 +138,86 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     N, tf = result.N, result.duration
     h = tf / (N * substeps)
     q, v = _initial_state(model, result)
+    m = getattr(plant, "n_joints", 0)
+    joint_input = result.extra.get("joint_input_function")
+    by_acceleration = result.extra.get("joint_actuation") == "acceleration"
+    idx = [j.idx_v for j in plant.joints] if m else []
+    efforts = np.array([j.effort for j in plant.joints], dtype=float) if m else np.zeros(0)
+    torques_seen = np.zeros(m)
+    objective = result_objective(result)
     gl_x, gl_w = np.polynomial.legendre.leggauss(5)
     gl_x = 0.5 * (gl_x + 1.0)
     gl_w = 0.5 * gl_w
     J = 0.0
     times = [0.0]
     positions = [q[:3].copy()]
+    violations: list[str] = []
+    min_alt = result.extra.get("min_altitude")
     for step in range(N * substeps):
         t0 = step * h
+        tau = np.zeros(model.nv)
+        uj = joint_input(t0 + 0.5 * h) if m else None
+        if m and not by_acceleration:
+            tau[idx] = uj
+        stage_torques = []
 
-        def accel(qi, vi, c, _t0=t0):
-            return pm.acceleration(qi, vi, result.speed_function(_t0 + c * h))
+        def accel(qi, vi, c, _t0=t0, _tau=tau, _uj=uj):
+            speeds = result.speed_function(_t0 + c * h)
+            if m and by_acceleration:
+                from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics
+
+                qdd = np.zeros(model.nv - 6)
+                qdd[[i - 6 for i in idx]] = _uj
+                a_b, tau_j = hybrid_dynamics(plant.vehicle, qi, vi, qdd, omega_inputs=speeds,
+                                             wind=plant.wind, t=_t0 + c * h)
+                stage_torques.append((tau_j[[i - 6 for i in idx]], vi[idx]))
+                return np.concatenate([a_b, qdd])
+            return pm.acceleration(qi, vi, speeds, _tau, _t0 + c * h)
 
         for xg, wg in zip(gl_x, gl_w):
-            J += h * wg * float(result_objective(result)(result.speed_function(t0 + xg * h), plant))
+            J += h * wg * float(objective(result.speed_function(t0 + xg * h), plant))
         q, v = rkmk4_step(model, q, v, h, accel)
+        if m and by_acceleration:  # the joints' cost with the RK4 weights of the stages
+            for wgt, (tj, vj) in zip((1 / 6, 1 / 3, 1 / 3, 1 / 6), stage_torques):
+                J += h * wgt * float(objective.joint_cost(tj, vj, plant, uj))
+                torques_seen = np.maximum(torques_seen, np.abs(tj))
+                over = np.flatnonzero(np.abs(tj) > efforts * (1 + 1e-6))
+                for i in over[:max(0, 20 - len(violations))]:
+                    violations.append(f"joint {plant.joints[i].name!r} needs {tj[i]:.4g} N·m, beyond its "
+                                      f"effort limit {efforts[i]:g} at t={t0:.3f} s")
+        elif m:
+            J += h * float(objective.joint_cost(uj, v[idx], plant))
         times.append(t0 + h)
         positions.append(q[:3].copy())
+        if m and len(violations) < 20:
+            violations += _limit_violations(plant, t0 + h, q, v)
+        if result.extra.get("hold_level") and len(violations) < 20:
+            Rz = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()[2, 2]
+            tilt = float(np.arccos(np.clip(Rz, -1.0, 1.0)))
+            if tilt > 1e-3:
+                violations.append(f"body tilted by {tilt:.3g} rad from level (hold_level, tolerance "
+                                  f"1e-3 rad) at t={t0 + h:.3f} s")
+        if min_alt is not None and q[2] < min_alt - 1e-6 and len(violations) < 20:
+            violations.append(f"altitude {q[2]:.6g} m below the minimum {min_alt:g} m at t={t0 + h:.3f} s")
     T_end = se3_to_matrix(pin.XYZQUATToSE3(q[:7]))
     T_goal = result.target_pose
     dR = T_end[:3, :3].T @ T_goal[:3, :3]
     rot_err = float(np.linalg.norm(pin.log3(dR)))
     pos_err = float(np.linalg.norm(T_end[:3, 3] - T_goal[:3, 3]))
     V_end = motion_from_pin(v[:6])
-    tw_err = float(np.linalg.norm(V_end - result.target_twist))
-    rep = ReplayReport(pos_err, rot_err, tw_err, J, N * substeps, f"RKMK4 on pin.integrate, h={h:g} s",
-                       np.array(times), np.array(positions))
+    dV = V_end - result.target_twist
+    jp = jr = 0.0
+    if m:
+        th = plant.tree.state_from_pin(q, v)
+        jp = float(np.max(np.abs(th["theta"] - result.target_joint_positions)))
+        jr = float(np.max(np.abs(th["theta_dot"] - result.target_joint_rates)))
+    rep = ReplayReport(pos_err, rot_err, float(np.linalg.norm(dV)), J, N * substeps,
+                       f"RKMK4 on pin.integrate, h={h:g} s", np.array(times), np.array(positions),
+                       angular_velocity_error=float(np.linalg.norm(dV[:3])),
+                       linear_velocity_error=float(np.linalg.norm(dV[3:])),
+                       joint_position_error=jp, joint_rate_error=jr, limit_violations=violations)
+    if m:
+        rep.max_joint_torques = torques_seen if by_acceleration else np.abs(result.joint_torques).max(axis=0)
     result.replay = rep
     return rep
 

@@ -2,8 +2,11 @@
 
 A :class:`PlanResult` never claims a success it did not get: :attr:`PlanResult.success` is
 true only when the solver itself reported success (IPOPT ``return_status == "Solve_Succeeded"``,
-fatrop ``success``) **and** the maximum constraint violation, recomputed here from the NLP
-at the returned point, is at most :attr:`PlanResult.tolerance`.
+fatrop ``success``), the maximum constraint violation, recomputed here from the NLP at the
+returned point, is at most :attr:`PlanResult.tolerance`, **and**, when the plan was replayed
+through Pinocchio (:mod:`.replay`; the planner does so by default), the replay reached the
+final condition within :attr:`PlanResult.final_tolerance` and kept every limit along the way.
+What failed is listed in :attr:`PlanResult.failures` (and in ``as_dict()["failures"]``).
 
 Trajectories are sampled at the ``N + 1`` nodes ``t_k = k tf / N``: poses ``T_sb`` (4×4),
 body twists ``V_b = (ω, v)`` [rad/s, m/s] in ``{b}``, rotor speeds [rad/s]. Between nodes the
@@ -13,10 +16,27 @@ rotor speeds follow :attr:`PlanResult.speed_function` exactly as the transcripti
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Callable
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class FinalTolerance:
+    """How close the Pinocchio replay must end to the final condition for a plan to succeed.
+
+    position [m], rotation [rad] (angle of ``R_endᵀ R_target``), linear [m/s] and angular
+    [rad/s] velocity (each the norm of the difference), joint positions [rad or m] and rates
+    [rad/s or m/s] (largest difference).
+    """
+
+    position: float = 1e-3
+    rotation: float = 1e-3
+    linear_velocity: float = 1e-3
+    angular_velocity: float = 1e-3
+    joint_position: float = 1e-3
+    joint_rate: float = 1e-3
 
 
 @dataclass
@@ -24,7 +44,10 @@ class ReplayReport:
     """Independent check of a plan: its inputs replayed through Pinocchio (see :mod:`.replay`).
 
     position_error [m], rotation_error [rad] (angle of ``R_endᵀ R_target``), twist_error
-    (‖V_end − V_target‖, rad/s and m/s mixed), objective recomputed on the replay, steps used.
+    (‖V_end − V_target‖, rad/s and m/s mixed), angular/linear velocity errors [rad/s, m/s],
+    joint position and rate errors (largest, rad or m), objective recomputed on the replay, steps
+    used, and ``limit_violations``: every limit the replayed motion broke (joint positions and
+    rates, minimum altitude), as readable strings.
     """
 
     position_error: float
@@ -35,11 +58,33 @@ class ReplayReport:
     integrator: str
     times: np.ndarray = field(repr=False)
     positions: np.ndarray = field(repr=False)
+    angular_velocity_error: float = 0.0
+    linear_velocity_error: float = 0.0
+    joint_position_error: float = 0.0
+    joint_rate_error: float = 0.0
+    limit_violations: list = field(default_factory=list)
+    max_joint_torques: np.ndarray | None = None  # largest |τ_j| along the replay [N·m or N]
+
+    def misses(self, tol: FinalTolerance) -> list[str]:
+        """What of the final condition the replay missed by more than ``tol`` (empty: reached)."""
+        out = []
+        for label, err, lim, unit in (("position", self.position_error, tol.position, "m"),
+                                      ("rotation", self.rotation_error, tol.rotation, "rad"),
+                                      ("linear velocity", self.linear_velocity_error, tol.linear_velocity, "m/s"),
+                                      ("angular velocity", self.angular_velocity_error, tol.angular_velocity, "rad/s"),
+                                      ("joint positions", self.joint_position_error, tol.joint_position, "rad or m"),
+                                      ("joint rates", self.joint_rate_error, tol.joint_rate, "rad/s or m/s")):
+            if not err <= lim:
+                out.append(f"replay misses the final {label} by {err:.3g} {unit} (tolerance {lim:g})")
+        return out
 
     def as_dict(self) -> dict:
         return {"position_error_m": self.position_error, "rotation_error_rad": self.rotation_error,
-                "twist_error": self.twist_error, "objective": self.objective, "steps": self.steps,
-                "integrator": self.integrator}
+                "twist_error": self.twist_error, "linear_velocity_error_m_s": self.linear_velocity_error,
+                "angular_velocity_error_rad_s": self.angular_velocity_error,
+                "joint_position_error": self.joint_position_error, "joint_rate_error": self.joint_rate_error,
+                "limit_violations": list(self.limit_violations),
+                "objective": self.objective, "steps": self.steps, "integrator": self.integrator}
 
 
 @dataclass
@@ -73,11 +118,37 @@ class PlanResult:
     replay: ReplayReport | None = None
     plant: object = field(default=None, repr=False)
     extra: dict = field(default_factory=dict, repr=False)
+    final_tolerance: FinalTolerance = field(default_factory=FinalTolerance)
+    joint_names: tuple = ()
+    joint_positions: np.ndarray | None = field(default=None, repr=False)  # (N+1, m) [rad or m]
+    joint_rates: np.ndarray | None = field(default=None, repr=False)  # (N+1, m)
+    joint_torques: np.ndarray | None = field(default=None, repr=False)  # (N, m), piecewise constant
+    target_joint_positions: np.ndarray | None = field(default=None, repr=False)
+    target_joint_rates: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def failures(self) -> list[str]:
+        """Everything that keeps this plan from success (empty list: success)."""
+        out = []
+        if not self.solver_success:
+            out.append(f"solver did not succeed ({self.status})")
+        if not self.max_constraint_violation <= self.tolerance:
+            out.append(f"constraint violation {self.max_constraint_violation:.3g} above {self.tolerance:g}")
+        if self.replay is not None:
+            out += self.replay.misses(self.final_tolerance)
+            out += list(self.replay.limit_violations)
+        return out
+
+    @property
+    def verified(self) -> bool:
+        """Whether the plan was replayed through Pinocchio (:mod:`.replay`)."""
+        return self.replay is not None
 
     @property
     def success(self) -> bool:
-        """Solver success *and* constraint violation ≤ tolerance (nothing else counts)."""
-        return bool(self.solver_success and self.max_constraint_violation <= self.tolerance)
+        """Solver success, constraint violation ≤ tolerance and, when the plan was replayed, the
+        replay reached the final condition and kept the limits (:attr:`failures` is empty)."""
+        return not self.failures
 
     @property
     def objective_ratio(self) -> float:
@@ -95,7 +166,7 @@ class PlanResult:
         return self.poses[:, :3, 3]
 
     def summary(self) -> str:
-        verdict = "SUCCESS" if self.success else "NOT SOLVED"
+        verdict = ("SUCCESS" if self.verified else "SOLVED (not replayed)") if self.success else "NOT SOLVED"
         s = (f"{verdict}: {self.transcription}/{self.solver} N={self.N} status={self.status} "
              f"iter={self.iterations} objective={self.objective:.6g} ({self.objective_ratio:.6f}× hover) "
              f"max violation={self.max_constraint_violation:.2e} solve={1e3 * self.solve_time:.1f} ms")
@@ -104,13 +175,19 @@ class PlanResult:
                   f"|ΔV|={self.replay.twist_error:.2e}, objective {self.replay.objective:.6g}")
         if self.message:
             s += f" — {self.message}"
+        if self.replay is not None:
+            checks = self.replay.misses(self.final_tolerance) + list(self.replay.limit_violations)
+            if checks:
+                s += " — " + "; ".join(checks)
         return s
 
     def as_dict(self, trajectories: bool = True) -> dict:
         d = {
             "transcription": self.transcription, "solver": self.solver, "N": self.N,
             "duration_s": self.duration, "objective_name": self.objective_name,
-            "success": self.success, "solver_success": self.solver_success, "status": self.status,
+            "success": self.success, "verified_by_replay": self.verified, "failures": self.failures,
+            "final_tolerance": asdict(self.final_tolerance),
+            "solver_success": self.solver_success, "status": self.status,
             "iterations": self.iterations, "objective": self.objective, "hover_cost": self.hover_cost,
             "objective_over_hover": self.objective_ratio,
             "max_constraint_violation": self.max_constraint_violation, "tolerance": self.tolerance,
@@ -126,6 +203,11 @@ class PlanResult:
             d["rotations"] = self.poses[:, :3, :3].tolist()
             d["twists"] = self.twists.tolist()
             d["rotor_speeds_rad_s"] = self.speeds.tolist()
+            if self.joint_names:
+                d["joint_names"] = list(self.joint_names)
+                d["joint_positions"] = self.joint_positions.tolist()
+                d["joint_rates"] = self.joint_rates.tolist()
+                d["joint_torques_piecewise_constant"] = self.joint_torques.tolist()
         return d
 
     def to_json(self, path, trajectories: bool = True) -> None:

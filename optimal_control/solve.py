@@ -31,10 +31,10 @@ import weakref
 import casadi as ca
 import numpy as np
 
-from .guess import Guess, flat_guess
+from .guess import Guess, flat_guess, reference_guess
 from .plant import Plant
 from .problem import OCProblem, make_objective
-from .result import PlanResult
+from .result import FinalTolerance, PlanResult
 from .transcriptions.base import Transcription
 
 TRANSCRIPTIONS = ("shooting", "splines", "rotor-bodies")
@@ -46,7 +46,7 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
                        integrator: str | None = None) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
-    vehicle, motor torques as controls). Direct collocation is not implemented yet. ``integrator``
+    vehicle, motor torques as controls); the last two plan rigid vehicles only. ``integrator``
     selects the Runge–Kutta–Munthe-Kaas scheme of the shooting transcriptions
     (:data:`optimal_control.transcriptions.shooting.INTEGRATORS`)."""
     if name == "shooting":
@@ -54,13 +54,18 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
 
         return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled, solver=solver,
                                 compiler_flags=compiler_flags, integrator=integrator)
+    if name in ("rotor-bodies", "splines") and not plant.rigid:
+        from .plant import PlantError
+
+        raise PlantError(f"transcription {name!r} plans rigid vehicles only; {plant.name!r} has joints "
+                         f"{list(plant.joint_names)} or wing/drag wrenches: use 'shooting'")
     if name == "rotor-bodies":
         import mavpin
 
         from .transcriptions.rotor_bodies import RotorBodyShooting
 
-        vehicle = plant.vehicle_bodies if getattr(plant, "vehicle_bodies", None) else \
-            mavpin.load_vehicle(plant.name, rotors="bodies")
+        vehicle = mavpin.load_vehicle(plant.vehicle.source if plant.vehicle is not None else plant.name,
+                                      rotors="bodies")
         # interpreted: the multibody stage function is too large to compile quickly
         return RotorBodyShooting(plant, N, objective, vehicle, steps=steps, compiled=False,
                                  integrator=integrator)
@@ -99,7 +104,7 @@ class Planner:
     ----------
     plant : the :class:`~optimal_control.plant.Plant`.
     N : number of intervals.
-    transcription : ``"shooting"`` (default), ``"splines"`` or ``"collocation"``.
+    transcription : ``"shooting"`` (default), ``"splines"`` or ``"rotor-bodies"``.
     solver : ``"ipopt"`` (default) or ``"fatrop"``.
     objective : objective name or callable (see :mod:`optimal_control.problem`).
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
@@ -155,8 +160,13 @@ class Planner:
     def N(self) -> int:
         return self.transcription.N
 
-    def solve(self, problem: OCProblem, guess: Guess | None = None) -> PlanResult:
-        """Solve ``problem`` from ``guess``.
+    def solve(self, problem: OCProblem, guess: Guess | None = None, *, verify: bool = True,
+              final_tolerance: FinalTolerance | None = None) -> PlanResult:
+        """Solve ``problem`` from ``guess`` and, with ``verify`` (default), replay the plan through
+        Pinocchio (:func:`optimal_control.replay.replay`): the result succeeds only if the replay
+        reaches the final condition within ``final_tolerance`` (default :class:`FinalTolerance`:
+        1e−3 m, 1e−3 rad, 1e−3 m/s, 1e−3 rad/s) and keeps the limits. ``verify=False`` skips the
+        replay (``result.verified`` is then false and the summary says so).
 
         The default guess is :func:`~optimal_control.guess.flat_guess` (attitudes and rotor speeds
         from differential flatness; the smooth :func:`~optimal_control.guess.reference_guess` for
@@ -168,10 +178,10 @@ class Planner:
         guess_time = 0.0
         if guess is None:
             t0 = time.perf_counter()
-            guess = flat_guess(problem, tr.N)
+            guess = reference_guess(problem, tr.N) if problem.hold_level else flat_guess(problem, tr.N)
             guess_time = time.perf_counter() - t0
         p = tr.parameters(problem, guess)
-        lbx, ubx = tr.bounds(problem)
+        lbx, ubx = tr.bounds(problem, guess)
         x0 = np.clip(tr.initial_point(problem, guess), lbx, ubx)
         nlp = tr.nlp
         bad = _boundary_speed_problem(problem)
@@ -204,9 +214,16 @@ class Planner:
             ok = bool(st.get("success", False))
             status = f"fatrop_{'success' if ok else 'failure'} (return_status {status})"
         wall = float(st.get("t_wall_total", np.nan))
-        return self._result(problem, guess, x, p, lbx, ubx, guess_time, status=status, solver_success=ok,
-                            iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
-                            message="" if ok else f"solver did not succeed ({status})")
+        res = self._result(problem, guess, x, p, lbx, ubx, guess_time, status=status, solver_success=ok,
+                           iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
+                           message="" if ok else f"solver did not succeed ({status})")
+        if final_tolerance is not None:
+            res.final_tolerance = final_tolerance
+        if verify and np.all(np.isfinite(x)):
+            from .replay import replay
+
+            replay(res)
+        return res
 
     def _result(self, problem, guess, x, p, lbx, ubx, guess_time, *, status, solver_success, iterations,
                 solve_time, wall, message) -> PlanResult:
@@ -228,7 +245,13 @@ class Planner:
             solver_wall_time=wall, build_time=self.build_time, message=message,
             objective_name=problem.objective.name, target_pose=problem.final.pose,
             target_twist=problem.final.twist, plant=problem.plant,
-            extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective, **up.extra})
+            extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective,
+                   "min_altitude": problem.min_altitude, "hold_level": problem.hold_level, **up.extra},
+            joint_names=problem.plant.joint_names,
+            joint_positions=up.extra.get("joint_positions"), joint_rates=up.extra.get("joint_rates"),
+            joint_torques=up.extra.get("joint_torques"),
+            target_joint_positions=problem.final.joint_positions,
+            target_joint_rates=problem.final.joint_rates)
         res.extra["guess_time"] = guess_time
         return res
 
@@ -310,7 +333,7 @@ def _boundary_speed_problem(problem: OCProblem) -> str:
         if np.any(b.speeds < lo - 1e-12) or np.any(b.speeds > hi + 1e-12):
             return (f"infeasible: the {label} rotor speeds {np.round(b.speeds, 4).tolist()} rad/s lie "
                     f"outside the bounds [{lo.min():g}, {hi.max():g}] rad/s (e.g. ω_max below the "
-                    f"hover speed {problem.plant.hover_speeds().max():.4f} rad/s): no plan exists")
+                    f"hover speed {problem.plant.hover_speeds(bounded=False).max():.4f} rad/s): no plan exists")
     return ""
 
 

@@ -14,6 +14,7 @@ import pytest
 from mavpin import lie
 from optimal_control.plant import phantom2_table_4_1
 from optimal_control.problem import make_objective
+from optimal_control.transcriptions import shooting
 from optimal_control.transcriptions.shooting import DEFAULT_STEPS, INTEGRATORS, MultipleShooting
 
 ORDER = {"so3xr3-cayley-rk5": 5, "so3xr3-cayley-rk4": 4, "se3-exp-rk4": 4}
@@ -65,7 +66,7 @@ def _errors(tr, plant, T0, T1, xi, V, w, u, h):
     from optimal_control.guess import Guess
 
     guess = Guess(np.array([0.0, h, 2 * h]), np.array([T0, T1, T1]), np.zeros((3, 6)), np.ones((3, 4)))
-    P = np.asarray(tr.parameters(_dummy_problem(plant), guess))[1:1 + 21]
+    P = np.asarray(tr.parameters(_dummy_problem(plant), guess))[1:1 + shooting._NP]
     x = np.concatenate([xi, V, w])
     xn, _ = tr.stage(x, u, P, h)
     xn = np.asarray(xn).ravel()

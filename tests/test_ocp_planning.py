@@ -95,8 +95,11 @@ def test_transcriptions_agree_as_N_grows(plant):
     gaps = []
     for N in (10, 20):
         rs = Planner(plant, N, "shooting", "ipopt", compiled=False).solve(problem)
-        rt = Planner(plant, N, "splines", "ipopt").solve(problem)
-        assert rs.success and rt.success, (rs.summary(), rt.summary())
+        # the splines collocate the dynamics only at the knots: their replay misses by metres, so
+        # they are compared as solved NLPs (not verified), the shooting plan as a verified success
+        rt = Planner(plant, N, "splines", "ipopt").solve(problem, verify=False)
+        assert rs.success and rs.verified, rs.summary()
+        assert rt.success and not rt.verified, rt.summary()
         gaps.append(abs(rs.objective - rt.objective) / rs.objective)
     # measured: 5.3e-3 at N=10, 3.9e-3 at N=20 (2.1e-3 at 40, 1.1e-3 at 80): the gap shrinks with h
     assert gaps[1] < 0.8 * gaps[0]
@@ -155,4 +158,6 @@ def test_min_energy_and_user_objective(plant):
 
     problem = OCProblem.point_to_point(plant, (1.0, 0.0, 0.0), 0.0, objective=sum_sq)
     r = Planner(plant, 10, "shooting", "ipopt", objective=problem.objective, compiled=False).solve(problem)
-    assert r.success and r.objective_name == "custom:sum_sq" and r.objective_ratio > 1.0
+    assert r.solver_success and r.objective_name == "custom:sum_sq" and r.objective_ratio > 1.0
+    # 10 intervals of 0.5 s integrate too coarsely for the replay's 1 mm: not a success
+    assert not r.success and any("replay misses" in f for f in r.failures)

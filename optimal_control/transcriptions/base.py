@@ -75,8 +75,8 @@ class Transcription(ABC):
         self.N = int(N)
         self.objective = objective
         self.n = plant.n_rotors
-        self.speed_scale = float(np.mean(plant.hover_speeds()))
-        self.hover_rate = float(objective(plant.hover_speeds(), plant))  # cost per second of hovering
+        self.speed_scale = float(np.mean(plant.hover_speeds(bounded=False)))
+        self.hover_rate = float(objective(plant.hover_speeds(bounded=False), plant))  # cost per second of hovering
         self.nlp = self._build()
 
     # -- to be provided --------------------------------------------------------------------
@@ -87,7 +87,7 @@ class Transcription(ABC):
     def parameters(self, problem: OCProblem, guess: Guess) -> np.ndarray: ...
 
     @abstractmethod
-    def bounds(self, problem: OCProblem) -> tuple[np.ndarray, np.ndarray]: ...
+    def bounds(self, problem: OCProblem, guess: Guess | None = None) -> tuple[np.ndarray, np.ndarray]: ...
 
     @abstractmethod
     def initial_point(self, problem: OCProblem, guess: Guess) -> np.ndarray: ...

@@ -48,15 +48,15 @@ class RotorBodyShooting(MultipleShooting):
         self.vehicle = vehicle
         self.fd = forward_dynamics_function(vehicle)
         self.direction = np.array([r.direction for r in body], dtype=float)
-        self.torque_scale = float(np.mean(plant.rotor_torques(plant.hover_speeds())))
+        self.torque_scale = float(np.mean(plant.rotor_torques(plant.hover_speeds(bounded=False))))
         super().__init__(plant, N, objective, steps=steps, compiled=compiled, solver="ipopt",
                          integrator=integrator)
 
-    def rates(self, R, V, w, u):
+    def rates(self, R, p, V, w, u, t):
         sc, d = self.speed_scale, ca.DM(self.direction)
         tau = self.torque_scale * u
         out = self.fd(R_sb=R, V_b=V, theta=ca.DM.zeros(self.n), theta_dot=d * (sc * w), tau=d * tau)
-        return out["V_b_dot"], d * out["theta_ddot"] / sc
+        return out["V_b_dot"], d * out["theta_ddot"] / sc, 0
 
     def stage_cost(self, w, u, h):
         return h * ca.sumsqr(self.torque_scale * u)

@@ -2,11 +2,17 @@
 
 Decision variables (stage-wise, ``x = (x_0, u_0, x_1, u_1, …, x_N)``, the layout fatrop needs):
 
-* state ``x_k = (ξ_k, V_k, w_k)``: the pose in local coordinates ``ξ_k = (r_k, s_k)`` about a
-  chart centre ``T̄_k`` (a tangent-space chart, below), the body twist ``V_k = (ω, v)`` in
-  ``{b}``, and the scaled rotor speeds ``w_k = θ̇_k / θ̇_hover``;
-* control ``u_k = ẇ`` on ``[t_k, t_{k+1}]``: rotor speeds are **piecewise linear** in time
-  (continuous, their bounds hold on the whole horizon because they hold at the nodes).
+* state ``x_k = (ξ_k, V_k, θ_k, θ̇_k, w_k)``: the pose in local coordinates ``ξ_k = (r_k, s_k)``
+  about a chart centre ``T̄_k`` (a tangent-space chart, below), the body twist ``V_k = (ω, v)``
+  in ``{b}``, the positions and rates of the plant's actuated joints (tilt, wing, arm; absent
+  for a rigid vehicle) and the scaled rotor speeds ``w_k = θ̇_rotor / θ̇_hover``;
+* control ``u_k = (ẇ, τ̂)`` on ``[t_k, t_{k+1}]``: rotor speeds are **piecewise linear** in time
+  (continuous, their bounds hold on the whole horizon because they hold at the nodes); joint
+  torques ``τ = τ_scale τ̂`` (``τ_scale`` the URDF effort limit) are piecewise constant.
+
+The dynamics are the plant's (:meth:`optimal_control.plant.Plant.accelerations`): the closed-form
+recursive tree dynamics with rotor, wing and body-drag wrenches and wind, or, for a rigid
+vehicle, thesis eq. 4.1.5 with the constant ``G_b⁻¹``.
 
 The chart centres ``T̄_k`` are the poses of the initial guess (parameters of the NLP); since
 ``T̄_0 = T_0`` and ``T̄_N = T_f``, the pose boundary conditions are ``ξ_0 = ξ_N = 0``: the
@@ -14,7 +20,7 @@ initial state is fixed by simple bounds, the terminal state by equality rows ``x
 (see :mod:`optimal_control.stagewise`).
 
 One interval (gap constraint ``x_{k+1} = F(x_k, u_k)``) integrates ``Ṫ = T [V]``,
-``V̇ = f(R, V, θ̇²)`` (thesis eq. 4.1.5–6) with ``steps`` explicit Runge–Kutta–Munthe-Kaas
+``(V̇, θ̈) = f(T, V, θ, θ̇, θ̇_rotor, τ, t)`` (thesis eq. 4.1.5–6, 3.1.12) with ``steps`` explicit Runge–Kutta–Munthe-Kaas
 steps (the Runge–Kutta tableau applied in the Lie algebra). Integrators (``integrator=``,
 :data:`INTEGRATORS`):
 
@@ -65,7 +71,7 @@ BUTCHER_RK5 = (((), (1 / 4,), (1 / 8, 1 / 8), (0.0, -1 / 2, 1.0), (3 / 16, 0.0, 
 """Butcher's six-stage explicit Runge–Kutta method of order 5 (J. C. Butcher, *Numerical Methods
 for Ordinary Differential Equations*, 2nd ed., Wiley 2008, §32), ``c = (0, ¼, ¼, ½, ¾, 1)``."""
 _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp")
-_NP = 21  # stage parameters (9 + 9 + 3), see the integrators' step methods
+_NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
 N_REF = 50  # intervals at which the solver's objective is J/J_hover (see objective_rate)
 INTEGRATORS = ("so3xr3-cayley-rk5", "so3xr3-cayley-rk4", "se3-exp-rk4")
 DEFAULT_STEPS = {"so3xr3-cayley-rk5": 1, "so3xr3-cayley-rk4": 2, "se3-exp-rk4": 2}
@@ -116,6 +122,15 @@ class MultipleShooting(Transcription):
         self.solver = solver
         self.compiler_flags = compiler_flags
         self.compile_status = "interpreted"
+        self.m = plant.n_joints
+        self.nz = 2 * self.m + plant.n_rotors  # (θ, θ̇, w)
+        self.nu = plant.n_rotors + self.m  # (ẇ, τ̂)
+        from ..problem import JOINT_ACCELERATION_REFERENCE
+
+        self.acceleration_control = plant.actuation == "acceleration"
+        self.tau_scale = np.array([JOINT_ACCELERATION_REFERENCE if self.acceleration_control else
+                                   (j.effort if np.isfinite(j.effort) and j.effort > 0 else 1.0)
+                                   for j in plant.joints], dtype=float)  # joint controls u = input / scale
         super().__init__(plant, N, objective)
 
     @property
@@ -131,98 +146,138 @@ class MultipleShooting(Transcription):
         return self.hover_rate * N_REF / self.N
 
     # -- symbolic ------------------------------------------------------------------------
-    def rates(self, R, V, w, u):
-        """``(V̇, ẇ)`` at attitude ``R``, twist ``V``, scaled speeds ``w``, control ``u`` (SX).
+    def split_z(self, z):
+        """``(θ, θ̇, w)`` of the non-pose part ``z`` of a state."""
+        m, n = self.m, self.n
+        return z[0:m], z[m:2 * m], z[2 * m:2 * m + n]
 
-        Rigid plant (thesis eq. 4.1.5): ``u = ẇ`` is the rotor-speed rate itself.
+    def rates(self, R, p, V, z, u, t):
+        """``(V̇, ż, L_j)`` at attitude ``R``, position ``p`` (world, m), twist ``V``,
+        ``z = (θ, θ̇, w)``, control ``u = (ẇ, û)`` and time ``t`` [s] (SX): the plant's dynamics
+        (module docstring) and the joints' running cost ``L_j`` (0 without joints).
+
+        Joint inputs ``û``: accelerations ``θ̈ = scale · û`` (hybrid dynamics, the torques follow)
+        or torques ``τ = scale · û`` (forward dynamics), by ``plant.actuation``.
+        Rigid plant (thesis eq. 4.1.5): ``ẇ`` is the rotor-speed rate itself, ``z = w``.
         """
-        return self.plant.body_acceleration(R, V, (self.speed_scale * w) ** 2), u
+        theta, theta_dot, w = self.split_z(z)
+        wdot = u[0:self.n]
+        speeds = self.speed_scale * w
+        if self.plant.rigid:
+            return self.plant.body_acceleration(R, V, speeds * speeds), wdot, 0
+        uj = ca.DM(self.tau_scale) * u[self.n:self.n + self.m] if self.m else ca.DM.zeros(0)
+        if self.acceleration_control and self.m:
+            qdd = uj
+            Vd, tau = self.plant.hybrid(R, V, theta, theta_dot, speeds, qdd, p_sb=p, t=t)
+            Lj = self.objective.joint_cost(tau, theta_dot, self.plant, qdd)
+        else:
+            Vd, qdd = self.plant.accelerations(R, V, theta, theta_dot, speeds, uj, p_sb=p, t=t)
+            Lj = self.objective.joint_cost(uj, theta_dot, self.plant) if self.m else 0
+        return Vd, ca.vertcat(theta_dot, qdd, wdot), Lj
 
-    def stage_cost(self, w, u, h):
-        """Running cost over one interval: exact for degree ≤ 5 in time on the linear speeds."""
+    def stage_cost(self, z, u, h):
+        """Rotor running cost over one interval: exact for degree ≤ 5 in time on the linear
+        speeds (the joints' cost is integrated with the step's own tableau, see the steps)."""
+        theta, theta_dot, w = self.split_z(z)
+        wdot = u[0:self.n]
         L = 0
-        for tau, wt in zip(GL3_NODES, GL3_WEIGHTS):
-            L = L + wt * self.running_cost(w + (tau * h) * u)
+        for tau_, wt in zip(GL3_NODES, GL3_WEIGHTS):
+            L = L + wt * self.running_cost(w + (tau_ * h) * wdot)
         return h * L
 
     def _stage_function(self) -> ca.Function:
-        n = self.n
-        x = ca.SX.sym("x", 12 + n)
-        u = ca.SX.sym("u", n)
+        nz, nu = self.nz, self.nu
+        x = ca.SX.sym("x", 12 + nz)
+        u = ca.SX.sym("u", nu)
         pk = ca.SX.sym("pk", _NP)
         h = ca.SX.sym("h")
         step = self._step_se3_exp if self.integrator == "se3-exp-rk4" else self._step_so3xr3_cayley
-        xi_next, V, w = step(x[0:6], x[6:12], x[12:12 + n], u, pk, h / self.steps)
-        x_next = ca.vertcat(xi_next, V, w)
-        return ca.Function("shooting_stage", [x, u, pk, h], [x_next, self.stage_cost(x[12:12 + n], u, h)],
+        xi_next, V, z, Qj = step(x[0:6], x[6:12], x[12:12 + nz], u, pk, h / self.steps)
+        x_next = ca.vertcat(xi_next, V, z)
+        return ca.Function("shooting_stage", [x, u, pk, h], [x_next, self.stage_cost(x[12:12 + nz], u, h) + Qj],
                            ["x", "u", "p", "h"], ["x_next", "cost"])
 
-    def _step_se3_exp(self, xi, V, w, u, pk, hs):
+    def _step_se3_exp(self, xi, V, z, u, pk, hs):
         """``steps`` RKMK4 steps on SE(3) with exp/log (module docstring). Stage parameters
-        ``pk``: ``R̄_k`` (9, column-major), rotation (9) and translation (3) of ``T̄_{k+1}⁻¹ T̄_k``."""
+        ``pk``: ``R̄_k`` (9, column-major), rotation (9) and translation (3) of ``T̄_{k+1}⁻¹ T̄_k``,
+        ``t_k`` (1), ``p̄_k`` (3)."""
         Rbar = ca.reshape(pk[0:9], 3, 3)
         dR = ca.reshape(pk[9:18], 3, 3)
         dT = ca.vertcat(ca.horzcat(dR, pk[18:21]), ca.DM([[0, 0, 0, 1]]))
+        Tbar = ca.vertcat(ca.horzcat(Rbar, pk[22:25]), ca.DM([[0, 0, 0, 1]]))
         A, b = RK4
+        cs = [sum(row) for row in A]
         T = lie.exp6(xi)
-        for _ in range(self.steps):
+        t0 = pk[21]
+        Q = 0
+        for j in range(self.steps):
             R0 = Rbar @ T[0:3, 0:3]
-            Ks, As, Ws = [], [], []
+            Ks, As, Zs = [], [], []
             for i, row in enumerate(A):
                 if i == 0:
-                    Ri, Vi, wi = R0, V, w
+                    Ti, Vi, zi = T, V, z
                 else:
                     Om = _combine(row, Ks, hs)
-                    Ri, Vi, wi = R0 @ lie.exp3(Om[0:3]), V + _combine(row, As, hs), w + _combine(row, Ws, hs)
-                a, wd = self.rates(Ri, Vi, wi, u)
+                    Ti = T @ lie.exp6(Om)
+                    Vi, zi = V + _combine(row, As, hs), z + _combine(row, Zs, hs)
+                Ri = R0 if i == 0 else R0 @ lie.exp3(Om[0:3])
+                pi = None if self.plant.rigid else (Tbar @ Ti)[0:3, 3]
+                a, zd, Lj = self.rates(Ri, pi, Vi, zi, u, t0 + (j + cs[i]) * hs)
                 As.append(a)
-                Ws.append(wd)
+                Zs.append(zd)
+                Q = Q + (b[i] * hs) * Lj
                 Ks.append(Vi if i == 0 else dexp_inv_series(Om, Vi))
             T = T @ lie.exp6(_combine(b, Ks, hs))
             V = V + _combine(b, As, hs)
-            w = w + _combine(b, Ws, hs)
-        return lie.log6(dT @ T), V, w
+            z = z + _combine(b, Zs, hs)
+        return lie.log6(dT @ T), V, z, Q
 
-    def _step_so3xr3_cayley(self, xi, V, w, u, pk, hs):
+    def _step_so3xr3_cayley(self, xi, V, z, u, pk, hs):
         """``steps`` RKMK steps on SO(3) × R³ with the Cayley map and the integrator's tableau
         (module docstring). Stage parameters ``pk``: ``R̄_k`` (9, column-major), ``R̄_{k+1}ᵀ R̄_k``
-        (9), ``p̄_k − p̄_{k+1}`` (3)."""
+        (9), ``p̄_k − p̄_{k+1}`` (3), ``t_k`` (1), ``p̄_k`` (3)."""
         A, b = BUTCHER_RK5 if self.integrator == "so3xr3-cayley-rk5" else RK4
+        cs = [sum(row) for row in A]
         Rbar = ca.reshape(pk[0:9], 3, 3)
         dR = ca.reshape(pk[9:18], 3, 3)
+        t0, pbar = pk[21], pk[22:25]
         Rl, s = lie.cayley3(xi[0:3]), xi[3:6]  # R = R̄_k Rl, p = p̄_k + s
-        for _ in range(self.steps):
+        Q = 0  # the joints' running cost, by the same tableau
+        for j in range(self.steps):
             R0 = Rbar @ Rl
-            Ks, As, Ws, Ps = [], [], [], []
+            Ks, As, Zs, Ps = [], [], [], []
             for i, row in enumerate(A):
                 if i == 0:
-                    Ri, Vi, wi = R0, V, w
+                    Ri, Vi, zi, si = R0, V, z, s
                 else:
                     Th = _combine(row, Ks, hs)
-                    Ri, Vi, wi = R0 @ lie.cayley3(Th), V + _combine(row, As, hs), w + _combine(row, Ws, hs)
-                a, wd = self.rates(Ri, Vi, wi, u)
+                    Ri, Vi, zi = R0 @ lie.cayley3(Th), V + _combine(row, As, hs), z + _combine(row, Zs, hs)
+                    si = s + _combine(row, Ps, hs)
+                pi = None if self.plant.rigid else pbar + si
+                a, zd, Lj = self.rates(Ri, pi, Vi, zi, u, t0 + (j + cs[i]) * hs)
                 As.append(a)
-                Ws.append(wd)
+                Zs.append(zd)
+                Q = Q + (b[i] * hs) * Lj
                 Ps.append(Ri @ Vi[3:6])
                 Ks.append(Vi[0:3] if i == 0 else lie.dcayley3_inv(Th, Vi[0:3]))
             Rl = Rl @ lie.cayley3(_combine(b, Ks, hs))
             s = s + _combine(b, Ps, hs)
             V = V + _combine(b, As, hs)
-            w = w + _combine(b, Ws, hs)
-        return ca.vertcat(lie.cayley3_inv(dR @ Rl), s + pk[18:21]), V, w
+            z = z + _combine(b, Zs, hs)
+        return ca.vertcat(lie.cayley3_inv(dR @ Rl), s + pk[18:21]), V, z, Q
 
     def _build(self) -> NLP:
-        nx = 12 + self.n
+        nx, nu = 12 + self.nz, self.nu
         F = self._stage_function()
         self.stage = F
         tag = {"so3xr3-cayley-rk5": "cay5", "so3xr3-cayley-rk4": "cay4", "se3-exp-rk4": "se3"}[self.integrator]
         label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
-        fns = stage_functions(F, nx, self.n, label)
+        fns = stage_functions(F, nx, nu, label)
         if self.compiled:
             try:
                 obj, ext = compile_object(fns, label, self.compiler_flags)
                 stage = {k: ext[f"{label}_{k}"] for k in _STAGE_KEYS}
-                a = oracle_functions(stage, self.N, nx, self.n, _NP, self.objective_rate, self.solver)
+                a = oracle_functions(stage, self.N, nx, nu, _NP, self.objective_rate, self.solver)
                 lib = link_library(list(a.functions.values()), f"{label}_{self.solver}_N{self.N}", [obj])
                 self.compile_status = f"compiled ({' '.join(self.compiler_flags or default_flags())}): {lib.name}"
                 return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
@@ -231,18 +286,18 @@ class MultipleShooting(Transcription):
                 self.compile_status = f"interpreted ({exc})"
         if self.solver == "fatrop":
             return self._build_sx(F)
-        a = oracle_functions(dict(zip(_STAGE_KEYS, fns)), self.N, nx, self.n, _NP, self.objective_rate, "ipopt")
+        a = oracle_functions(dict(zip(_STAGE_KEYS, fns)), self.N, nx, nu, _NP, self.objective_rate, "ipopt")
         return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
                    stagewise=True, options=a.ipopt_options())
 
     def _build_sx(self, F) -> NLP:
         """The same NLP as one expanded SX graph (for solvers that derive their own functions)."""
-        N, n = self.N, self.n
-        nx = 12 + n
+        N = self.N
+        nx, nu = 12 + self.nz, self.nu
         tf = ca.SX.sym("tf")
         P = ca.SX.sym("P", _NP, N)
         X = [ca.SX.sym(f"x{k}", nx) for k in range(N + 1)]
-        U = [ca.SX.sym(f"u{k}", n) for k in range(N)]
+        U = [ca.SX.sym(f"u{k}", nu) for k in range(N)]
         g, J, w = [], 0, []
         for k in range(N):
             xn, Lk = F(X[k], U[k], P[:, k], tf / N)
@@ -261,8 +316,8 @@ class MultipleShooting(Transcription):
 
     # -- numeric maps ------------------------------------------------------------------
     def _split(self, x):
-        N, n = self.N, self.n
-        nx, nu = 12 + n, n
+        N = self.N
+        nx, nu = 12 + self.nz, self.nu
         xs = np.empty((N + 1, nx))
         us = np.empty((N, nu))
         i = 0
@@ -283,6 +338,7 @@ class MultipleShooting(Transcription):
 
     def parameters(self, problem: OCProblem, guess: Guess) -> np.ndarray:
         P = np.empty((_NP, self.N))
+        h = problem.duration / self.N
         for k in range(self.N):
             Tk, Tk1 = guess.poses[k], guess.poses[k + 1]
             P[0:9, k] = Tk[:3, :3].flatten(order="F")
@@ -293,34 +349,79 @@ class MultipleShooting(Transcription):
             else:
                 P[9:18, k] = (Tk1[:3, :3].T @ Tk[:3, :3]).flatten(order="F")
                 P[18:21, k] = Tk[:3, 3] - Tk1[:3, 3]
-        b = problem.final  # terminal state x_f (an equality row of the NLP)
-        return np.concatenate([[problem.duration], P.flatten(order="F"), np.zeros(6), b.twist,
+            P[21, k] = k * h
+            P[22:25, k] = Tk[:3, 3]
+        return np.concatenate([[problem.duration], P.flatten(order="F"), self.terminal_state(problem)])
+
+    def terminal_state(self, problem: OCProblem) -> np.ndarray:
+        """``x_f``: zero chart coordinates (the chart centre is the target pose), the target
+        twist, joint positions and rates and scaled rotor speeds (the terminal equality rows)."""
+        b = problem.final
+        return np.concatenate([np.zeros(6), b.twist, b.joint_positions, b.joint_rates,
                                b.speeds / self.speed_scale])
 
-    def bounds(self, problem: OCProblem):
-        N, n, sc = self.N, self.n, self.speed_scale
-        inf = np.inf
-        lo_x = np.concatenate([np.full(12, -inf), problem.speed_min / sc])
-        hi_x = np.concatenate([np.full(12, inf), problem.speed_max / sc])
+    def state_bounds(self, problem: OCProblem):
+        """Node bounds ``(lo, hi)`` of ``z = (θ, θ̇, w)``: joint position and velocity limits of
+        the URDF, rotor-speed bounds (scaled)."""
+        sc, inf = self.speed_scale, np.inf
+        js = self.plant.joints
+        vel = np.array([j.velocity if j.velocity > 0 else inf for j in js], dtype=float)
+        lo = np.concatenate([[j.lower for j in js], -vel, problem.speed_min / sc])
+        hi = np.concatenate([[j.upper for j in js], vel, problem.speed_max / sc])
+        return lo, hi
+
+    def bounds(self, problem: OCProblem, guess: Guess | None = None):
+        """``(lbx, ubx)``: state and control bounds; ``guess`` (its poses are the chart centres) is
+        needed for a minimum altitude."""
+        N, inf = self.N, np.inf
+        zlo, zhi = self.state_bounds(problem)
+        lo_x = np.concatenate([np.full(12, -inf), zlo])
+        hi_x = np.concatenate([np.full(12, inf), zhi])
         xl = np.tile(lo_x, (N + 1, 1))
         xu = np.tile(hi_x, (N + 1, 1))
+        if problem.min_altitude is not None:
+            if self.integrator == "se3-exp-rk4":
+                raise ValueError("min_altitude needs an SO(3) × R³ integrator (positions are chart "
+                                 "offsets there); choose so3xr3-cayley-rk5")
+            if guess is None:
+                raise ValueError("min_altitude: bounds() needs the guess (chart centres)")
+            xl[:, 5] = problem.min_altitude - np.asarray(guess.poses)[:, 2, 3]
+        if problem.hold_level:
+            if self.integrator == "se3-exp-rk4" or guess is None or any(
+                    abs(T[2, 2] - 1.0) > 1e-12 for T in guess.poses):
+                raise ValueError("hold_level needs an SO(3) × R³ integrator and a level guess (chart "
+                                 "centres with zero roll and pitch): then R = R̄ cay(r) is level iff "
+                                 "r_x = r_y = 0")
+            xl[:, 0:2] = xu[:, 0:2] = 0.0
         b = problem.initial  # x_0 fixed by the bounds; x_N by the terminal equality rows
-        xl[0] = xu[0] = np.concatenate([np.zeros(6), b.twist, b.speeds / sc])
-        ul = np.full((N, n), -inf)
-        uu = np.full((N, n), inf)
+        xl[0] = xu[0] = np.concatenate([np.zeros(6), b.twist, b.joint_positions, b.joint_rates,
+                                        b.speeds / self.speed_scale])
+        ul = np.full((N, self.nu), -inf)
+        uu = np.full((N, self.nu), inf)
+        if self.m and not self.acceleration_control:  # torques within the effort limits (û = τ / scale)
+            eff = np.array([j.effort for j in self.plant.joints], dtype=float) / self.tau_scale
+            ul[:, self.n:] = -eff
+            uu[:, self.n:] = eff
         return self._join(xl, ul), self._join(xu, uu)
 
     def initial_point(self, problem: OCProblem, guess: Guess) -> np.ndarray:
         self._check_guess(problem, guess)
-        N, sc = self.N, self.speed_scale
-        xs = np.concatenate([np.zeros((N + 1, 6)), guess.twists, guess.speeds / sc], axis=1)
-        xs[0, 6:12], xs[N, 6:12] = problem.initial.twist, problem.final.twist
-        xs[0, 12:], xs[N, 12:] = problem.initial.speeds / sc, problem.final.speeds / sc
+        N, sc, m = self.N, self.speed_scale, self.m
+        s = np.linspace(0.0, 1.0, N + 1)[:, None]
+        q0, qf = problem.initial.joint_positions, problem.final.joint_positions
+        theta = (1 - s) * q0[None, :] + s * qf[None, :]
+        theta_dot = np.repeat(((qf - q0) / problem.duration)[None, :], N + 1, axis=0)
+        xs = np.concatenate([np.zeros((N + 1, 6)), guess.twists, theta, theta_dot, guess.speeds / sc], axis=1)
+        for k, b in ((0, problem.initial), (N, problem.final)):
+            xs[k, 6:12] = b.twist
+            xs[k, 12 + m:12 + 2 * m] = b.joint_rates
+            xs[k, 12 + 2 * m:] = b.speeds / sc
         return self._join(xs, self.initial_controls(problem, xs))
 
     def initial_controls(self, problem: OCProblem, xs: np.ndarray) -> np.ndarray:
-        """Controls of the initial point (rigid plant: the rotor-speed rates of the guess)."""
-        return np.diff(xs[:, 12:], axis=0) / (problem.duration / self.N)
+        """Controls of the initial point: the rotor-speed rates of the guess, zero joint torques."""
+        wdot = np.diff(xs[:, 12 + 2 * self.m:], axis=0) / (problem.duration / self.N)
+        return np.concatenate([wdot, np.zeros((self.N, self.m))], axis=1)
 
     def chart_pose(self, T_centre: np.ndarray, xi: np.ndarray) -> np.ndarray:
         """The pose of chart coordinates ``xi = (r, s)`` about the chart centre ``T_centre`` (4×4)."""
@@ -338,12 +439,25 @@ class MultipleShooting(Transcription):
 
     def unpack(self, problem: OCProblem, guess: Guess, x: np.ndarray) -> Unpacked:
         xs, us = self._split(np.asarray(x, dtype=float).ravel())
-        N, n, sc = self.N, self.n, self.speed_scale
+        N, n, m, sc = self.N, self.n, self.m, self.speed_scale
         t = np.linspace(0.0, problem.duration, N + 1)
         poses = np.array([self.chart_pose(guess.poses[k], xs[k, 0:6]) for k in range(N + 1)])
-        speeds = sc * xs[:, 12:12 + n]
+        speeds = sc * xs[:, 12 + 2 * m:12 + 2 * m + n]
 
         def speed_function(tq: float, _t=t, _s=speeds):
             return np.array([np.interp(tq, _t, _s[:, i]) for i in range(_s.shape[1])])
 
-        return Unpacked(t, poses, xs[:, 6:12].copy(), speeds, speed_function, "linear")
+        extra = {}
+        if m:
+            inputs = us[:, n:] * self.tau_scale[None, :]
+            torques = inputs if not self.acceleration_control else np.full_like(inputs, np.nan)
+            h = problem.duration / N
+
+            def input_function(tq: float, _u=inputs):
+                k = int(min(max(np.floor(tq / h), 0), N - 1))
+                return _u[k].copy()
+
+            extra = {"joint_positions": xs[:, 12:12 + m].copy(), "joint_rates": xs[:, 12 + m:12 + 2 * m].copy(),
+                     "joint_torques": torques, "joint_input_function": input_function,
+                     "joint_actuation": self.plant.actuation, "joint_inputs": inputs}
+        return Unpacked(t, poses, xs[:, 6:12].copy(), speeds, speed_function, "linear", extra)

@@ -94,7 +94,7 @@ class ThesisSplines(Transcription):
                                problem.initial.speeds / sc, problem.final.speeds / sc,
                                problem.speed_min / sc, problem.speed_max / sc])
 
-    def bounds(self, problem: OCProblem):
+    def bounds(self, problem: OCProblem, guess: Guess | None = None):
         nx = 2 * (12 + self.n) * (self.N + 1)
         return np.full(nx, -np.inf), np.full(nx, np.inf)
 
