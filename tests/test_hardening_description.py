@@ -300,7 +300,7 @@ def test_declared_encodings_are_decoded(tmp_path, encoding, declare, bom):
 
 
 @pytest.mark.parametrize("data, found", [
-    (quad_urdf().replace('name="test_quad"', 'name="t\xe9"').encode("latin-1"), "UTF-8 (no encoding declared)"),
+    (quad_urdf().replace('name="test_quad"', 'name="t\xe9"').encode("latin-1"), "enc.urdf:2: the file is not valid UTF-8 text (no encoding declared): byte 0xe9"),
     (quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="klingon"?>').encode(), 'unknown encoding "klingon"'),
     (b"\xff\xfe" + quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="latin-1"?>').encode("utf-16-le"),
      'UTF-16-LE (byte-order mark or first bytes) but its XML declaration says encoding="latin-1"'),
@@ -310,3 +310,317 @@ def test_undecodable_files_name_the_encoding(tmp_path, data, found):
     path.write_bytes(data)
     msg = str(load_error(path))
     assert msg.startswith("enc.urdf") and found in msg and "UTF-8 unless" in msg, msg
+
+
+# --- 9. property-based fuzzing ----------------------------------------------------------------
+# hypothesis mutates the small quadrotor of the helpers (attribute values, numbers, element
+# names, namespaces, encodings, structure) and checks every load: either a VehicleFormatError
+# that names the file and locates the problem (element, or line for malformed XML), or a vehicle
+# whose Pinocchio model has exactly the masses, inertias, joints and rotors the file states,
+# read independently here with the standard library's XML parser and Python's float().
+import xml.etree.ElementTree as ET  # noqa: E402
+
+import pinocchio as pin  # noqa: E402
+from hypothesis import HealthCheck, event, given, settings  # noqa: E402
+from hypothesis.control import currently_in_test_context  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from mavpin.description.errors import printable  # noqa: E402
+
+FUZZ = settings(derandomize=True, database=None, deadline=None, print_blob=False,
+                suppress_health_check=list(HealthCheck))
+LOAD_SECONDS = 2.0
+BASE = quad_urdf()
+
+_ATTR = re.compile(r'(?<=\s)([\w:]+)="([^"]*)"')
+_TAG = re.compile(r"<(/?)([A-Za-z_][\w:.-]*)")
+_ODD_NUMBERS = ["1_0", "0.0_1", "\u0661", "\uff11", "\u0663.5", "1e300", "-1e300", "1e-300", "1e308",
+                "1e400", "nan", "NaN", "inf", "-inf", "", " ", "1 ", " 1", "0x10", "1,5", "1e", ".",
+                "-0", "+1", "2e-320", "1.", ".5", "1E+02", "0 0", "0 0 0 0", "1\u00a00 0", "\u202e1",
+                "\x7f", "\x9b", "1e-9", "0", "-1"]
+_NAMES = st.sampled_from(["base_link", "rotor0_link", "rotor1_joint", "rotor9", "", " ", "a b",
+                          "rotor0", "\x7fx", "\x9b2J", "r\u00e9"])
+_TEXT = st.text(st.characters(blacklist_categories=("Cs",)), max_size=12)
+
+
+def _number_text(draw) -> str:
+    kind = draw(st.integers(0, 3))
+    if kind == 0:
+        return draw(st.sampled_from(_ODD_NUMBERS))
+    if kind == 1:
+        x = draw(st.floats(allow_nan=True, allow_infinity=True, width=64))
+        return draw(st.sampled_from([repr, "{:g}".format, "{:.3e}".format]))(x)
+    if kind == 2:
+        xs = draw(st.lists(st.floats(-10, 10, allow_nan=False), min_size=1, max_size=4))
+        return " ".join(f"{x:g}" for x in xs)
+    return str(draw(st.integers(-3, 2000)))
+
+
+@st.composite
+def attribute_mutation(draw, text: str) -> str:
+    matches = list(_ATTR.finditer(text))
+    if not matches:
+        return text
+    m = matches[draw(st.integers(0, len(matches) - 1))]
+    choice = draw(st.integers(0, 4))
+    value = (_number_text(draw) if choice <= 1 else draw(_NAMES) if choice == 2 else draw(_TEXT)
+             if choice == 3 else m.group(2).upper())
+    if draw(st.booleans()) and choice == 4:  # rename the attribute instead
+        return text[:m.start()] + draw(st.sampled_from(["x" + m.group(1), m.group(1).upper(), "mavpin:" + m.group(1)])) \
+            + text[m.start() + len(m.group(1)):]
+    return text[:m.start(2)] + value + text[m.end(2):]
+
+
+@st.composite
+def element_mutation(draw, text: str) -> str:
+    matches = list(_TAG.finditer(text))
+    if not matches:
+        return text
+    m = matches[draw(st.integers(0, len(matches) - 1))]
+    name = m.group(2)
+    local = name.split(":")[-1]
+    new = draw(st.sampled_from([local, "mavpin:" + local, "mp:" + local, name.upper(), name + "s",
+                                "mavpin:rotor", "mavpin:wing", "link", "joint", "inertial", "origin",
+                                "mavpin:vehicle", "mavpin:body_drag", "rotor", "x:" + local]))
+    if draw(st.booleans()):  # rename every occurrence (opening and closing tags stay paired)
+        return re.sub(r"<(/?)" + re.escape(name) + r"(?=[\s/>])", lambda k: f"<{k.group(1)}{new}", text)
+    return text[:m.start(2)] + new + text[m.end(2):]
+
+
+@st.composite
+def namespace_mutation(draw, text: str) -> str:
+    uri = draw(st.sampled_from([NS + "/", NS.upper(), NS.replace("https", "http"), NS.replace("/1", "/2"),
+                                "", "urn:mavpin", "http://example.com/ns", NS + " ", NS]))
+    how = draw(st.integers(0, 3))
+    if how == 0:
+        return text.replace(f'"{NS}"', f'"{uri}"')
+    if how == 1:
+        return text.replace(f' xmlns:mavpin="{NS}"', "")
+    if how == 2:  # another prefix for the same or another URI
+        return text.replace("mavpin:", "mp:").replace("xmlns:mp", "xmlns:mp").replace(
+            f'xmlns:mavpin="{NS}"', f'xmlns:mp="{uri}"')
+    return text.replace("<robot ", f'<robot xmlns="{uri}" ') if uri else text
+
+
+_SNIPPETS = [
+    '<mavpin:rotor name="extra" link="base_link" spin="1" k_thrust="1e-6" k_drag="1e-8" speed_max="500"/>',
+    '<mavpin:rotor name="rotor0" link="base_link" spin="1" k_thrust="1e-6" k_drag="1e-8" speed_max="500"/>',
+    '<mavpin:vehicle gravity="9.81"/>', '<!-- <!ENTITY x "y"> -->', '<![CDATA[ <!DOCTYPE x> ]]>',
+    '<?pi <!ENTITY?>', '<link name="extra"/>', '<joint name="j" type="fixed"><parent link="base_link"/>'
+    '<child link="extra"/></joint>', '<mavpin:motor rotor="nope" resistance="1" torque_constant="1"/>',
+    '<gazebo><plugin name="p"><rotor>1</rotor></plugin></gazebo>', '<rotor name="r"/>', '&amp;', '&foo;',
+    '<link name="l2"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" '
+    'iyz="0" izz="1e-4"/></inertial></link><joint name="j2" type="revolute"><parent link="base_link"/>'
+    '<child link="l2"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>',
+]
+
+
+@st.composite
+def structure_mutation(draw, text: str) -> str:
+    lines = text.split("\n")
+    body = list(range(2, len(lines) - 2))  # element lines between <robot> and </robot>
+    if len(body) < 2:
+        return text[:draw(st.integers(0, len(text)))]
+    how = draw(st.integers(0, 5))
+    i, j = draw(st.sampled_from(body)), draw(st.sampled_from(body))
+    if how == 0:
+        del lines[i]
+    elif how == 1:
+        lines.insert(j, lines[i])
+    elif how == 2:
+        lines[i], lines[j] = lines[j], lines[i]
+    elif how == 3:
+        lines.insert(i, draw(st.sampled_from(_SNIPPETS)))
+    elif how == 4:  # nest one element inside another one's first child position
+        moved = lines.pop(i).strip()
+        target = lines[min(j, len(lines) - 3)]
+        k = target.find(">")
+        lines[min(j, len(lines) - 3)] = target[:k + 1] + moved + target[k + 1:] if k > 0 else target
+    else:
+        return text[:draw(st.integers(0, len(text)))]
+    return "\n".join(lines)
+
+
+@st.composite
+def encoded(draw, text: str) -> bytes:
+    text = text.replace('name="test_quad"', 'name="test_quad_\u00e9"') if draw(st.booleans()) else text
+    how = draw(st.sampled_from(["utf-8", "bom", "utf-16", "utf-16-le-decl", "latin-1-decl", "latin-1",
+                                "wrong-decl", "utf-16-no-decl"]))
+    decl = '<?xml version="1.0"?>'
+    if how == "utf-8":
+        return text.encode()
+    if how == "bom":
+        return b"\xef\xbb\xbf" + text.encode()
+    if how == "utf-16":
+        return text.replace(decl, '<?xml version="1.0" encoding="UTF-16"?>').encode("utf-16")
+    if how == "utf-16-le-decl":
+        return text.replace(decl, '<?xml version="1.0" encoding="UTF-16"?>').encode("utf-16-le")
+    if how == "utf-16-no-decl":
+        return text.replace(decl, "").encode("utf-16-le")
+    if how == "latin-1-decl":
+        return text.replace(decl, '<?xml version="1.0" encoding="ISO-8859-1"?>').encode("latin-1", "replace")
+    if how == "latin-1":
+        return text.encode("latin-1", "replace")
+    return text.replace(decl, '<?xml version="1.0" encoding="UTF-16"?>').encode()
+
+
+def _floats_of(el, attr, default):
+    text = None if el is None else el.get(attr)
+    return np.array(default if text is None else [float(t) for t in text.split()], dtype=float)
+
+
+def _rpy(r, p, y):
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return (np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]) @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+            @ np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]]))
+
+
+def _pose(el) -> np.ndarray:
+    o = None if el is None else el.find("origin")
+    T = np.eye(4)
+    T[:3, :3] = _rpy(*_floats_of(o, "rpy", (0, 0, 0)))
+    T[:3, 3] = _floats_of(o, "xyz", (0, 0, 0))
+    return T
+
+
+def check_as_stated(data: bytes, v) -> None:
+    """The loaded vehicle is exactly what the file says (independent reading of ``data``)."""
+    root = ET.fromstring(data)
+    links = {el.get("name"): el for el in root.findall("link")}
+    joints = {el.get("name"): el for el in root.findall("joint")}
+    parent_of = {j.find("child").get("link"): j for j in joints.values()}
+    (base,) = [name for name in links if name not in parent_of]
+    T, group = {base: np.eye(4)}, {base: "root_joint"}
+    order = [base]
+    for link in order:  # breadth first from the root
+        for jname, j in joints.items():
+            if j.find("parent").get("link") == link:
+                child = j.find("child").get("link")
+                T[child] = T[link] @ _pose(j)
+                group[child] = group[link] if j.get("type") == "fixed" else jname
+                order.append(child)
+    model = v.model
+    moving = {n for n, j in joints.items() if j.get("type") != "fixed"}
+    assert set(model.names[2:]) == moving and len(model.names) == len(moving) + 2
+    d = model.createData()
+    pin.forwardKinematics(model, d, pin.neutral(model))
+    total_file, group_mass = pin.Inertia.Zero(), dict.fromkeys(["root_joint", *moving], 0.0)
+    for name, el in links.items():
+        inertial = el.find("inertial")
+        if inertial is None:
+            continue
+        m = float(inertial.find("mass").get("value"))
+        I_el = inertial.find("inertia")
+        c = {k: float(I_el.get(k)) if I_el is not None else 0.0 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        I = np.array([[c["ixx"], c["ixy"], c["ixz"]], [c["ixy"], c["iyy"], c["iyz"]], [c["ixz"], c["iyz"], c["izz"]]])
+        Tc = T[name] @ _pose(inertial)
+        total_file += pin.Inertia(m, Tc[:3, 3], Tc[:3, :3] @ I @ Tc[:3, :3].T)
+        group_mass[group[name]] += m
+    for jname, mass in group_mass.items():
+        assert model.inertias[model.getJointId(jname)].mass == pytest.approx(mass, rel=1e-12, abs=1e-300)
+    total_pin = pin.Inertia.Zero()
+    for jid in range(1, model.njoints):
+        total_pin += d.oMi[jid].act(model.inertias[jid])
+    A, B = total_file.matrix(), total_pin.matrix()
+    assert np.max(np.abs(A - B)) <= 1e-9 * max(np.max(np.abs(A)), 1e-300)
+    for jname in moving:  # joint frames and axes
+        jid = model.getJointId(jname)
+        child = joints[jname].find("child").get("link")
+        np.testing.assert_allclose(d.oMi[jid].homogeneous, T[child], atol=1e-9 * (1 + np.abs(T[child]).max()))
+        a = _floats_of(joints[jname].find("axis"), "xyz", (1, 0, 0))
+        np.testing.assert_allclose(np.asarray(d.joints[jid].S).ravel()[3:], a / np.linalg.norm(a), atol=1e-12)
+    rotors = {el.get("name"): el for el in root.iter(f"{{{NS}}}rotor")}
+    assert {r.name for r in v.rotors} == set(rotors) and len(v.rotors) == len(rotors)
+    for r in v.rotors:
+        el = rotors[r.name]
+        assert (r.joint_name, r.link_name if r.joint_name is None else el.get("link")) == (el.get("joint"), el.get("link"))
+        assert (r.spin, r.speed_max, r.speed_min) == (int(float(el.get("spin"))), float(el.get("speed_max")),
+                                                    float(el.get("speed_min", "0")))
+        np.testing.assert_array_equal(r.k_thrust, np.broadcast_to(_floats_of(el, "k_thrust", ()), (3,)))
+        if r.joint_name is not None:
+            a = _floats_of(joints[r.joint_name].find("axis"), "xyz", (1, 0, 0))
+            np.testing.assert_allclose(r.axis, float(el.get("direction", "1")) * a / np.linalg.norm(a), atol=1e-15)
+    assert len(v.body_drag) == len(list(root.iter(f"{{{NS}}}body_drag")))
+
+
+def load_or_refuse(path, data: bytes) -> str:
+    """Load ``data`` written to ``path``; ``"loaded"`` or ``"refused"`` (anything else fails)."""
+    path.write_bytes(data)
+    start = time.perf_counter()
+    try:
+        v = mavpin.load_vehicle(path)
+    except VehicleFormatError as err:
+        assert time.perf_counter() - start < LOAD_SECONDS
+        msg = str(err)
+        assert msg.startswith(path.name), msg  # names the file ...
+        assert err.element is not None or err.line is not None, msg  # ... and where in it
+        assert err.element is None or printable(err.element) in msg, msg
+        assert printable(msg) == msg  # no raw control characters
+        if currently_in_test_context():
+            event("refused")
+        return "refused"
+    assert time.perf_counter() - start < LOAD_SECONDS
+    check_as_stated(data, v)
+    if currently_in_test_context():
+        event("loaded")
+    return "loaded"
+
+
+@pytest.fixture(scope="module")
+def fuzz_file(tmp_path_factory):
+    return tmp_path_factory.mktemp("fuzz") / "fuzz.urdf"
+
+
+def test_fuzz_oracle_accepts_the_unmutated_file(fuzz_file):
+    """The oracle itself: the unmutated file loads as stated; a wrong mass would be caught."""
+    assert load_or_refuse(fuzz_file, BASE.encode()) == "loaded"
+    v = mavpin.load_vehicle(fuzz_file)
+    with pytest.raises(AssertionError):
+        check_as_stated(BASE.replace('<mass value="1.0"/>', '<mass value="1.5"/>').encode(), v)
+    with pytest.raises(AssertionError):
+        check_as_stated(BASE.replace('speed_max="1000"', 'speed_max="999"', 1).encode(), v)
+
+
+@settings(FUZZ, max_examples=1000)
+@given(st.data())
+def test_fuzz_attribute_values(fuzz_file, data):
+    load_or_refuse(fuzz_file, data.draw(attribute_mutation(BASE)).encode())
+
+
+@settings(FUZZ, max_examples=300)
+@given(st.data())
+def test_fuzz_element_names(fuzz_file, data):
+    load_or_refuse(fuzz_file, data.draw(element_mutation(BASE)).encode())
+
+
+@settings(FUZZ, max_examples=150)
+@given(st.data())
+def test_fuzz_namespaces(fuzz_file, data):
+    text = data.draw(namespace_mutation(BASE))
+    if data.draw(st.booleans()):
+        text = data.draw(element_mutation(text))
+    load_or_refuse(fuzz_file, text.encode())
+
+
+@settings(FUZZ, max_examples=500)
+@given(st.data())
+def test_fuzz_structure(fuzz_file, data):
+    load_or_refuse(fuzz_file, data.draw(structure_mutation(BASE)).encode())
+
+
+@settings(FUZZ, max_examples=200)
+@given(st.data())
+def test_fuzz_encodings(fuzz_file, data):
+    text = data.draw(attribute_mutation(BASE)) if data.draw(st.booleans()) else BASE
+    load_or_refuse(fuzz_file, data.draw(encoded(text)))
+
+
+@settings(FUZZ, max_examples=400)
+@given(st.data())
+def test_fuzz_combined(fuzz_file, data):
+    text = BASE
+    for _ in range(data.draw(st.integers(2, 4))):
+        mutation = data.draw(st.sampled_from([attribute_mutation, element_mutation, namespace_mutation,
+                                              structure_mutation]))
+        text = data.draw(mutation(text))
+    load_or_refuse(fuzz_file, data.draw(encoded(text)))

@@ -115,12 +115,13 @@ def decode_xml(data: bytes, file: Path | None) -> str:
     try:
         text = data.decode(encoding)
     except UnicodeDecodeError as e:
-        found = (f"declared {declared}" if declared and not guess else
-                 f"{encoding.upper()} (byte-order mark)" if bom else
-                 f"{encoding.upper()} (no encoding declared)")
+        how = ("as declared in the XML declaration" if declared and not guess else
+               "as its byte-order mark says" if bom else "(no encoding declared)")
+        line = data[:e.start].decode(encoding, errors="replace").count("\n") + 1
         raise VehicleFormatError(file, None, None,
-                                 f"the file is not valid {found} text: byte 0x{e.object[e.start]:02x} "
-                                 f"at offset {e.start} cannot be decoded; {ENCODING_RULE}") from None
+                                 f"the file is not valid {encoding.upper()} text {how}: byte "
+                                 f"0x{e.object[e.start]:02x} at offset {e.start} cannot be decoded; "
+                                 + ENCODING_RULE, line) from None
     return _without_encoding(text)
 
 
