@@ -251,6 +251,12 @@ def test_the_reachability_walk_is_linear(monkeypatch):
     assert time.perf_counter() - start < 2.0 and len(tree.links) == 20000
 
 
+def test_deep_xml_nesting_is_refused(tmp_path):
+    text = replaced('<link name="base_link">', '<link name="base_link">' + "<a>" * 300 + "</a>" * 300)
+    msg = bad(tmp_path, text)
+    assert "malformed XML: elements nest 256 or more levels deep" in msg and "XML_PARSE_HUGE" not in msg
+
+
 def test_urdf_file_size_is_bounded(tmp_path):
     from mavpin.description.limits import MAX_URDF_BYTES
 

@@ -107,14 +107,14 @@ def read_sidecar(path: Path) -> Sidecar:
     except UnicodeDecodeError as e:
         raise VehicleFormatError(path, None, None,
                                  f"the file is not UTF-8 text (byte 0x{e.object[e.start]:02x} at offset "
-                                 f"{e.start}); TOML files are UTF-8") from None
+                                 f"{e.start}); TOML files are UTF-8", data[:e.start].count(b"\n") + 1) from None
     try:
         doc = tomllib.loads(text)
     except RecursionError:
         raise VehicleFormatError(path, None, None,
                                  "tables or arrays are nested too deeply to read; a sidecar needs at "
                                  "most 4 levels ([[wing]] → table → key)") from None
-    except ValueError as e:  # TOMLDecodeError, or an integer too long to convert
+    except ValueError as e:  # TOMLDecodeError (its message gives line and column), or an integer too long
         raise VehicleFormatError(path, None, None, f"malformed TOML: {e}") from None
     _check_depth(path, doc)
     headers = _header_lines(text)

@@ -167,9 +167,12 @@ def parse_xml(text: str | bytes, file: Path | None) -> etree._Element:
     except etree.XMLSyntaxError as e:
         line = e.lineno if e.lineno else None
         hint = "the file must be well-formed XML with a <robot> root element"
-        if "prefix mavpin" in str(e.msg):
+        msg = str(e.msg)
+        if "prefix mavpin" in msg:
             hint = f'declare the namespace on <robot>: xmlns:mavpin="{MAVPIN_NS}"'
-        raise VehicleFormatError(file, None, None, f"malformed XML: {e.msg}; {hint}", line) from None
+        if "Excessive depth" in msg:
+            msg, hint = "elements nest 256 or more levels deep", "a URDF nests a few levels; at most 255 are read"
+        raise VehicleFormatError(file, None, None, f"malformed XML: {msg}; {hint}", line) from None
     except ValueError as e:  # e.g. a str with an encoding declaration that decode_xml did not see
         raise VehicleFormatError(file, None, None, f"cannot parse the file: {e}; {ENCODING_RULE}") from None
     if root.getroottree().docinfo.internalDTD is not None or root.getroottree().docinfo.doctype:
