@@ -40,7 +40,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from optimal_control.compiled import cpu_model  # noqa: E402
 from optimal_control.guess import reference_guess  # noqa: E402
-from optimal_control.plant import phantom2_table_4_1  # noqa: E402
+from optimal_control.plant import load_plant  # noqa: E402
 from optimal_control.result import _jsonable  # noqa: E402
 from optimal_control.solve import Planner  # noqa: E402
 from optimal_control.thesis import cases  # noqa: E402
@@ -106,14 +106,15 @@ def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
         for i, (pl, _, reps, extra) in enumerate(planners):
             if r >= reps:
                 continue
+            verify = r == min(repeat, reps) - 1  # the Pinocchio replay (outside the timing) in the last round
             for j, (_, problem) in enumerate(problems):
                 if extra.get("guess") == "reference":
                     t0 = time.perf_counter()
                     guess = reference_guess(problem, pl.N)
                     tg = time.perf_counter() - t0
-                    res = pl.solve(problem, guess)
+                    res = pl.solve(problem, guess, verify=verify)
                 else:
-                    res = pl.solve(problem)
+                    res = pl.solve(problem, verify=verify)
                     tg = res.extra["guess_time"]
                 times[i][j].append(res.solve_time + tg)
                 walls[i][j].append(res.solver_wall_time)
@@ -152,7 +153,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="skip the slow configurations and large N")
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "bench_ocp.json"))
     args = ap.parse_args(argv)
-    plant = phantom2_table_4_1()
+    plant = load_plant("phantom2")
     info = machine()
     print(f"machine: {info['cpu']}, {info['cores']} cores, load {info['load_average']}")
     calib = [calibration_ms()]

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .guess import perturbed_guesses
-from .plant import phantom2_table_4_1
+from .plant import load_plant
 from .problem import OCProblem
 from .replay import replay
 from .result import PlanResult, _jsonable
@@ -58,7 +58,7 @@ class Case:
         return THESIS_TABLE_4_2[(self.yaw_deg, self.position)]
 
     def problem(self, plant=None, duration: float = THESIS_DURATION) -> OCProblem:
-        plant = plant or phantom2_table_4_1()
+        plant = plant or load_plant("phantom2")
         return OCProblem.point_to_point(plant, self.position, self.yaw_deg, duration=duration)
 
 
@@ -70,15 +70,15 @@ def cases() -> list[Case]:
 def solve_cases(configs, N: int = THESIS_N, progress=None, replay_substeps: int = 10,
                 plant=None) -> dict[str, list[PlanResult]]:
     """Solve the 12 cases for each ``(transcription, solver)`` in ``configs``; replay each plan."""
-    plant = plant or phantom2_table_4_1()
+    plant = plant or load_plant("phantom2")
     out: dict[str, list[PlanResult]] = {}
     for transcription, solver in configs:
         key = f"{transcription}/{solver}"
         planner = Planner(plant, N, transcription, solver)
         res = []
         for i, case in enumerate(cases()):
-            r = planner.solve(case.problem(plant))
-            replay(r, replay_substeps)
+            r = planner.solve(case.problem(plant), verify=False)
+            replay(r, replay_substeps)  # success needs it (PlanResult.success)
             res.append(r)
             if progress:
                 progress(f"[{key} {i + 1:2d}/12] {case.label}: {r.status}, {r.iterations} it, "
@@ -138,7 +138,7 @@ def initial_guess_study(count: int = 10, transcription: str = "shooting", solver
     Two optima are the same when their objectives agree to ``tol_group`` (relative) and their
     terminal-free paths agree to 1 cm at every node.
     """
-    plant = phantom2_table_4_1()
+    plant = load_plant("phantom2")
     case = Case(*STUDY_CASE)
     problem = case.problem(plant)
     planner = Planner(plant, N, transcription, solver, max_iter=max_iter)
@@ -186,10 +186,10 @@ def rotor_bodies_comparison(case: Case | None = None, N: int = THESIS_N) -> dict
     difference [rad/s].
     """
     case = case or cases()[0]
-    plant = phantom2_table_4_1()
+    plant = load_plant("phantom2")
     problem = case.problem(plant)
-    rigid = Planner(plant, N, "shooting", "ipopt").solve(problem)
-    bodies = Planner(plant, N, "rotor-bodies", "ipopt").solve(problem)
+    rigid = Planner(plant, N, "shooting", "ipopt").solve(problem, verify=False)
+    bodies = Planner(plant, N, "rotor-bodies", "ipopt").solve(problem, verify=False)
     replay(rigid)
     replay(bodies)
     return {

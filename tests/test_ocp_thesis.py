@@ -30,7 +30,7 @@ def test_twelve_cases_and_rotation_convention():
 
 
 def test_initial_guess_study_groups_optima():
-    study = initial_guess_study(count=3, N=10, max_iter=150)
+    study = initial_guess_study(count=3, N=25, max_iter=150)  # N = 25: replays within 1e-3 m
     assert study["guesses"] == 3
     assert sum(o["count"] for o in study["optima"]) == study["converged"]
     assert study["converged"] >= 2  # the reference guess and the bent one without extra turn
@@ -41,16 +41,26 @@ def test_initial_guess_study_groups_optima():
 def test_cli_plan_writes_outputs(tmp_path, capsys):
     from optimal_control.cli_commands import main
 
-    js, csv = tmp_path / "plan.json", tmp_path / "plan.csv"
-    rc = main(["plan", "--to", "1", "2", "1", "--yaw", "30", "--intervals", "10",
-               "--json", str(js), "--csv", str(csv)])
-    out = capsys.readouterr().out
-    assert rc == 0 and "SUCCESS" in out
-    d = json.loads(js.read_text())
-    assert d["success"] and d["status"] == "Solve_Succeeded" and d["N"] == 10
+    csv = tmp_path / "plan.csv"
+    rc = main(["plan", "--to", "1", "2", "1", "--yaw", "30", "--intervals", "20",
+               "--json", "--csv", str(csv)])
+    cap = capsys.readouterr()
+    assert rc == 0 and "SUCCESS" in cap.err and f"wrote {csv}" in cap.err
+    d = json.loads(cap.out)  # --json prints to stdout, as in every command
+    assert d["success"] and d["verified_by_replay"] and d["failures"] == []
+    assert d["status"] == "Solve_Succeeded" and d["N"] == 20
+    assert d["replay"]["position_error_m"] <= 1e-3
     assert np.allclose(d["positions_m"][-1], [1, 2, 1], atol=1e-8)
     rows = np.loadtxt(csv, delimiter=",", skiprows=1)
-    assert rows.shape == (11, 1 + 3 + 9 + 6 + 4)
+    assert rows.shape == (21, 1 + 3 + 9 + 6 + 4)
+
+
+def test_cli_plan_checks_output_paths_before_solving(tmp_path, capsys):
+    from optimal_control.cli_commands import main
+
+    rc = main(["plan", "--csv", str(tmp_path / "missing" / "plan.csv")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "does not exist" in err and "building" not in err
 
 
 @pytest.mark.parametrize("argv, code", [
@@ -74,11 +84,12 @@ def test_cli_plan_integrator_choice(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")  # no compile for the SE(3) variant here
     costs = {}
     for integ in ("so3xr3-cayley-rk5", "se3-exp-rk4"):
-        js = tmp_path / f"{integ}.json"
         rc = main(["plan", "--to", "1", "2", "1", "--yaw", "30", "--intervals", "10",
-                   "--integrator", integ, "--json", str(js)])
-        assert rc == 0 and "SUCCESS" in capsys.readouterr().out
-        d = json.loads(js.read_text())
+                   "--integrator", integ, "--json", "--no-replay"])
+        cap = capsys.readouterr()
+        assert rc == 1 and "SOLVED (not replayed)" in cap.err  # not verified: no success exit
+        d = json.loads(cap.out)
+        assert d["success"] and not d["verified_by_replay"]
         assert np.allclose(d["positions_m"][-1], [1, 2, 1], atol=1e-8)
         costs[integ] = d["objective"]
     a, b = costs.values()
