@@ -310,6 +310,9 @@ def test_declared_encodings_are_decoded(tmp_path, encoding, declare, bom):
     (quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="klingon"?>').encode(), 'unknown encoding "klingon"'),
     (b"\xff\xfe" + quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="latin-1"?>').encode("utf-16-le"),
      'UTF-16-LE (byte-order mark or first bytes) but its XML declaration says encoding="latin-1"'),
+    (quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="UTF-16"?>').encode(),
+     'says encoding="UTF-16" but the file is written in a one-byte encoding'),
+    (quad_urdf().replace('version="1.0"?>', 'version="1.0" encoding="rot13"?>').encode(), 'unknown encoding "rot13"'),
 ])
 def test_undecodable_files_name_the_encoding(tmp_path, data, found):
     path = tmp_path / "enc.urdf"

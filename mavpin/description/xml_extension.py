@@ -82,7 +82,8 @@ ENCODING_RULE = ("a vehicle file is UTF-8 unless it starts with a byte-order mar
 
 
 def _family(name: str) -> str:
-    return codecs.lookup(name).name.replace("-le", "").replace("-be", "").replace("_", "-")
+    """``utf-16`` for ``UTF-16``, ``utf_16_le``, ``utf-16-be`` ...; Python's name otherwise."""
+    return codecs.lookup(name).name.removesuffix("-le").removesuffix("-be")
 
 
 def decode_xml(data: bytes, file: Path | None) -> str:
@@ -99,9 +100,10 @@ def decode_xml(data: bytes, file: Path | None) -> str:
     enc = _ENCODING.search(m.group()) if m else None
     declared = enc.group(2) if enc else None
     if declared is not None:
-        try:
-            if not codecs.lookup(declared)._is_text_encoding:
-                raise LookupError(declared)
+        try:  # LookupError for unknown names and for non-text codecs (rot13)
+            b"<<<<".decode(declared)
+        except UnicodeError:  # a known text encoding in which these bytes are not valid
+            pass
         except LookupError:
             raise VehicleFormatError(file, "<?xml?>", declared,
                                      f'the XML declaration names the unknown encoding "{declared}"; '
@@ -111,6 +113,11 @@ def decode_xml(data: bytes, file: Path | None) -> str:
                                      f'the file starts as {guess.upper()} (byte-order mark or first '
                                      f'bytes) but its XML declaration says encoding="{declared}"; make '
                                      "them agree (" + ENCODING_RULE + ")", 1)
+        if guess is None and _family(declared) in ("utf-16", "utf-32"):
+            raise VehicleFormatError(file, "<?xml?>", declared,
+                                     f'the XML declaration says encoding="{declared}" but the file is '
+                                     "written in a one-byte encoding (its first bytes are ASCII); save it "
+                                     f"as {declared} or correct the declaration ({ENCODING_RULE})", 1)
     encoding = guess or declared or "utf-8"
     try:
         text = data.decode(encoding)
