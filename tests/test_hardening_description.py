@@ -2,13 +2,15 @@
 
 One test per finding of the issue: each failed on the loader before the fix. A file either
 loads whole, exactly as written, or is refused with a ``VehicleFormatError`` that names the
-file, the element and the value and says what would be right. The property-based test at the
-end mutates a small valid vehicle thousands of times (seeded) and checks exactly that.
+file, the element and the value and says what would be right. The property-based tests at the
+end mutate the helpers' quadrotor and the bundled URDFs about 3 000 times (seeded) and check
+exactly that.
 """
 from __future__ import annotations
 
 import re
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -322,8 +324,8 @@ def test_undecodable_files_name_the_encoding(tmp_path, data, found):
 
 
 # --- 9. property-based fuzzing ----------------------------------------------------------------
-# hypothesis mutates the small quadrotor of the helpers (attribute values, numbers, element
-# names, namespaces, encodings, structure) and checks every load: either a VehicleFormatError
+# hypothesis mutates the small quadrotor of the helpers and the bundled URDFs (attribute values,
+# numbers, element names, namespaces, encodings, structure) and checks every load: either a VehicleFormatError
 # that names the file and locates the problem (element, or line for malformed XML), or a vehicle
 # whose Pinocchio model has exactly the masses, inertias, joints and rotors the file states,
 # read independently here with the standard library's XML parser and Python's float().
@@ -631,5 +633,27 @@ def test_fuzz_combined(fuzz_file, data):
     for _ in range(data.draw(st.integers(2, 4))):
         mutation = data.draw(st.sampled_from([attribute_mutation, element_mutation, namespace_mutation,
                                               structure_mutation]))
+        text = data.draw(mutation(text))
+    load_or_refuse(fuzz_file, data.draw(encoded(text)))
+
+
+BUNDLED = [p.read_text(encoding="utf-8") for p in
+           sorted((Path(__file__).resolve().parents[1] / "urdf").glob("*.urdf"))]
+
+
+def test_fuzz_oracle_accepts_every_bundled_urdf(fuzz_file):
+    assert len(BUNDLED) >= 8
+    for text in BUNDLED:
+        assert load_or_refuse(fuzz_file, text.encode()) == "loaded"
+
+
+@settings(FUZZ, max_examples=500)
+@given(st.data())
+def test_fuzz_bundled_vehicles(fuzz_file, data):
+    """The bundled URDFs (tilt rotors, wings, arms, massless rotors), one or two mutations each."""
+    text = data.draw(st.sampled_from(BUNDLED))
+    for _ in range(data.draw(st.integers(1, 2))):
+        mutation = data.draw(st.sampled_from([attribute_mutation, element_mutation, structure_mutation,
+                                              namespace_mutation]))
         text = data.draw(mutation(text))
     load_or_refuse(fuzz_file, data.draw(encoded(text)))
