@@ -225,6 +225,18 @@ def test_control_characters_are_escaped_in_messages(tmp_path):
     assert "\x9b" not in msg and "\x7f" not in msg and "rotor3\\x9b31m\\x7f_link" in msg, msg
 
 
+def test_urdfdom_complaints_are_reported_not_printed_raw(tmp_path, capfd):
+    """urdfdom logged "Could not parse visual element" to the terminal itself (names raw) and the
+    vehicle loaded without it; now the load is refused with urdfdom's words, escaped."""
+    text = quad_urdf().replace("rotor1_link", "rotor1\x9b_link").replace(
+        '<link name="rotor1\x9b_link">', '<link name="rotor1\x9b_link"><visual><geometry><mesh/></geometry></visual>')
+    msg = bad(tmp_path, text)
+    assert re.match(r'bad\.urdf:\d+: <link name="rotor1\\x9b_link">: urdfdom, Pinocchio\'s URDF reader, cannot read '
+                    r"the URDF: Mesh must contain a filename attribute", msg), msg
+    out, err = capfd.readouterr()
+    assert "\x9b" not in out + err and "Mesh must contain" not in err
+
+
 # --- 6. sizes -------------------------------------------------------------------------------
 def star_urdf(n_links: int) -> str:
     links = "".join(f'<link name="l{i}"/>' for i in range(n_links))

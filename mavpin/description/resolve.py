@@ -12,10 +12,16 @@
 """
 from __future__ import annotations
 
+import contextlib
+import os
+import re
+import sys
+import tempfile
+
 import numpy as np
 import pinocchio as pin
 
-from .errors import VehicleFormatError
+from .errors import VehicleFormatError, printable
 from .extension import ExtensionSpec
 from .types import BodyDrag, JointInfo, Rotor, Wing, frozen_array
 from .urdf_tree import UrdfTree
@@ -33,12 +39,57 @@ def wing_frame_name(wing_name: str) -> str:
     return f"wing:{wing_name}"
 
 
-def build_model(urdf_text: str, tree: UrdfTree, ext: ExtensionSpec, mode: str) -> pin.Model:
-    """The Pinocchio model for ``mode`` (free-flyer root, gravity ``(0, 0, −g)`` in ``{s}``)."""
+@contextlib.contextmanager
+def _stderr_collected():
+    """Collect what is written to the process's standard error (file descriptor 2) meanwhile.
+
+    urdfdom, Pinocchio's URDF reader, logs its complaints there itself, quoting names from the
+    file raw (control characters included); they are collected so that mavpin can report them
+    (escaped) instead. The lines are in the yielded list after the ``with`` block.
+    """
+    lines: list[str] = []
     try:
-        full = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
-    except (RuntimeError, ValueError) as e:  # urdfdom's own complaint, after our checks
-        raise VehicleFormatError(tree.file, "<robot>", None, f"Pinocchio cannot parse the URDF: {e}") from None
+        saved = os.dup(2)
+    except OSError:  # no standard error to redirect
+        yield lines
+        return
+    with tempfile.TemporaryFile() as tmp:
+        sys.stderr.flush()
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(tmp.read(1 << 16).decode("utf-8", "replace").splitlines())
+
+
+def build_model(urdf_text: str, tree: UrdfTree, ext: ExtensionSpec, mode: str) -> pin.Model:
+    """The Pinocchio model for ``mode`` (free-flyer root, gravity ``(0, 0, −g)`` in ``{s}``).
+
+    A URDF that urdfdom reports an error about (e.g. a visual geometry it cannot read, which it
+    would skip) is refused with urdfdom's words, escaped; its warnings are passed on, escaped.
+    """
+    failure = None
+    with _stderr_collected() as said:
+        try:
+            full = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer())
+        except (RuntimeError, ValueError) as e:  # urdfdom's own complaint, after our checks
+            failure = e
+    said = [line.strip() for line in said if line.strip() and not line.strip().startswith("at line")]
+    errors = [re.sub(r"^Error:\s*", "", line) for line in said if not line.startswith("Warning:")]
+    for line in said:
+        if line.startswith("Warning:"):
+            sys.stderr.write(printable(f"{tree.file.name if tree.file else 'URDF'}: urdfdom: {line}") + "\n")
+    if failure is not None or errors:
+        link = next((m.group(1) for line in errors for m in [re.search(r"Link \[(.*?)\]", line)] if m), None)
+        where = f'<link name="{link}">' if link in tree.links else "<robot>"
+        line_no = tree.links[link].line if link in tree.links else None
+        what = "; ".join(errors) or str(failure)
+        raise VehicleFormatError(tree.file, where, None,
+                                 f"urdfdom, Pinocchio's URDF reader, cannot read the URDF: {what} "
+                                 "(a URDF tool would skip or reject this part; fix it)", line_no)
     rotor_joint_ids = [full.getJointId(r.joint) for r in ext.rotors if r.joint is not None]
     if mode == "bodies" or not rotor_joint_ids:
         model = full
