@@ -669,3 +669,81 @@ def test_fuzz_bundled_vehicles(fuzz_file, data):
                                               namespace_mutation]))
         text = data.draw(mutation(text))
     load_or_refuse(fuzz_file, data.draw(encoded(text)))
+
+
+SIDECAR = ('urdf = "plain.urdf"\n[vehicle]\ngravity = 9.8\n' + SIDECAR_ROTORS
+           + '[[motor]]\nrotor = "rotor0"\nresistance = 0.2\ntorque_constant = 0.01\n'
+           + '[[body_drag]]\nlink = "base_link"\nlinear = [0.1, 0.1, 0.2]\n')
+_TOML_VALUES = ["1000", "1_000", "1e400", "inf", "nan", "-1", "0", "0x10", "0o7", '"1000"', '"rotor0"',
+                '"rotor0_joint"', '""', '"\\u001b[2J"', "[1, 2, 3]", "[1, 2]", "[[1]]", "[]", "{ a = 1 }",
+                "true", "1979-05-27", "3.8e-6", "1e308", "1e-300", '"base_link"', "'x'"]
+
+
+@st.composite
+def toml_mutation(draw, text: str) -> str:
+    lines = text.split("\n")
+    keyed = [i for i, line in enumerate(lines) if " = " in line]
+    i = draw(st.sampled_from(keyed))
+    key = lines[i].split(" = ", 1)[0]
+    how = draw(st.integers(0, 4))
+    if how <= 1:
+        value = draw(st.sampled_from(_TOML_VALUES)) if how == 0 else _number_text(draw)
+        lines[i] = f"{key} = {value}"
+    elif how == 2:
+        lines[i] = draw(st.sampled_from(["x" + key, key.upper(), "mavpin:" + key])) + " = " + lines[i].split(" = ", 1)[1]
+    elif how == 3:
+        del lines[i]
+    else:
+        headers = [k for k, line in enumerate(lines) if line.startswith("[")]
+        k = draw(st.sampled_from(headers))
+        lines[k] = draw(st.sampled_from(["[rotor]", "[[rotors]]", "[[vehicle]]", "[[wing]]", "[[motor]]", "[[rotor]",
+                                         "[rotor.x]"]))
+    return "\n".join(lines)
+
+
+def check_sidecar_as_stated(text: str, v) -> None:
+    import tomllib
+
+    doc = tomllib.loads(text)
+    rotors = {t["name"]: t for t in doc.get("rotor", [])}
+    assert {r.name for r in v.rotors} == set(rotors) and len(v.rotors) == len(rotors)
+    for r in v.rotors:
+        t = rotors[r.name]
+        assert (r.joint_name, r.spin, r.speed_max) == (t["joint"], t["spin"], float(t["speed_max"]))
+        np.testing.assert_array_equal(r.k_thrust, np.broadcast_to(np.asarray(t["k_thrust"], float), (3,)))
+    assert v.gravity_world[2] == -float(doc.get("vehicle", {}).get("gravity", 9.81))
+    assert v.mass == pytest.approx(1.04, rel=1e-12)  # the URDF is untouched
+
+
+@pytest.fixture(scope="module")
+def fuzz_sidecar(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fuzz_sidecar")
+    (folder / "plain.urdf").write_text(plain_quad())
+    return folder / "side.toml"
+
+
+def test_fuzz_sidecar_oracle(fuzz_sidecar):
+    fuzz_sidecar.write_text(SIDECAR)
+    check_sidecar_as_stated(SIDECAR, mavpin.load_vehicle(fuzz_sidecar))
+
+
+@settings(FUZZ, max_examples=300)
+@given(st.data())
+def test_fuzz_sidecar(fuzz_sidecar, data):
+    """Sidecar TOML: values of every type, key names, deleted keys, wrong headers."""
+    text = SIDECAR
+    for _ in range(data.draw(st.integers(1, 2))):
+        text = data.draw(toml_mutation(text))
+    fuzz_sidecar.write_text(text, encoding="utf-8")
+    start = time.perf_counter()
+    try:
+        v = mavpin.load_vehicle(fuzz_sidecar)
+    except VehicleFormatError as err:
+        msg = str(err)
+        assert msg.startswith(fuzz_sidecar.name) and printable(msg) == msg, msg
+        assert err.element is not None or err.line is not None or "(at line" in msg, msg
+        event("refused")
+    else:
+        check_sidecar_as_stated(text, v)
+        event("loaded")
+    assert time.perf_counter() - start < LOAD_SECONDS
