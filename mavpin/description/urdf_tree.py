@@ -1,7 +1,8 @@
 """The URDF part of a vehicle file as a small, checked tree of links and joints.
 
 Reads ``<link>``/``<joint>`` elements from the (securely parsed) ``<robot>`` element, turns
-every number into a finite float and every ``<origin>`` into a 4x4 pose (URDF semantics:
+every number into a finite float (the grammar of :mod:`.grammar`, as urdfdom reads numbers, with
+the magnitude bounds stated there) and every ``<origin>`` into a 4x4 pose (URDF semantics:
 ``xyz`` in metres, ``rpy`` = fixed-axis roll-pitch-yaw in radians, ``R = Rz(y) Ry(p) Rx(r)``),
 and checks the structure: unique names, known joint types, parent/child links that exist, one
 root, no cycles. Physical checks (mass, inertia, axes) are in :mod:`.validate`.
