@@ -48,15 +48,16 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..description.vehicle import Vehicle
 from .recursive import TreeDynamics
 
 
 def tree_of(vehicle_or_tree) -> TreeDynamics:
-    """The :class:`TreeDynamics` of a :class:`Vehicle` (or the tree itself)."""
+    """The :class:`TreeDynamics` of a :class:`~mavpin.description.vehicle.Vehicle` (or the tree
+    itself). A vehicle is recognised by its ``model``, ``rotors`` and ``joints`` (duck typing:
+    this module imports neither Pinocchio nor the vehicle class)."""
     if isinstance(vehicle_or_tree, TreeDynamics):
         return vehicle_or_tree
-    if isinstance(vehicle_or_tree, Vehicle):
+    if all(hasattr(vehicle_or_tree, a) for a in ("model", "rotors", "joints")):
         return TreeDynamics.from_vehicle(vehicle_or_tree)
     raise TypeError(f"expected a mavpin Vehicle or TreeDynamics, got {type(vehicle_or_tree).__name__}")
 

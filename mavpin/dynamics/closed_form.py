@@ -30,7 +30,6 @@ import numpy as np
 from mavpin import lie
 from mavpin.backend import ops
 from mavpin.description.types import frozen_array
-from mavpin.spatial import motion_from_pin
 
 IGNORE_DRAG = "ignore_drag"
 PARALLEL_AXES = "parallel_axes"
@@ -85,14 +84,16 @@ class WinglessParams:
     G_b: np.ndarray
     rotors: tuple[RotorParams, ...]
     gravity_world: np.ndarray
+    joint_nq: tuple[int, ...] | None = None  # nq of every joint of the vehicle's q (from_vehicle)
 
     @property
     def n_rotors(self) -> int:
         return len(self.rotors)
 
     @staticmethod
-    def make(G_b, rotors, gravity_world=(0.0, 0.0, -9.81)) -> "WinglessParams":
-        """Build from array-likes (copied, read-only) after checking shapes and the screws."""
+    def make(G_b, rotors, gravity_world=(0.0, 0.0, -9.81), joint_nq=None) -> "WinglessParams":
+        """Build from array-likes (copied, read-only) after checking shapes and the screws.
+        ``joint_nq``: per-joint ``nq`` of the Pinocchio ``q`` the rotors' ``idx_q`` refer to."""
         out = []
         for k, r in enumerate(rotors):
             S = frozen_array(r.S, (6,))
@@ -102,7 +103,8 @@ class WinglessParams:
             out.append(RotorParams(r.name, frozen_array(r.M, (4, 4)), S, frozen_array(r.G, (6, 6)),
                                    frozen_array(r.C, (6,)), r.resistance, r.torque_constant,
                                    r.idx_q, r.nq, r.idx_v, r.direction))
-        return WinglessParams(frozen_array(G_b, (6, 6)), tuple(out), frozen_array(gravity_world, (3,)))
+        return WinglessParams(frozen_array(G_b, (6, 6)), tuple(out), frozen_array(gravity_world, (3,)),
+                              None if joint_nq is None else tuple(int(n) for n in joint_nq))
 
     @staticmethod
     def from_vehicle(vehicle) -> "WinglessParams":
@@ -115,52 +117,11 @@ class WinglessParams:
         and for a moving joint that is no rotor's (a payload arm, a tilt or wing hinge): the
         wingless form has no term for its mass or motion, so it would silently drop them; such
         vehicles need the recursive closed form :class:`mavpin.dynamics.recursive.TreeDynamics`.
+        (Read from the Pinocchio model by :mod:`mavpin.description.parameters`.)
         """
-        from mavpin.spatial import inertia_from_pin, se3_to_matrix
+        from mavpin.description import parameters
 
-        model = vehicle.model
-        G_b = inertia_from_pin(model.inertias[1])
-        rotors = []
-        for rot in vehicle.rotors:
-            P = np.asarray(rot.placement, float)  # T_{parent joint, ri}
-            if rot.joint_id is not None:
-                jid = rot.joint_id
-                if model.parents[jid] != 1:
-                    raise ValueError(f"vehicle {vehicle.name!r}: rotor {rot.name!r} (joint {rot.joint_name!r}) is "
-                                     "not directly on the body; the wingless closed form (thesis §3.1) needs rotors "
-                                     "on the root body")
-                T_bJ = se3_to_matrix(model.jointPlacements[jid])
-                if rot.parent_joint_id == jid:
-                    M = T_bJ @ P
-                else:
-                    raise ValueError(f"rotor {rot.name!r}: frame not carried by its own joint")
-                G = lie.transform_inertia(inertia_from_pin(model.inertias[jid]), P)
-                jinfo = next(j for j in vehicle.joints if j.joint_id == jid)
-                idx = (jinfo.idx_q, jinfo.nq, jinfo.idx_v)
-            else:
-                if rot.parent_joint_id != 1:
-                    raise ValueError(f"vehicle {vehicle.name!r}: massless rotor {rot.name!r} is not on the body")
-                M, G, idx = P, np.zeros((6, 6)), (None, None, None)
-            S = np.concatenate([rot.axis, np.zeros(3)])
-            mot = rot.motor
-            rotors.append(RotorParams(rot.name, M, S, G, rot.thrust_wrench_coefficient(),
-                                      None if mot is None else mot.resistance,
-                                      None if mot is None else mot.torque_constant,
-                                      *idx, rot.direction))
-        # rotors are checked first (their message says more); then joints that carry none
-        rotor_joints = {r.joint_id for r in vehicle.rotors if r.joint_id is not None}
-        extra = [j for j in vehicle.joints if j.joint_id not in rotor_joints]
-        if extra:
-            j = extra[0]
-            moved = model.inertias[j.joint_id].mass
-            raise ValueError(
-                f"vehicle {vehicle.name!r}: joint {j.name!r} ({j.role} joint; its link has {moved:.6g} kg) "
-                f"carries no rotor; the wingless closed form (thesis §3.1) has only the body "
-                f"and its rotors and would drop that joint and its mass"
-                + (f" (other such joints: {', '.join(x.name for x in extra[1:])})" if extra[1:] else "")
-                + ". Use the recursive closed form mavpin.dynamics.recursive.TreeDynamics"
-                ".from_vehicle(vehicle), which handles any tree of joints")
-        return WinglessParams.make(G_b, rotors, vehicle.gravity_world)
+        return parameters.wingless_from_vehicle(vehicle)
 
     def state_from_pin(self, q, v, omega_inputs=None):
         """Thesis state from Pinocchio ``q, v`` of the vehicle this was built from.
@@ -168,27 +129,9 @@ class WinglessParams:
         Returns ``(R_sb (3x3), V_b (6,) = (ω, v) in {b}, θ (n,), θ̇ (n,))``; input rotors take
         their speed from ``omega_inputs`` (in rotor order among input rotors) and angle 0.
         """
-        import pinocchio as pin
+        from mavpin.description import parameters
 
-        q, v = np.asarray(q, float), np.asarray(v, float)
-        R_sb = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-        V_b = motion_from_pin(v[0:6])
-        w = np.asarray([] if omega_inputs is None else omega_inputs, float).ravel()
-        n_in = sum(r.idx_q is None for r in self.rotors)
-        if w.shape != (n_in,):
-            raise ValueError(f"omega_inputs has {w.size} entries; {n_in} rotors take their speed as an input "
-                             f"({[r.name for r in self.rotors if r.idx_q is None]}) [rad/s]")
-        inputs = iter(w)
-        th, thd = [], []
-        for r in self.rotors:
-            if r.idx_q is None:
-                th.append(0.0)
-                thd.append(float(next(inputs)))
-            else:
-                a = np.arctan2(q[r.idx_q + 1], q[r.idx_q]) if r.nq == 2 else q[r.idx_q]
-                th.append(r.direction * a)
-                thd.append(r.direction * v[r.idx_v])
-        return R_sb, V_b, np.array(th), np.array(thd)
+        return parameters.wingless_state_from_pin(self, q, v, omega_inputs)
 
 
 @dataclass(frozen=True, slots=True)

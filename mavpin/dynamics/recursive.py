@@ -38,13 +38,10 @@ from typing import Any, Callable, Mapping
 
 import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from .. import lie
 from ..backend import NUMPY, is_symbolic, ops
 from ..description.types import Motor
-from ..description.vehicle import Vehicle
-from ..spatial import motion_from_pin, motion_to_pin
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,24 +103,14 @@ def _lift(o, x):
     return ca.DM(x.reshape(-1, 1) if x.ndim == 1 else x)
 
 
-def _screw_of_joint(model: pin.Model, j: int) -> tuple[np.ndarray, str]:
-    joint = model.joints[j]
-    if joint.nv != 1:
-        raise ValueError(f"joint {model.names[j]!r} ({joint.shortname()}) has {joint.nv} degrees of "
-                         "freedom; the recursive closed form handles revolute, continuous and "
-                         "prismatic joints (one degree of freedom each)")
-    data = joint.createData()
-    joint.calc(data, pin.neutral(model)[joint.idx_q:joint.idx_q + joint.nq])
-    S = motion_from_pin(np.array(data.S).ravel())  # thesis order (ω, v)
-    return S, "revolute" if np.linalg.norm(S[0:3]) > 0.5 else "prismatic"
-
-
 class TreeDynamics:
     """Closed-form forward, hybrid and inverse dynamics of a vehicle tree (see module doc).
 
-    Build with :meth:`from_vehicle`. Every method takes the body attitude ``R_sb`` (3×3), the body
-    twist ``V_b`` (6,), joint values ``θ``, ``θ̇`` (n,) and returns numpy arrays for numpy inputs
-    or CasADi expressions as soon as one input is symbolic.
+    Build with :meth:`from_vehicle` (the parameters are read from the Pinocchio model by
+    :mod:`mavpin.description.parameters`; this module imports no Pinocchio). Every method takes
+    the body attitude ``R_sb`` (3×3), the body twist ``V_b`` (6,), joint values ``θ``, ``θ̇``
+    (n,) and returns numpy arrays for numpy inputs or CasADi expressions as soon as one input
+    is symbolic.
     """
 
     def __init__(self, bodies, G_b, rotors, gravity_world, joint_motors=(), name="tree"):
@@ -139,65 +126,36 @@ class TreeDynamics:
         self._Minv = tuple(lie.inverse(b.placement) for b in self.bodies)
         self._skew = tuple(lie.skew(b.screw[0:3]) for b in self.bodies)  # [a] of revolute axes
 
-    # -- construction -------------------------------------------------------------------
+    # -- construction (parameters read from Pinocchio in the description layer) ------------
     @classmethod
-    def from_vehicle(cls, vehicle: Vehicle) -> "TreeDynamics":
-        """The tree of ``vehicle.model`` with the vehicle's rotors and tilt/arm motors."""
-        model = vehicle.model
-        tree = cls.from_model(model, vehicle.gravity_world, name=vehicle.name)
-        rotors, k_in = [], 0
-        for r in vehicle.rotors:
-            C_c = lie.adjoint(lie.inverse(r.placement)).T @ r.thrust_wrench_coefficient()
-            if r.joint_id is not None:
-                speed = ("joint", r.joint_id - 2, int(r.direction))
-            else:
-                speed, k_in = ("input", k_in), k_in + 1
-            drag = float(r.axis @ (r.k_drag * r.axis))
-            rotors.append(RotorLoad(r.name, r.parent_joint_id - 1, C_c, speed, drag, r.motor))
-        motors = [(j.name, j.joint_id - 2, j.motor) for j in vehicle.joints
-                  if j.motor is not None and j.role != "rotor"]
-        return cls(tree.bodies, tree.G_b, rotors, vehicle.gravity_world, motors, vehicle.name)
+    def from_vehicle(cls, vehicle) -> "TreeDynamics":
+        """The tree of ``vehicle.model`` with the vehicle's rotors and tilt/arm motors
+        (:func:`mavpin.description.parameters.tree_from_vehicle`)."""
+        from ..description import parameters
+
+        return parameters.tree_from_vehicle(vehicle)
 
     @classmethod
-    def from_model(cls, model: pin.Model, gravity_world=(0.0, 0.0, -9.81), rotors=(),
+    def from_model(cls, model, gravity_world=(0.0, 0.0, -9.81), rotors=(),
                    name: str = "tree") -> "TreeDynamics":
-        """The tree of a Pinocchio model whose joint 1 is a free flyer (``{b}``)."""
-        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
-            raise ValueError(f"model {model.name!r}: joint 1 must be a JointModelFreeFlyer (the body "
-                             "{b}); build it with pin.JointModelFreeFlyer() as root joint")
-        bodies = []
-        for j in range(2, model.njoints):
-            S, kind = _screw_of_joint(model, j)
-            if model.parents[j] < 1:
-                raise ValueError(f"joint {model.names[j]!r} is not below the free flyer")
-            I = model.inertias[j]
-            G = lie.spatial_inertia(I.mass, I.lever, I.inertia)
-            bodies.append(TreeBody(model.names[j], j, model.parents[j] - 1,
-                                   model.jointPlacements[j].homogeneous.copy(), S, kind, G,
-                                   model.joints[j].nq))
-        I = model.inertias[1]
-        return cls(bodies, lie.spatial_inertia(I.mass, I.lever, I.inertia), rotors, gravity_world,
-                   name=name)
+        """The tree of a Pinocchio model whose joint 1 is a free flyer (``{b}``)
+        (:func:`mavpin.description.parameters.tree_from_model`)."""
+        from ..description import parameters
 
-    # -- Pinocchio state <-> thesis state (numpy) ------------------------------------------
+        return parameters.tree_from_model(model, gravity_world, rotors, name)
+
+    # -- Pinocchio state <-> thesis state (the seam, mavpin.state.VehicleState) -------------
     def state_from_pin(self, q, v) -> dict[str, np.ndarray]:
         """``p_sb`` [m], ``R_sb``, ``V_b = (ω, v)``, ``θ``, ``θ̇`` from Pinocchio's ``(q, v)``."""
-        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
-        T = pin.XYZQUATToSE3(q[0:7])
-        theta, i = [], 7
-        for b in self.bodies:
-            theta.append(q[i] if b.nq == 1 else np.arctan2(q[i + 1], q[i]))
-            i += b.nq
-        return {"p_sb": T.translation.copy(), "R_sb": T.rotation.copy(),
-                "V_b": motion_from_pin(v[0:6]), "theta": np.array(theta),
-                "theta_dot": v[6:].copy()}
+        from ..description import parameters
+
+        return parameters.tree_state_from_pin(self, q, v)
 
     def state_to_pin(self, p_sb, R_sb, V_b, theta, theta_dot) -> tuple[np.ndarray, np.ndarray]:
         """Pinocchio's ``(q, v)`` (quaternion ``(x, y, z, w)``, ``v`` linear first) of a thesis state."""
-        xyzquat = pin.SE3ToXYZQUAT(pin.SE3(np.asarray(R_sb, float), np.asarray(p_sb, float)))
-        joints = [[t] if b.nq == 1 else [np.cos(t), np.sin(t)] for b, t in zip(self.bodies, theta)]
-        q = np.concatenate([xyzquat] + [np.array(j, dtype=float) for j in joints])
-        return q, np.concatenate([motion_to_pin(np.asarray(V_b, dtype=float)), np.asarray(theta_dot, float)])
+        from ..description import parameters
+
+        return parameters.tree_state_to_pin(self, p_sb, R_sb, V_b, theta, theta_dot)
 
     # -- kinematics ---------------------------------------------------------------------
     def joint_transform(self, k: int, theta_k):

@@ -20,7 +20,6 @@ import numpy as np
 from mavpin import lie
 from mavpin.backend import ops
 from mavpin.description.types import frozen_array
-from mavpin.spatial import motion_from_pin
 from mavpin.dynamics.closed_form import (MASSLESS_ROTORS, RotorParams, WinglessParams, constant,
                                          body_acceleration, gravity_wrench, rotor_in_body)
 
@@ -149,61 +148,34 @@ class TiltRotorParams:
     G_b: np.ndarray
     assemblies: tuple[TiltAssembly, ...]
     gravity_world: np.ndarray
+    joint_nq: tuple[int, ...] | None = None  # nq of every joint of the vehicle's q (from_vehicle)
 
     @staticmethod
-    def make(G_b, assemblies, gravity_world=(0.0, 0.0, -9.81)) -> "TiltRotorParams":
+    def make(G_b, assemblies, gravity_world=(0.0, 0.0, -9.81), joint_nq=None) -> "TiltRotorParams":
         """Frozen copy: ``G_b`` (6×6, thesis order, in ``{b}``), each assembly's ``M_α`` (4×4),
-        ``S_α`` (6,), ``G_α`` (6×6), and ``g_s`` (3,) [m/s²] in ``{s}``."""
+        ``S_α`` (6,), ``G_α`` (6×6), and ``g_s`` (3,) [m/s²] in ``{s}``; ``joint_nq``: per-joint
+        ``nq`` of the Pinocchio ``q`` the ``idx_q`` refer to."""
         a = tuple(TiltAssembly(frozen_array(x.M_alpha, (4, 4)), frozen_array(x.S_alpha, (6,)),
                                frozen_array(x.G_alpha, (6, 6)), x.rotor, x.tilt_idx_q, x.tilt_idx_v)
                   for x in assemblies)
-        return TiltRotorParams(frozen_array(G_b, (6, 6)), a, frozen_array(gravity_world, (3,)))
+        return TiltRotorParams(frozen_array(G_b, (6, 6)), a, frozen_array(gravity_world, (3,)),
+                               None if joint_nq is None else tuple(int(n) for n in joint_nq))
 
     @staticmethod
     def from_vehicle(vehicle) -> "TiltRotorParams":
         """Parameters of a loaded vehicle whose every rotor body sits on a 1-dof tilt joint of the body
         (e.g. the bundled ``tiltrotor``, ``rotors="bodies"``). The tilt screw ``S_α`` is the joint's
-        motion subspace in its own frame ``{wα}``; ``φ_α`` is the joint angle."""
-        import pinocchio as pin
+        motion subspace in its own frame ``{wα}``; ``φ_α`` is the joint angle (read from the
+        Pinocchio model by :mod:`mavpin.description.parameters`)."""
+        from mavpin.description import parameters
 
-        from mavpin.spatial import inertia_from_pin, motion_from_pin, se3_to_matrix
-
-        model = vehicle.model
-        asm = []
-        for rot in vehicle.rotors:
-            jid = rot.joint_id
-            tj = None if jid is None else model.parents[jid]
-            if jid is None or tj == 1 or model.parents[tj] != 1 or model.joints[tj].nv != 1:
-                raise ValueError(f"vehicle {vehicle.name!r}: rotor {rot.name!r} is not a rotor body on a 1-dof "
-                                 "tilt joint of the body; the tilt-rotor form (thesis §3.3.2) needs exactly that")
-            jm = model.joints[tj]
-            jd = jm.createData()
-            jm.calc(jd, pin.neutral(model))
-            S_a = motion_from_pin(np.asarray(jd.S, float).ravel())
-            P = np.asarray(rot.placement, float)
-            rj = model.joints[jid]
-            mot = rot.motor
-            rp = RotorParams(rot.name, se3_to_matrix(model.jointPlacements[jid]) @ P,
-                             np.concatenate([rot.axis, np.zeros(3)]),
-                             lie.transform_inertia(inertia_from_pin(model.inertias[jid]), P),
-                             rot.thrust_wrench_coefficient(), None if mot is None else mot.resistance,
-                             None if mot is None else mot.torque_constant, rj.idx_q, rj.nq, rj.idx_v, rot.direction)
-            asm.append(TiltAssembly(se3_to_matrix(model.jointPlacements[tj]), S_a, inertia_from_pin(model.inertias[tj]),
-                                    rp, jm.idx_q, jm.idx_v))
-        return TiltRotorParams.make(inertia_from_pin(model.inertias[1]), asm, vehicle.gravity_world)
+        return parameters.tiltrotor_from_vehicle(vehicle)
 
     def state_from_pin(self, q, v):
         """``(R_sb, V_b, φ, φ̇, θ, θ̇)`` from Pinocchio ``q, v`` of the vehicle this was built from."""
-        import pinocchio as pin
+        from mavpin.description import parameters
 
-        q, v = np.asarray(q, float), np.asarray(v, float)
-        R_sb = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-        phi = np.array([q[a.tilt_idx_q] for a in self.assemblies])
-        phid = np.array([v[a.tilt_idx_v] for a in self.assemblies])
-        th = np.array([r.direction * (np.arctan2(q[r.idx_q + 1], q[r.idx_q]) if r.nq == 2 else q[r.idx_q])
-                       for r in (a.rotor for a in self.assemblies)])
-        thd = np.array([a.rotor.direction * v[a.rotor.idx_v] for a in self.assemblies])
-        return R_sb, motion_from_pin(v[0:6]), phi, phid, th, thd
+        return parameters.tiltrotor_state_from_pin(self, q, v)
 
 
 TILT_FORMS = ("3.3.33", "3.3.34", "3.3.35")
