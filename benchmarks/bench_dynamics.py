@@ -37,6 +37,8 @@ import mavpin
 from mavpin.dynamics import casadi_functions as cf
 from mavpin.dynamics import pinocchio_dynamics as pd
 from mavpin.dynamics.recursive import TreeDynamics
+from mavpin.spatial import motion_from_pin
+from mavpin.state import quaternion_to_rotation
 from mavpin.wrenches import rotor_external_forces, rotor_speeds
 from optimal_control.compiled import cpu_model
 
@@ -110,7 +112,7 @@ def bench_vehicle(name: str, batch: int, repeats: int, min_time: float, workdir:
         hooks = aero_hooks(vehicle)
     model, data = vehicle.model, vehicle.data()
     rng = np.random.default_rng(0)
-    R = pin.Quaternion(*rng.normal(size=4)).normalized().toRotationMatrix()
+    R = quaternion_to_rotation(rng.normal(size=4), scalar_first=True)
     V, th = rng.normal(size=6), rng.uniform(-1, 1, tree.n)
     thd = rng.normal(size=tree.n)
     for r in vehicle.body_rotors:
@@ -126,7 +128,7 @@ def bench_vehicle(name: str, batch: int, repeats: int, min_time: float, workdir:
 
         fext = add_forces(fext, aero_wrenches(vehicle, q, v))
     a_ref = pin.aba(model, data, q, v, tau_pin, fext).copy()
-    ref = np.concatenate([a_ref[3:6], a_ref[0:3], a_ref[6:]])
+    ref = np.concatenate([motion_from_pin(a_ref[0:6]), a_ref[6:]])  # (V̇_b thesis order, θ̈)
 
     f = cf.forward_dynamics_function(tree, hooks=hooks)
     args = [R, V, th, thd, tau] + ([om] if tree.n_inputs else [])

@@ -78,6 +78,7 @@ sys.path.insert(0, str(ROOT))
 
 from mavpin import lie  # noqa: E402
 from mavpin.spatial import force_from_pin, inertia_to_pin, motion_from_pin, motion_to_pin, se3_from_matrix  # noqa: E402
+from mavpin.state import pose_from_pin, pose_to_pin  # noqa: E402
 from optimal_control.plant import Plant  # noqa: E402
 from optimal_control.problem import OCProblem  # noqa: E402
 from optimal_control.thesis import cases  # noqa: E402
@@ -192,7 +193,7 @@ def build_problem(plant: Plant, problem: OCProblem, N: int, terminal_weight: flo
         iam.u_lb, iam.u_ub = lo, hi
         return iam
 
-    x0 = np.concatenate([pin.SE3ToXYZQUAT(se3_from_matrix(problem.initial.pose)),
+    x0 = np.concatenate([pose_to_pin(problem.initial.pose),
                          motion_to_pin(problem.initial.twist)])
     shooting = crocoddyl.ShootingProblem(x0, [integrated(running, dt)] * N, integrated(terminal, 0.0))
     shooting.nthreads = 1  # single-threaded like our planners (2 threads do not help on 2 shared cores)
@@ -210,12 +211,10 @@ def build_problem(plant: Plant, problem: OCProblem, N: int, terminal_weight: flo
 
 def _terminal_errors(problem: OCProblem, xN: np.ndarray) -> tuple[float, float, float]:
     """Position [m], rotation ``‖log(R_fᵀ R_N)‖`` [rad] and twist ``‖V_N − V_f‖`` (mixed) errors."""
-    import pinocchio as pin
-
-    M = pin.XYZQUATToSE3(xN[:7])
+    T_N = pose_from_pin(xN[:7])
     T_f = problem.final.pose
-    dp = float(np.linalg.norm(M.translation - T_f[:3, 3]))
-    dR = float(np.linalg.norm(lie.log3(T_f[:3, :3].T @ M.rotation)))
+    dp = float(np.linalg.norm(T_N[:3, 3] - T_f[:3, 3]))
+    dR = float(np.linalg.norm(lie.log3(T_f[:3, :3].T @ T_N[:3, :3])))
     dV = float(np.linalg.norm(motion_from_pin(xN[7:13]) - problem.final.twist))
     return dp, dR, dV
 

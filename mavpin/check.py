@@ -73,11 +73,6 @@ class CheckReport:
         return "\n".join(lines)
 
 
-def _thesis(x6: np.ndarray) -> np.ndarray:
-    """Pinocchio linear-first 6-vector(s) → thesis angular-first."""
-    return np.concatenate([x6[..., 3:6], x6[..., 0:3]], axis=-1)
-
-
 def random_states(vehicle, tree, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """``n`` random states and inputs, thesis order, plus Pinocchio's ``q``, ``v``.
 
@@ -85,13 +80,13 @@ def random_states(vehicle, tree, n: int, rng: np.random.Generator) -> dict[str, 
     most ±π); rotor speeds uniform in ``[0.3, 1] · speed_max`` (times ``direction``); other joint
     velocities ~ N(0, 1); torques, accelerations ~ N(0, σ) with rotor-sized σ for rotor joints.
     """
-    import pinocchio as pin
+    from .state import quaternion_to_rotation
 
     m, nj = vehicle.model, tree.n
     lo = np.array([max(j.lower, -np.pi) for j in vehicle.joints]) if nj else np.zeros(0)
     hi = np.array([min(j.upper, np.pi) for j in vehicle.joints]) if nj else np.zeros(0)
     is_rotor = np.array([j.role == "rotor" for j in vehicle.joints], dtype=bool)
-    s = {"R_sb": np.array([pin.Quaternion(*rng.normal(size=4)).normalized().toRotationMatrix()
+    s = {"R_sb": np.array([quaternion_to_rotation(rng.normal(size=4), scalar_first=True)
                            for _ in range(n)]),
          "p_sb": rng.normal(size=(n, 3)), "V_b": rng.normal(size=(n, 6)),
          "theta": rng.uniform(lo, hi, size=(n, nj)), "theta_dot": rng.normal(size=(n, nj)),
@@ -112,17 +107,18 @@ def random_states(vehicle, tree, n: int, rng: np.random.Generator) -> dict[str, 
 
 def _pinocchio(vehicle, s, n):
     from .dynamics import pinocchio_dynamics as pd
+    from .spatial import force_from_pin, motion_from_pin, motion_to_pin
 
     ref = {k: [] for k in ("fwd_V", "fwd_q", "hyb_V", "hyb_t", "inv_F", "inv_t", "volt")}
     for i in range(n):
         q, v, om = s["q"][i], s["v"][i], s["omega_in"][i]
         a = pd.forward_dynamics(vehicle, q, v, np.concatenate([np.zeros(6), s["tau"][i]]), om)
-        ref["fwd_V"].append(_thesis(a[0:6])), ref["fwd_q"].append(a[6:])
+        ref["fwd_V"].append(motion_from_pin(a[0:6])), ref["fwd_q"].append(a[6:])
         a_b, t = pd.hybrid_dynamics(vehicle, q, v, s["theta_ddot"][i], om)
-        ref["hyb_V"].append(_thesis(a_b)), ref["hyb_t"].append(t)
-        acc = np.concatenate([_thesis(s["V_b_dot"][i]), s["theta_ddot"][i]])  # thesis → pin
+        ref["hyb_V"].append(motion_from_pin(a_b)), ref["hyb_t"].append(t)
+        acc = np.concatenate([motion_to_pin(s["V_b_dot"][i]), s["theta_ddot"][i]])
         tau = pd.inverse_dynamics(vehicle, q, v, acc, om)
-        ref["inv_F"].append(_thesis(tau[0:6])), ref["inv_t"].append(tau[6:])
+        ref["inv_F"].append(force_from_pin(tau[0:6])), ref["inv_t"].append(tau[6:])
         u = pd.motor_voltages(vehicle, q, v, tau, om)
         ref["volt"].append(np.array(list(u.values()))), ref.setdefault("volt_names", list(u))
     return {k: (np.array(x) if k != "volt_names" else x) for k, x in ref.items()}

@@ -15,7 +15,8 @@ import pinocchio as pin
 
 from .description.vehicle import Vehicle
 from .dynamics.pinocchio_dynamics import motor_voltages
-from .spatial import force_from_pin, force_to_pin
+from .spatial import force_from_pin, force_to_pin, motion_from_pin
+from .state import pose_from_pin
 from .wrenches import rotor_poses_in_body, rotor_speeds
 
 
@@ -82,12 +83,15 @@ class SimulationResult:
 
     def rotation(self, k: int = -1) -> np.ndarray:
         """``R_sb`` (3, 3) at output ``k``."""
-        return pin.Quaternion(self.q[k, 3:7]).normalized().matrix()
+        return pose_from_pin(self.q[k, 0:7])[:3, :3]
 
     def world_velocity(self) -> np.ndarray:
-        """Velocity of the body origin in ``{s}`` (N, 3) [m/s]."""
-        return np.array([pin.Quaternion(q[3:7]).normalized().matrix() @ v[0:3]
-                         for q, v in zip(self.q, self.v)])
+        """Velocity of the body origin in ``{s}`` (N, 3) [m/s]: ``R_sb v_b``."""
+        out = []
+        for q, v in zip(self.q, self.v):
+            T_sb, V_b = pose_from_pin(q[0:7]), motion_from_pin(v[0:6])
+            out.append(T_sb[:3, :3] @ V_b[3:6])
+        return np.array(out).reshape(len(self.q), 3)
 
     def path_error(self, velocity_s=None) -> np.ndarray:
         """Distance (N,) [m] from the straight line ``p(0) + t·velocity_s`` (default: the
@@ -117,7 +121,7 @@ class SimulationResult:
             "max_drift": float(self.path_error().max()),
             "attitude_change": float(self.attitude_error()[-1]),
             "max_speed": float(np.linalg.norm(vel, axis=1).max()),
-            "max_angular_rate": float(np.linalg.norm(self.v[:, 3:6], axis=1).max()),
+            "max_angular_rate": max(float(np.linalg.norm(motion_from_pin(v[0:6])[0:3])) for v in self.v),
             "mean_mechanical_power": float(p_mech.mean()),
             "electrical_energy": (trap(p_el) if np.isfinite(self.electrical_power).any()
                                   else None),

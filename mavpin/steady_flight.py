@@ -31,12 +31,12 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from .backend import ops
 from .description.vehicle import Vehicle
 from .dynamics.pinocchio_dynamics import forward_dynamics
 from .motor import limit_constraints
+from .state import VehicleState, joint_layout
 
 RESIDUAL_TOL = 1e-8
 """Largest Pinocchio acceleration |a_i| [m/s², rad/s²] a trim may leave."""
@@ -173,20 +173,12 @@ class _Layout:
 
     def pin_state(self, z, v_s):
         """Pinocchio ``(q, v, omega_inputs)`` of the decision vector ``z`` (numpy)."""
-        veh = self.vehicle
         roll, pitch, speeds, angles = self.split(np.asarray(z, float))
         R = attitude(roll, pitch)
-        q = veh.neutral()
-        q[3:7] = pin.Quaternion(R).coeffs()
-        v = np.zeros(veh.model.nv)
-        v[0:3] = R.T @ v_s
         theta, theta_dot, om = self.joint_vectors(speeds, angles)
-        for j, th, thd in zip(veh.joints, theta, theta_dot):
-            if j.nq == 2:
-                q[j.idx_q:j.idx_q + 2] = (np.cos(th), np.sin(th))
-            else:
-                q[j.idx_q] = th
-            v[j.idx_v] = thd
+        V_b = np.concatenate([np.zeros(3), R.T @ v_s])  # (ω, v) in {b}
+        q, v = VehicleState(np.zeros(3), R, V_b, theta, theta_dot,
+                            joint_layout(self.vehicle)).as_pin()
         return q, v, (np.array(om, float) if om else None)
 
 
@@ -354,7 +346,7 @@ def _finish(vehicle, layout, z, v_s, speed, climb, solver_ok, msg, status, iters
     feasible = success and not violations
     if success and violations:
         msg += "; breaks " + "; ".join(violations)
-    vb = v[0:3]
+    vb = VehicleState.from_pin(vehicle, q, v).V_b[3:6]  # linear velocity in {b}
     return TrimResult(
         vehicle.name, float(speed), float(climb), success, feasible, msg, float(roll), float(pitch),
         float(np.arctan2(-vb[2], vb[0])) if speed > 0 else 0.0, np.asarray(speeds, float).copy(),

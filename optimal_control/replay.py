@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from mavpin.spatial import (force_to_pin, inertia_to_pin, motion_from_pin, motion_to_pin, se3_from_matrix,
-                            se3_to_matrix)
+from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin, se3_to_matrix
+from mavpin.state import VehicleState
 
 from .result import PlanResult, ReplayReport
 
@@ -90,18 +90,12 @@ def _initial_state(model: pin.Model, result: PlanResult) -> tuple[np.ndarray, np
     """Pinocchio ``(q, v)`` at the plan's first node (pose, body twist, joint positions and
     rates; joints the plan does not hold are at rest at zero)."""
     plant = result.plant
-    tree = getattr(plant, "tree", None)
-    if tree is not None and model is plant.vehicle.model:
-        m = plant.n_joints
-        th = result.joint_positions[0] if m else np.zeros(0)
-        thd = result.joint_rates[0] if m else np.zeros(0)
-        T = result.poses[0]
-        return tree.state_to_pin(T[:3, 3], T[:3, :3], result.twists[0], th, thd)
-    q = pin.neutral(model)
-    q[:7] = pin.SE3ToXYZQUAT(se3_from_matrix(result.poses[0]))
-    v = np.zeros(model.nv)
-    v[:6] = motion_to_pin(result.twists[0])
-    return q, v
+    layout = [model.joints[j].nq for j in range(2, model.njoints)]  # joints after the free flyer
+    th, thd = np.zeros(len(layout)), np.zeros(len(layout))
+    if getattr(plant, "tree", None) is not None and model is plant.vehicle.model and plant.n_joints:
+        th, thd = result.joint_positions[0], result.joint_rates[0]
+    T = result.poses[0]
+    return VehicleState(T[:3, 3], T[:3, :3], result.twists[0], th, thd, layout).as_pin()
 
 
 def _limit_violations(plant, t, q, v, tol: float = 1e-6) -> list[str]:
