@@ -96,7 +96,8 @@ def bench_configs(plant, configs, N, repeat, fatrop_timeout=60.0):
         t0 = time.perf_counter()
         kw = {"compiler_flags": flags} if flags else {}
         kw.update({"integrator": extra["integrator"]} if "integrator" in extra else {})
-        pl = Planner(plant, extra.get("N", N), tr, so, fatrop_timeout=fatrop_timeout, **kw)
+        pl = Planner(plant, extra.get("N", N), tr, so, fatrop_timeout=fatrop_timeout, motor_limits=False,
+                     **kw)  # the thesis's Table 4.1 has no motors
         planners.append((pl, time.perf_counter() - t0, reps, extra))
     problems = [(case, case.problem(plant)) for case in cases()]
     times = [[[] for _ in problems] for _ in configs]

@@ -209,6 +209,31 @@ class Plant:
         hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
         return self.tree.hybrid(R_sb, V_b, theta, theta_dot, theta_ddot, speeds, hooks=hooks, p_sb=p_sb)
 
+    def wing_airflow(self, R_sb, p_sb, V_b, theta, theta_dot, t=0.0) -> list:
+        """Air velocity relative to each wing, in its aerodynamic frame ``{wα'}`` [m/s]
+        (``vehicle.wings`` order; backend of the inputs): ``v_a = v_f − R_sfᵀ w_s(p_f, t)``
+        with the wing frame's twist from the outward recursion (thesis eq. 3.1.10, 2.2.10)."""
+        from mavpin import lie as _lie
+        from mavpin.aero.hooks import frame_motion
+        from mavpin.backend import ops as _ops
+
+        if not self.vehicle.wings:
+            return []
+        o = _ops(R_sb, V_b, theta)
+        tree = self.tree
+        T_cp, _, V, _, _, _ = tree._outward(o, theta, theta_dot, V_b, None, None)
+        T_b = [o.eye(4)]
+        for k, body in enumerate(tree.bodies):
+            T_b.append(T_b[body.parent] @ _lie.inverse(T_cp[k + 1]))
+        out = []
+        for wing in self.vehicle.wings:
+            c = wing.parent_joint_id - 1
+            R_s = R_sb @ T_b[c][0:3, 0:3]
+            p_s = None if p_sb is None else p_sb + R_sb @ T_b[c][0:3, 3]
+            V_f, wind_f = frame_motion(V[c], R_s, p_s, wing.placement, self.wind, t)
+            out.append(V_f[3:6] - wind_f)
+        return out
+
     def with_actuation(self, actuation: str) -> "Plant":
         """The same plant with its joints driven by ``"acceleration"`` (servo) or ``"torque"``."""
         if actuation not in ACTUATIONS:

@@ -178,7 +178,11 @@ class OCProblem:
     ``speed_min``/``speed_max`` (n,) [rad/s], and the :class:`Objective`. The actuated joints'
     position, velocity and effort limits are the plant's (``Plant.joints``, from the URDF);
     ``min_altitude`` [m] bounds the height ``z_s`` of ``{b}`` at every node (``None``: none);
-    ``hold_level`` keeps the body level (zero roll and pitch, yaw free) at every node.
+    ``hold_level`` keeps the body level (zero roll and pitch, yaw free) at every node;
+    ``wing_stall_limits`` keeps every wing's angle of attack within ``±alpha_stall`` of its
+    aerodynamic model at every node (the path constraints of the shooting transcription). Path
+    constraints that always hold: joint efforts (servo-driven joints) and the voltage and current
+    limits of every motor that declares them.
     """
 
     plant: Plant
@@ -190,6 +194,7 @@ class OCProblem:
     objective: Objective
     min_altitude: float | None = None
     hold_level: bool = False
+    wing_stall_limits: bool = False
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints
@@ -230,7 +235,7 @@ class OCProblem:
                        objective="min_torque", start_position=(0.0, 0.0, 0.0),
                        start_yaw_deg: float = 0.0, pitch_deg: float = 0.0, start_joints=None,
                        target_joints=None, min_altitude: float | None = None,
-                       hold_level: bool = False) -> "OCProblem":
+                       hold_level: bool = False, wing_stall_limits: bool = False) -> "OCProblem":
         """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in
         ``{s}`` with yaw ``yaw_deg`` [deg] and pitch ``pitch_deg`` [deg] (``Rot(z, ψ) Rot(y, θ)``):
         zero twist, joints at rest at ``start_joints``/``target_joints`` (m,) [rad or m] (default:
@@ -270,7 +275,8 @@ class OCProblem:
                    final=BoundaryState(Tf, zero, hoverf, qf, np.zeros(m)),
                    speed_min=np.asarray(plant.speed_min, dtype=float),
                    speed_max=np.asarray(plant.speed_max, dtype=float),
-                   objective=obj, min_altitude=min_altitude, hold_level=bool(hold_level))
+                   objective=obj, min_altitude=min_altitude, hold_level=bool(hold_level),
+                   wing_stall_limits=bool(wing_stall_limits))
 
 
 def _hover(plant: Plant, theta, R_sb):

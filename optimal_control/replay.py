@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin, se3_to_matrix
-from mavpin.state import VehicleState
+from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin
+from mavpin.state import VehicleState, pose_from_pin
 
 from .result import PlanResult, ReplayReport
 
@@ -112,6 +112,24 @@ def _limit_violations(plant, t, q, v, tol: float = 1e-6) -> list[str]:
     return out
 
 
+def _motor_violations(plant, speeds, t: float) -> list[str]:
+    """Rotor motors beyond their voltage or current limit at rotor speeds ``speeds`` (steady
+    drag torque ``κ θ̇²``, thesis eq. 3.1.22)."""
+    from mavpin.motor import motor_current, motor_voltage
+
+    out = []
+    for name, mot, kappa, w in zip(plant.rotor_names, plant.motors, plant.drag_torque, speeds):
+        if mot is None:
+            continue
+        torque = kappa * w * w
+        u, i = motor_voltage(mot, torque, w), motor_current(mot, torque)
+        if mot.voltage_max is not None and abs(u) > mot.voltage_max * (1 + 1e-6):
+            out.append(f"rotor {name!r} motor needs {u:.4g} V, beyond {mot.voltage_max:g} V at t={t:.3f} s")
+        if mot.current_max is not None and abs(i) > mot.current_max * (1 + 1e-6):
+            out.append(f"rotor {name!r} motor draws {i:.4g} A, beyond {mot.current_max:g} A at t={t:.3f} s")
+    return out
+
+
 def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     """Replay ``result``'s inputs from its initial state; compare the end with the target.
 
@@ -170,6 +188,8 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
 
         for xg, wg in zip(gl_x, gl_w):
             J += h * wg * float(objective(result.speed_function(t0 + xg * h), plant))
+        if len(violations) < 20:
+            violations += _motor_violations(plant, result.speed_function(t0), t0)
         q, v = rkmk4_step(model, q, v, h, accel)
         if m and by_acceleration:  # the joints' cost with the RK4 weights of the stages
             for wgt, (tj, vj) in zip((1 / 6, 1 / 3, 1 / 3, 1 / 6), stage_torques):
@@ -186,14 +206,14 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
         if m and len(violations) < 20:
             violations += _limit_violations(plant, t0 + h, q, v)
         if result.extra.get("hold_level") and len(violations) < 20:
-            Rz = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()[2, 2]
+            Rz = pose_from_pin(q[:7])[2, 2]
             tilt = float(np.arccos(np.clip(Rz, -1.0, 1.0)))
             if tilt > 1e-3:
                 violations.append(f"body tilted by {tilt:.3g} rad from level (hold_level, tolerance "
                                   f"1e-3 rad) at t={t0 + h:.3f} s")
         if min_alt is not None and q[2] < min_alt - 1e-6 and len(violations) < 20:
             violations.append(f"altitude {q[2]:.6g} m below the minimum {min_alt:g} m at t={t0 + h:.3f} s")
-    T_end = se3_to_matrix(pin.XYZQUATToSE3(q[:7]))
+    T_end = pose_from_pin(q[:7])
     T_goal = result.target_pose
     dR = T_end[:3, :3].T @ T_goal[:3, :3]
     rot_err = float(np.linalg.norm(pin.log3(dR)))
@@ -250,7 +270,7 @@ def _replay_rotor_bodies(result: PlanResult, substeps: int) -> ReplayReport:
         q, v = rkmk4_step(model, q, v, h, accel)
         times.append(t0 + h)
         positions.append(q[:3].copy())
-    T_end = se3_to_matrix(pin.XYZQUATToSE3(q[:7]))
+    T_end = pose_from_pin(q[:7])
     T_goal = result.target_pose
     rot_err = float(np.linalg.norm(pin.log3(T_end[:3, :3].T @ T_goal[:3, :3])))
     pos_err = float(np.linalg.norm(T_end[:3, 3] - T_goal[:3, 3]))

@@ -43,7 +43,7 @@ SOLVERS = ("ipopt", "fatrop")
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
                        steps: int | None = None, solver: str = "ipopt", compiler_flags=None,
-                       integrator: str | None = None) -> Transcription:
+                       integrator: str | None = None, motor_limits: bool = True) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
     vehicle, motor torques as controls); the last two plan rigid vehicles only. ``integrator``
@@ -53,7 +53,8 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
         from .transcriptions.shooting import MultipleShooting
 
         return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled, solver=solver,
-                                compiler_flags=compiler_flags, integrator=integrator)
+                                compiler_flags=compiler_flags, integrator=integrator,
+                                motor_limits=motor_limits)
     if name in ("rotor-bodies", "splines") and not plant.rigid:
         from .plant import PlantError
 
@@ -122,6 +123,8 @@ class Planner:
     steps : steps per interval (default: the integrator's, 1 for rk5 and 2 for rk4; with one
         RK4 step the plans of the thesis cases at N = 50 miss the target by up to 2.6 mm on
         replay, with one RK5 step by 8e−6 m).
+    motor_limits : the motors' voltage and current limits as path constraints (IPOPT; default
+        True). The replay checks them in any case.
     fatrop_timeout : seconds after which a fatrop solve (run in a forked child process) is
         stopped and reported as failed (``status="fatrop_timeout"``) instead of hanging.
     """
@@ -130,7 +133,7 @@ class Planner:
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
                  max_iter: int = 500, jit: bool = False, compiled: bool | None = None,
                  steps: int | None = None, fatrop_timeout: float = 60.0, compiler_flags=None,
-                 integrator: str | None = None):
+                 integrator: str | None = None, motor_limits: bool = True):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -140,7 +143,7 @@ class Planner:
         self.objective = make_objective(objective, plant)
         self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
                                                 solver=solver, compiler_flags=compiler_flags,
-                                                integrator=integrator)
+                                                integrator=integrator, motor_limits=motor_limits)
         self.solver_name = solver
         self.fatrop_timeout = float(fatrop_timeout)
         self.tol = float(tol)
@@ -188,7 +191,8 @@ class Planner:
         if bad:
             return self._result(problem, guess, x0, p, lbx, ubx, guess_time, status="Infeasible_Boundary_Conditions",
                                 solver_success=False, iterations=0, solve_time=0.0, wall=0.0, message=bad)
-        args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        lbg, ubg = tr.constraint_bounds(problem) if hasattr(tr, "constraint_bounds") else (nlp.lbg, nlp.ubg)
+        args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if self.solver_name == "fatrop":
             if self._worker is None:
                 self._worker = SolverWorker(self.nlpsol)
@@ -214,7 +218,7 @@ class Planner:
             ok = bool(st.get("success", False))
             status = f"fatrop_{'success' if ok else 'failure'} (return_status {status})"
         wall = float(st.get("t_wall_total", np.nan))
-        res = self._result(problem, guess, x, p, lbx, ubx, guess_time, status=status, solver_success=ok,
+        res = self._result(problem, guess, x, p, lbx, ubx, guess_time, lbg, ubg, status=status, solver_success=ok,
                            iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
                            message="" if ok else f"solver did not succeed ({status})")
         if final_tolerance is not None:
@@ -225,12 +229,14 @@ class Planner:
             replay(res)
         return res
 
-    def _result(self, problem, guess, x, p, lbx, ubx, guess_time, *, status, solver_success, iterations,
-                solve_time, wall, message) -> PlanResult:
+    def _result(self, problem, guess, x, p, lbx, ubx, guess_time, lbg=None, ubg=None, *, status,
+                solver_success, iterations, solve_time, wall, message) -> PlanResult:
         tr = self.transcription
         nlp = tr.nlp
+        lbg = nlp.lbg if lbg is None else lbg
+        ubg = nlp.ubg if ubg is None else ubg
         g = np.asarray(self._g(x, p)).ravel()
-        viol = max(0.0, float(np.max(np.concatenate([[0.0], nlp.lbg - g, g - nlp.ubg]))),
+        viol = max(0.0, float(np.max(np.concatenate([[0.0], lbg - g, g - ubg]))),
                    float(np.max(np.concatenate([[0.0], lbx - x, x - ubx]))))
         if not np.all(np.isfinite(g)):
             viol = float("inf")

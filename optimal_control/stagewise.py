@@ -31,23 +31,27 @@ import numpy as np
 SOLVER_LAYOUTS = ("ipopt", "fatrop")
 
 
-def stage_functions(F: ca.Function, nx: int, nu: int, label: str) -> list[ca.Function]:
-    """From ``F(x, u, p, h) -> (x_next, cost)`` (SX) the five stage functions (``label_*``):
+def stage_functions(F: ca.Function, nx: int, nu: int, label: str, C: ca.Function | None = None) -> list[ca.Function]:
+    """From ``F(x, u, p, h) -> (x_next, cost)`` (SX) and optional path constraints
+    ``C(x, u, p, h) -> c`` (``nc`` rows, bounded per problem) the six stage functions (``label_*``):
 
     * ``step(x, u, p, h) -> (x_next, cost)``;
     * ``jac(x, u, p, h) -> ∂x_next/∂(x, u)`` (``nx × (nx+nu)``, with its structural zeros);
     * ``cost(x, u, p, h) -> (cost, ∇_(x,u) cost)``;
-    * ``lag(x, u, p, h, σ, λ) -> (∇ L, ∇² L)`` of ``L = σ cost − λᵀ x_next`` (full symmetric,
-      with its structural zeros: they keep IPOPT's KKT matrix sparse);
-    * ``lagp(x, u, p, h, σ, λ) -> (∂L/∂p, ∂L/∂h)`` (only for the multipliers of parameters,
-      which CasADi's solver set-up asks for).
+    * ``lag(x, u, p, h, σ, λ, μ) -> (∇ L, ∇² L)`` of ``L = σ cost − λᵀ x_next + μᵀ c`` (full
+      symmetric, with its structural zeros: they keep IPOPT's KKT matrix sparse);
+    * ``lagp(x, u, p, h, σ, λ, μ) -> (∂L/∂p, ∂L/∂h)`` (only for the multipliers of parameters,
+      which CasADi's solver set-up asks for);
+    * ``path(x, u, p, h) -> (c, ∂c/∂(x, u))`` (``nc = 0`` rows without path constraints).
     """
     x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
     p, h = ca.SX.sym("p", F.size1_in(2)), ca.SX.sym("h")
     sig, lam = ca.SX.sym("sigma"), ca.SX.sym("lam", nx)
     xn, c = F(x, u, p, h)
     z = ca.vertcat(x, u)
-    L = sig * c - ca.dot(lam, xn)
+    cp = C(x, u, p, h) if C is not None else ca.SX(0, 1)
+    mu = ca.SX.sym("mu", cp.numel())
+    L = sig * c - ca.dot(lam, xn) + (ca.dot(mu, cp) if cp.numel() else 0)
     H, gL = ca.hessian(L, z)
     # the Jacobian by forward or by reverse sweeps, whichever is the shorter code (reverse for a
     # step with fewer outputs than inputs: 2/3 of forward's instructions for the Cayley RK5 step)
@@ -56,9 +60,10 @@ def stage_functions(F: ca.Function, nx: int, nu: int, label: str) -> list[ca.Fun
     return [ca.Function(f"{label}_step", [x, u, p, h], [xn, c]),
             jac,
             ca.Function(f"{label}_cost", [x, u, p, h], [c, ca.densify(ca.gradient(c, z))]),
-            ca.Function(f"{label}_lag", [x, u, p, h, sig, lam], [ca.densify(gL), H]),
-            ca.Function(f"{label}_lagp", [x, u, p, h, sig, lam],
-                        [ca.densify(ca.gradient(L, p)), ca.densify(ca.gradient(L, h))])]
+            ca.Function(f"{label}_lag", [x, u, p, h, sig, lam, mu], [ca.densify(gL), H]),
+            ca.Function(f"{label}_lagp", [x, u, p, h, sig, lam, mu],
+                        [ca.densify(ca.gradient(L, p)), ca.densify(ca.gradient(L, h))]),
+            ca.Function(f"{label}_path", [x, u, p, h], [cp, ca.jacobian(cp, z)])]
 
 
 @dataclass
@@ -106,6 +111,10 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
                      solver: str) -> StagewiseNLP:
     """The NLP of the module docstring and its oracle functions for ``solver``'s interface.
 
+    Path constraints (``stage["path"]`` with ``nc > 0`` rows, IPOPT only) come after the gap and
+    terminal rows, stage by stage; their bounds are set per problem (``lbg``/``ubg`` here are
+    ``−∞``/``+∞`` for them).
+
     ``stage`` maps the suffixes ``step, jac, cost, lag, lagp`` to the functions of
     :func:`stage_functions` (SX, or compiled externals). Parameters ``p = (tf, vec(P), x_f)``
     with ``P`` of shape ``(n_stage_params, N)``; objective scaled by ``cost_rate · tf``.
@@ -117,7 +126,11 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     if solver not in SOLVER_LAYOUTS:
         raise ValueError(f"unknown solver layout {solver!r}; choose one of {list(SOLVER_LAYOUTS)}")
     nz = nx + nu
-    nw, ng = N * nz + nx, N * nx + nx
+    nc = stage["path"].size1_out(0)
+    if nc and solver != "ipopt":
+        raise ValueError(f"path constraints ({nc} per stage) need solver 'ipopt'")
+    nw, ng0 = N * nz + nx, N * nx + nx
+    ng = ng0 + N * nc
     w = ca.MX.sym("x", nw)
     p = ca.MX.sym("p", 1 + n_stage_params * N + nx)
     tf = p[0]
@@ -131,7 +144,8 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     scale = cost_rate * tf
 
     XN, C = stage["step"].map(N)(X, U, P, h)
-    g = ca.vertcat(ca.vec(X1 - XN), xN - xf)
+    Cp, Jp = stage["path"].map(N)(X, U, P, h)
+    g = ca.vertcat(ca.vec(X1 - XN), xN - xf, ca.vec(Cp))
     J = ca.sum2(C)
     f = J / scale
     # gradient of f: stage gradients, nothing on x_N (dense: fatrop reads it as a dense vector)
@@ -140,24 +154,28 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     # Jacobian of g: −∂F/∂z_k blocks, +I on x_{k+1}, +I on x_N for the terminal rows
     Jz = stage["jac"].map(N)(X, U, P, h)
     jr, jc, je = _block_entries(stage["jac"].sparsity_out(0), N, nx, nz)
-    diag_r = np.arange(ng)
+    diag_r = np.arange(ng0)
     diag_c = np.concatenate([(np.arange(N)[:, None] * nz + nz + np.arange(nx)[None, :]).ravel(),
                              N * nz + np.arange(nx)])
-    jac = _gather((ng, nw), np.concatenate([jr, diag_r]), np.concatenate([jc, diag_c]),
-                  np.concatenate([je, np.full(ng, len(je))]), ca.vertcat((-Jz).nz[:], 1))
+    pr, pc, pe = _block_entries(stage["path"].sparsity_out(1), N, nc, nz)
+    n1 = len(je)
+    jac = _gather((ng, nw), np.concatenate([jr, diag_r, ng0 + pr]), np.concatenate([jc, diag_c, pc]),
+                  np.concatenate([je, np.full(ng0, n1), n1 + 1 + pe]),
+                  ca.vertcat((-Jz).nz[:], 1, Jp.nz[:]))
     # Hessian of the Lagrangian and its gradient
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", ng)
     sig = lam_f / scale
     Lam = ca.reshape(lam_g[:N * nx], nx, N)
-    Gl, Hb = stage["lag"].map(N)(X, U, P, h, sig, Lam)
+    Mu = ca.reshape(lam_g[ng0:], nc, N)
+    Gl, Hb = stage["lag"].map(N)(X, U, P, h, sig, Lam, Mu)
     E = ca.DM(ca.Sparsity.triplet(nw, ng, diag_c.tolist(), diag_r.tolist()), 1.0)  # ∂g/∂w, identity part
     grad_lag = ca.densify(ca.vertcat(ca.vec(Gl), ca.MX(nx, 1)) + ca.mtimes(E, lam_g))
     upper = (lambda r, c: r <= c) if solver == "ipopt" else None
     hr, hc, he = _block_entries(stage["lag"].sparsity_out(1), N, nz, nz, upper)
     hess = _gather((nw, nw), hr, hc, he, Hb.nz[:])
     # gradient of the Lagrangian with respect to the parameters (tf, P, x_f)
-    Lp, Lh = stage["lagp"].map(N)(X, U, P, h, sig, Lam)
-    grad_p = ca.vertcat(ca.sum2(Lh) / N - lam_f * f / tf, ca.vec(Lp), -lam_g[N * nx:])
+    Lp, Lh = stage["lagp"].map(N)(X, U, P, h, sig, Lam, Mu)
+    grad_p = ca.vertcat(ca.sum2(Lh) / N - lam_f * f / tf, ca.vec(Lp), -lam_g[N * nx:ng0])
 
     xp, lam = ["x", "p"], ["x", "p", "lam_f", "lam_g"]
     fns = {"nlp": ca.Function("nlp", [w, p], [f, g], xp, ["f", "g"]),
@@ -174,5 +192,7 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
         fns["nlp_grad_f"] = ca.Function("nlp_grad_f", [w, p], [grad], xp, ["grad_f_x"])
         fns["nlp_hess_l"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [grad_lag, hess], lam,
                                         ["grad_gamma_x", "hess_gamma_x_x"])
-    return StagewiseNLP(x=w, p=p, f=f, g=g, J=J, functions=fns, lbg=np.zeros(ng), ubg=np.zeros(ng),
-                        equality=[True] * ng)
+    lbg = np.concatenate([np.zeros(ng0), np.full(N * nc, -np.inf)])
+    ubg = np.concatenate([np.zeros(ng0), np.full(N * nc, np.inf)])
+    return StagewiseNLP(x=w, p=p, f=f, g=g, J=J, functions=fns, lbg=lbg, ubg=ubg,
+                        equality=[True] * ng0 + [False] * (N * nc))

@@ -74,7 +74,7 @@ def solve_cases(configs, N: int = THESIS_N, progress=None, replay_substeps: int 
     out: dict[str, list[PlanResult]] = {}
     for transcription, solver in configs:
         key = f"{transcription}/{solver}"
-        planner = Planner(plant, N, transcription, solver)
+        planner = Planner(plant, N, transcription, solver, motor_limits=False)  # Table 4.1: no motors
         res = []
         for i, case in enumerate(cases()):
             r = planner.solve(case.problem(plant), verify=False)
@@ -141,7 +141,7 @@ def initial_guess_study(count: int = 10, transcription: str = "shooting", solver
     plant = load_plant("phantom2")
     case = Case(*STUDY_CASE)
     problem = case.problem(plant)
-    planner = Planner(plant, N, transcription, solver, max_iter=max_iter)
+    planner = Planner(plant, N, transcription, solver, max_iter=max_iter, motor_limits=False)
     runs = []
     for g in perturbed_guesses(problem, N, count, seed=seed):
         r = planner.solve(problem, g)
@@ -188,7 +188,7 @@ def rotor_bodies_comparison(case: Case | None = None, N: int = THESIS_N) -> dict
     case = case or cases()[0]
     plant = load_plant("phantom2")
     problem = case.problem(plant)
-    rigid = Planner(plant, N, "shooting", "ipopt").solve(problem, verify=False)
+    rigid = Planner(plant, N, "shooting", "ipopt", motor_limits=False).solve(problem, verify=False)
     bodies = Planner(plant, N, "rotor-bodies", "ipopt").solve(problem, verify=False)
     replay(rigid)
     replay(bodies)

@@ -24,17 +24,33 @@ def plant():
     return load_plant("phantom2")  # the plant of `mavpin plan phantom2`: its stage code is cached
 
 
-def _reference(plant):
-    """CasADi-derived oracle of the expanded SX NLP (same layout, same parameters)."""
-    tr = MultipleShooting(plant, N, make_objective("min_torque", plant), steps=2, compiled=False,
-                          solver="fatrop")
-    nlp = tr.nlp
-    lf, lg = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", nlp.g.numel())
-    gamma = lf * nlp.f + ca.dot(lg, nlp.g)
-    H, grad_gamma = ca.hessian(gamma, nlp.x)
-    return tr, ca.Function("ref", [nlp.x, nlp.p, lf, lg],
-                           [nlp.f, nlp.g, ca.gradient(nlp.f, nlp.x), ca.jacobian(nlp.g, nlp.x), grad_gamma, H,
-                            ca.gradient(gamma, nlp.p)])
+def _reference(tr):
+    """CasADi-derived oracle of the expanded SX NLP of ``tr`` (same layout: gaps, terminal rows,
+    then the path rows stage by stage; same parameters)."""
+    N_, nx, nu = tr.N, 12 + tr.nz, tr.nu
+    from optimal_control.transcriptions.shooting import _NP
+
+    C, _ = tr._path_function() if tr.path_rows else (None, [])
+    tf, P, xf = ca.SX.sym("tf"), ca.SX.sym("P", _NP, N_), ca.SX.sym("xf", nx)
+    X = [ca.SX.sym(f"x{k}", nx) for k in range(N_ + 1)]
+    U = [ca.SX.sym(f"u{k}", nu) for k in range(N_)]
+    gaps, path, J, w = [], [], 0, []
+    for k in range(N_):
+        xn, Lk = tr.stage(X[k], U[k], P[:, k], tf / N_)
+        gaps.append(X[k + 1] - xn)
+        if C is not None:
+            path.append(C(X[k], U[k], P[:, k], tf / N_))
+        J = J + Lk
+        w += [X[k], U[k]]
+    w.append(X[N_])
+    x, pp = ca.vertcat(*w), ca.vertcat(tf, ca.vec(P), xf)
+    f = J / (tr.objective_rate * tf)
+    g = ca.vertcat(*gaps, X[N_] - xf, *path)
+    lf, lg = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
+    gamma = lf * f + ca.dot(lg, g)
+    H, grad_gamma = ca.hessian(gamma, x)
+    return ca.Function("ref", [x, pp, lf, lg], [f, g, ca.gradient(f, x), ca.jacobian(g, x), grad_gamma, H,
+                                                ca.gradient(gamma, pp)])
 
 
 def _point(tr, seed=3):
@@ -56,11 +72,13 @@ def _dense(a):
 @pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
 @pytest.mark.parametrize("compiled", [False, True])
 def test_oracle_functions_equal_casadi_derivatives(plant, solver, compiled):
-    tr_ref, ref = _reference(plant)
-    x, p, lf, lg = _point(tr_ref)
-    f, g, gf, J, gl, H, gp = (_dense(a) for a in ref(x, p, lf, lg))
+    """With IPOPT the NLP has path rows (phantom2's motor voltage limits); fatrop has none."""
     tr = MultipleShooting(plant, N, make_objective("min_torque", plant), steps=2, compiled=compiled,
                           solver=solver)
+    assert bool(tr.path_rows) == (solver == "ipopt")
+    ref = _reference(tr)
+    x, p, lf, lg = _point(tr)
+    f, g, gf, J, gl, H, gp = (_dense(a) for a in ref(x, p, lf, lg))
     if compiled:
         assert tr.nlp.library and "compiled" in tr.compile_status
         fn = {name: ca.external(name, tr.nlp.library) for name in
@@ -69,7 +87,7 @@ def test_oracle_functions_equal_casadi_derivatives(plant, solver, compiled):
         from optimal_control.stagewise import oracle_functions, stage_functions
         from optimal_control.transcriptions.shooting import _NP, _STAGE_KEYS
 
-        fns = stage_functions(tr.stage, 16, 4, "t")
+        fns = stage_functions(tr.stage, 16, 4, "t", tr._path_function()[0] if tr.path_rows else None)
         fn = oracle_functions(dict(zip(_STAGE_KEYS, fns)), N, 16, 4, _NP, tr.objective_rate, solver).functions
     scale = 1e-12 * max(1.0, np.abs(H).max())
     assert _dense(fn["nlp_f"](x, p)) == pytest.approx(f, rel=1e-13)

@@ -268,7 +268,7 @@ def converter_findings(source: str, filename: str = "<source>") -> list[str]:
 
 # Quaternion reads left in code owned elsewhere; route them through mavpin.state when it is
 # next edited (path, number of calls). A new one anywhere else fails the test.
-KNOWN_ELSEWHERE = {"optimal_control/replay.py": 3}
+KNOWN_ELSEWHERE: dict[str, int] = {}
 
 
 def scanned_files(root=ROOT):

@@ -50,7 +50,7 @@ class RotorBodyShooting(MultipleShooting):
         self.direction = np.array([r.direction for r in body], dtype=float)
         self.torque_scale = float(np.mean(plant.rotor_torques(plant.hover_speeds(bounded=False))))
         super().__init__(plant, N, objective, steps=steps, compiled=compiled, solver="ipopt",
-                         integrator=integrator)
+                         integrator=integrator, motor_limits=False)
 
     def rates(self, R, p, V, w, u, t):
         sc, d = self.speed_scale, ca.DM(self.direction)

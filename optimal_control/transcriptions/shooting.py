@@ -70,7 +70,7 @@ BUTCHER_RK5 = (((), (1 / 4,), (1 / 8, 1 / 8), (0.0, -1 / 2, 1.0), (3 / 16, 0.0, 
                (7 / 90, 0.0, 32 / 90, 12 / 90, 32 / 90, 7 / 90))
 """Butcher's six-stage explicit Runge–Kutta method of order 5 (J. C. Butcher, *Numerical Methods
 for Ordinary Differential Equations*, 2nd ed., Wiley 2008, §32), ``c = (0, ¼, ¼, ½, ¾, 1)``."""
-_STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp")
+_STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp", "path")
 _NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
 N_REF = 50  # intervals at which the solver's objective is J/J_hover (see objective_rate)
 INTEGRATORS = ("so3xr3-cayley-rk5", "so3xr3-cayley-rk4", "se3-exp-rk4")
@@ -96,6 +96,10 @@ def dexp_inv_series(Omega, V):
 class MultipleShooting(Transcription):
     """Lie-group multiple shooting (see module docstring).
 
+    Path constraints (:meth:`_path_function`) are built for IPOPT only; with fatrop the joint
+    efforts and motor limits are checked by the replay instead (``motor_limits=False`` leaves the
+    motor limits to the replay with IPOPT too, as for the thesis's Table 4.1, which has no motors).
+
     ``steps`` RKMK steps per interval of ``integrator`` (:data:`INTEGRATORS`, default the first;
     steps default :data:`DEFAULT_STEPS`). ``solver`` (``"ipopt"`` or ``"fatrop"``) selects the
     oracle layout. ``compiled`` (default) compiles the per-stage functions to C once (cached on
@@ -110,7 +114,8 @@ class MultipleShooting(Transcription):
     speed_interpolation = "linear"
 
     def __init__(self, plant, N, objective, steps: int | None = None, compiled: bool = True,
-                 solver: str = "ipopt", compiler_flags=None, integrator: str | None = None):
+                 solver: str = "ipopt", compiler_flags=None, integrator: str | None = None,
+                 motor_limits: bool = True):
         integrator = INTEGRATORS[0] if integrator is None else integrator
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}")
@@ -122,6 +127,7 @@ class MultipleShooting(Transcription):
         self.solver = solver
         self.compiler_flags = compiler_flags
         self.compile_status = "interpreted"
+        self.motor_limits = bool(motor_limits) and solver == "ipopt"
         self.m = plant.n_joints
         self.nz = 2 * self.m + plant.n_rotors  # (θ, θ̇, w)
         self.nu = plant.n_rotors + self.m  # (ẇ, τ̂)
@@ -272,7 +278,8 @@ class MultipleShooting(Transcription):
         self.stage = F
         tag = {"so3xr3-cayley-rk5": "cay5", "so3xr3-cayley-rk4": "cay4", "se3-exp-rk4": "se3"}[self.integrator]
         label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
-        fns = stage_functions(F, nx, nu, label)
+        C, self.path_rows = self._path_function() if self.solver == "ipopt" else (None, [])
+        fns = stage_functions(F, nx, nu, label, C)
         if self.compiled:
             try:
                 obj, ext = compile_object(fns, label, self.compiler_flags)
@@ -289,6 +296,93 @@ class MultipleShooting(Transcription):
         a = oracle_functions(dict(zip(_STAGE_KEYS, fns)), self.N, nx, nu, _NP, self.objective_rate, "ipopt")
         return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
                    stagewise=True, options=a.ipopt_options())
+
+    def node_state(self, x, pk):
+        """``(R_sb, p_sb, V_b, θ, θ̇, speeds)`` of a node's state ``x`` with stage parameters ``pk``
+        (SX; SO(3) × R³ chart: ``R = R̄ cay(r)``, ``p = p̄ + s``; SE(3): ``T̄ exp(ξ)``)."""
+        Rbar, pbar = ca.reshape(pk[0:9], 3, 3), pk[22:25]
+        if self.integrator == "se3-exp-rk4":
+            T = lie.exp6(x[0:6])
+            R, p = Rbar @ T[0:3, 0:3], pbar + Rbar @ T[0:3, 3]
+        else:
+            R, p = Rbar @ lie.cayley3(x[0:3]), pbar + x[3:6]
+        theta, theta_dot, w = self.split_z(x[12:])
+        return R, p, x[6:12], theta, theta_dot, self.speed_scale * w
+
+    def _path_function(self):
+        """Path constraints at the nodes ``k = 0 … N−1`` (with the interval's control):
+        ``(C(x, u, p, h) -> c, rows)`` with rows ``(label, lower, upper, kind)``, or ``(None, [])``.
+
+        * servo-driven joints with a finite effort: the hybrid torque ``τ_j`` within ``±effort``;
+        * motors with ``voltage_max`` / ``current_max`` (rotors: drag torque ``κ θ̇²``; joints:
+          their torque): ``|u| ≤ u_max``, ``|i| ≤ i_max`` (thesis eq. 3.1.22);
+        * wings (kind ``"stall"``, active when the problem asks, else unbounded): with the air
+          velocity ``(u, v, w)`` in ``{wα'}`` and ``α = atan2(−w, u)``,
+          ``−w − tan(α_s) u ≤ 0`` and ``w − tan(α_s) u ≤ 0`` (``α ∈ [−α_s, α_s]`` for ``u > 0``,
+          smooth at zero airspeed).
+        """
+        from mavpin.motor import motor_current, motor_voltage
+
+        plant = self.plant
+        x = ca.SX.sym("x", 12 + self.nz)
+        u = ca.SX.sym("u", self.nu)
+        pk = ca.SX.sym("pk", _NP)
+        h = ca.SX.sym("h")
+        R, p, V, theta, theta_dot, speeds = self.node_state(x, pk)
+        c, rows = [], []
+        tau = None
+        if self.m:
+            uj = ca.DM(self.tau_scale) * u[self.n:]
+            if self.acceleration_control:
+                _, tau = plant.hybrid(R, V, theta, theta_dot, speeds, uj, p_sb=p, t=pk[21])
+                for k, j in enumerate(plant.joints):
+                    if np.isfinite(j.effort) and j.effort > 0:
+                        c.append(tau[k])
+                        rows.append((f"effort of joint {j.name!r} [N·m]", -j.effort, j.effort, "effort"))
+            else:
+                tau = uj
+        motors = [(f"rotor {n!r}", m, plant.drag_torque[i] * speeds[i] ** 2, speeds[i])
+                  for i, (n, m) in enumerate(zip(plant.rotor_names, plant.motors)) if m is not None]
+        motors += [(f"joint {j.name!r}", j.motor, tau[k], theta_dot[k])
+                   for k, j in enumerate(plant.joints) if j.motor is not None]
+        for label, mot, torque, speed in (motors if self.motor_limits else []):
+            if mot.voltage_max is not None:
+                c.append(motor_voltage(mot, torque, speed))
+                rows.append((f"voltage of {label} [V]", -mot.voltage_max, mot.voltage_max, "motor"))
+            if mot.current_max is not None:
+                c.append(motor_current(mot, torque))
+                rows.append((f"current of {label} [A]", -mot.current_max, mot.current_max, "motor"))
+        if plant.aero and plant.vehicle.wings:
+            for wing, va in zip(plant.vehicle.wings, plant.wing_airflow(R, p, V, theta, theta_dot, pk[21])):
+                a_s = wing.aero.get("alpha_stall") if hasattr(wing.aero, "get") else None
+                if a_s is None:
+                    continue
+                ta = float(np.tan(a_s))
+                c += [-va[2] - ta * va[0], va[2] - ta * va[0]]
+                rows += [(f"angle of attack of wing {wing.name!r} ≤ {a_s:g} rad", -np.inf, 0.0, "stall"),
+                         (f"angle of attack of wing {wing.name!r} ≥ −{a_s:g} rad", -np.inf, 0.0, "stall")]
+        if not c:
+            return None, []
+        return ca.Function("shooting_path", [x, u, pk, h], [ca.vertcat(*c)], ["x", "u", "p", "h"], ["c"]), rows
+
+    def check(self, problem: OCProblem) -> None:
+        super().check(problem)
+        if problem.wing_stall_limits and not any(r[3] == "stall" for r in self.path_rows):
+            raise ValueError("wing_stall_limits needs path constraints: solver 'ipopt' and a vehicle "
+                             "whose wings have an analytic model with alpha_stall")
+
+    def constraint_bounds(self, problem: OCProblem):
+        """``(lbg, ubg)`` of the NLP for ``problem``: gap and terminal rows 0, path rows by
+        :meth:`_path_function` (stall rows only when ``problem.wing_stall_limits``)."""
+        lbg, ubg = np.array(self.nlp.lbg, dtype=float), np.array(self.nlp.ubg, dtype=float)
+        nc = len(self.path_rows)
+        if nc:
+            lo = np.array([r[1] for r in self.path_rows], dtype=float)
+            hi = np.array([(r[2] if (r[3] != "stall" or problem.wing_stall_limits) else np.inf)
+                           for r in self.path_rows], dtype=float)
+            lbg[-self.N * nc:] = np.tile(lo, self.N)
+            ubg[-self.N * nc:] = np.tile(hi, self.N)
+        return lbg, ubg
 
     def _build_sx(self, F) -> NLP:
         """The same NLP as one expanded SX graph (for solvers that derive their own functions)."""
