@@ -28,9 +28,12 @@ Joints are driven by --actuation acceleration (default: ideal servos following a
 acceleration; their torques follow from the dynamics and the replay holds them to the URDF
 effort limit) or torque (the joint torques are the inputs, bounded by the effort limit).
 
-The first plan for a vehicle and objective compiles its stage code to C (about 35 s for a
-quadrotor, longer for vehicles with joints or wings; cached in ~/.cache/mavpin/ocp or
-$MAVPIN_CACHE). MAVPIN_OCP_INTERPRETED=1 skips compiling (slower solves, no wait).
+End states: --to with --yaw (and --pitch: a tilt-rotor's joints are then solved for a static
+hover at that attitude), --to-speed V (trimmed level flight, final position free), or --frame
+LINK (a link point at --to). The first plan of a rigid vehicle and objective compiles its stage
+code to C (about 35 s, cached in ~/.cache/mavpin/ocp or $MAVPIN_CACHE); vehicles with joints or
+wings are interpreted by default (their stage code takes minutes to compile; MAVPIN_OCP_COMPILE=1
+compiles it once). MAVPIN_OCP_INTERPRETED=1 never compiles.
 MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code about 1.2x faster per solve. The fastest
 configuration is --solver fatrop (IPOPT, the default, is the more robust)."""
 
@@ -65,6 +68,16 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
                         help="constant wind in {s} [m/s] (acts on wings and body drag)")
     parser.add_argument("--min-altitude", type=float, metavar="M",
                         help="lowest allowed height z_s of {b} at every node [m]")
+    parser.add_argument("--to-speed", type=float, metavar="M_S",
+                        help="end in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim); "
+                             "the final position is then free and --to is only its first guess")
+    parser.add_argument("--frame", metavar="LINK",
+                        help="task-space target: put the point --frame-offset of this link (e.g. an "
+                             "end effector) at --to, body level and at rest (inverse kinematics first)")
+    parser.add_argument("--frame-offset", nargs=3, type=float, default=[0.0, 0.0, 0.0], metavar=("X", "Y", "Z"),
+                        help="the point in the link's frame [m] (default: its origin)")
+    parser.add_argument("--stall-limits", action="store_true",
+                        help="keep every wing's angle of attack within ±alpha_stall of its model")
     parser.add_argument("--level", action="store_true",
                         help="keep the body level (zero roll and pitch) along the whole path")
     parser.add_argument("--actuation", choices=ACTUATIONS, default="acceleration",
@@ -145,11 +158,29 @@ def _problem_from_args(args):
         if vals is not None and len(vals) != plant.n_joints:
             raise ProblemError(f"{option} has {len(vals)} values; vehicle {plant.name!r} has "
                                f"{plant.n_joints} actuated joints {list(plant.joint_names)}")
+    if args.to_speed is not None and not (np.isfinite(args.to_speed) and 0 < args.to_speed <= 100):
+        raise ProblemError(f"--to-speed must be in (0, 100] m/s, got {args.to_speed:g}")
     problem = OCProblem.point_to_point(plant, target, args.yaw, duration=args.duration,
                                        objective=args.objective, start_position=start,
-                                       start_yaw_deg=args.from_yaw, pitch_deg=args.pitch,
+                                       start_yaw_deg=args.from_yaw,
+                                       pitch_deg=0.0 if plant.n_joints and args.joints_target is None else args.pitch,
                                        start_joints=args.joints_start, target_joints=args.joints_target,
-                                       min_altitude=args.min_altitude, hold_level=args.level)
+                                       min_altitude=args.min_altitude, hold_level=args.level,
+                                       wing_stall_limits=args.stall_limits)
+    from . import targets
+
+    final, free = None, ()
+    if args.to_speed is not None:
+        final, free = targets.trimmed_flight(plant, args.to_speed, target), ("position",)
+    elif args.frame is not None:
+        final = targets.frame_target(plant, args.frame, target, args.frame_offset, args.yaw)
+    elif args.pitch and plant.n_joints and args.joints_target is None:
+        final = targets.static_hover(plant, target, args.yaw, args.pitch)  # joints solved for
+    if final is not None:
+        problem = OCProblem.between(plant, problem.initial, final, duration=args.duration,
+                                    objective=args.objective, min_altitude=args.min_altitude,
+                                    hold_level=args.level, wing_stall_limits=args.stall_limits,
+                                    final_free=free)
     return plant, problem
 
 

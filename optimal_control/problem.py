@@ -37,6 +37,7 @@ from mavpin.backend import ops
 from .plant import Plant
 
 OBJECTIVES = ("min_torque", "min_energy", "min_thrust2")
+FREE_PARTS = ("position",)
 
 
 class ProblemError(ValueError):
@@ -182,7 +183,8 @@ class OCProblem:
     ``wing_stall_limits`` keeps every wing's angle of attack within ``±alpha_stall`` of its
     aerodynamic model at every node (the path constraints of the shooting transcription). Path
     constraints that always hold: joint efforts (servo-driven joints) and the voltage and current
-    limits of every motor that declares them.
+    limits of every motor that declares them. ``final_free`` names parts of the final state left
+    free (``"position"``: the final position of ``{b}``; the given one is then the guess).
     """
 
     plant: Plant
@@ -195,6 +197,7 @@ class OCProblem:
     min_altitude: float | None = None
     hold_level: bool = False
     wing_stall_limits: bool = False
+    final_free: tuple = ()
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints
@@ -213,6 +216,9 @@ class OCProblem:
                 if not (j.lower - 1e-12 <= q[k] <= j.upper + 1e-12):
                     raise ProblemError(f"{label} position {q[k]:g} of joint {j.name!r} lies outside its "
                                        f"limits [{j.lower:g}, {j.upper:g}] (URDF <limit>)")
+        bad = [f for f in self.final_free if f not in FREE_PARTS]
+        if bad:
+            raise ProblemError(f"final_free: unknown parts {bad}; choose from {list(FREE_PARTS)}")
         if self.hold_level:
             for label, b in (("initial", self.initial), ("final", self.final)):
                 if abs(b.pose[2, 2] - 1.0) > 1e-12:
@@ -229,6 +235,17 @@ class OCProblem:
     def hover_cost(self) -> float:
         """Objective of hovering for the whole horizon at :meth:`Plant.hover_speeds` (normaliser)."""
         return float(self.objective(self.plant.hover_speeds(bounded=False), self.plant)) * self.duration
+
+    @classmethod
+    def between(cls, plant: Plant, initial: BoundaryState, final: BoundaryState, *, duration: float = 5.0,
+                objective="min_torque", **options) -> "OCProblem":
+        """From ``initial`` to ``final`` (e.g. from :mod:`optimal_control.targets`: a static hover,
+        a trimmed flight, a frame target) in ``duration`` [s]; ``options`` as the fields
+        (``min_altitude``, ``hold_level``, ``wing_stall_limits``, ``final_free``)."""
+        return cls(plant=plant, duration=float(duration), initial=initial, final=final,
+                   speed_min=np.asarray(plant.speed_min, dtype=float),
+                   speed_max=np.asarray(plant.speed_max, dtype=float),
+                   objective=make_objective(objective, plant), **options)
 
     @classmethod
     def point_to_point(cls, plant: Plant, position, yaw_deg: float = 0.0, *, duration: float = 5.0,

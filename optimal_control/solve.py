@@ -111,7 +111,10 @@ class Planner:
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
     jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
     compiled : compiled stage functions and NLP oracle library for the shooting transcription
-        (default ``None``: compiled unless the environment sets ``MAVPIN_OCP_INTERPRETED=1``).
+        (default ``None``: compiled for a rigid plant, whose stage code compiles in about 35 s;
+        interpreted for a plant with joints or wings, whose stage code is 5–10× larger and takes
+        minutes to compile — ``MAVPIN_OCP_COMPILE=1`` compiles those too; ``MAVPIN_OCP_INTERPRETED=1``
+        never compiles).
     compiler_flags : C compiler flags of the stage code (default ``$MAVPIN_OCP_CFLAGS`` or
         ``-O1``; ``("-O2", "-march=native")`` runs about 1.2× as fast and takes about 65 s instead
         of 35 s to compile once per vehicle and objective).
@@ -137,7 +140,12 @@ class Planner:
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
-            compiled = os.environ.get("MAVPIN_OCP_INTERPRETED", "") not in ("1", "true", "yes")
+            if os.environ.get("MAVPIN_OCP_INTERPRETED", "") in ("1", "true", "yes"):
+                compiled = False
+            elif os.environ.get("MAVPIN_OCP_COMPILE", "") in ("1", "true", "yes"):
+                compiled = True
+            else:
+                compiled = plant.rigid
         t0 = time.perf_counter()
         self.plant = plant
         self.objective = make_objective(objective, plant)
@@ -252,7 +260,8 @@ class Planner:
             objective_name=problem.objective.name, target_pose=problem.final.pose,
             target_twist=problem.final.twist, plant=problem.plant,
             extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective,
-                   "min_altitude": problem.min_altitude, "hold_level": problem.hold_level, **up.extra},
+                   "min_altitude": problem.min_altitude, "hold_level": problem.hold_level,
+                   "final_free": problem.final_free, **up.extra},
             joint_names=problem.plant.joint_names,
             joint_positions=up.extra.get("joint_positions"), joint_rates=up.extra.get("joint_rates"),
             joint_torques=up.extra.get("joint_torques"),

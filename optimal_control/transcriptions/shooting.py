@@ -72,6 +72,7 @@ BUTCHER_RK5 = (((), (1 / 4,), (1 / 8, 1 / 8), (0.0, -1 / 2, 1.0), (3 / 16, 0.0, 
 for Ordinary Differential Equations*, 2nd ed., Wiley 2008, §32), ``c = (0, ¼, ¼, ½, ¾, 1)``."""
 _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp", "path")
 _NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
+LARGE_STAGE_CODE = 300_000  # instructions of the stage Lagrangian Hessian above which -O0 is used
 N_REF = 50  # intervals at which the solver's objective is J/J_hover (see objective_rate)
 INTEGRATORS = ("so3xr3-cayley-rk5", "so3xr3-cayley-rk4", "se3-exp-rk4")
 DEFAULT_STEPS = {"so3xr3-cayley-rk5": 1, "so3xr3-cayley-rk4": 2, "se3-exp-rk4": 2}
@@ -280,9 +281,13 @@ class MultipleShooting(Transcription):
         label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
         C, self.path_rows = self._path_function() if self.solver == "ipopt" else (None, [])
         fns = stage_functions(F, nx, nu, label, C)
+        flags = self.compiler_flags
+        if flags is None and fns[3].n_instructions() > LARGE_STAGE_CODE:
+            flags = ("-O0",)  # gcc -O1 on ~1e6 instructions takes > 10 min; -O0 about a minute
+        self.compiler_flags = flags
         if self.compiled:
             try:
-                obj, ext = compile_object(fns, label, self.compiler_flags)
+                obj, ext = compile_object(fns, label, flags)
                 stage = {k: ext[f"{label}_{k}"] for k in _STAGE_KEYS}
                 a = oracle_functions(stage, self.N, nx, nu, _NP, self.objective_rate, self.solver)
                 lib = link_library(list(a.functions.values()), f"{label}_{self.solver}_N{self.N}", [obj])
@@ -372,9 +377,15 @@ class MultipleShooting(Transcription):
                              "whose wings have an analytic model with alpha_stall")
 
     def constraint_bounds(self, problem: OCProblem):
-        """``(lbg, ubg)`` of the NLP for ``problem``: gap and terminal rows 0, path rows by
-        :meth:`_path_function` (stall rows only when ``problem.wing_stall_limits``)."""
+        """``(lbg, ubg)`` of the NLP for ``problem``: gap and terminal rows 0 (the final position's
+        rows free when ``problem.final_free`` says so), path rows by :meth:`_path_function` (stall
+        rows only when ``problem.wing_stall_limits``)."""
         lbg, ubg = np.array(self.nlp.lbg, dtype=float), np.array(self.nlp.ubg, dtype=float)
+        if "position" in problem.final_free:  # terminal rows of the chart offset s_N
+            if self.solver != "ipopt" or self.integrator == "se3-exp-rk4":
+                raise ValueError("a free final position needs solver 'ipopt' and an SO(3) × R³ integrator")
+            rows = self.N * (12 + self.nz) + np.arange(3, 6)
+            lbg[rows], ubg[rows] = -np.inf, np.inf
         nc = len(self.path_rows)
         if nc:
             lo = np.array([r[1] for r in self.path_rows], dtype=float)
