@@ -70,7 +70,7 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
                         help="lowest allowed height z_s of {b} at every node [m]")
     parser.add_argument("--to-speed", type=float, metavar="M_S",
                         help="end in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim); "
-                             "the final position is then free and --to is only its first guess")
+                             "the final x is then free and the x of --to is only its first guess")
     parser.add_argument("--frame", metavar="LINK",
                         help="task-space target: put the point --frame-offset of this link (e.g. an "
                              "end effector) at --to, body level and at rest (inverse kinematics first)")
@@ -171,7 +171,7 @@ def _problem_from_args(args):
 
     final, free = None, ()
     if args.to_speed is not None:
-        final, free = targets.trimmed_flight(plant, args.to_speed, target), ("position",)
+        final, free = targets.trimmed_flight(plant, args.to_speed, target), ("x",)
     elif args.frame is not None:
         final = targets.frame_target(plant, args.frame, target, args.frame_offset, args.yaw)
     elif args.pitch and plant.n_joints and args.joints_target is None:

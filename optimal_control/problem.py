@@ -16,6 +16,8 @@ Objectives (per unit time, summed over rotors, integrated over the horizon):
 * ``"min_torque"``: ``Σ (κ_i θ̇_i²)²`` = ``Σ k_d² θ̇_i⁴`` [N²·m²] (thesis §4.1.1);
 * ``"min_energy"``: electrical power ``Σ (R_i/k_i²) τ_i² + θ̇_i τ_i`` [W] with ``τ_i = κ_i θ̇_i²``,
   the motor model of eq. 3.1.22 *without* the thesis's approximation (§4.1.2); needs motors;
+* ``"min_power"``: rotor shaft power ``Σ κ_i θ̇_i³`` [W] (drag torque times speed, thesis eq.
+  3.1.5), integrated to the mechanical energy [J]; needs no motor data;
 * ``"min_thrust2"``: ``Σ f_i²`` [N²] with ``f_i = ‖K_l r_i‖ θ̇_i²``;
 * a user callable ``f(speeds, plant) -> scalar`` written with :mod:`mavpin.backend` operations
   (numpy and CasADi), ``speeds`` an (n,) vector [rad/s].
@@ -36,8 +38,8 @@ from mavpin.backend import ops
 
 from .plant import Plant
 
-OBJECTIVES = ("min_torque", "min_energy", "min_thrust2")
-FREE_PARTS = ("position",)
+OBJECTIVES = ("min_torque", "min_energy", "min_power", "min_thrust2")
+FREE_PARTS = ("position", "x", "y", "z")
 
 
 class ProblemError(ValueError):
@@ -112,6 +114,12 @@ def _min_energy(speeds, plant):
     return total
 
 
+def _min_power(speeds, plant):
+    o = ops(speeds)
+    kappa = plant.drag_torque if o.name == "numpy" else o.vec(*plant.drag_torque)
+    return o.dot(kappa, speeds * speeds * speeds)
+
+
 def make_objective(objective, plant: Plant) -> Objective:
     """An :class:`Objective` from a name, a callable or an :class:`Objective` (checked against ``plant``)."""
     if isinstance(objective, Objective):
@@ -121,6 +129,8 @@ def make_objective(objective, plant: Plant) -> Objective:
         return Objective(f"custom:{label}", objective, "user units·s")
     if objective == "min_torque":
         return Objective("min_torque", _min_torque, "N²·m²·s")
+    if objective == "min_power":
+        return Objective("min_power", _min_power, "J")
     if objective == "min_thrust2":
         return Objective("min_thrust2", _min_thrust2, "N²·s")
     if objective == "min_energy":
@@ -184,7 +194,8 @@ class OCProblem:
     aerodynamic model at every node (the path constraints of the shooting transcription). Path
     constraints that always hold: joint efforts (servo-driven joints) and the voltage and current
     limits of every motor that declares them. ``final_free`` names parts of the final state left
-    free (``"position"``: the final position of ``{b}``; the given one is then the guess).
+    free (``"position"``: the final position of ``{b}``, or one world coordinate ``"x"``, ``"y"``,
+    ``"z"``; the given one is then the guess).
     """
 
     plant: Plant

@@ -218,7 +218,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     dR = T_end[:3, :3].T @ T_goal[:3, :3]
     rot_err = float(np.linalg.norm(pin.log3(dR)))
     pos_err = float(np.linalg.norm(T_end[:3, 3] - T_goal[:3, 3]))
-    if "position" in result.extra.get("final_free", ()):  # compare with the plan's own end
+    if set(result.extra.get("final_free", ())) & {"position", "x", "y", "z"}:  # the plan's own end
         pos_err = float(np.linalg.norm(T_end[:3, 3] - result.poses[-1][:3, 3]))
     V_end = motion_from_pin(v[:6])
     dV = V_end - result.target_twist

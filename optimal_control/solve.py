@@ -31,7 +31,7 @@ import weakref
 import casadi as ca
 import numpy as np
 
-from .guess import Guess, flat_guess, reference_guess
+from .guess import Guess, flat_guess, hermite_guess, reference_guess
 from .plant import Plant
 from .problem import OCProblem, make_objective
 from .result import FinalTolerance, PlanResult
@@ -181,7 +181,8 @@ class Planner:
 
         The default guess is :func:`~optimal_control.guess.flat_guess` (attitudes and rotor speeds
         from differential flatness; the smooth :func:`~optimal_control.guess.reference_guess` for
-        vehicles that are not flat in that sense); the time taken to make it is reported as
+        vehicles that are not flat in that sense or a level path; :func:`~optimal_control.guess.hermite_guess`
+        when a boundary state moves, e.g. a trimmed flight); the time taken to make it is reported as
         ``result.extra["guess_time"]`` [s], beside ``solve_time``.
         """
         tr = self.transcription
@@ -189,7 +190,9 @@ class Planner:
         guess_time = 0.0
         if guess is None:
             t0 = time.perf_counter()
-            guess = reference_guess(problem, tr.N) if problem.hold_level else flat_guess(problem, tr.N)
+            moving = np.any(problem.initial.twist != 0) or np.any(problem.final.twist != 0)
+            guess = (hermite_guess(problem, tr.N) if moving else
+                     reference_guess(problem, tr.N) if problem.hold_level else flat_guess(problem, tr.N))
             guess_time = time.perf_counter() - t0
         p = tr.parameters(problem, guess)
         lbx, ubx = tr.bounds(problem, guess)

@@ -381,10 +381,11 @@ class MultipleShooting(Transcription):
         rows free when ``problem.final_free`` says so), path rows by :meth:`_path_function` (stall
         rows only when ``problem.wing_stall_limits``)."""
         lbg, ubg = np.array(self.nlp.lbg, dtype=float), np.array(self.nlp.ubg, dtype=float)
-        if "position" in problem.final_free:  # terminal rows of the chart offset s_N
+        axes = [i for i, name in enumerate("xyz") if name in problem.final_free or "position" in problem.final_free]
+        if axes:  # terminal rows of the chart offset s_N (world axes for SO(3) × R³)
             if self.solver != "ipopt" or self.integrator == "se3-exp-rk4":
                 raise ValueError("a free final position needs solver 'ipopt' and an SO(3) × R³ integrator")
-            rows = self.N * (12 + self.nz) + np.arange(3, 6)
+            rows = self.N * (12 + self.nz) + 3 + np.array(axes)
             lbg[rows], ubg[rows] = -np.inf, np.inf
         nc = len(self.path_rows)
         if nc:

@@ -1,0 +1,134 @@
+"""The demonstrations of the whole-vehicle pipeline, one function per request, for the benchmark
+(``benchmarks/bench_demos.py``), the tests and the documentation.
+
+Each :class:`Demo` names a vehicle and a request and builds its :class:`~optimal_control.problem.OCProblem`
+on the vehicle's plant (:func:`optimal_control.plant.load_plant`); ``expect`` says whether a plan
+should exist (``"plan"``) or the request must come back infeasible with a reason
+(``"infeasible"``: the problem is refused, or the solver reports it).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+from .plant import load_plant
+from .problem import OCProblem
+from . import targets
+
+
+@dataclass(frozen=True)
+class Demo:
+    """A named request: ``build(N)`` → ``(plant, problem)``; ``command`` is the same request as a
+    ``mavpin plan`` command line (without ``--intervals``)."""
+
+    name: str
+    vehicle: str
+    request: str
+    build: Callable = field(repr=False)
+    expect: str = "plan"
+    objective: str = "min_torque"
+    command: str = ""
+    steps: int | None = None  # integrator steps per interval (None: the integrator's default)
+
+
+def _tilt_sideways(vehicle):
+    def build():
+        plant = load_plant(vehicle)
+        return plant, OCProblem.point_to_point(plant, (0.0, 3.0, 0.0), 0.0, duration=3.0, hold_level=True)
+    return build
+
+
+def _tilt_pitch(vehicle):
+    def build():
+        plant = load_plant(vehicle)
+        final = targets.static_hover(plant, (0.0, 0.0, 0.0), 0.0, 15.0)  # ProblemError if impossible
+        return plant, OCProblem.between(plant, targets.static_hover(plant), final, duration=2.0)
+    return build
+
+
+def _arm_reach():
+    plant = load_plant("quad_arm")
+    final = targets.frame_target(plant, "arm_link2", (1.0, 0.0, -0.5), offset=(0.0, 0.0, -0.15))
+    return plant, OCProblem.between(plant, targets.static_hover(plant), final, duration=3.0)
+
+
+def _failed(vehicle):
+    def build():
+        plant = load_plant(vehicle, failed_rotors=["rotor1"])
+        return plant, OCProblem.point_to_point(plant, (5.0, 5.0, 3.0), 0.0, duration=5.0)
+    return build
+
+
+def _hextilt_posture():
+    plant = load_plant("hextilt_flying_arm_5")
+    target = [0.6, -0.8, 0.5, 0.0, 0.3]
+    return plant, OCProblem.point_to_point(plant, (2.0, 1.0, 1.0), 30.0, duration=4.0, target_joints=target)
+
+
+def _transition(reverse: bool, speed: float = 12.0, duration: float = 8.0):
+    def build():
+        plant = load_plant("quad_tilt_wing")
+        cruise = targets.trimmed_flight(plant, speed, (speed * duration / 2, 0.0, 0.0))
+        hover = targets.static_hover(plant)
+        if reverse:
+            cruise = targets.trimmed_flight(plant, speed, (0.0, 0.0, 0.0))
+            hover = targets.static_hover(plant, (speed * duration / 2, 0.0, 0.0))
+            return plant, OCProblem.between(plant, cruise, hover, duration=duration, objective="min_power",
+                                            final_free=("x",), wing_stall_limits=True)
+        return plant, OCProblem.between(plant, hover, cruise, duration=duration, objective="min_power",
+                                        final_free=("x",), wing_stall_limits=True)
+    return build
+
+
+def _transit(drag: bool, distance: float = 200.0, duration: float = 20.0):
+    def build():
+        plant = load_plant("quad_fixed_wing", drag=drag)
+        return plant, OCProblem.point_to_point(plant, (distance, 0.0, 0.0), 0.0, duration=duration,
+                                               objective="min_power")
+    return build
+
+
+DEMOS = (
+    Demo("tiltrotor-sideways", "tiltrotor", "3 m sideways at level attitude in 3 s", _tilt_sideways("tiltrotor"),
+         command="mavpin plan tiltrotor --to 0 3 0 --yaw 0 --duration 3 --level"),
+    Demo("tiltrotor-pitch", "tiltrotor", "from level hover to a 15° pitched hover in 2 s (joints solved)",
+         _tilt_pitch("tiltrotor"), command="mavpin plan tiltrotor --to 0 0 0 --yaw 0 --pitch 15 --duration 2"),
+    Demo("phantom2-sideways", "phantom2", "the same sideways request", _tilt_sideways("phantom2"),
+         expect="infeasible", command="mavpin plan phantom2 --to 0 3 0 --yaw 0 --duration 3 --level"),
+    Demo("phantom2-pitch", "phantom2", "the same pitched hover", _tilt_pitch("phantom2"), expect="infeasible",
+         command="mavpin plan phantom2 --to 0 0 0 --yaw 0 --pitch 15 --duration 2"),
+    Demo("tilt-wing-transition", "quad_tilt_wing", "hover → trimmed level flight at 12 m/s in 8 s, stall limits",
+         _transition(False), objective="min_power",
+         command="mavpin plan quad_tilt_wing --to 48 0 0 --yaw 0 --to-speed 12 --duration 8 --stall-limits "
+                 "--objective min_power"),
+    Demo("tilt-wing-back", "quad_tilt_wing", "trimmed level flight at 12 m/s → hover in 8 s, stall limits",
+         _transition(True), objective="min_power"),
+    Demo("fixed-wing-transit", "quad_fixed_wing", "200 m in 20 s, minimum rotor energy", _transit(True),
+         objective="min_power", steps=3,
+         command="mavpin plan quad_fixed_wing --to 200 0 0 --yaw 0 --duration 20 --objective min_power"),
+    Demo("fixed-wing-transit-no-wing", "quad_fixed_wing", "the same without wing aerodynamics", _transit(False),
+         objective="min_power", steps=3),
+    Demo("arm-reach", "quad_arm", "arm tip 1 m ahead and 0.5 m below the start, body at rest", _arm_reach,
+         command="mavpin plan quad_arm --frame arm_link2 --frame-offset 0 0 -0.15 --to 1 0 -0.5 --yaw 0 "
+                 "--duration 3"),
+    Demo("hexarotor-failed", "hexarotor", "rotor1 failed, to (5, 5, 3) in 5 s", _failed("hexarotor"),
+         command="mavpin plan hexarotor --fail-rotor rotor1 --to 5 5 3 --yaw 0"),
+    Demo("octorotor-failed", "octorotor", "rotor1 failed, to (5, 5, 3) in 5 s", _failed("octorotor"),
+         command="mavpin plan octorotor --fail-rotor rotor1 --to 5 5 3 --yaw 0"),
+    Demo("quad_x-failed", "quad_x", "rotor1 failed, to (5, 5, 3)", _failed("quad_x"), expect="infeasible",
+         command="mavpin plan quad_x --fail-rotor rotor1 --to 5 5 3 --yaw 0"),
+    Demo("hextilt-arm-posture", "hextilt_flying_arm_5", "to (2, 1, 1), yaw 30°, arm to a new posture in 4 s",
+         _hextilt_posture,
+         command="mavpin plan hextilt_flying_arm_5 --to 2 1 1 --yaw 30 --duration 4 "
+                 "--joints-target 0.6 -0.8 0.5 0 0.3"),
+)
+
+
+def demo(name: str) -> Demo:
+    for d in DEMOS:
+        if d.name == name:
+            return d
+    raise KeyError(f"no demonstration {name!r}; choose from {[d.name for d in DEMOS]}")
+
+
+__all__ = ["Demo", "DEMOS", "demo"]
