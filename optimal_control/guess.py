@@ -107,7 +107,7 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
     """
     plant = problem.plant
     K = plant.K
-    if np.any(np.abs(K[3:5]) > 1e-12 * np.abs(K).max()) or np.any(plant.com != 0):
+    if np.any(np.abs(K[3:5]) > 1e-12 * np.abs(K).max()) or np.any(np.abs(plant.com) > 1e-12):
         return reference_guess(problem, N)
     tf = problem.duration
     t = np.linspace(0.0, tf, N + 1)

@@ -357,12 +357,15 @@ class Plant:
             Y += (bMs * data.oMi[j]).act(model.inertias[j])
         rotors = vehicle.rotors
         aero = bool(vehicle.drag and (vehicle.wings or vehicle.body_drag))
+        G_b = _denoise(np.asarray(inertia_from_pin(Y), dtype=float))
+        K = _denoise(allocation_matrix(vehicle))
+        com = _denoise(np.asarray(Y.lever, dtype=float), scale=1.0)
         return cls(
             name=vehicle.name,
             mass=float(Y.mass),
-            com=frozen_array(Y.lever),
-            G_b=frozen_array(np.asarray(inertia_from_pin(Y), dtype=float)),
-            K=frozen_array(allocation_matrix(vehicle)),
+            com=frozen_array(com),
+            G_b=frozen_array(G_b),
+            K=frozen_array(K),
             drag_torque=frozen_array([float(r.axis @ (r.k_drag * r.axis)) for r in rotors]),
             thrust=frozen_array([float(np.linalg.norm(r.k_thrust * r.axis)) for r in rotors]),
             speed_min=frozen_array([r.speed_min for r in rotors]),
@@ -414,6 +417,19 @@ def phantom2_table_4_1(speed_max: float | None = None, motor: Motor | None = Non
         vehicle=None,
         source="thesis Table 4.1 (DJI Phantom 2)",
     )
+
+
+def _denoise(A: np.ndarray, rel: float = 1e-14, scale: float | None = None) -> np.ndarray:
+    """``A`` with the entries below ``rel`` times its largest (or ``scale``) set to exactly zero.
+
+    The composite inertia and allocation of a URDF carry rounding noise (1e−19 products of
+    inertia of a symmetric frame); exact zeros keep the symbolic stage code of a rigid plan as
+    small as the thesis's constants make it (CasADi drops products with an exact zero).
+    """
+    A = np.array(A, dtype=float)
+    s = float(np.abs(A).max(initial=0.0)) if scale is None else scale
+    A[np.abs(A) < rel * s] = 0.0
+    return A
 
 
 def rotor_joint_limits(vehicle) -> list[str]:

@@ -86,16 +86,79 @@ def rkmk4_step(model, q, v, h, accel):
     return pin.integrate(model, q, Om), v + h / 6 * (As[0] + 2 * As[1] + 2 * As[2] + As[3])
 
 
-def _initial_state(model: pin.Model, result: PlanResult) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio ``(q, v)`` at the plan's first node (pose, body twist, joint positions and
-    rates; joints the plan does not hold are at rest at zero)."""
+def _initial_state(model: pin.Model, result: PlanResult, k: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio ``(q, v)`` at the plan's node ``k`` (default the first): pose, body twist, joint
+    positions and rates; joints the plan does not hold are at rest at zero."""
     plant = result.plant
     layout = [model.joints[j].nq for j in range(2, model.njoints)]  # joints after the free flyer
     th, thd = np.zeros(len(layout)), np.zeros(len(layout))
     if getattr(plant, "tree", None) is not None and model is plant.vehicle.model and plant.n_joints:
-        th, thd = result.joint_positions[0], result.joint_rates[0]
-    T = result.poses[0]
-    return VehicleState(T[:3, 3], T[:3, :3], result.twists[0], th, thd, layout).as_pin()
+        th, thd = result.joint_positions[k], result.joint_rates[k]
+    T = result.poses[k]
+    return VehicleState(T[:3, 3], T[:3, :3], result.twists[k], th, thd, layout).as_pin()
+
+
+def _stepper(result: PlanResult, pm, model, h: float):
+    """``make(step) -> (accel, joint input, stage torques)`` for the replay step ``step`` of
+    length ``h``: the plan's rotor speeds, and its joint torques (forward dynamics) or joint
+    accelerations (hybrid dynamics, the stage torques collected for the checks)."""
+    from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics
+
+    plant = result.plant
+    m = getattr(plant, "n_joints", 0)
+    joint_input = result.extra.get("joint_input_function")
+    by_acceleration = result.extra.get("joint_actuation") == "acceleration"
+    idx = [j.idx_v for j in plant.joints] if m else []
+
+    def make(step):
+        t0 = step * h
+        tau = np.zeros(model.nv)
+        uj = joint_input(t0 + 0.5 * h) if m else None
+        if m and not by_acceleration:
+            tau[idx] = uj
+        stage_torques = []
+
+        def accel(qi, vi, c):
+            speeds = result.speed_function(t0 + c * h)
+            if m and by_acceleration:
+                qdd = np.zeros(model.nv - 6)
+                qdd[[i - 6 for i in idx]] = uj
+                a_b, tau_j = hybrid_dynamics(plant.vehicle, qi, vi, qdd, omega_inputs=speeds,
+                                             wind=plant.wind, t=t0 + c * h)
+                stage_torques.append((tau_j[[i - 6 for i in idx]], vi[idx]))
+                return np.concatenate([a_b, qdd])
+            return pm.acceleration(qi, vi, speeds, tau, t0 + c * h)
+
+        return accel, uj, stage_torques
+
+    return make
+
+
+def interval_defects(result: PlanResult, substeps: int = 10) -> tuple[float, float, float]:
+    """Largest position [m] and rotation [rad] defect, and the sum of the position defects [m],
+    when every interval is replayed alone: from the plan's node ``k`` through Pinocchio to
+    ``t_{k+1}``, compared with node ``k + 1``.
+
+    An end-to-end miss far above the summed defects means the open-loop motion is unstable (any
+    integrator's errors grow along it): the plan is consistent with the dynamics but cannot be
+    flown without feedback. A miss of the order of the summed defects means the plan's own
+    integration is too coarse.
+    """
+    pm = _PlantModel(result.plant)
+    model = pm.pin_model
+    h = result.duration / (result.N * substeps)
+    make = _stepper(result, pm, model, h)
+    dp = dr = total = 0.0
+    for k in range(result.N):
+        q, v = _initial_state(model, result, k)
+        for j in range(substeps):
+            q, v = rkmk4_step(model, q, v, h, make(k * substeps + j)[0])
+        T = pose_from_pin(q[:7])
+        Tn = result.poses[k + 1]
+        e = float(np.linalg.norm(T[:3, 3] - Tn[:3, 3]))
+        dp, total = max(dp, e), total + e
+        dr = max(dr, float(np.linalg.norm(pin.log3(T[:3, :3].T @ Tn[:3, :3]))))
+    return dp, dr, total
 
 
 def _limit_violations(plant, t, q, v, tol: float = 1e-6) -> list[str]:
@@ -151,7 +214,6 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     h = tf / (N * substeps)
     q, v = _initial_state(model, result)
     m = getattr(plant, "n_joints", 0)
-    joint_input = result.extra.get("joint_input_function")
     by_acceleration = result.extra.get("joint_actuation") == "acceleration"
     idx = [j.idx_v for j in plant.joints] if m else []
     efforts = np.array([j.effort for j in plant.joints], dtype=float) if m else np.zeros(0)
@@ -165,27 +227,10 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     positions = [q[:3].copy()]
     violations: list[str] = []
     min_alt = result.extra.get("min_altitude")
+    make = _stepper(result, pm, model, h)
     for step in range(N * substeps):
         t0 = step * h
-        tau = np.zeros(model.nv)
-        uj = joint_input(t0 + 0.5 * h) if m else None
-        if m and not by_acceleration:
-            tau[idx] = uj
-        stage_torques = []
-
-        def accel(qi, vi, c, _t0=t0, _tau=tau, _uj=uj):
-            speeds = result.speed_function(_t0 + c * h)
-            if m and by_acceleration:
-                from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics
-
-                qdd = np.zeros(model.nv - 6)
-                qdd[[i - 6 for i in idx]] = _uj
-                a_b, tau_j = hybrid_dynamics(plant.vehicle, qi, vi, qdd, omega_inputs=speeds,
-                                             wind=plant.wind, t=_t0 + c * h)
-                stage_torques.append((tau_j[[i - 6 for i in idx]], vi[idx]))
-                return np.concatenate([a_b, qdd])
-            return pm.acceleration(qi, vi, speeds, _tau, _t0 + c * h)
-
+        accel, uj, stage_torques = make(step)
         for xg, wg in zip(gl_x, gl_w):
             J += h * wg * float(objective(result.speed_function(t0 + xg * h), plant))
         if len(violations) < 20:
@@ -234,6 +279,8 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
                        joint_position_error=jp, joint_rate_error=jr, limit_violations=violations)
     if m:
         rep.max_joint_torques = torques_seen if by_acceleration else np.abs(result.joint_torques).max(axis=0)
+    if rep.misses(result.final_tolerance):  # explain a miss: interval by interval, or unstable?
+        rep.interval_defects = interval_defects(result, substeps)
     result.replay = rep
     return rep
 

@@ -64,6 +64,7 @@ class ReplayReport:
     joint_rate_error: float = 0.0
     limit_violations: list = field(default_factory=list)
     max_joint_torques: np.ndarray | None = None  # largest |τ_j| along the replay [N·m or N]
+    interval_defects: tuple | None = None  # (max m, max rad, summed m) replaying each interval alone, on a miss
 
     def misses(self, tol: FinalTolerance) -> list[str]:
         """What of the final condition the replay missed by more than ``tol`` (empty: reached)."""
@@ -76,6 +77,15 @@ class ReplayReport:
                                       ("joint rates", self.joint_rate_error, tol.joint_rate, "rad/s or m/s")):
             if not err <= lim:
                 out.append(f"replay misses the final {label} by {err:.3g} {unit} (tolerance {lim:g})")
+        if out and self.interval_defects is not None:
+            dp, dr, total = self.interval_defects
+            unstable = dp <= tol.position and dr <= tol.rotation and self.position_error > 3 * total + tol.position
+            why = ("far below the miss, so the open-loop motion is unstable: the plan agrees with the "
+                   "dynamics but needs feedback to be flown" if unstable
+                   else "of the order of the miss, so the plan's own integration is too coarse: use more "
+                        "intervals or --steps")
+            out.append(f"each interval replayed alone from the plan's nodes ends within {dp:.2g} m and "
+                       f"{dr:.2g} rad ({total:.2g} m summed over the intervals), {why}")
         return out
 
     def as_dict(self) -> dict:
@@ -84,6 +94,7 @@ class ReplayReport:
                 "angular_velocity_error_rad_s": self.angular_velocity_error,
                 "joint_position_error": self.joint_position_error, "joint_rate_error": self.joint_rate_error,
                 "limit_violations": list(self.limit_violations),
+                "interval_defects_max_m_max_rad_sum_m": None if self.interval_defects is None else list(self.interval_defects),
                 "objective": self.objective, "steps": self.steps, "integrator": self.integrator}
 
 

@@ -144,7 +144,10 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     scale = cost_rate * tf
 
     XN, C = stage["step"].map(N)(X, U, P, h)
-    Cp, Jp = stage["path"].map(N)(X, U, P, h)
+    if nc:
+        Cp, Jp = stage["path"].map(N)(X, U, P, h)
+    else:  # no path rows: no calls of the (empty) path function in the oracle
+        Cp, Jp = ca.MX(0, N), ca.MX(0, N * nz)
     g = ca.vertcat(ca.vec(X1 - XN), xN - xf, ca.vec(Cp))
     J = ca.sum2(C)
     f = J / scale
@@ -157,7 +160,8 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     diag_r = np.arange(ng0)
     diag_c = np.concatenate([(np.arange(N)[:, None] * nz + nz + np.arange(nx)[None, :]).ravel(),
                              N * nz + np.arange(nx)])
-    pr, pc, pe = _block_entries(stage["path"].sparsity_out(1), N, nc, nz)
+    pr, pc, pe = (_block_entries(stage["path"].sparsity_out(1), N, nc, nz) if nc else
+                  (np.zeros(0, np.int64),) * 3)
     n1 = len(je)
     jac = _gather((ng, nw), np.concatenate([jr, diag_r, ng0 + pr]), np.concatenate([jc, diag_c, pc]),
                   np.concatenate([je, np.full(ng0, n1), n1 + 1 + pe]),
