@@ -241,3 +241,21 @@ def test_what_the_planner_cannot_represent_is_refused(tmp_path):
     path = write(tmp_path, limited, "limited.urdf")
     with pytest.raises(PlantError, match="cannot spin"):
         load_plant(str(path))
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--yaw", "1e300"], "3600"),
+    (["--intervals", "100000"], "between 2 and 2000"),
+    (["--duration", "-1"], "(0, 3600]"),
+    (["--speed-max", "nan"], "positive"),
+    (["--wind", "nan", "0", "0"], "finite"),
+    (["--fail-rotor", "rotor9"], "no rotor"),
+    (["--joints-target", "0.1"], "actuated joints"),
+])
+def test_plan_refuses_bad_requests_before_building(argv, words, capsys):
+    """Issue 11's plan findings: bounded sizes and angles, named options, exit 2, no solve."""
+    from mavpin.cli import main
+
+    code = main(["plan", "phantom2", *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and words in err and "building" not in err, err
