@@ -191,7 +191,9 @@ class OCProblem:
     ``min_altitude`` [m] bounds the height ``z_s`` of ``{b}`` at every node (``None``: none);
     ``hold_level`` keeps the body level (zero roll and pitch, yaw free) at every node;
     ``wing_stall_limits`` keeps every wing's angle of attack within ``±alpha_stall`` of its
-    aerodynamic model at every node (the path constraints of the shooting transcription). Path
+    aerodynamic model at every node (the path constraints of the shooting transcription) once the
+    airspeed component that would stall the wing exceeds ``stall_free_speed`` [m/s] (below it a
+    wing may stall: a tilt-wing leaves hover with its wings across the flow). Path
     constraints that always hold: joint efforts (servo-driven joints) and the voltage and current
     limits of every motor that declares them. ``final_free`` names parts of the final state left
     free (``"position"``: the final position of ``{b}``, or one world coordinate ``"x"``, ``"y"``,
@@ -209,6 +211,7 @@ class OCProblem:
     hold_level: bool = False
     wing_stall_limits: bool = False
     final_free: tuple = ()
+    stall_free_speed: float = 3.0
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints

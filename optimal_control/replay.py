@@ -134,6 +134,18 @@ def _stepper(result: PlanResult, pm, model, h: float):
     return make
 
 
+def _safe_step(model, q, v, h, accel):
+    """:func:`rkmk4_step`, or ``None`` when the state leaves the finite numbers (a diverging
+    replay; Pinocchio refuses a non-finite configuration)."""
+    try:
+        q2, v2 = rkmk4_step(model, q, v, h, accel)
+    except ValueError:
+        return None
+    if not (np.all(np.isfinite(q2)) and np.all(np.isfinite(v2))) or np.abs(v2).max() > 1e8:
+        return None
+    return q2, v2
+
+
 def interval_defects(result: PlanResult, substeps: int = 10) -> tuple[float, float, float]:
     """Largest position [m] and rotation [rad] defect, and the sum of the position defects [m],
     when every interval is replayed alone: from the plan's node ``k`` through Pinocchio to
@@ -152,7 +164,10 @@ def interval_defects(result: PlanResult, substeps: int = 10) -> tuple[float, flo
     for k in range(result.N):
         q, v = _initial_state(model, result, k)
         for j in range(substeps):
-            q, v = rkmk4_step(model, q, v, h, make(k * substeps + j)[0])
+            nxt = _safe_step(model, q, v, h, make(k * substeps + j)[0])
+            if nxt is None:
+                return float("inf"), float("inf"), float("inf")
+            q, v = nxt
         T = pose_from_pin(q[:7])
         Tn = result.poses[k + 1]
         e = float(np.linalg.norm(T[:3, 3] - Tn[:3, 3]))
@@ -228,6 +243,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     violations: list[str] = []
     min_alt = result.extra.get("min_altitude")
     make = _stepper(result, pm, model, h)
+    diverged = None
     for step in range(N * substeps):
         t0 = step * h
         accel, uj, stage_torques = make(step)
@@ -235,7 +251,12 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
             J += h * wg * float(objective(result.speed_function(t0 + xg * h), plant))
         if len(violations) < 20:
             violations += _motor_violations(plant, result.speed_function(t0), t0)
-        q, v = rkmk4_step(model, q, v, h, accel)
+        nxt = _safe_step(model, q, v, h, accel)
+        if nxt is None:
+            diverged = t0
+            violations.append(f"replay diverged (the state grew without bound) at t={t0:.3f} s")
+            break
+        q, v = nxt
         if m and by_acceleration:  # the joints' cost with the RK4 weights of the stages
             for wgt, (tj, vj) in zip((1 / 6, 1 / 3, 1 / 3, 1 / 6), stage_torques):
                 J += h * wgt * float(objective.joint_cost(tj, vj, plant, uj))
@@ -258,6 +279,13 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
                                   f"1e-3 rad) at t={t0 + h:.3f} s")
         if min_alt is not None and q[2] < min_alt - 1e-6 and len(violations) < 20:
             violations.append(f"altitude {q[2]:.6g} m below the minimum {min_alt:g} m at t={t0 + h:.3f} s")
+    if diverged is not None:
+        inf = float("inf")
+        rep = ReplayReport(inf, inf, inf, float("nan"), len(times) - 1, f"RKMK4 on pin.integrate, h={h:g} s",
+                           np.array(times), np.array(positions), inf, inf, inf if m else 0.0,
+                           inf if m else 0.0, violations)
+        result.replay = rep
+        return rep
     T_end = pose_from_pin(q[:7])
     T_goal = result.target_pose
     dR = T_end[:3, :3].T @ T_goal[:3, :3]

@@ -323,8 +323,9 @@ class MultipleShooting(Transcription):
           their torque): ``|u| ≤ u_max``, ``|i| ≤ i_max`` (thesis eq. 3.1.22);
         * wings (kind ``"stall"``, active when the problem asks, else unbounded): with the air
           velocity ``(u, v, w)`` in ``{wα'}`` and ``α = atan2(−w, u)``,
-          ``−w − tan(α_s) u ≤ 0`` and ``w − tan(α_s) u ≤ 0`` (``α ∈ [−α_s, α_s]`` for ``u > 0``,
-          smooth at zero airspeed).
+          ``−w − tan(α_s) u ≤ v_free`` and ``w − tan(α_s) u ≤ v_free`` [m/s] (``α ∈ [−α_s, α_s]``
+          for ``u > 0`` once the stalling component exceeds ``v_free =
+          problem.stall_free_speed``; smooth at zero airspeed).
         """
         from mavpin.motor import motor_current, motor_voltage
 
@@ -390,8 +391,8 @@ class MultipleShooting(Transcription):
         nc = len(self.path_rows)
         if nc:
             lo = np.array([r[1] for r in self.path_rows], dtype=float)
-            hi = np.array([(r[2] if (r[3] != "stall" or problem.wing_stall_limits) else np.inf)
-                           for r in self.path_rows], dtype=float)
+            hi = np.array([(r[2] if r[3] != "stall" else problem.stall_free_speed if problem.wing_stall_limits
+                            else np.inf) for r in self.path_rows], dtype=float)
             lbg[-self.N * nc:] = np.tile(lo, self.N)
             ubg[-self.N * nc:] = np.tile(hi, self.N)
         return lbg, ubg
