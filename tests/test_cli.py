@@ -1,6 +1,7 @@
 """The ``mavpin`` command line: list, info (tables and JSON), errors and help texts."""
 import json
 import subprocess
+from pathlib import Path
 import sys
 
 import pytest
@@ -17,7 +18,10 @@ def run(*args):
 
 
 def test_console_script_is_installed():
-    p = subprocess.run(["mavpin", "--help"], capture_output=True, text=True)
+    """The console script next to this interpreter (not whatever ``mavpin`` is on ``PATH``)."""
+    script = Path(sys.executable).with_name("mavpin")
+    assert script.exists(), f"no console script at {script}: pip install the package"
+    p = subprocess.run([str(script), "--help"], capture_output=True, text=True)
     assert p.returncode == 0
     for word in ("list", "info", "check", "plan", "reproduce", "simulate", "trim"):
         assert word in p.stdout
