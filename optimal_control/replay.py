@@ -176,8 +176,11 @@ def interval_defects(result: PlanResult, substeps: int = 10) -> tuple[float, flo
     return dp, dr, total
 
 
-def _limit_violations(plant, t, q, v, tol: float = 1e-6) -> list[str]:
-    """Limits of the plant broken at state ``(q, v)`` at time ``t`` (joint positions and rates)."""
+def _limit_violations(plant, t, q, v, tol: float = 1e-6, rate_tol: float = 1e-6) -> list[str]:
+    """Limits of the plant broken at state ``(q, v)`` at time ``t``: joint positions beyond their
+    limits by more than ``tol``, rates beyond their velocity limit by more than ``rate_tol``
+    (the replay passes the plan's final tolerances: the NLP bounds the nodes, and between nodes a
+    joint may overshoot a bound by a little)."""
     out = []
     for j in getattr(plant, "joints", ()):
         if plant.vehicle.model.joints[j.joint_id].nq != 1:
@@ -185,7 +188,7 @@ def _limit_violations(plant, t, q, v, tol: float = 1e-6) -> list[str]:
         x, xd = q[j.idx_q], v[j.idx_v]
         if x < j.lower - tol or x > j.upper + tol:
             out.append(f"joint {j.name!r} at {x:.6g} outside [{j.lower:g}, {j.upper:g}] at t={t:.3f} s")
-        if j.velocity > 0 and abs(xd) > j.velocity * (1 + 1e-6) + tol:
+        if j.velocity > 0 and abs(xd) > j.velocity + rate_tol:
             out.append(f"joint {j.name!r} rate {xd:.6g} beyond ±{j.velocity:g} at t={t:.3f} s")
     return out
 
@@ -270,7 +273,8 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
         times.append(t0 + h)
         positions.append(q[:3].copy())
         if m and len(violations) < 20:
-            violations += _limit_violations(plant, t0 + h, q, v)
+            ft = result.final_tolerance
+            violations += _limit_violations(plant, t0 + h, q, v, ft.joint_position, ft.joint_rate)
         if result.extra.get("hold_level") and len(violations) < 20:
             Rz = pose_from_pin(q[:7])[2, 2]
             tilt = float(np.arccos(np.clip(Rz, -1.0, 1.0)))

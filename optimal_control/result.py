@@ -28,7 +28,8 @@ class FinalTolerance:
 
     position [m], rotation [rad] (angle of ``R_endᵀ R_target``), linear [m/s] and angular
     [rad/s] velocity (each the norm of the difference), joint positions [rad or m] and rates
-    [rad/s or m/s] (largest difference).
+    [rad/s or m/s] (largest difference). The joint tolerances are also how far a joint may pass its
+    position or velocity limit between the nodes along the replay (the NLP bounds the nodes).
     """
 
     position: float = 1e-3
