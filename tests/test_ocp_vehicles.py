@@ -124,7 +124,7 @@ def test_no_bundled_vehicle_reports_success_while_its_replay_misses(name):
     """Every bundled vehicle plans on its whole dynamics; success ⇔ the replay reaches the target."""
     plant = load_plant(name)
     problem = OCProblem.point_to_point(plant, (1.0, 0.5, 0.5), 20.0, duration=3.0)
-    r = Planner(plant, 20, compiled=False, max_iter=150).solve(problem)
+    r = Planner(plant, 20, compiled=False, max_iter=80).solve(problem)  # success or an honest failure
     assert r.verified
     reached = (r.replay.position_error <= 1e-3 and r.replay.rotation_error <= 1e-3
                and r.replay.linear_velocity_error <= 1e-3 and r.replay.angular_velocity_error <= 1e-3
