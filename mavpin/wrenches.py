@@ -186,10 +186,7 @@ def hover(vehicle: Vehicle, q: np.ndarray | None = None) -> HoverSolution:
     lo, hi = w_lo ** 2, w_hi ** 2
     u_free = np.linalg.lstsq(A, w, rcond=None)[0]
     balances = float(np.linalg.norm(A @ u_free - w)) <= 1e-9 * weight
-    u = u_free
-    if np.any(u < lo - 1e-9 * hi) or np.any(u > hi * (1 + 1e-12)):
-        u = _bounded_least_squares(A, w, lo, hi)
-    u = np.clip(u, lo, hi)
+    u = hover_squared_speeds(A, w, lo, hi, u_free)
     residual = float(np.linalg.norm(A @ u - w))
     feasible = residual <= 1e-9 * weight
     if feasible:
@@ -219,6 +216,16 @@ def _rotors_outside(vehicle: Vehicle, u, w_lo, w_hi) -> str:
         else:
             out.append(f"rotor {name!r} would need {np.sqrt(u[i]):.1f} rad/s ({limits})")
     return "; ".join(out)
+
+
+def hover_squared_speeds(A, w, lo, hi, u_free=None) -> np.ndarray:
+    """Squared rotor speeds ``u = θ̇²`` of least ``Σ u_i²`` with ``A u = w`` within ``[lo, hi]``:
+    the minimum-norm solution (``u_free`` if given) when it lies within the bounds, else the
+    bounded least-squares QP; clipped to the bounds. ``A u − w`` tells whether it balances."""
+    u = np.linalg.lstsq(A, w, rcond=None)[0] if u_free is None else u_free
+    if np.any(u < lo - 1e-9 * hi) or np.any(u > hi * (1 + 1e-12)):
+        u = _bounded_least_squares(A, w, lo, hi)
+    return np.clip(u, lo, hi)
 
 
 def _bounded_least_squares(A, w, lo, hi) -> np.ndarray:

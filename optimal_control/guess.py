@@ -170,29 +170,22 @@ def _log3_batch(R: np.ndarray) -> np.ndarray:
 
 
 def hermite_guess(problem: OCProblem, N: int, label: str = "hermite") -> Guess:
-    """Guess for boundary states that move (a trimmed flight at one end): the position is the cubic
-    Hermite curve between the boundary positions and world velocities ``R V_b[3:6]`` (so the guess
-    starts and ends with the boundary velocities), the attitude ``R_0 exp(σ [r])`` as in
-    :func:`reference_guess`, rotor speeds blended linearly; body twists ``(σ̇ r, Rᵀ ṗ)``."""
+    """Guess for boundary states that move (a trimmed flight at one end): :func:`reference_guess`
+    (attitudes, rotor speeds) with the position on the cubic Hermite curve between the boundary
+    positions and world velocities ``R V_b[3:6]``, so that it starts and ends with the boundary
+    velocities; body velocities ``Rᵀ ṗ``."""
+    g = reference_guess(problem, N, label=label)
     tf = problem.duration
-    t = np.linspace(0.0, tf, N + 1)
-    s = t / tf
-    sig, dsig = _smoothstep(s)
-    dsig = dsig / tf
+    s = g.times / tf
     T0, Tf = problem.initial.pose, problem.final.pose
-    R0, p0, Rf, pf = T0[:3, :3], T0[:3, 3], Tf[:3, :3], Tf[:3, 3]
-    v0, vf = R0 @ problem.initial.twist[3:6], Rf @ problem.final.twist[3:6]
+    p0, pf = T0[:3, 3], Tf[:3, 3]
+    v0, vf = T0[:3, :3] @ problem.initial.twist[3:6], Tf[:3, :3] @ problem.final.twist[3:6]
     h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
     d00, d10, d01, d11 = (6 * s**2 - 6 * s) / tf, 3 * s**2 - 4 * s + 1, (-6 * s**2 + 6 * s) / tf, 3 * s**2 - 2 * s
     P = h00[:, None] * p0 + (h10 * tf)[:, None] * v0 + h01[:, None] * pf + (h11 * tf)[:, None] * vf
     Pd = d00[:, None] * p0 + d10[:, None] * v0 + d01[:, None] * pf + d11[:, None] * vf
-    r = lie.log3(R0.T @ Rf)
-    poses = np.empty((N + 1, 4, 4))
-    twists = np.empty((N + 1, 6))
-    for k in range(N + 1):
-        R = R0 @ lie.exp3(sig[k] * r)
-        poses[k] = lie.se3(R, P[k])
-        twists[k] = np.concatenate([dsig[k] * r, R.T @ Pd[k]])
+    poses, twists = g.poses.copy(), g.twists.copy()
+    poses[:, :3, 3] = P
     poses[0], poses[N] = T0, Tf
-    speeds = (1 - s)[:, None] * problem.initial.speeds[None, :] + s[:, None] * problem.final.speeds[None, :]
-    return Guess(t, poses, twists, speeds, label)
+    twists[:, 3:6] = np.einsum("kji,kj->ki", poses[:, :3, :3], Pd)  # Rᵀ ṗ
+    return Guess(g.times, poses, twists, g.speeds, label)

@@ -213,18 +213,11 @@ class Plant:
         """Air velocity relative to each wing, in its aerodynamic frame ``{wα'}`` [m/s]
         (``vehicle.wings`` order; backend of the inputs): ``v_a = v_f − R_sfᵀ w_s(p_f, t)``
         with the wing frame's twist from the outward recursion (thesis eq. 3.1.10, 2.2.10)."""
-        from mavpin import lie as _lie
         from mavpin.aero.hooks import frame_motion
-        from mavpin.backend import ops as _ops
 
         if not self.vehicle.wings:
             return []
-        o = _ops(R_sb, V_b, theta)
-        tree = self.tree
-        T_cp, _, V, _, _, _ = tree._outward(o, theta, theta_dot, V_b, None, None)
-        T_b = [o.eye(4)]
-        for k, body in enumerate(tree.bodies):
-            T_b.append(T_b[body.parent] @ _lie.inverse(T_cp[k + 1]))
+        T_b, V = self.tree.kinematics(theta, theta_dot, V_b)
         out = []
         for wing in self.vehicle.wings:
             c = wing.parent_joint_id - 1
@@ -246,14 +239,14 @@ class Plant:
         their torques), within the speed bounds (failed rotors at 0), of least ``Σ θ̇⁴``
         (thesis §4.3).
 
-        Solves ``K u = −G_grav`` for ``u = θ̇²``: the least-norm solution when it lies within the
-        bounds, else a bounded least-squares QP (as :func:`mavpin.wrenches.hover`). Raises
+        Solves ``K u = −G_grav`` for ``u = θ̇²`` with :func:`mavpin.wrenches.hover_squared_speeds`
+        (as :func:`mavpin.wrenches.hover` does). Raises
         :class:`PlantError` naming the unbalanced component and the allocation rank when no
         speeds within the bounds balance gravity. ``bounded=False`` keeps only ``θ̇ ≥ 0`` and the
         failed rotors (``speed_max = 0``), so that a ``speed_max`` below the hover speed shows as an
         infeasible boundary condition instead.
         """
-        from mavpin.wrenches import _bounded_least_squares
+        from mavpin.wrenches import hover_squared_speeds
 
         K, c = self.configuration(theta)
         R = np.eye(3) if R_sb is None else np.asarray(R_sb, dtype=float)
@@ -263,10 +256,7 @@ class Plant:
         if not bounded:
             big = (10.0 * max(float(np.max(self.speed_max, initial=0.0)), 1.0)) ** 2
             lo, hi = np.zeros_like(lo), np.where(hi > 0, big, 0.0)
-        u = np.linalg.lstsq(K, w, rcond=None)[0]
-        if np.any(u < lo - 1e-9 * hi) or np.any(u > hi * (1 + 1e-12)):
-            u = _bounded_least_squares(K, w, lo, hi)
-        u = np.clip(u, lo, hi)
+        u = hover_squared_speeds(K, w, lo, hi)
         r = K @ u - w
         weight = max(1.0, float(np.linalg.norm(w)))
         if float(np.linalg.norm(r)) > 1e-9 * weight:

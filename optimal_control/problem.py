@@ -62,10 +62,11 @@ class Objective:
     def __call__(self, speeds, plant: Plant):
         return self.integrand(speeds, plant)
 
-    def joint_cost(self, tau, theta_dot, plant: Plant, theta_ddot=None):
+    def joint_cost(self, tau, theta_dot, plant: Plant, theta_ddot=None, weight: float = 0.0):
         """Running cost of the joints at torques ``tau`` (m,) and rates ``theta_dot`` (m,)
         (module docstring): motor power for ``min_energy``, else ``Σ τ_j²``; plus, for joints
-        driven by acceleration, ``ε Σ θ̈_j²`` with ``ε`` = :func:`joint_acceleration_weight`."""
+        driven by acceleration, ``weight · Σ θ̈_j²`` (``weight`` =
+        :func:`joint_acceleration_weight`, computed once by the caller: it needs a hover solve)."""
         o = ops(tau)
         if self.name == "min_energy":
             from mavpin.motor import electrical_power
@@ -76,7 +77,7 @@ class Objective:
         else:
             total = o.sumsqr(tau)
         if theta_ddot is not None:
-            total = total + joint_acceleration_weight(self, plant) * o.sumsqr(theta_ddot)
+            total = total + weight * o.sumsqr(theta_ddot)
         return total
 
 
@@ -84,12 +85,12 @@ JOINT_ACCELERATION_REFERENCE = 10.0  # rad/s² (or m/s²)
 JOINT_ACCELERATION_SHARE = 1e-3
 
 
-def joint_acceleration_weight(objective: Objective, plant: Plant) -> float:
-    """``ε`` of the joint-acceleration term: holding a joint acceleration of
-    :data:`JOINT_ACCELERATION_REFERENCE` costs :data:`JOINT_ACCELERATION_SHARE` of hovering
-    (keeps servo-driven joints from moving for free when their torque costs almost nothing)."""
-    hover = float(objective(plant.hover_speeds(bounded=False), plant))
-    return JOINT_ACCELERATION_SHARE * hover / JOINT_ACCELERATION_REFERENCE**2
+def joint_acceleration_weight(hover_rate: float) -> float:
+    """``ε`` of the joint-acceleration term from the objective's cost per second of hovering
+    ``hover_rate``: holding a joint acceleration of :data:`JOINT_ACCELERATION_REFERENCE` costs
+    :data:`JOINT_ACCELERATION_SHARE` of hovering (keeps servo-driven joints from moving for free
+    when their torque costs almost nothing)."""
+    return JOINT_ACCELERATION_SHARE * hover_rate / JOINT_ACCELERATION_REFERENCE**2
 
 
 def _min_torque(speeds, plant):

@@ -23,6 +23,7 @@ import pinocchio as pin
 from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin
 from mavpin.state import VehicleState, pose_from_pin
 
+from .problem import joint_acceleration_weight
 from .result import PlanResult, ReplayReport
 
 
@@ -237,6 +238,8 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     efforts = np.array([j.effort for j in plant.joints], dtype=float) if m else np.zeros(0)
     torques_seen = np.zeros(m)
     objective = result_objective(result)
+    eps = (joint_acceleration_weight(float(objective(plant.hover_speeds(bounded=False), plant)))
+           if m and by_acceleration else 0.0)
     gl_x, gl_w = np.polynomial.legendre.leggauss(5)
     gl_x = 0.5 * (gl_x + 1.0)
     gl_w = 0.5 * gl_w
@@ -262,7 +265,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
         q, v = nxt
         if m and by_acceleration:  # the joints' cost with the RK4 weights of the stages
             for wgt, (tj, vj) in zip((1 / 6, 1 / 3, 1 / 3, 1 / 6), stage_torques):
-                J += h * wgt * float(objective.joint_cost(tj, vj, plant, uj))
+                J += h * wgt * float(objective.joint_cost(tj, vj, plant, uj, eps))
                 torques_seen = np.maximum(torques_seen, np.abs(tj))
                 over = np.flatnonzero(np.abs(tj) > efforts * (1 + 1e-6))
                 for i in over[:max(0, 20 - len(violations))]:

@@ -197,12 +197,12 @@ class Planner:
         p = tr.parameters(problem, guess)
         lbx, ubx = tr.bounds(problem, guess)
         x0 = np.clip(tr.initial_point(problem, guess), lbx, ubx)
-        nlp = tr.nlp
+        lbg, ubg = tr.constraint_bounds(problem)
         bad = _boundary_speed_problem(problem)
         if bad:
-            return self._result(problem, guess, x0, p, lbx, ubx, guess_time, status="Infeasible_Boundary_Conditions",
-                                solver_success=False, iterations=0, solve_time=0.0, wall=0.0, message=bad)
-        lbg, ubg = tr.constraint_bounds(problem) if hasattr(tr, "constraint_bounds") else (nlp.lbg, nlp.ubg)
+            return self._result(problem, guess, x0, p, lbx, ubx, lbg, ubg, guess_time,
+                                status="Infeasible_Boundary_Conditions", solver_success=False, iterations=0,
+                                solve_time=0.0, wall=0.0, message=bad)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if self.solver_name == "fatrop":
             if self._worker is None:
@@ -212,7 +212,7 @@ class Planner:
                 msg = (f"fatrop did not return within {self.fatrop_timeout:g} s and was stopped (fatrop "
                        "1.1.8 in CasADi 3.8 can hang in its first iteration on some small problems); "
                        "use solver 'ipopt'")
-                return self._result(problem, guess, x0, p, lbx, ubx, guess_time, status="fatrop_timeout",
+                return self._result(problem, guess, x0, p, lbx, ubx, lbg, ubg, guess_time, status="fatrop_timeout",
                                     solver_success=False, iterations=0, solve_time=self.fatrop_timeout,
                                     wall=float("nan"), message=msg)
             x, st, dt = out
@@ -229,7 +229,7 @@ class Planner:
             ok = bool(st.get("success", False))
             status = f"fatrop_{'success' if ok else 'failure'} (return_status {status})"
         wall = float(st.get("t_wall_total", np.nan))
-        res = self._result(problem, guess, x, p, lbx, ubx, guess_time, lbg, ubg, status=status, solver_success=ok,
+        res = self._result(problem, guess, x, p, lbx, ubx, lbg, ubg, guess_time, status=status, solver_success=ok,
                            iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
                            message="" if ok else f"solver did not succeed ({status})")
         if final_tolerance is not None:
@@ -240,12 +240,9 @@ class Planner:
             replay(res)
         return res
 
-    def _result(self, problem, guess, x, p, lbx, ubx, guess_time, lbg=None, ubg=None, *, status,
+    def _result(self, problem, guess, x, p, lbx, ubx, lbg, ubg, guess_time, *, status,
                 solver_success, iterations, solve_time, wall, message) -> PlanResult:
         tr = self.transcription
-        nlp = tr.nlp
-        lbg = nlp.lbg if lbg is None else lbg
-        ubg = nlp.ubg if ubg is None else ubg
         g = np.asarray(self._g(x, p)).ravel()
         viol = max(0.0, float(np.max(np.concatenate([[0.0], lbg - g, g - ubg]))),
                    float(np.max(np.concatenate([[0.0], lbx - x, x - ubx]))))

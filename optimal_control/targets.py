@@ -126,14 +126,9 @@ def frame_target(plant: Plant, link: str, position, offset=(0.0, 0.0, 0.0), yaw_
     configuration) with the point on target, then the rotor speeds of :func:`static_hover`."""
     c, _, T_jl = link_point(plant, link)
     m = plant.n_joints
-    tree = plant.tree
     R = _pitch_rotation(yaw_deg, 0.0)
     th, pb = ca.SX.sym("theta", m), ca.SX.sym("p_b", 3)
-    o_th = ca.DM.zeros(m)
-    T_cp, *_ = tree._outward(ops_of(th), th, o_th, ca.DM.zeros(6), None, None)
-    T_b = [ca.DM.eye(4)]
-    for k, body in enumerate(tree.bodies):
-        T_b.append(T_b[body.parent] @ lie.inverse(T_cp[k + 1]))
+    T_b, _ = plant.tree.kinematics(th, ca.DM.zeros(m), ca.DM.zeros(6))
     pt = (T_b[c] @ ca.DM(T_jl) @ ca.DM(np.r_[np.asarray(offset, float), 1.0]))[0:3]
     world = ca.DM(np.asarray(position, float))
     g = pb + ca.DM(R) @ pt - world
@@ -152,12 +147,6 @@ def frame_target(plant: Plant, link: str, position, offset=(0.0, 0.0, 0.0), yaw_
         raise ProblemError(f"infeasible: the point of link {link!r} cannot reach {list(position)} "
                            f"(misses by {miss:.3g} m; IPOPT: {status})")
     return static_hover(plant, z[:3], yaw_deg, 0.0, theta=z[3:])
-
-
-def ops_of(x):
-    from mavpin.backend import ops
-
-    return ops(x)
 
 
 __all__ = ["static_hover", "trimmed_flight", "frame_target", "link_point"]

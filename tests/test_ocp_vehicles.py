@@ -259,3 +259,19 @@ def test_plan_refuses_bad_requests_before_building(argv, words, capsys):
     code = main(["plan", "phantom2", *argv])
     err = capsys.readouterr().err
     assert code == 2 and words in err and "building" not in err, err
+
+
+def test_hermite_guess_carries_the_boundary_velocities():
+    """A trimmed-flight end: the default guess starts and ends with the boundary twists and keeps
+    the reference guess's attitudes and rotor speeds."""
+    from optimal_control.guess import hermite_guess, reference_guess
+    from optimal_control.targets import static_hover, trimmed_flight
+
+    plant = load_plant("quad_tilt_wing")
+    problem = OCProblem.between(plant, static_hover(plant), trimmed_flight(plant, 12.0, (48.0, 0, 0)),
+                                duration=8.0, final_free=("x",))
+    g, ref = hermite_guess(problem, 20), reference_guess(problem, 20)
+    assert np.allclose(g.twists[0, 3:], problem.initial.twist[3:], atol=1e-12)
+    assert np.allclose(g.twists[-1, 3:], problem.final.twist[3:], atol=1e-9)
+    assert np.allclose(g.poses[:, :3, :3], ref.poses[:, :3, :3]) and np.allclose(g.speeds, ref.speeds)
+    assert np.allclose(g.poses[-1], problem.final.pose)

@@ -203,6 +203,22 @@ class TreeDynamics:
         return [r.speed[2] * theta_dot[r.speed[1]] if r.speed[0] == "joint"
                 else omega_inputs[r.speed[1]] for r in self.rotors]
 
+    def body_poses(self, o, T_cp):
+        """Poses ``T_bc`` (4×4) of every body in ``{b}`` (index 0 = ``{b}``) from the joint
+        transforms ``T_cp`` of the outward pass."""
+        T_b = [o.eye(4)]
+        for k, body in enumerate(self.bodies):
+            T_b.append(T_b[body.parent] @ lie.inverse(T_cp[k + 1]))
+        return T_b
+
+    def kinematics(self, theta, theta_dot, V_b):
+        """``(T_b, V)``: poses ``T_bc`` of every body in ``{b}`` and twists ``V_c`` in ``{c}``
+        (index 0 = ``{b}``, thesis order) at joint positions ``theta``, rates ``theta_dot`` and
+        body twist ``V_b`` (eq. 3.1.10; numpy or CasADi)."""
+        o = ops(theta, theta_dot, V_b)
+        T_cp, _, V, _, _, _ = self._outward(o, theta, theta_dot, _lift(o, V_b), None, None)
+        return self.body_poses(o, T_cp), V
+
     def external_wrenches(self, o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext):
         """``E_c`` of every body (index 0 = ``{b}``), gravity excluded: rotor wrenches ``C_i θ̇_i²``
         (eq. 3.1.5) plus ``hooks[joint_id](BodyMotion)`` plus constant ``fext[joint_id]``."""
@@ -213,9 +229,7 @@ class TreeDynamics:
             E[jid - 1] = E[jid - 1] + (_lift(o, np.asarray(F, float)) if o is NUMPY
                                        or isinstance(F, np.ndarray) else F)
         if hooks:
-            T_b = [o.eye(4)]  # poses T_bc of every body
-            for k, body in enumerate(self.bodies):
-                T_b.append(T_b[body.parent] @ lie.inverse(T_cp[k + 1]))
+            T_b = self.body_poses(o, T_cp)
             R_sb = _lift(o, np.asarray(R_sb) if o is NUMPY else R_sb)
             for jid, hook in hooks.items():
                 c = jid - 1

@@ -96,6 +96,11 @@ class Transcription(ABC):
     def unpack(self, problem: OCProblem, guess: Guess, x: np.ndarray) -> Unpacked: ...
 
     # -- shared helpers ----------------------------------------------------------------------
+    def constraint_bounds(self, problem: OCProblem) -> tuple[np.ndarray, np.ndarray]:
+        """``(lbg, ubg)`` of the NLP for ``problem`` (default: the NLP's own, the same for every
+        problem of the family)."""
+        return self.nlp.lbg, self.nlp.ubg
+
     def check(self, problem: OCProblem) -> None:
         """Refuse a problem of another family (plant, objective) than the one built."""
         if problem.plant is not self.plant and problem.plant != self.plant:

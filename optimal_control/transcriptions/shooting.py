@@ -141,6 +141,13 @@ class MultipleShooting(Transcription):
         super().__init__(plant, N, objective)
 
     @property
+    def acceleration_weight(self) -> float:
+        """``ε`` of the servo joints' ``ε Σ θ̈²`` (:func:`~optimal_control.problem.joint_acceleration_weight`)."""
+        from ..problem import joint_acceleration_weight
+
+        return joint_acceleration_weight(self.hover_rate)
+
+    @property
     def objective_rate(self) -> float:
         """The NLP's objective is ``J / (objective_rate · tf) = (J / J_hover) · N / N_REF``.
 
@@ -176,7 +183,7 @@ class MultipleShooting(Transcription):
         if self.acceleration_control and self.m:
             qdd = uj
             Vd, tau = self.plant.hybrid(R, V, theta, theta_dot, speeds, qdd, p_sb=p, t=t)
-            Lj = self.objective.joint_cost(tau, theta_dot, self.plant, qdd)
+            Lj = self.objective.joint_cost(tau, theta_dot, self.plant, qdd, self.acceleration_weight)
         else:
             Vd, qdd = self.plant.accelerations(R, V, theta, theta_dot, speeds, uj, p_sb=p, t=t)
             Lj = self.objective.joint_cost(uj, theta_dot, self.plant) if self.m else 0
@@ -222,13 +229,12 @@ class MultipleShooting(Transcription):
             Ks, As, Zs = [], [], []
             for i, row in enumerate(A):
                 if i == 0:
-                    Ti, Vi, zi = T, V, z
+                    Ri, Vi, zi = R0, V, z
                 else:
                     Om = _combine(row, Ks, hs)
-                    Ti = T @ lie.exp6(Om)
-                    Vi, zi = V + _combine(row, As, hs), z + _combine(row, Zs, hs)
-                Ri = R0 if i == 0 else R0 @ lie.exp3(Om[0:3])
-                pi = None if self.plant.rigid else (Tbar @ Ti)[0:3, 3]
+                    Ri, Vi, zi = R0 @ lie.exp3(Om[0:3]), V + _combine(row, As, hs), z + _combine(row, Zs, hs)
+                # stage position (only for wind fields): T̄ T exp(Ω)
+                pi = None if self.plant.rigid else (Tbar @ (T if i == 0 else T @ lie.exp6(Om)))[0:3, 3]
                 a, zd, Lj = self.rates(Ri, pi, Vi, zi, u, t0 + (j + cs[i]) * hs)
                 As.append(a)
                 Zs.append(zd)
