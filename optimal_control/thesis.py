@@ -13,7 +13,6 @@ optima (thesis §4.3.2).
 from __future__ import annotations
 
 import json
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -259,6 +258,3 @@ def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"),
             progress(f"figures written to {out}")
     return payload
 
-
-def _stderr(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)

@@ -1,0 +1,31 @@
+"""Test-session settings that keep the suite hermetic.
+
+Every cache a test can write goes to a temporary folder made for this session, so a run
+neither reads files left by an earlier run nor writes into the user's home:
+
+* ``MAVPIN_CACHE``: the compiled optimal-control stage code (:mod:`optimal_control.compiled`);
+  compiled once per session and shared by the tests (and by the subprocesses they start,
+  which inherit the environment);
+* ``MPLCONFIGDIR``: matplotlib's font cache; ``MPLBACKEND=Agg``: no display.
+
+The hypothesis fuzz tests run derandomized with no example database (their own settings).
+"""
+from __future__ import annotations
+
+import os
+
+import pytest
+
+
+@pytest.fixture(scope="session", autouse=True)
+def hermetic_caches(tmp_path_factory):
+    saved = {k: os.environ.get(k) for k in ("MAVPIN_CACHE", "MPLCONFIGDIR", "MPLBACKEND")}
+    os.environ["MAVPIN_CACHE"] = str(tmp_path_factory.mktemp("mavpin-cache"))
+    os.environ["MPLCONFIGDIR"] = str(tmp_path_factory.mktemp("matplotlib"))
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    yield
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
