@@ -138,6 +138,11 @@ class _Numpy:
         return np.asarray(x, dtype=float).ravel()
 
 
+def _on_matrices(fn):
+    """The CasADi operation ``fn`` with every argument passed through :func:`lift` first."""
+    return staticmethod(lambda *args: fn(*[lift(CASADI, a) for a in args]))
+
+
 class _Casadi:
     """CasADi implementation of the seam (SX, MX or DM; vectors are columns)."""
 
@@ -155,7 +160,7 @@ class _Casadi:
 
     @staticmethod
     def block(rows):
-        return ca.vertcat(*[ca.horzcat(*[_as_ca_2d(b) for b in r]) for r in rows])
+        return ca.vertcat(*[ca.horzcat(*[lift(CASADI, b) for b in r]) for r in rows])
 
     @staticmethod
     def zeros(n, m=None):
@@ -167,15 +172,11 @@ class _Casadi:
 
     @staticmethod
     def hcat(cols):
-        return ca.horzcat(*[_as_ca_2d(c) for c in cols])
+        return ca.horzcat(*[lift(CASADI, c) for c in cols])
 
     @staticmethod
     def vcat(parts):
-        return ca.vertcat(*[_as_ca_2d(p) for p in parts])
-
-    @staticmethod
-    def outer(a, b):
-        return _as_ca_2d(a) @ _as_ca_2d(b).T
+        return ca.vertcat(*[lift(CASADI, p) for p in parts])
 
     sin = staticmethod(ca.sin)
     cos = staticmethod(ca.cos)
@@ -196,52 +197,41 @@ class _Casadi:
     def clip(x, lo, hi):
         return ca.fmin(ca.fmax(x, lo), hi)
 
-    @staticmethod
-    def dot(a, b):
-        return ca.dot(_as_ca_2d(a), _as_ca_2d(b))
-
-    @staticmethod
-    def cross(a, b):
-        return ca.cross(_as_ca_2d(a), _as_ca_2d(b))
-
-    @staticmethod
-    def norm(a):
-        return ca.norm_2(_as_ca_2d(a))
-
-    @staticmethod
-    def sumsqr(a):
-        return ca.sumsqr(_as_ca_2d(a))
-
-    @staticmethod
-    def solve(A, b):
-        return ca.solve(_as_ca_2d(A), _as_ca_2d(b))
-
-    @staticmethod
-    def trace(A):
-        return ca.trace(_as_ca_2d(A))
-
-    @staticmethod
-    def diag(v):
-        return ca.diag(_as_ca_2d(v))
+    # linear algebra on matrices (numpy constants lifted, 1-D vectors as columns)
+    dot = _on_matrices(ca.dot)
+    cross = _on_matrices(ca.cross)
+    norm = _on_matrices(ca.norm_2)
+    sumsqr = _on_matrices(ca.sumsqr)
+    solve = _on_matrices(ca.solve)
+    trace = _on_matrices(ca.trace)
+    diag = _on_matrices(ca.diag)
+    outer = staticmethod(lambda a, b: lift(CASADI, a) @ lift(CASADI, b).T)
+    to_vector = _on_matrices(ca.vec)
 
     @staticmethod
     def if_else(cond, a, b):
         return ca.if_else(cond, a, b)
 
-    @staticmethod
-    def to_vector(x):
-        return ca.vec(_as_ca_2d(x))
-
-
-def _as_ca_2d(x):
-    """numpy 1-D vectors become CasADi columns; everything else passes through."""
-    if isinstance(x, np.ndarray):
-        return ca.DM(x.reshape(-1, 1)) if x.ndim <= 1 else ca.DM(x)
-    return x
 
 
 NUMPY = _Numpy()
 CASADI = _Casadi()
+
+
+def lift(o, x: Any):
+    """A constant (number, list or numpy array) as a value of backend ``o``.
+
+    :data:`NUMPY`: a float numpy array (no copy if ``x`` already is one). :data:`CASADI`: CasADi
+    values pass through unchanged; anything else becomes a ``DM``, 1-D vectors as columns and
+    2-D arrays as matrices. The one place where the closed form turns its numeric parameters
+    into backend values (``lie``, the dynamics and the aerodynamic hooks call it).
+    """
+    if o is NUMPY:
+        return np.asarray(x, dtype=float)
+    if is_symbolic(x):
+        return x
+    a = np.asarray(x, dtype=float)
+    return ca.DM(a.reshape(-1, 1) if a.ndim <= 1 else a)
 
 
 def ops(*args: Any):

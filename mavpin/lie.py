@@ -24,27 +24,16 @@ from fractions import Fraction
 from math import comb, factorial
 
 import casadi as ca
-import numpy as np
 
-from mavpin.backend import NUMPY, ops
+from mavpin.backend import NUMPY, lift, ops
 
 # --------------------------------------------------------------------------------------------
 # backend helpers
 
 
-def _lift(o, x):
-    """``x`` as a backend value: float numpy array, or CasADi (numpy inputs become DM)."""
-    if o is NUMPY:
-        return np.asarray(x, dtype=float)
-    if isinstance(x, (ca.SX, ca.MX, ca.DM)):
-        return x
-    a = np.asarray(x, dtype=float)
-    return ca.DM(a.reshape(-1, 1) if a.ndim <= 1 else a)
-
-
 def _vec(o, x, n=None):
     """A vector: 1-D numpy array or CasADi column; ``n`` components if given (else ValueError)."""
-    x = _lift(o, x)
+    x = lift(o, x)
     x = x.ravel() if o is NUMPY else ca.vec(x)
     if n is not None and x.shape[0] != n:
         raise ValueError(f"mavpin.lie: expected a {n}-vector, got {x.shape[0]} components")
@@ -53,7 +42,7 @@ def _vec(o, x, n=None):
 
 def _mat(o, X, n):
     """An ``n``×``n`` matrix (else ValueError)."""
-    X = _lift(o, X)
+    X = lift(o, X)
     if tuple(X.shape) != (n, n):
         raise ValueError(f"mavpin.lie: expected a {n}x{n} matrix, got shape {tuple(X.shape)}")
     return X
@@ -220,7 +209,7 @@ def spatial_inertia(mass, com, I_com):
     """
     o = ops(mass, com, I_com)
     C = skew(_vec(o, com, 3))
-    m = _lift(o, mass) if o is NUMPY else mass
+    m = lift(o, mass) if o is NUMPY else mass
     return o.block([[_mat(o, I_com, 3) - m * (C @ C), m * C], [-m * C, m * o.eye(3)]])
 
 

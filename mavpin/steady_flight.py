@@ -35,7 +35,7 @@ import numpy as np
 from .backend import ops
 from .description.vehicle import Vehicle
 from .dynamics.pinocchio_dynamics import forward_dynamics
-from .motor import limit_constraints
+from .motor import current_from_voltage, limit_constraints
 from .state import VehicleState, joint_layout
 
 RESIDUAL_TOL = 1e-8
@@ -203,7 +203,7 @@ def _nlp(vehicle: Vehicle, layout: _Layout, v_s: np.ndarray, hover_power: float)
     motors.update({j.name: j.motor for j in vehicle.joints if j.motor is not None and j.role != "rotor"})
     for name, ui in zip(names_u, u):
         m = motors[name]
-        current = (ui - m.torque_constant * _speed_of(vehicle, layout, name, speeds)) / m.resistance
+        current = current_from_voltage(m, ui, _speed_of(vehicle, layout, name, speeds))
         g = limit_constraints(m, ui, current)
         for k in range(g.shape[0]):
             limits.append(g[k])
@@ -386,7 +386,7 @@ def _limit_violations(vehicle, layout, speeds, angles, tau, voltages, v, tol=1e-
     motors.update({j.name: (j.motor, v[j.idx_v]) for j in layout.others if j.motor is not None})
     for name, u in voltages.items():
         m, w = motors[name]
-        i = (u - m.torque_constant * w) / m.resistance
+        i = current_from_voltage(m, u, w)
         if m.voltage_max is not None and abs(u) > m.voltage_max * (1 + tol):
             out.append(f"{name}: motor voltage {u:.6g} V above voltage_max {m.voltage_max} V")
         if m.current_max is not None and abs(i) > m.current_max * (1 + tol):

@@ -21,23 +21,14 @@ kinematics. When ``vehicle.drag`` is ``False`` no wrench is applied (empty hooks
 """
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
 from .. import lie
-from ..backend import NUMPY, ops
+from ..backend import lift, ops
 from ..description.types import BodyDrag, Wing
 from ..wind import as_wind
 from .drag import body_drag_wrench, validate_body_drag
 from .wing import AIRSPEED_EPS, validate_wing, wing_wrench
-
-
-def _lift(o, x):
-    if o is NUMPY:
-        return np.asarray(x, dtype=float)
-    if isinstance(x, (np.ndarray, list, tuple, float, int)):
-        return ca.DM(np.asarray(x, dtype=float))
-    return x
 
 
 def frame_motion(V_k, R_sk, p_sk, T_kf, wind=None, t=0.0):
@@ -48,15 +39,13 @@ def frame_motion(V_k, R_sk, p_sk, T_kf, wind=None, t=0.0):
     anything :func:`mavpin.wind.as_wind` accepts.
     """
     o = ops(V_k, R_sk, p_sk, t)
-    V_k, R_sk = _lift(o, V_k), _lift(o, R_sk)
+    V_k, R_sk = lift(o, V_k), lift(o, R_sk)
     T_kf = np.asarray(T_kf, dtype=float)
     T_fk = np.linalg.inv(T_kf)
-    V_f = _lift(o, lie.adjoint(T_fk)) @ V_k
-    R_sf = R_sk @ _lift(o, T_kf[:3, :3])
-    p_sf = None if p_sk is None else _lift(o, p_sk) + R_sk @ _lift(o, T_kf[:3, 3])
-    w_s = as_wind(wind).at(p_sf, t)
-    if o is not NUMPY and isinstance(w_s, np.ndarray):
-        w_s = ca.DM(w_s)
+    V_f = lift(o, lie.adjoint(T_fk)) @ V_k
+    R_sf = R_sk @ lift(o, T_kf[:3, :3])
+    p_sf = None if p_sk is None else lift(o, p_sk) + R_sk @ lift(o, T_kf[:3, 3])
+    w_s = lift(o, as_wind(wind).at(p_sf, t))
     return V_f, R_sf.T @ w_s
 
 
@@ -64,7 +53,7 @@ def wrench_to_body(F_f, T_kf):
     """``F_k = [Ad_{T_fk}]ᵀ F_f``: a wrench at ``{f}`` (thesis order) expressed at ``{k}``."""
     o = ops(F_f)
     T_fk = np.linalg.inv(np.asarray(T_kf, dtype=float))
-    return _lift(o, lie.adjoint(T_fk).T) @ F_f
+    return lift(o, lie.adjoint(T_fk).T) @ F_f
 
 
 def wing_wrench_closed_form(wing: Wing, V_k, R_sk, p_sk=None, *, air_density: float, wind=None,

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavpin import lie
-from mavpin.backend import ops
+from mavpin import motor
+from mavpin.backend import lift, ops
 from mavpin.description.types import frozen_array
 
 IGNORE_DRAG = "ignore_drag"
@@ -159,24 +160,18 @@ def _check_assume(assume) -> frozenset:
     return a
 
 
-def constant(o, A):
-    """A numeric constant on backend ``o`` (numpy array or CasADi DM)."""
-    A = np.asarray(A, float)
-    return o.block([[A]]) if A.ndim == 2 else o.to_vector(A)
-
-
 def rotor_pose(o, rotor: RotorParams, theta_i):
     """``T_bi = M_i e^{[S_i] θ_i}`` (thesis eq. 3.1.1), 4x4."""
-    return constant(o, rotor.M) @ lie.exp6(constant(o, rotor.S) * theta_i)
+    return lift(o, rotor.M) @ lie.exp6(lift(o, rotor.S) * theta_i)
 
 
 def rotor_in_body(o, rotor: RotorParams, theta_i):
     """``(S_i^b, C_i^b, G_i^b, T_bi)`` of thesis eqs. 3.1.17–3.1.19 at rotor angle ``θ_i``."""
     T_bi = rotor_pose(o, rotor, theta_i)
     Ad_ib = lie.adjoint(lie.inverse(T_bi))
-    S_b = lie.adjoint(T_bi) @ constant(o, rotor.S)
-    C_b = Ad_ib.T @ constant(o, rotor.C)
-    G_bi = Ad_ib.T @ constant(o, rotor.G) @ Ad_ib
+    S_b = lie.adjoint(T_bi) @ lift(o, rotor.S)
+    C_b = Ad_ib.T @ lift(o, rotor.C)
+    G_bi = Ad_ib.T @ lift(o, rotor.G) @ Ad_ib
     return S_b, C_b, G_bi, T_bi
 
 
@@ -187,7 +182,7 @@ def gravity_wrench(G, R_sb, gravity_world):
     ``G_b`` on the left of thesis eq. 3.1.12 — the gravity of the whole vehicle.
     """
     o = ops(G, R_sb)
-    return G @ o.vec(o.zeros(3), R_sb.T @ constant(o, gravity_world))
+    return G @ o.vec(o.zeros(3), R_sb.T @ lift(o, gravity_world))
 
 
 def wingless_terms(params: WinglessParams, theta, V_b, assume=()) -> WinglessTerms:
@@ -199,7 +194,7 @@ def wingless_terms(params: WinglessParams, theta, V_b, assume=()) -> WinglessTer
     o = ops(theta, V_b)
     adV = lie.ad(V_b)
     X, Y, Z, Sb, Cb, Gb = [], [], [], [], [], []
-    G_T = constant(o, params.G_b)
+    G_T = lift(o, params.G_b)
     for i, rot in enumerate(params.rotors):
         S_b, C_b, G_bi, _ = rotor_in_body(o, rot, theta[i])
         Sb.append(S_b), Cb.append(C_b), Gb.append(G_bi)
@@ -250,16 +245,15 @@ def rotor_torques(params: WinglessParams, R_sb, V_b, V_b_dot, theta, theta_dot, 
     a massless rotor gets ``−S_iᵀ C_i θ̇_i²`` (its drag torque).
     """
     o = ops(R_sb, V_b, V_b_dot, theta, theta_dot, theta_ddot)
-    g_s = constant(o, params.gravity_world)
     out = []
     for i, rot in enumerate(params.rotors):
         T_bi = rotor_pose(o, rot, theta[i])
         Ad_ib = lie.adjoint(lie.inverse(T_bi))
-        S, G = constant(o, rot.S), constant(o, rot.G)
+        S, G = lift(o, rot.S), lift(o, rot.G)
         V_i = Ad_ib @ V_b + S * theta_dot[i]
         Vd_i = lie.ad(V_i) @ S * theta_dot[i] + Ad_ib @ V_b_dot + S * theta_ddot[i]
         R_si = R_sb @ T_bi[0:3, 0:3]
-        E_i = G @ o.vec(o.zeros(3), R_si.T @ g_s) + constant(o, rot.C) * theta_dot[i] ** 2
+        E_i = gravity_wrench(G, R_si, params.gravity_world) + lift(o, rot.C) * theta_dot[i] ** 2
         if D is not None:
             E_i = E_i + D[i]
         B_i = G @ Vd_i - lie.ad(V_i).T @ (G @ V_i) - E_i
@@ -268,7 +262,8 @@ def rotor_torques(params: WinglessParams, R_sb, V_b, V_b_dot, theta, theta_dot, 
 
 
 def motor_voltages(params: WinglessParams, tau, theta_dot):
-    """DC motor voltages ``u_i = (R_i/k_i) τ_i + k_i θ̇_i`` [V] (thesis eq. 3.1.22, inductance neglected).
+    """DC motor voltages ``u_i = (R_i/k_i) τ_i + k_i θ̇_i`` [V] (thesis eq. 3.1.22, inductance neglected;
+    :func:`mavpin.motor.motor_voltage`).
 
     tau : (n,) motor torques of :func:`rotor_torques` [N·m]; theta_dot : (n,) [rad/s].
     """
@@ -277,8 +272,7 @@ def motor_voltages(params: WinglessParams, tau, theta_dot):
     for i, rot in enumerate(params.rotors):
         if rot.resistance is None or rot.torque_constant is None:
             raise ValueError(f"rotor {i} ({rot.name!r}) has no motor (resistance, torque_constant)")
-        k = rot.torque_constant
-        out.append(rot.resistance / k * tau[i] + k * theta_dot[i])
+        out.append(motor.motor_voltage(rot, tau[i], theta_dot[i]))
     return o.vec(*out)
 
 
@@ -300,8 +294,7 @@ def forward_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, tau=No
         for i, rot in enumerate(params.rotors):
             if rot.resistance is None or rot.torque_constant is None:
                 raise ValueError(f"rotor {i} ({rot.name!r}) has no motor (resistance, torque_constant) for u")
-        tau = o.vec(*[rot.torque_constant / rot.resistance * (u[i] - rot.torque_constant * theta_dot[i])
-                      for i, rot in enumerate(params.rotors)])
+        tau = o.vec(*[motor.motor_torque(rot, u[i], theta_dot[i]) for i, rot in enumerate(params.rotors)])
     m_ax = [float(r.S @ r.G @ r.S) for r in params.rotors]
     if any(m <= 0 for m in m_ax):
         bad = [r.name for r, m in zip(params.rotors, m_ax) if m <= 0]
@@ -327,7 +320,7 @@ def hybrid_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta_d
 
 __all__ = [
     "ASSUMPTIONS", "TABLE_3_1", "IGNORE_DRAG", "PARALLEL_AXES", "SYMMETRY_XY", "MASSLESS_ROTORS",
-    "RotorParams", "WinglessParams", "WinglessTerms", "constant", "rotor_pose", "rotor_in_body", "gravity_wrench",
+    "RotorParams", "WinglessParams", "WinglessTerms", "rotor_pose", "rotor_in_body", "gravity_wrench",
     "wingless_terms", "body_acceleration", "rotor_torques", "motor_voltages", "hybrid_dynamics",
     "forward_dynamics",
 ]

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..description.vehicle import Vehicle
+from ..motor import motor_voltage, rotor_drag_load
 from ..wrenches import add_forces, rotor_external_forces, rotor_speeds
 
 Q_UNIT_TOL = 1e-8  # |norm − 1| allowed for the quaternion and (cos, sin) pairs of q
@@ -139,10 +140,9 @@ def motor_voltages(vehicle: Vehicle, q, v, tau, omega_inputs=None) -> dict[str, 
         if r.joint_id is not None:
             torque = r.direction * tau[vehicle.model.joints[r.joint_id].idx_v]
         else:
-            torque = float(r.axis @ (r.k_drag * r.axis)) * w * w
-        out[r.name] = r.motor.resistance / r.motor.torque_constant * torque + r.motor.torque_constant * w
+            torque = rotor_drag_load(r, w)
+        out[r.name] = motor_voltage(r.motor, torque, w)
     for j in vehicle.joints:
         if j.motor is not None and j.role != "rotor":
-            out[j.name] = (j.motor.resistance / j.motor.torque_constant * tau[j.idx_v]
-                           + j.motor.torque_constant * v[j.idx_v])
+            out[j.name] = motor_voltage(j.motor, tau[j.idx_v], v[j.idx_v])
     return out

@@ -36,12 +36,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-import casadi as ca
 import numpy as np
 
 from .. import lie
-from ..backend import NUMPY, is_symbolic, ops
+from ..backend import NUMPY, is_symbolic, lift, ops
 from ..description.types import Motor
+from ..motor import motor_voltage
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,13 +94,6 @@ class BodyMotion:
 
 WrenchHook = Callable[[BodyMotion], Any]
 """``hook(motion) -> F`` (6,): an extra wrench on that body, in its frame, thesis order (τ, f)."""
-
-
-def _lift(o, x):
-    """A numpy constant in the backend's type (DM column/matrix for CasADi)."""
-    if o is NUMPY or not isinstance(x, np.ndarray):
-        return x
-    return ca.DM(x.reshape(-1, 1) if x.ndim == 1 else x)
 
 
 class TreeDynamics:
@@ -166,14 +159,14 @@ class TreeDynamics:
         """
         body = self.bodies[k]
         o = ops(theta_k)
-        a = _lift(o, body.screw)
+        a = lift(o, body.screw)
         if body.kind == "revolute":
-            A = _lift(o, self._skew[k])
+            A = lift(o, self._skew[k])
             R = o.eye(3) + o.sin(theta_k) * A + (1.0 - o.cos(theta_k)) * (A @ A)
             T_cc0 = lie.se3(R.T, o.zeros(3))
         else:
             T_cc0 = lie.se3(o.eye(3), -theta_k * a[3:6])
-        return T_cc0 @ _lift(o, self._Minv[k])
+        return T_cc0 @ lift(o, self._Minv[k])
 
     def _outward(self, o, theta, theta_dot, V_b, a_b, theta_ddot):
         """Outward pass (eqs. 3.1.10–11): frames ``T_cp``, ``[Ad_{T_cp}]``, twists, ``[ad_{V_c}]``,
@@ -181,7 +174,7 @@ class TreeDynamics:
         T_cp, Ad, V, adV, A, bias = [None], [None], [V_b], [lie.ad(V_b)], [a_b], [None]
         for k, body in enumerate(self.bodies):
             c, p = k + 1, body.parent
-            S = _lift(o, body.screw)
+            S = lift(o, body.screw)
             T = self.joint_transform(k, theta[k])
             X = lie.adjoint(T)
             V_c = X @ V[p] + S * theta_dot[k]
@@ -194,7 +187,7 @@ class TreeDynamics:
         return T_cp, Ad, V, adV, A, bias
 
     def _gravity_acc(self, o, R_sb):
-        g_b = _lift(o, np.asarray(R_sb) if o is NUMPY else R_sb).T @ _lift(o, self.gravity_world)
+        g_b = lift(o, R_sb).T @ lift(o, self.gravity_world)
         return o.vec(o.zeros(3), g_b)
 
     # -- external wrenches ----------------------------------------------------------------
@@ -216,7 +209,7 @@ class TreeDynamics:
         (index 0 = ``{b}``, thesis order) at joint positions ``theta``, rates ``theta_dot`` and
         body twist ``V_b`` (eq. 3.1.10; numpy or CasADi)."""
         o = ops(theta, theta_dot, V_b)
-        T_cp, _, V, _, _, _ = self._outward(o, theta, theta_dot, _lift(o, V_b), None, None)
+        T_cp, _, V, _, _, _ = self._outward(o, theta, theta_dot, lift(o, V_b), None, None)
         return self.body_poses(o, T_cp), V
 
     def external_wrenches(self, o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext):
@@ -224,13 +217,12 @@ class TreeDynamics:
         (eq. 3.1.5) plus ``hooks[joint_id](BodyMotion)`` plus constant ``fext[joint_id]``."""
         E = [o.zeros(6) for _ in range(self.n + 1)]
         for r, w in zip(self.rotors, self.rotor_speeds(theta_dot, omega_inputs)):
-            E[r.body] = E[r.body] + _lift(o, r.column) * (w * w)
+            E[r.body] = E[r.body] + lift(o, r.column) * (w * w)
         for jid, F in (fext or {}).items():
-            E[jid - 1] = E[jid - 1] + (_lift(o, np.asarray(F, float)) if o is NUMPY
-                                       or isinstance(F, np.ndarray) else F)
+            E[jid - 1] = E[jid - 1] + lift(o, F)
         if hooks:
             T_b = self.body_poses(o, T_cp)
-            R_sb = _lift(o, np.asarray(R_sb) if o is NUMPY else R_sb)
+            R_sb = lift(o, R_sb)
             for jid, hook in hooks.items():
                 c = jid - 1
                 R_s = R_sb @ T_b[c][0:3, 0:3]
@@ -264,22 +256,22 @@ class TreeDynamics:
         """
         o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot, V_b_dot=V_b_dot,
                           theta_ddot=theta_ddot, omega_inputs=omega_inputs)
-        a_b = _lift(o, V_b_dot) - self._gravity_acc(o, R_sb)
+        a_b = lift(o, V_b_dot) - self._gravity_acc(o, R_sb)
         return self._inverse(o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs,
                              hooks, fext, p_sb)[:2]
 
     def _inverse(self, o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs, hooks,
                  fext, p_sb):
-        V_b = _lift(o, V_b)
+        V_b = lift(o, V_b)
         T_cp, Ad, V, adV, A, _ = self._outward(o, theta, theta_dot, V_b, a_b, theta_ddot)
         E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
         G = [self.G_b] + [b.inertia for b in self.bodies]
-        B = [_lift(o, G[c]) @ A[c] - adV[c].T @ (_lift(o, G[c]) @ V[c]) - E[c]
+        B = [lift(o, G[c]) @ A[c] - adV[c].T @ (lift(o, G[c]) @ V[c]) - E[c]
              for c in range(self.n + 1)]
         tau = [None] * self.n
         for k in range(self.n - 1, -1, -1):  # children before parents (depth-first order)
             c, body = k + 1, self.bodies[k]
-            tau[k] = o.dot(_lift(o, body.screw), B[c])  # eq. 3.1.6
+            tau[k] = o.dot(lift(o, body.screw), B[c])  # eq. 3.1.6
             B[body.parent] = B[body.parent] + Ad[c].T @ B[c]  # minus R_c, eq. 3.1.8
         return B[0], (o.vcat(tau) if self.n else o.zeros(0)), Ad
 
@@ -287,7 +279,7 @@ class TreeDynamics:
         """Inertias of every subtree about its root frame: ``G^c_c = G_c + Σ_k [Ad_{T_kc}]ᵀ G^c_k
         [Ad_{T_kc}]`` (eq. 2.2.12); entry 0 is the thesis's ``G_T`` of eq. 3.1.12."""
         o = ops(*Ad[1:]) if self.n else NUMPY
-        Ic = [_lift(o, self.G_b)] + [_lift(o, b.inertia) for b in self.bodies]
+        Ic = [lift(o, self.G_b)] + [lift(o, b.inertia) for b in self.bodies]
         for k in range(self.n - 1, -1, -1):
             c, p = k + 1, self.bodies[k].parent
             Ic[p] = Ic[p] + Ad[c].T @ Ic[c] @ Ad[c]
@@ -312,7 +304,7 @@ class TreeDynamics:
         acc, tau = [V_b_dot], []
         for k, body in enumerate(self.bodies):
             acc.append(Ad[k + 1] @ acc[body.parent])
-            tau.append(tau0[k] + o.dot(_lift(o, body.screw), Ic[k + 1] @ acc[k + 1]))
+            tau.append(tau0[k] + o.dot(lift(o, body.screw), Ic[k + 1] @ acc[k + 1]))
         return V_b_dot, (o.vcat(tau) if self.n else o.zeros(0))
 
     def forward(self, R_sb, V_b, theta, theta_dot, tau, omega_inputs=None, hooks=None,
@@ -325,15 +317,15 @@ class TreeDynamics:
         """
         o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot, tau=tau,
                           omega_inputs=omega_inputs)
-        V_b = _lift(o, V_b)
+        V_b = lift(o, V_b)
         T_cp, Ad, V, adV, _, bias = self._outward(o, theta, theta_dot, V_b, None, None)
         E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
-        G = [_lift(o, self.G_b)] + [_lift(o, b.inertia) for b in self.bodies]
+        G = [lift(o, self.G_b)] + [lift(o, b.inertia) for b in self.bodies]
         IA = list(G)
         PA = [-adV[c].T @ (G[c] @ V[c]) - E[c] for c in range(self.n + 1)]
         U, D, u = [None] * self.n, [None] * self.n, [None] * self.n
         for k in range(self.n - 1, -1, -1):
-            c, p, S = k + 1, self.bodies[k].parent, _lift(o, self.bodies[k].screw)
+            c, p, S = k + 1, self.bodies[k].parent, lift(o, self.bodies[k].screw)
             U[k] = IA[c] @ S
             D[k] = o.dot(S, U[k])
             u[k] = tau[k] - o.dot(S, PA[c])
@@ -346,12 +338,13 @@ class TreeDynamics:
         for k, body in enumerate(self.bodies):
             a = Ad[k + 1] @ acc[body.parent] + bias[k + 1]
             qdd.append((u[k] - o.dot(U[k], a)) / D[k])
-            acc.append(a + _lift(o, body.screw) * qdd[k])
+            acc.append(a + lift(o, body.screw) * qdd[k])
         return acc[0] + self._gravity_acc(o, R_sb), (o.vcat(qdd) if self.n else o.zeros(0))
 
     # -- motors ---------------------------------------------------------------------------
     def motor_voltages(self, theta_dot, tau, omega_inputs=None):
-        """Motor voltages ``u = (R/k) τ + k θ̇`` (thesis eq. 3.1.22) as ``(names, values)``.
+        """Motor voltages ``u = (R/k) τ + k θ̇`` (thesis eq. 3.1.22, :func:`mavpin.motor.motor_voltage`)
+        as ``(names, values)``.
 
         Order: rotors with a motor (``vehicle.rotors`` order; rotor bodies take ``τ`` and ``θ̇``
         times ``direction``, massless rotors the drag balance ``τ = r_iᵀ K_d r_i θ̇²``), then
@@ -364,9 +357,8 @@ class TreeDynamics:
                 continue
             torque = r.speed[2] * tau[r.speed[1]] if r.speed[0] == "joint" else r.drag_moment * w * w
             names.append(r.name)
-            values.append(r.motor.resistance / r.motor.torque_constant * torque
-                          + r.motor.torque_constant * w)
+            values.append(motor_voltage(r.motor, torque, w))
         for name, k, m in self.joint_motors:
             names.append(name)
-            values.append(m.resistance / m.torque_constant * tau[k] + m.torque_constant * theta_dot[k])
+            values.append(motor_voltage(m, tau[k], theta_dot[k]))
         return names, values

@@ -18,10 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavpin import lie
-from mavpin.backend import ops
-from mavpin.description.types import frozen_array
-from mavpin.dynamics.closed_form import (MASSLESS_ROTORS, RotorParams, WinglessParams, constant,
+from mavpin.backend import lift, ops
+from mavpin.description.types import Motor, frozen_array
+from mavpin.dynamics.closed_form import (MASSLESS_ROTORS, RotorParams, WinglessParams,
                                          body_acceleration, gravity_wrench, rotor_in_body)
+from mavpin.motor import motor_voltage
 
 def quad_positions(d):
     """Rotor positions ``p_bi`` [m] of the standard quadrotor, i = 1..4 (thesis §3.3.1, Fig. 3.6)."""
@@ -83,12 +84,12 @@ def quadrotor_3329(params: WinglessParams, R_sb, V_b, theta_dot, theta_ddot, d, 
     """
     o = ops(R_sb, V_b, theta_dot, theta_ddot)
     K, X = quadrotor_matrices(d, k_l, k_d, I_rz)
-    G_T = constant(o, params.G_b)
+    G_T = lift(o, params.G_b)
     for rot in params.rotors:
         G_T = G_T + rotor_in_body(o, rot, 0.0)[2]
     sq = o.vec(*[theta_dot[i] ** 2 for i in range(4)])
     rhs = gravity_wrench(G_T, R_sb, params.gravity_world) + lie.ad(V_b).T @ (G_T @ V_b)
-    rhs = rhs + constant(o, K) @ sq + constant(o, X) @ o.vec(*[theta_ddot[i] for i in range(4)])
+    rhs = rhs + lift(o, K) @ sq + lift(o, X) @ o.vec(*[theta_ddot[i] for i in range(4)])
     thd = o.vec(*[theta_dot[i] for i in range(4)])
     if printed_gyro:
         h = o.vec(0.0, 0.0, I_rz, 0.0, 0.0, 0.0)
@@ -103,9 +104,9 @@ def quadrotor_3330(params: WinglessParams, R_sb, V_b, theta_dot, d, k_l, k_d):
     """Eq. 3.3.30 (all rotor masses ignored): ``G_grav,b + K θ̇² = G_b V̇_b − [ad_{V_b}]ᵀ G_b V_b``."""
     o = ops(R_sb, V_b, theta_dot)
     K, _ = quadrotor_matrices(d, k_l, k_d, 0.0)
-    G_b = constant(o, params.G_b)
+    G_b = lift(o, params.G_b)
     rhs = gravity_wrench(G_b, R_sb, params.gravity_world) + lie.ad(V_b).T @ (G_b @ V_b)
-    rhs = rhs + constant(o, K) @ o.vec(*[theta_dot[i] ** 2 for i in range(4)])
+    rhs = rhs + lift(o, K) @ o.vec(*[theta_dot[i] ** 2 for i in range(4)])
     return o.to_vector(o.solve(G_b, rhs))
 
 
@@ -114,12 +115,13 @@ def quadrotor_motor_voltages_3331(resistance, torque_constant, k_d, I_rz, V_b_do
     rotor frames at the rotor COM). Printed when ``theta_ddot`` is None; otherwise with the missing
     spin-up term ``I_rz θ̈_i`` added (the exact value for axisymmetric rotors, docs/errata.md)."""
     o = ops(V_b_dot, theta_dot, theta_ddot)
+    m = Motor(resistance, torque_constant)
     out = []
     for i in range(4):
         tau = k_d * theta_dot[i] ** 2 + I_rz * (-1) ** (i + 1) * V_b_dot[2]
         if theta_ddot is not None:
             tau = tau + I_rz * theta_ddot[i]
-        out.append(resistance / torque_constant * tau + torque_constant * theta_dot[i])
+        out.append(motor_voltage(m, tau, theta_dot[i]))
     return o.vec(*out)
 
 
@@ -195,17 +197,17 @@ def tiltrotor_acceleration(params: TiltRotorParams, R_sb, V_b, phi, phi_dot, phi
         raise ValueError(f"form={form!r}: the printed tilt-rotor forms are {TILT_FORMS}")
     o = ops(R_sb, V_b, phi, phi_dot, phi_ddot, theta, theta_dot, theta_ddot)
     adV = lie.ad(V_b)
-    G_T = constant(o, params.G_b)
+    G_T = lift(o, params.G_b)
     lhs = o.zeros(6)
     for k, asm in enumerate(params.assemblies):
-        T_ba = constant(o, asm.M_alpha) @ lie.exp6(constant(o, asm.S_alpha) * phi[k])
-        T_bi = T_ba @ constant(o, asm.rotor.M) @ lie.exp6(constant(o, asm.rotor.S) * theta[k])
+        T_ba = lift(o, asm.M_alpha) @ lie.exp6(lift(o, asm.S_alpha) * phi[k])
+        T_bi = T_ba @ lift(o, asm.rotor.M) @ lie.exp6(lift(o, asm.rotor.S) * theta[k])
         Ad_ab, Ad_ib = lie.adjoint(lie.inverse(T_ba)), lie.adjoint(lie.inverse(T_bi))
-        S_a = lie.adjoint(T_ba) @ constant(o, asm.S_alpha)
-        S_i = lie.adjoint(T_bi) @ constant(o, asm.rotor.S)
-        G_a = Ad_ab.T @ constant(o, asm.G_alpha) @ Ad_ab
-        G_i = Ad_ib.T @ constant(o, asm.rotor.G) @ Ad_ib
-        lhs = lhs + (Ad_ib.T @ constant(o, asm.rotor.C)) * theta_dot[k] ** 2
+        S_a = lie.adjoint(T_ba) @ lift(o, asm.S_alpha)
+        S_i = lie.adjoint(T_bi) @ lift(o, asm.rotor.S)
+        G_a = Ad_ab.T @ lift(o, asm.G_alpha) @ Ad_ab
+        G_i = Ad_ib.T @ lift(o, asm.rotor.G) @ Ad_ib
+        lhs = lhs + (Ad_ib.T @ lift(o, asm.rotor.C)) * theta_dot[k] ** 2
         if A is not None:
             lhs = lhs + Ad_ab.T @ A[k]
         if form == "3.3.35":
@@ -240,7 +242,7 @@ def fixed_wing_acceleration(params: WinglessParams, wings, A, R_sb, V_b, theta, 
         G_bw = G_bw + lie.transform_inertia(np.asarray(G_a, float), lie.inverse(np.asarray(T_ba, float)))
     extra = o.zeros(6) if (D_b is None or simplified) else D_b
     for (T_ba, _), A_a in zip(wings, A):
-        extra = extra + constant(o, lie.adjoint(lie.inverse(np.asarray(T_ba, float))).T) @ A_a
+        extra = extra + lift(o, lie.adjoint(lie.inverse(np.asarray(T_ba, float))).T) @ A_a
     p = WinglessParams.make(G_bw, params.rotors, params.gravity_world)
     return body_acceleration(p, R_sb, V_b, theta, theta_dot, theta_ddot, D_b=extra,
                              assume=(MASSLESS_ROTORS,) if simplified else ())
