@@ -4,10 +4,13 @@ Every array has one row per output time ``t``. Frames and orderings (``docs/conv
 ``q`` Pinocchio configuration (position of ``{b}`` in ``{s}`` [m], quaternion ``(x, y, z, w)``,
 joints), ``v`` body velocity (linear then angular in ``{b}``, then joints); wrenches are in
 ``{b}``, about its origin, thesis order ``(τ, f)`` [N·m, N].
+
+The state and inputs of a run are also a :class:`mavpin.trajectory.Trajectory`
+(:attr:`SimulationResult.trajectory`, the type the optimal-control plans return too); the CSV and
+NPZ files are written by it (:meth:`SimulationResult.to_csv`, :meth:`SimulationResult.to_npz`).
 """
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -17,6 +20,7 @@ from .description.vehicle import Vehicle
 from .dynamics.pinocchio_dynamics import motor_voltages
 from .spatial import force_from_pin, force_to_pin, motion_from_pin
 from .state import pose_from_pin
+from .trajectory import Trajectory
 from .wrenches import rotor_poses_in_body, rotor_speeds
 
 
@@ -36,7 +40,11 @@ class SimulationResult:
     trajectory breaks (:func:`limit_violations`: rotor speed limits, joint position, velocity and
     effort limits, motor voltage and current limits), plus any a caller adds
     (:meth:`with_violations`); success: ``integration_ok`` and no violation; message: why not.
-    steps, rejected, evaluations: integrator statistics.
+    steps, rejected, evaluations: integrator statistics. trajectory: the run as a
+    :class:`~mavpin.trajectory.Trajectory` (``t``, ``q``, ``v``; inputs ``rotor_speeds`` of the
+    input rotors, ``joint_torques`` applied, ``voltages`` when given; hold rule the run's
+    ``interpolation``). A run that diverged keeps the rows up to its first non-finite one there
+    (and in the files written).
     """
 
     vehicle: str
@@ -64,6 +72,7 @@ class SimulationResult:
     currents: np.ndarray | None = None
     integration_ok: bool = True
     violations: tuple[str, ...] = ()
+    trajectory: Trajectory | None = None
 
     def with_violations(self, extra) -> "SimulationResult":
         """This result with the violations ``extra`` (strings) added: ``success`` becomes False.
@@ -129,38 +138,52 @@ class SimulationResult:
         }
 
     # -- export ----------------------------------------------------------------------------
+    def _csv_extra(self) -> list[tuple[str, np.ndarray]]:
+        """Columns of the CSV beyond the trajectory's: the speeds of rotors that are bodies (a
+        state, not an input), mechanical and electrical power per actuator."""
+        K = self._checked_trajectory().K
+        inputs = set(self.trajectory.input_names.get("rotor_speeds", ()))
+        out = [(f"omega_{r} [rad/s]", self.rotor_speeds[:K, i])
+               for i, r in enumerate(self._rotor_names()) if r not in inputs]
+        out += [(f"P_mech_{a} [W]", self.mechanical_power[:K, i]) for i, a in enumerate(self.actuator_names)]
+        out += [(f"P_el_{a} [W]", self.electrical_power[:K, i]) for i, a in enumerate(self.actuator_names)]
+        return out
+
+    def _checked_trajectory(self) -> Trajectory:
+        if self.trajectory is None:
+            raise ValueError(f"the run of {self.vehicle!r} has no finite output time to write ({self.message})")
+        return self.trajectory
+
     def columns(self) -> tuple[list[str], np.ndarray]:
-        """Column names and the (N, m) table written by :meth:`to_csv`."""
-        names = (["t"] + list(self.q_names) + list(self.v_names)
-                 + [f"speed_{r}" for r in self._rotor_names()]
-                 + [f"tau_{n}" for n in self.v_names[6:]]
-                 + [f"P_mech_{a}" for a in self.actuator_names]
-                 + [f"P_el_{a}" for a in self.actuator_names])
-        data = np.column_stack([self.t, self.q, self.v, self.rotor_speeds, self.joint_torques,
-                                self.mechanical_power, self.electrical_power])
-        return names, data
+        """Column names (with units) and the (N, m) table written by :meth:`to_csv`: those of
+        :meth:`Trajectory.csv_columns <mavpin.trajectory.Trajectory.csv_columns>`, then
+        ``omega_<rotor> [rad/s]`` of rotor bodies, ``P_mech_<actuator> [W]``, ``P_el_<actuator> [W]``."""
+        return self.trajectory.csv_columns(self._csv_extra())
 
     def _rotor_names(self):
         return self.actuator_names[: self.rotor_speeds.shape[1]]
 
     def to_csv(self, path) -> None:
-        """Write :meth:`columns` as CSV (SI units, header row)."""
-        names, data = self.columns()
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(names)
-            for row in data:
-                w.writerow([repr(float(x)) for x in row])
+        """Write :meth:`columns` as CSV (SI units in the headers, one header row)."""
+        self.trajectory.to_csv(path, self._csv_extra())
 
-    def to_npz(self, path) -> None:
-        """Write every array field (and names) to a NumPy ``.npz`` archive."""
+    def to_npz(self, path):
+        """Write the trajectory (:meth:`Trajectory.to_npz <mavpin.trajectory.Trajectory.to_npz>`,
+        read back by ``Trajectory.from_npz``) and, beside it, every other array field, the names
+        and the status (``success``, ``integration_ok``, ``violations``, ``message``). Returns the
+        path written (``.npz`` appended when missing)."""
         arrays = {k: getattr(self, k) for k in (
-            "t", "q", "v", "input_speeds", "joint_torques", "rotor_speeds", "rotor_wrenches_b",
-            "aero_wrench_b", "mechanical_power", "voltages", "electrical_power")}
-        np.savez(path, **arrays, actuator_names=np.array(self.actuator_names),
-                 q_names=np.array(self.q_names), v_names=np.array(self.v_names),
-                 success=self.success, integration_ok=self.integration_ok,
-                 violations=np.array(self.violations, dtype=str), message=self.message)
+            "input_speeds", "joint_torques", "rotor_speeds", "rotor_wrenches_b", "aero_wrench_b",
+            "mechanical_power", "voltages", "electrical_power")}
+        if self.currents is not None:
+            arrays["currents"] = self.currents
+        K = self._checked_trajectory().K
+        arrays = {k: x[:K] for k, x in arrays.items()}
+        return self.trajectory.to_npz(path, extra={
+            **arrays, "actuator_names": np.array(self.actuator_names, dtype=str),
+            "q_names": np.array(self.q_names, dtype=str), "v_names": np.array(self.v_names, dtype=str),
+            "success": np.array(self.success), "integration_ok": np.array(self.integration_ok),
+            "violations": np.array(self.violations, dtype=str), "message": np.array(self.message)})
 
 
 def state_names(vehicle: Vehicle) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -219,6 +242,25 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
             p_el[k, i] = u[j.name] * amps[k, i]
 
 
+def run_trajectory(vehicle, t, q, v, input_speeds, joint_torques, voltages=None, motor_names=(),
+                   interpolation: str = "linear", **meta) -> Trajectory:
+    """The :class:`~mavpin.trajectory.Trajectory` of a run: ``rotor_speeds`` of the input rotors
+    (if any), the applied ``joint_torques`` (if any joint) and the ``voltages`` inputs (if given),
+    each held between output times by ``interpolation``."""
+    inputs, names = {}, {}
+    if vehicle.input_rotors:
+        inputs["rotor_speeds"] = input_speeds
+        names["rotor_speeds"] = tuple(r.name for r in vehicle.input_rotors)
+    if vehicle.joints:
+        inputs["joint_torques"] = joint_torques
+        names["joint_torques"] = tuple(vehicle.joint_names)
+    if voltages is not None:
+        inputs["voltages"] = voltages
+        names["voltages"] = tuple(motor_names)
+    return Trajectory.from_vehicle(vehicle, t, q, v, inputs, names, {g: interpolation for g in inputs},
+                                   source="simulate", **meta)
+
+
 def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message, stats, settings):
     """Evaluate inputs, wrenches and power at every output time; build the result."""
     n_rot = vehicle.n_rotors
@@ -243,12 +285,23 @@ def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message
                         tau_all, speeds_all, wr, aero, p_mech, volts, p_el, amps)
     qn, vn = state_names(vehicle)
     violations = tuple(limit_violations(vehicle, t, q, v, speeds_all, tau_all, volts, amps))
+    u_in = None
+    if controls.voltages is not None:
+        u_in = np.array([controls.voltages(tk) for tk in t]).reshape(N, len(controls.motors))
+    rows = [q, v, tau_all, om_all] + ([] if u_in is None else [u_in])
+    ok = np.all(np.isfinite(np.concatenate([r.reshape(N, -1) for r in rows], axis=1)), axis=1)
+    K = N if ok.all() else int(np.argmin(ok))  # a diverged run: its trajectory up to the first non-finite row
+    traj = None
+    if K:
+        traj = run_trajectory(vehicle, t[:K], q[:K], v[:K], om_all[:K], tau_all[:K],
+                              None if u_in is None else u_in[:K], [m[0] for m in controls.motors],
+                              settings.get("interpolation", "linear"), method=method)
     return SimulationResult(
         vehicle.name, method, t, q, v, om_all, tau_all, speeds_all, wr, aero, actuators, p_mech,
         volts, p_el, qn, vn, bool(success) and not violations,
         _status_message(success, message, violations), int(stats["steps"]),
         int(stats["rejected"]), int(stats["evaluations"]), dict(settings), amps, bool(success),
-        violations)
+        violations, traj)
 
 
 def _status_message(integration_ok: bool, message: str, violations) -> str:
@@ -319,4 +372,4 @@ def limit_violations(vehicle, t, q, v, speeds, joint_torques, voltages, currents
     return out
 
 
-__all__ = ["SimulationResult", "record_outputs", "state_names", "limit_violations"]
+__all__ = ["SimulationResult", "record_outputs", "run_trajectory", "state_names", "limit_violations"]
