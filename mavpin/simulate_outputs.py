@@ -213,7 +213,7 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
                 speeds_all, wr, aero, p_mech, volts, p_el, amps):
     """Fill row ``k`` of the output arrays."""
     n_rot = vehicle.n_rotors
-    tau, om = controls(t[k], v[k])
+    tau, om = controls(t[k], v[k], q[k])
     tau_all[k] = tau[6:]
     if om is not None:
         om_all[k] = om
@@ -243,10 +243,10 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
 
 
 def run_trajectory(vehicle, t, q, v, input_speeds, joint_torques, voltages=None, motor_names=(),
-                   interpolation: str = "linear", **meta) -> Trajectory:
+                   interpolation: str = "linear", joint_accelerations=None, **meta) -> Trajectory:
     """The :class:`~mavpin.trajectory.Trajectory` of a run: ``rotor_speeds`` of the input rotors
-    (if any), the applied ``joint_torques`` (if any joint) and the ``voltages`` inputs (if given),
-    each held between output times by ``interpolation``."""
+    (if any), the applied ``joint_torques`` (if any joint), the ``voltages`` and
+    ``joint_accelerations`` inputs (if given), each held between output times by ``interpolation``."""
     inputs, names = {}, {}
     if vehicle.input_rotors:
         inputs["rotor_speeds"] = input_speeds
@@ -257,6 +257,9 @@ def run_trajectory(vehicle, t, q, v, input_speeds, joint_torques, voltages=None,
     if voltages is not None:
         inputs["voltages"] = voltages
         names["voltages"] = tuple(motor_names)
+    if joint_accelerations is not None:
+        inputs["joint_accelerations"] = joint_accelerations
+        names["joint_accelerations"] = tuple(vehicle.joint_names)
     return Trajectory.from_vehicle(vehicle, t, q, v, inputs, names, {g: interpolation for g in inputs},
                                    source="simulate", **meta)
 
@@ -285,17 +288,20 @@ def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message
                         tau_all, speeds_all, wr, aero, p_mech, volts, p_el, amps)
     qn, vn = state_names(vehicle)
     violations = tuple(limit_violations(vehicle, t, q, v, speeds_all, tau_all, volts, amps))
-    u_in = None
+    u_in = qdd = None
     if controls.voltages is not None:
         u_in = np.array([controls.voltages(tk) for tk in t]).reshape(N, len(controls.motors))
-    rows = [q, v, tau_all, om_all] + ([] if u_in is None else [u_in])
+    if controls.accelerations is not None:
+        qdd = np.array([controls.accelerations(tk) for tk in t]).reshape(N, vehicle.model.nv - 6)
+    rows = [q, v, tau_all, om_all] + [x for x in (u_in, qdd) if x is not None]
     ok = np.all(np.isfinite(np.concatenate([r.reshape(N, -1) for r in rows], axis=1)), axis=1)
     K = N if ok.all() else int(np.argmin(ok))  # a diverged run: its trajectory up to the first non-finite row
     traj = None
     if K:
         traj = run_trajectory(vehicle, t[:K], q[:K], v[:K], om_all[:K], tau_all[:K],
                               None if u_in is None else u_in[:K], [m[0] for m in controls.motors],
-                              settings.get("interpolation", "linear"), method=method)
+                              settings.get("interpolation", "linear"),
+                              joint_accelerations=None if qdd is None else qdd[:K], method=method)
     return SimulationResult(
         vehicle.name, method, t, q, v, om_all, tau_all, speeds_all, wr, aero, actuators, p_mech,
         volts, p_el, qn, vn, bool(success) and not violations,

@@ -17,9 +17,22 @@ Inputs (each a constant, a callable ``t → array`` or samples on a time grid ``
   body's entry is ``direction ·`` its motor torque, thesis eq. 3.1.6);
 * ``voltages`` (len(:func:`motor_joints`),) [V]: terminal voltages of the motors of rotor bodies
   and tilt/arm joints, giving the torque ``τ = (k/R)(u − k θ̇)`` (:func:`mavpin.motor.motor_torque`,
-  thesis eq. 3.1.22); added to ``torques``.
+  thesis eq. 3.1.22); added to ``torques``;
+* ``joint_accelerations`` (nv − 6,) [rad/s² or m/s²]: instead of torques and voltages, every
+  joint follows a prescribed acceleration (an ideal servo); the body then moves by the hybrid
+  dynamics (thesis eq. 3.1.12, :func:`mavpin.dynamics.pinocchio_dynamics.hybrid_dynamics`) and
+  the joint torques it takes are recorded (and checked against the effort limits).
 
-The :class:`SimulationResult` holds the trajectory and, at every output time, the inputs, rotor
+Replaying a trajectory: ``simulate(vehicle, traj)`` (or ``trajectory=traj``) with a
+:class:`mavpin.trajectory.Trajectory` — a plan's ``PlanResult.trajectory`` or an earlier run's
+``SimulationResult.trajectory`` — starts from its first state and applies its inputs open loop
+by their own hold rules (:func:`trajectory_inputs`), over its duration unless ``duration`` is
+given. A plan replayed this way with ``dt`` equal to the plan replay's step ends where
+:func:`optimal_control.replay.replay` ends (the same inputs, the same fourth-order Lie-group
+scheme).
+
+The :class:`SimulationResult` holds the trajectory (also as a
+:class:`~mavpin.trajectory.Trajectory`, :attr:`SimulationResult.trajectory`) and, at every output time, the inputs, rotor
 speeds, rotor wrenches and the aerodynamic wrench in ``{b}`` (thesis order (τ, f)), and the
 mechanical and electrical power. A non-finite state stops the run with ``integration_ok=False``;
 every limit the trajectory breaks (rotor speed limits, joint position/velocity/effort limits,
@@ -38,11 +51,12 @@ import numpy as np
 import pinocchio as pin
 
 from .description.vehicle import Vehicle
-from .dynamics.pinocchio_dynamics import forward_dynamics, inverse_dynamics
+from .dynamics.pinocchio_dynamics import forward_dynamics, hybrid_dynamics, inverse_dynamics
 from .integrate import DOPRI5, RK4, StepFailed, erk_step, error_norm
 from .motor import motor_torque
 from .signals import as_signal
 from .simulate_outputs import SimulationResult, record_outputs
+from .trajectory import Trajectory
 
 METHODS = ("rk4", "adaptive")
 MAX_OUTPUT_SAMPLES = 1_000_000
@@ -140,14 +154,23 @@ class _Controls:
     torques: object
     voltages: object
     motors: tuple
+    accelerations: object = None
+    wind: object = None
 
     @property
     def continuous(self) -> bool:
         """False if an input is a zero-order hold (it jumps at its samples)."""
-        return not any(getattr(s, "hold", False) for s in (self.speeds, self.torques, self.voltages))
+        return not any(getattr(s, "hold", False)
+                       for s in (self.speeds, self.torques, self.voltages, self.accelerations))
 
-    def __call__(self, t, v):
+    def __call__(self, t, v, q=None):
+        """``(tau, omega_inputs)`` at ``t``; with prescribed joint accelerations the joint torques
+        come from the hybrid dynamics at ``(q, v)`` (then ``q`` is needed)."""
         tau = np.zeros(self.vehicle.model.nv)
+        if self.accelerations is not None:
+            om = self.speeds(t) if self.speeds is not None else None
+            tau[6:] = hybrid_dynamics(self.vehicle, q, v, self.accelerations(t), om, wind=self.wind, t=t)[1]
+            return tau, om
         tau[6:] = self.torques(t)
         if self.voltages is not None:
             u = self.voltages(t)
@@ -157,16 +180,21 @@ class _Controls:
         return tau, om
 
 
-def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None, torques=None,
-             voltages=None, t_grid=None, interpolation: str = "linear", method: str = "rk4",
-             dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-10, wind=None,
-             max_steps: int = 10_000_000,
-             progress: Callable[[float, float], None] | None = None) -> SimulationResult:
+def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, q0=None, v0=None,
+             speeds=None, torques=None, voltages=None, joint_accelerations=None, t_grid=None,
+             interpolation: str = "linear", method: str = "rk4", dt: float = 0.01,
+             rtol: float = 1e-8, atol: float = 1e-10, wind=None, max_steps: int = 10_000_000,
+             progress: Callable[[float, float], None] | None = None,
+             trajectory: Trajectory | None = None) -> SimulationResult:
     """Integrate the forward dynamics of ``vehicle`` over ``[0, duration]`` [s].
 
     q0, v0 : initial state (``docs/conventions.md``; default neutral and at rest).
-    speeds, torques, voltages : inputs (module docstring); ``t_grid`` [s] is the time grid of
-        every input given as samples, ``interpolation`` ``"linear"`` or ``"hold"``.
+    speeds, torques, voltages, joint_accelerations : inputs (module docstring); ``t_grid`` [s] is
+        the time grid of every input given as samples, ``interpolation`` ``"linear"`` or ``"hold"``.
+    trajectory : a :class:`~mavpin.trajectory.Trajectory` to replay open loop (may also be passed
+        in place of ``duration``): its first state and its inputs (:func:`trajectory_inputs`);
+        then ``q0``, ``v0``, the inputs and ``t_grid`` must not be given, and ``duration``
+        defaults to the trajectory's.
     method : ``"rk4"`` (fixed step ``dt``) or ``"adaptive"`` (Dormand–Prince 5(4), tolerances
         ``rtol``/``atol`` on the tangent-space error, see :func:`_scale`; output every ``dt``).
     wind : constant world wind [m/s] or ``f(p_s, t)`` (:mod:`mavpin.wind`), for wings/body drag.
@@ -174,6 +202,23 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
     Raises ``ValueError`` for a bad argument, and when ``duration / dt`` exceeds
     :data:`MAX_OUTPUT_SAMPLES` (before allocating anything).
     """
+    if isinstance(duration, Trajectory):
+        if trajectory is not None:
+            raise ValueError("simulate: a trajectory was passed twice (as duration and as trajectory=)")
+        trajectory, duration = duration, None
+    if trajectory is not None:
+        given = [k for k, x in (("q0", q0), ("v0", v0), ("speeds", speeds), ("torques", torques),
+                                ("voltages", voltages), ("joint_accelerations", joint_accelerations),
+                                ("t_grid", t_grid)) if x is not None]
+        if given:
+            raise ValueError(f"simulate: {', '.join(given)} cannot be given with a trajectory to replay "
+                             "(its first state and its inputs are used)")
+        rep = trajectory_inputs(vehicle, trajectory)
+        q0, v0 = rep["q0"], rep["v0"]
+        speeds, torques, joint_accelerations = rep["speeds"], rep["torques"], rep["joint_accelerations"]
+        duration = trajectory.duration if duration is None else duration
+    if duration is None:
+        raise ValueError("simulate: give a duration [s] (or a trajectory to replay)")
     if method not in METHODS:
         raise ValueError(f"method={method!r}: use one of {METHODS}")
     if not (np.isfinite(duration) and duration > 0):
@@ -181,6 +226,7 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
     if not (np.isfinite(dt) and 0 < dt):
         raise ValueError(f"dt = {dt!r} s; it must be a finite number > 0")
     output_count(duration, dt)
+    t_out = None if trajectory is None else replay_times(trajectory.t - trajectory.t[0], duration, dt)
     model = vehicle.model
     q = vehicle.neutral() if q0 is None else np.array(q0, dtype=float)
     v = np.zeros(model.nv) if v0 is None else np.array(v0, dtype=float)
@@ -195,27 +241,39 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
                          "drive them with torques or voltages")
     if voltages is not None and not motors:
         raise ValueError(f"vehicle {vehicle.name!r} has no joint with a motor; voltages cannot be used")
+    if joint_accelerations is not None and (torques is not None or voltages is not None):
+        raise ValueError("simulate: joint_accelerations prescribe the joints; torques and voltages "
+                         "cannot be given with them")
     controls = _Controls(
         vehicle,
         as_signal(speeds, n_in, "speeds", t_grid, interpolation) if n_in else None,
         as_signal(torques, model.nv - 6, "torques", t_grid, interpolation),
         None if voltages is None else as_signal(voltages, len(motors), "voltages", t_grid, interpolation),
-        motors)
+        motors,
+        None if joint_accelerations is None else as_signal(joint_accelerations, model.nv - 6,
+                                                            "joint_accelerations", t_grid, interpolation),
+        wind)
 
     def accel(t, qq, vv):
         if not (np.all(np.isfinite(qq)) and np.all(np.isfinite(vv))):
             raise NonFiniteState(f"the state became non-finite at t = {t:.6g} s")
-        tau, om = controls(t, vv)
         with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported just below
-            a = forward_dynamics(vehicle, qq, vv, tau, om, wind=wind, t=t)
+            if controls.accelerations is not None:
+                qdd = controls.accelerations(t)
+                om = controls.speeds(t) if controls.speeds is not None else None
+                a = np.concatenate([hybrid_dynamics(vehicle, qq, vv, qdd, om, wind=wind, t=t)[0], qdd])
+            else:
+                tau, om = controls(t, vv)
+                a = forward_dynamics(vehicle, qq, vv, tau, om, wind=wind, t=t)
         if not np.all(np.isfinite(a)):
             raise NonFiniteState(f"the acceleration became non-finite at t = {t:.6g} s")
         return a
 
-    n_out = int(np.floor(duration / dt + 1e-9))  # output_count() checked the total above
-    t_out = np.arange(n_out + 1) * dt
-    if t_out[-1] < duration - 1e-12 * duration:
-        t_out = np.append(t_out, duration)
+    if t_out is None:
+        n_out = int(np.floor(duration / dt + 1e-9))  # output_count() checked the total above
+        t_out = np.arange(n_out + 1) * dt
+        if t_out[-1] < duration - 1e-12 * duration:
+            t_out = np.append(t_out, duration)
     ts, qs, vs = [0.0], [q.copy()], [v.copy()]
     stats = {"steps": 0, "rejected": 0, "evaluations": 0}
     success, message = True, "integration reached the final time"
@@ -229,10 +287,92 @@ def simulate(vehicle: Vehicle, duration: float, *, q0=None, v0=None, speeds=None
         success, message = False, f"stopped: {exc}"
     except (_StepFailure, StepFailed) as exc:
         success, message = False, f"stopped: {exc}"
+    settings = {"dt": dt, "rtol": rtol, "atol": atol, "duration": duration, "interpolation": interpolation}
+    if trajectory is not None:
+        settings["replayed"] = {k: trajectory.meta.get(k) for k in ("source", "vehicle", "vehicle_file")}
     return record_outputs(vehicle, np.array(ts), np.array(qs), np.array(vs), controls, wind,
                           method=method, success=success, message=message, stats=stats,
-                          settings={"dt": dt, "rtol": rtol, "atol": atol, "duration": duration,
-                                    "interpolation": interpolation})
+                          settings=settings)
+
+
+def replay_times(nodes, duration: float, dt: float) -> np.ndarray:
+    """Output times of a replay: every sample time of the trajectory (``nodes``, from 0) up to
+    ``duration``, each interval cut into the fewest equal steps of at most ``dt`` [s], then
+    ``duration``. The steps then start and end exactly on the samples, where a held input
+    (``"hold"``) jumps, so each step sees one value of it (the fixed-step scheme keeps its order)."""
+    nodes = np.asarray(nodes, dtype=float)
+    nodes = nodes[nodes < duration - 1e-12 * duration]
+    edges = np.append(nodes, duration) if nodes.size else np.array([0.0, duration])
+    out = [edges[:1]]
+    for a, b in zip(edges[:-1], edges[1:]):
+        n = max(1, int(np.ceil((b - a) / dt - 1e-9)))
+        out.append(a + (b - a) * np.arange(1, n) / n)
+        out.append(np.array([b]))
+    t = np.concatenate(out)
+    if t.size > MAX_OUTPUT_SAMPLES:
+        output_count(duration, duration / t.size)  # raises with the usual message
+    return t
+
+
+def trajectory_inputs(vehicle: Vehicle, trajectory: Trajectory) -> dict:
+    """What :func:`simulate` replays of ``trajectory`` on ``vehicle``: ``{"q0", "v0", "speeds",
+    "torques", "joint_accelerations"}``, the inputs as :class:`~mavpin.signals.Signal` objects
+    (or ``None``) that apply each group by its own hold rule, at time ``trajectory.t[0] + t``.
+
+    ``rotor_speeds`` are matched to ``vehicle.input_rotors`` by name, ``joint_torques`` /
+    ``joint_accelerations`` to ``vehicle.joints`` by name (joints without a torque get none; with
+    accelerations every joint needs one). ``joint_accelerations`` take precedence over
+    ``joint_torques`` (a run driven by accelerations records the torques they took). A
+    ``voltages`` group is not replayed: the torques it produced are in ``joint_torques``.
+    Raises ``ValueError`` when the trajectory does not fit the vehicle (a different model, rotor
+    mode or joints), naming what differs.
+    """
+    model = vehicle.model
+    who = f"trajectory of {trajectory.meta.get('vehicle', '?')!r} ({trajectory.meta.get('source', '?')})"
+    if (trajectory.q.shape[1], trajectory.v.shape[1]) != (model.nq, model.nv) \
+            or tuple(trajectory.joint_names) != tuple(vehicle.joint_names):
+        mode = trajectory.meta.get("rotor_model")
+        raise ValueError(f"{who} has nq = {trajectory.q.shape[1]}, nv = {trajectory.v.shape[1]} and joints "
+                         f"{list(trajectory.joint_names)}; vehicle {vehicle.name!r} (rotors "
+                         f"{vehicle.rotor_mode!r}) has nq = {model.nq}, nv = {model.nv} and joints "
+                         f"{list(vehicle.joint_names)}" + (f": load it with rotors={mode!r}" if mode else ""))
+    t0 = float(trajectory.t[0])
+    times = trajectory.t - t0
+
+    def signal(group, order, n, name, fill_missing: bool):
+        rule = trajectory.input_rules[group]
+        have = trajectory.input_names[group]
+        unknown = [x for x in have if x not in order]
+        missing = [x for x in order if x not in have]
+        if unknown or (missing and not fill_missing):
+            raise ValueError(f"{who}: input {group!r} has {list(have)}; vehicle {vehicle.name!r} needs "
+                             f"{list(order)}" + (f" (unknown: {unknown})" if unknown else f" (missing: {missing})"))
+        cols = [have.index(x) if x in have else None for x in order]
+
+        def pick(row):
+            return np.array([0.0 if c is None else row[c] for c in cols])
+
+        if rule == "hermite":
+            f = trajectory.input_function(group, t0)
+            return as_signal(lambda t: pick(f(t)), n, name)
+        values = np.array([pick(row) for row in trajectory.inputs[group]]).reshape(trajectory.K, n)
+        if trajectory.K == 1:
+            return as_signal(values[0], n, name)
+        return as_signal(values, n, name, times, rule)
+
+    out = {"q0": trajectory.q[0].copy(), "v0": trajectory.v[0].copy(), "speeds": None, "torques": None,
+           "joint_accelerations": None}
+    rotors = [r.name for r in vehicle.input_rotors]
+    if rotors:
+        if "rotor_speeds" not in trajectory.inputs:
+            raise ValueError(f"{who} has no rotor_speeds; vehicle {vehicle.name!r} needs the speeds of {rotors}")
+        out["speeds"] = signal("rotor_speeds", rotors, len(rotors), "speeds", False)
+    joints = list(vehicle.joint_names)
+    if joints and "joint_accelerations" in trajectory.inputs:
+        out["joint_accelerations"] = signal("joint_accelerations", joints, len(joints), "joint_accelerations", False)
+    elif joints and "joint_torques" in trajectory.inputs:
+        out["torques"] = signal("joint_torques", joints, len(joints), "torques", True)
+    return out
 
 
 class _StepFailure(RuntimeError):
@@ -307,5 +447,5 @@ def _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_
 
 
 
-__all__ = ["simulate", "SimulationResult", "METHODS", "MAX_OUTPUT_SAMPLES", "output_count", "NonFiniteState", "motor_joints",
+__all__ = ["simulate", "trajectory_inputs", "replay_times", "Trajectory", "SimulationResult", "METHODS", "MAX_OUTPUT_SAMPLES", "output_count", "NonFiniteState", "motor_joints",
            "state_with_rotor_speeds", "holding_torques", "hover_initial_condition"]

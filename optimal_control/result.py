@@ -12,6 +12,9 @@ Trajectories are sampled at the ``N + 1`` nodes ``t_k = k tf / N``: poses ``T_sb
 body twists ``V_b = (ω, v)`` [rad/s, m/s] in ``{b}``, rotor speeds [rad/s]. Between nodes the
 rotor speeds follow :attr:`PlanResult.speed_function` exactly as the transcription implies
 (piecewise linear for multiple shooting, cubic B-spline for the thesis transcription).
+
+:attr:`PlanResult.trajectory` is the plan as a :class:`mavpin.trajectory.Trajectory`, the type
+:func:`mavpin.simulate` returns too (and replays: ``mavpin.simulate(vehicle, result.trajectory)``).
 """
 from __future__ import annotations
 
@@ -177,6 +180,32 @@ class PlanResult:
     def positions(self) -> np.ndarray:
         return self.poses[:, :3, 3]
 
+    @property
+    def trajectory(self):
+        """The plan at its ``N + 1`` nodes as a :class:`mavpin.trajectory.Trajectory`.
+
+        ``q``, ``v`` in the Pinocchio order of the plant's vehicle model (converted from the poses
+        and thesis twists ``(ω, v)`` by :class:`mavpin.state.VehicleState`; the Table 4.1 plant
+        without a vehicle: a free flyer alone). Inputs with the hold rules of the transcription
+        (the replay, :mod:`.replay`, applies them the same way):
+
+        * ``rotor_speeds`` [rad/s] by rotor name: ``"linear"`` between nodes for multiple
+          shooting (the rotor accelerations are piecewise constant), ``"hermite"`` with the
+          spline's slopes for the thesis spline transcription;
+        * ``joint_accelerations`` [rad/s² or m/s²] (servo actuation) or ``joint_torques``
+          [N·m or N] (torque actuation) by joint name: ``"hold"``, constant over each interval,
+          the last node repeating the last interval's value;
+        * rotor-body plans: ``joint_torques`` ``direction ·`` motor torque of each rotor joint
+          (``"hold"``); the rotor angles in ``q`` (which the dynamics do not depend on) are the
+          trapezoid integral of the speeds from zero.
+
+        ``meta``: ``vehicle``, ``vehicle_file``, ``rotor_model``, ``source = "plan"``,
+        ``transcription``, ``solver``, ``N``, ``success``.
+        """
+        from mavpin.trajectory import Trajectory
+
+        return _plan_trajectory(self, Trajectory)
+
     def summary(self) -> str:
         verdict = ("SUCCESS" if self.verified else "SOLVED (not replayed)") if self.success else "NOT SOLVED"
         s = (f"{verdict}: {self.transcription}/{self.solver} N={self.N} status={self.status} "
@@ -235,6 +264,78 @@ class PlanResult:
         rows = np.column_stack([self.times, self.positions, self.poses[:, :3, :3].reshape(-1, 9),
                                 self.twists, self.speeds])
         np.savetxt(path, rows, delimiter=",", header=",".join(head), comments="", fmt="%.10g")
+
+
+def _plan_trajectory(res: "PlanResult", Trajectory):
+    """:attr:`PlanResult.trajectory` (see there)."""
+    from mavpin.state import VehicleState
+
+    plant = res.plant
+    bodies = res.extra.get("vehicle_bodies")
+    vehicle = bodies if bodies is not None else getattr(plant, "vehicle", None)
+    K = len(res.times)
+    joints = tuple(vehicle.joints) if vehicle is not None else ()
+    layout = [j.nq for j in joints]
+    theta, theta_dot = np.zeros((K, len(joints))), np.zeros((K, len(joints)))
+    inputs, names, rules, slopes = {}, {}, {}, {}
+
+    def per_node(u):  # (N, m) interval values -> (N + 1, m), the last node repeating the last interval
+        u = np.asarray(u, dtype=float)
+        return np.concatenate([u, u[-1:]], axis=0)
+
+    if bodies is not None:
+        rotor_of = {r.joint_id: r for r in bodies.body_rotors}
+        d = np.array([rotor_of[j.joint_id].direction for j in joints], dtype=float)
+        theta_dot = d * res.speeds
+        steps = 0.5 * (theta_dot[1:] + theta_dot[:-1]) * np.diff(res.times)[:, None]
+        theta = np.concatenate([np.zeros((1, len(joints))), np.cumsum(steps, axis=0)])
+        inputs["joint_torques"] = per_node(d * np.asarray(res.extra["torques"]))
+        names["joint_torques"], rules["joint_torques"] = tuple(j.name for j in joints), "hold"
+    else:
+        inputs["rotor_speeds"] = np.asarray(res.speeds, dtype=float)
+        names["rotor_speeds"] = tuple(plant.rotor_names)
+        if "cubic" in res.speed_interpolation or "spline" in res.speed_interpolation:
+            rules["rotor_speeds"] = "hermite"
+            slopes["rotor_speeds"] = _node_slopes(res.speed_function, res.times)
+        else:
+            rules["rotor_speeds"] = "linear"
+        if joints and res.joint_positions is not None:
+            theta, theta_dot = res.joint_positions, res.joint_rates
+            group = ("joint_accelerations" if res.extra.get("joint_actuation") == "acceleration"
+                     else "joint_torques")
+            inputs[group] = per_node(res.extra["joint_inputs"])
+            names[group], rules[group] = tuple(res.joint_names), "hold"
+    qs, vs = [], []
+    for k in range(K):
+        T = res.poses[k]
+        q, v = VehicleState(T[:3, 3], T[:3, :3], res.twists[k], theta[k], theta_dot[k], layout).as_pin()
+        qs.append(q)
+        vs.append(v)
+    meta = {"transcription": res.transcription, "solver": res.solver, "N": int(res.N),
+            "success": bool(res.success)}
+    if vehicle is not None:
+        return Trajectory.from_vehicle(vehicle, res.times, qs, vs, inputs, names, rules, slopes,
+                                       source="plan", **meta)
+    return Trajectory(np.asarray(res.times, float), np.array(qs), np.array(vs), inputs=inputs,
+                      input_names=names, input_rules=rules, input_slopes=slopes,
+                      meta={"vehicle": plant.name, "vehicle_file": plant.source, "rotor_model": "lumped",
+                            "source": "plan", **meta})
+
+
+def _node_slopes(f, times) -> np.ndarray:
+    """Slopes ``df/dt`` (K, n) at the nodes of a function that is a cubic on every interval
+    (exact for cubics: the derivative of the cubic through four equally spaced values)."""
+    out = []
+    for k in range(len(times)):
+        if k < len(times) - 1:
+            t0, h = times[k], times[k + 1] - times[k]
+            y = [np.asarray(f(t0 + i * h / 3), dtype=float) for i in range(4)]
+            out.append((-11 * y[0] + 18 * y[1] - 9 * y[2] + 2 * y[3]) / (2 * h))
+        else:
+            t0, h = times[k - 1], times[k] - times[k - 1]
+            y = [np.asarray(f(t0 + i * h / 3), dtype=float) for i in range(4)]
+            out.append((11 * y[3] - 18 * y[2] + 9 * y[1] - 2 * y[0]) / (2 * h))
+    return np.array(out)
 
 
 def _jsonable(x):
