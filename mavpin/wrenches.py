@@ -19,7 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from .description.vehicle import Vehicle
-from .spatial import force_from_pin, force_to_pin
+from .dynamics.closed_form import gravity_wrench
+from .spatial import force_from_pin, force_to_pin, inertia_from_pin
 
 
 def rotor_speeds(vehicle: Vehicle, v: np.ndarray, omega_inputs=None) -> np.ndarray:
@@ -103,27 +104,35 @@ def allocation_matrix(vehicle: Vehicle, q: np.ndarray | None = None) -> np.ndarr
     return np.column_stack(cols) if cols else np.zeros((6, 0))
 
 
+def composite_inertia(vehicle: Vehicle, q: np.ndarray | None = None) -> np.ndarray:
+    """Spatial inertia (6×6, thesis order) of the whole vehicle about the origin of ``{b}``, in
+    ``{b}``, at configuration ``q`` (default: neutral): every body's inertia moved to ``{b}``
+    (thesis eq. 2.2.12) and summed (``G_T`` of eq. 3.1.16 for any tree)."""
+    return _composite_and_attitude(vehicle, q)[0]
+
+
 def gravity_wrench_body(vehicle: Vehicle, q: np.ndarray | None = None) -> np.ndarray:
     """Gravity wrench of the whole vehicle about the body-frame origin, in ``{b}``, thesis order.
 
-    The body attitude is taken from ``q`` (default: level, neutral joints).
+    ``G_T (0, R_sbᵀ g_s)`` (:func:`mavpin.dynamics.closed_form.gravity_wrench`) with the
+    :func:`composite_inertia` ``G_T`` and the body attitude ``R_sb`` of ``q`` (default: level,
+    neutral joints).
     """
+    G_T, R_sb = _composite_and_attitude(vehicle, q)
+    return gravity_wrench(G_T, R_sb, vehicle.gravity_world)
+
+
+def _composite_and_attitude(vehicle: Vehicle, q):
+    """``(G_T, R_sb)``: :func:`composite_inertia` and the attitude of ``{b}`` at ``q``."""
     model = vehicle.model
     data = model.createData()
     q = vehicle.neutral() if q is None else np.asarray(q, dtype=float)
     pin.forwardKinematics(model, data, q)
-    oMb = data.oMi[1]
-    g_b = oMb.rotation.T @ vehicle.gravity_world
-    F = np.zeros(6)
+    bMs = data.oMi[1].inverse()
+    Y = pin.Inertia.Zero()
     for j in range(1, model.njoints):
-        I = model.inertias[j]
-        if I.mass == 0.0:
-            continue
-        bMj = oMb.inverse() * data.oMi[j]
-        c_b = bMj.act(I.lever)
-        f = I.mass * g_b
-        F += np.concatenate([np.cross(c_b, f), f])
-    return F
+        Y += (bMs * data.oMi[j]).act(model.inertias[j])
+    return inertia_from_pin(Y), np.array(data.oMi[1].rotation)
 
 
 def rotor_speed_bounds(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:

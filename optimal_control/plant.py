@@ -34,6 +34,7 @@ import numpy as np
 from mavpin import lie
 from mavpin.backend import ops
 from mavpin.description.types import JointInfo, Motor, frozen_array
+from mavpin.dynamics.closed_form import gravity_wrench
 
 # Table 4.1 of the thesis (DJI Phantom 2).
 TABLE_4_1 = {
@@ -133,15 +134,10 @@ class Plant:
         return np.linalg.inv(self.G_b)
 
     def gravity_wrench(self, R_sb):
-        """Gravity wrench about the origin of ``{b}``, in ``{b}``, thesis order (τ, f) [N·m, N].
-
-        ``f = m R_sbᵀ g_s``, ``τ = c × f`` (backend-generic: ``R_sb`` numpy or CasADi 3×3).
-        """
-        o = ops(R_sb)
-        f = self.mass * (R_sb.T @ (self.gravity_world if o.name == "numpy" else
-                                    o.vec(*self.gravity_world)))
-        c = self.com if o.name == "numpy" else o.vec(*self.com)
-        return o.vec(o.cross(c, f), f)
+        """Gravity wrench about the origin of ``{b}``, in ``{b}``, thesis order (τ, f) [N·m, N]:
+        ``G_b (0, R_sbᵀ g_s)`` (:func:`mavpin.dynamics.closed_form.gravity_wrench`;
+        backend-generic: ``R_sb`` numpy or CasADi 3×3)."""
+        return gravity_wrench(self.G_b, R_sb, self.gravity_world)
 
     def body_acceleration(self, R_sb, V_b, speeds_sq):
         """``V̇_b = G_b⁻¹ (G_grav(R_sb) + K θ̇² + [ad_V]ᵀ G_b V)`` (thesis eq. 4.1.5 / 4.2.7).
@@ -250,8 +246,8 @@ class Plant:
 
         K, c = self.configuration(theta)
         R = np.eye(3) if R_sb is None else np.asarray(R_sb, dtype=float)
-        f = self.mass * (R.T @ self.gravity_world)
-        w = -np.concatenate([np.cross(c, f), f])
+        # the gravity wrench needs only the mass and centre of mass of the inertia
+        w = -gravity_wrench(lie.spatial_inertia(self.mass, c, np.zeros((3, 3))), R, self.gravity_world)
         lo, hi = np.asarray(self.speed_min) ** 2, np.asarray(self.speed_max) ** 2
         if not bounded:
             big = (10.0 * max(float(np.max(self.speed_max, initial=0.0)), 1.0)) ** 2
