@@ -1,4 +1,4 @@
-"""``mavpin check``: the recursive closed form against Pinocchio on random states of a vehicle.
+"""The recursive closed form against Pinocchio on random states of a vehicle (``mavpin check``).
 
 For ``samples`` seeded random states (attitude, body twist, joint angles and velocities, rotor
 speeds, torques, accelerations) every equation family is evaluated three ways — Pinocchio
@@ -14,12 +14,10 @@ samples) — and the worst absolute and relative errors are reported:
 Joint torques are split by role (rotor motor torques, tilt, arm). A sample passes when its error
 vector ``e`` meets ``‖e‖∞ ≤ atol`` or ``‖e‖∞ ≤ rtol ‖ref‖∞`` (defaults ``1e-9`` and ``1e-10``).
 Orderings in the report are irrelevant (norms); the comparison converts Pinocchio's
-linear-first vectors to the thesis order.
+linear-first vectors to the thesis order. The command line is :mod:`mavpin.cli.check`.
 """
 from __future__ import annotations
 
-import argparse
-import json
 from dataclasses import asdict, dataclass
 from typing import Callable
 
@@ -193,6 +191,8 @@ def check_vehicle(vehicle, samples: int = 100, seed: int = 0, *, rtol: float = R
     """
     from .dynamics.recursive import TreeDynamics
 
+    if samples < 1:
+        raise ValueError(f"samples must be at least 1, got {samples}")
     notes = []
     if vehicle.drag and (vehicle.wings or vehicle.body_drag) and hooks is None:
         from .aero import aero_hooks  # wings and body drag, still air
@@ -232,35 +232,3 @@ def check_vehicle(vehicle, samples: int = 100, seed: int = 0, *, rtol: float = R
             e_abs, e_rel, ok = _errors(np.asarray(x), np.asarray(r), rtol, atol)
             rows.append(FamilyResult(family, backend, e_abs, e_rel, samples, ok))
     return CheckReport(vehicle.name, samples, seed, rtol, atol, tuple(rows), tuple(notes))
-
-
-def add_check_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``mavpin check`` (the lead wires this into :mod:`mavpin.cli`)."""
-    parser.add_argument("vehicle", help="bundled vehicle name (see 'mavpin list') or path to .urdf/.toml")
-    parser.add_argument("--samples", type=int, default=100, help="random states (default 100)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--rotors", choices=["bodies", "lumped", "ignored"], default="bodies",
-                        help="rotor model (thesis Table 3.1), default: bodies")
-    parser.add_argument("--no-drag", action="store_true",
-                        help="load without wing aerodynamics and body drag (rotor wrenches only)")
-    parser.add_argument("--rtol", type=float, default=RTOL, help=f"relative tolerance (default {RTOL:g})")
-    parser.add_argument("--atol", type=float, default=ATOL, help=f"absolute tolerance (default {ATOL:g})")
-    parser.add_argument("--backend", choices=["numpy", "casadi", "both"], default="both",
-                        help="closed-form backend(s) to check (default both)")
-    parser.add_argument("--perturb", type=float, default=None, metavar="REL",
-                        help="scale the closed form's body inertia by 1+REL (to see the check fail)")
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
-
-
-def run_check(args) -> int:
-    """Run ``mavpin check``; 0 if every family is within tolerance, 1 otherwise."""
-    from . import load_vehicle
-
-    if args.samples < 1:
-        raise SystemExit(f"mavpin check: --samples must be at least 1, got {args.samples}")
-    vehicle = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
-    backends = ("numpy", "casadi") if args.backend == "both" else (args.backend,)
-    report = check_vehicle(vehicle, args.samples, args.seed, rtol=args.rtol, atol=args.atol,
-                           perturb=args.perturb, backends=backends)
-    print(json.dumps(report.as_dict(), indent=2) if args.json else report.table())
-    return 0 if report.passed else 1

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import mavpin
-from mavpin.check import add_check_arguments, check_vehicle, perturbed, run_check
+from mavpin.check import check_vehicle, perturbed
+from mavpin.cli import check as check_command
 from mavpin.dynamics.recursive import TreeDynamics
 from random_vehicles import write_random_vehicles
 
@@ -22,8 +23,12 @@ def path(tmp_path_factory):
 
 def _args(*argv):
     parser = argparse.ArgumentParser()
-    add_check_arguments(parser)
+    check_command.add_arguments(parser)
     return parser.parse_args(list(argv))
+
+
+def run_check(args) -> int:
+    return check_command.run(args)
 
 
 def test_report_covers_every_family_and_passes(path):
@@ -89,8 +94,12 @@ def test_run_check_exit_codes_and_json(path, capsys):
     assert "aerodynamics included (4 wing(s)" in capsys.readouterr().out
     assert run_check(_args("quad_tilt_wing", "--samples", "2", "--no-drag")) == 0
     assert "aerodynamics" not in capsys.readouterr().out
-    with pytest.raises(SystemExit, match="samples"):
-        run_check(_args(str(path), "--samples", "0"))
+    with pytest.raises(SystemExit) as exc:  # argparse refuses it: exit code 2, one line
+        _args(str(path), "--samples", "0")
+    assert exc.value.code == 2
+    assert "argument --samples: 0: must be at least 1" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="samples must be at least 1, got 0"):
+        check_vehicle(mavpin.load_vehicle("phantom2"), samples=0)
 
 
 def test_cli_check_subcommand(path, capsys):

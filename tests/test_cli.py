@@ -1,30 +1,98 @@
-"""The ``mavpin`` command line: list, info (tables and JSON), errors and help texts."""
+"""The ``mavpin`` command line: the command registry, list, info (tables and JSON), errors and
+help texts. Subprocesses run ``sys.executable -m mavpin.cli`` or the console script next to
+``sys.executable``, with a ``PATH`` that does not hold the virtual environment (hermetic)."""
 import json
+import os
 import subprocess
+from importlib.metadata import EntryPoint
 from pathlib import Path
 import sys
 
 import pytest
 
-from mavpin.cli import main
+from mavpin.cli import ORDER, CommandLoadError, load_commands, main
 
 BUNDLED = ["phantom2", "quad_x", "hexarotor", "octorotor", "tiltrotor", "quad_fixed_wing",
            "quad_tilt_wing", "quad_arm", "iris", "hector", "hextilt_flying_arm_5"]
 
 
+COMMANDS = ["list", "info", "check", "simulate", "trim", "plan", "reproduce"]
+SCRIPT = Path(sys.executable).with_name("mavpin")  # not whatever ``mavpin`` is on PATH
+
+
+def _env(**extra):
+    """The environment of the subprocesses: no virtual environment on ``PATH``."""
+    return dict(os.environ, PATH=os.defpath, **extra)
+
+
 def run(*args):
     return subprocess.run([sys.executable, "-m", "mavpin.cli", *args], capture_output=True, text=True,
-                          timeout=300)
+                          timeout=300, env=_env())
 
 
-def test_console_script_is_installed():
-    """The console script next to this interpreter (not whatever ``mavpin`` is on ``PATH``)."""
-    script = Path(sys.executable).with_name("mavpin")
-    assert script.exists(), f"no console script at {script}: pip install the package"
-    p = subprocess.run([str(script), "--help"], capture_output=True, text=True)
-    assert p.returncode == 0
-    for word in ("list", "info", "check", "plan", "reproduce", "simulate", "trim"):
-        assert word in p.stdout
+def console(*args, **env):
+    assert SCRIPT.exists(), f"no console script at {SCRIPT}: pip install the package"
+    return subprocess.run([str(SCRIPT), *args], capture_output=True, text=True, timeout=300,
+                          env=_env(**env))
+
+
+def test_console_script_lists_every_command_in_the_documented_order():
+    p = console("--help")
+    assert p.returncode == 0, p.stderr
+    listed = [line.split()[0] for line in p.stdout.split("COMMAND\n", 1)[1].splitlines()
+              if line.startswith("    ") and not line.startswith("     ")]
+    assert listed == COMMANDS == list(ORDER)
+
+
+def test_every_registered_command_is_one_module_with_the_interface():
+    modules = load_commands()
+    assert [m.NAME for m in modules] == COMMANDS  # none vanished, none added unnoticed
+    for m in modules:
+        assert isinstance(m.HELP, str) and m.HELP and callable(m.add_arguments) and callable(m.run)
+    # the optimal-control commands are registered the same way, from their own package
+    assert [m.__name__ for m in modules][-2:] == ["optimal_control.cli.plan", "optimal_control.cli.reproduce"]
+    assert not any(m.__name__.startswith("optimal_control") for m in modules[:-2])
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_answers_help_through_the_console_script(command):
+    p = console(command, "--help")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith(f"usage: mavpin {command}") and "{s}" in p.stdout and "{b}" in p.stdout
+
+
+def _entry(name, value):
+    return EntryPoint(name=name, value=value, group="mavpin.commands")
+
+
+def test_a_broken_command_module_is_a_one_line_error_not_a_stub():
+    good = _entry("list", "mavpin.cli.list_cmd")
+    with pytest.raises(CommandLoadError, match=r"command 'plan' \(no_such_package\.plan\) cannot be "
+                                               r"loaded: ModuleNotFoundError: No module named 'no_such_package'"):
+        load_commands([good, _entry("plan", "no_such_package.plan")])
+    with pytest.raises(CommandLoadError, match="lacks NAME, HELP, add_arguments, run of the command interface"):
+        load_commands([good, _entry("json", "json")])
+    with pytest.raises(CommandLoadError, match="its NAME is 'info', not 'list'"):
+        load_commands([_entry("list", "mavpin.cli.info")])
+    with pytest.raises(CommandLoadError, match="registered twice"):
+        load_commands([good, good])
+    with pytest.raises(CommandLoadError, match="no commands are registered"):
+        load_commands([])
+
+
+def test_a_broken_installed_command_stops_the_console_script_with_one_line(tmp_path):
+    """A distribution registering a command whose module is missing: every invocation says so in
+    one line (exit 2); the command neither vanishes nor answers as 'unavailable'."""
+    dist = tmp_path / "broken_plugin-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-plugin\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[mavpin.commands]\nfly = broken_plugin.fly\n")
+    for argv in (["list"], ["fly", "--help"], ["--help"]):
+        p = console(*argv, PYTHONPATH=str(tmp_path))
+        assert p.returncode == 2, (argv, p.stdout, p.stderr)
+        assert p.stdout == "" and "Traceback" not in p.stderr
+        assert p.stderr == ("mavpin: error: command 'fly' (broken_plugin.fly) cannot be loaded: "
+                            "ModuleNotFoundError: No module named 'broken_plugin'\n")
 
 
 def test_list_names_every_bundled_vehicle(capsys):

@@ -39,7 +39,7 @@ def test_initial_guess_study_groups_optima():
 
 
 def test_cli_plan_writes_outputs(tmp_path, capsys):
-    from optimal_control.cli_commands import main
+    from mavpin.cli import main
 
     csv = tmp_path / "plan.csv"
     rc = main(["plan", "--to", "1", "2", "1", "--yaw", "30", "--intervals", "20",
@@ -56,7 +56,7 @@ def test_cli_plan_writes_outputs(tmp_path, capsys):
 
 
 def test_cli_plan_checks_output_paths_before_solving(tmp_path, capsys):
-    from optimal_control.cli_commands import main
+    from mavpin.cli import main
 
     rc = main(["plan", "--csv", str(tmp_path / "missing" / "plan.csv")])
     err = capsys.readouterr().err
@@ -69,7 +69,7 @@ def test_cli_plan_checks_output_paths_before_solving(tmp_path, capsys):
     (["plan", "--speed-max", "700", "--intervals", "10"], 1),
 ])
 def test_cli_plan_refuses_or_reports(argv, code, capsys):
-    from optimal_control.cli_commands import main
+    from mavpin.cli import main
 
     assert main(argv) == code
     captured = capsys.readouterr()
@@ -79,7 +79,7 @@ def test_cli_plan_refuses_or_reports(argv, code, capsys):
 
 def test_cli_plan_integrator_choice(tmp_path, capsys, monkeypatch):
     """`--integrator` selects the shooting scheme; both reach the target and nearly the same cost."""
-    from optimal_control.cli_commands import main
+    from mavpin.cli import main
 
     monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")  # no compile for the SE(3) variant here
     costs = {}

@@ -291,7 +291,7 @@ def test_cli_help_states_units_and_frames():
 
 
 def test_progress_is_printed_for_long_runs_only(capsys):
-    from mavpin.simulate_cli import _progress_printer
+    from mavpin.cli.simulate import _progress_printer
 
     assert _progress_printer(False, 2000) is None
     assert _progress_printer(True, 10**6) is None

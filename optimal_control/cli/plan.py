@@ -1,16 +1,24 @@
-"""``mavpin plan`` and ``mavpin reproduce`` (wired into :mod:`mavpin.cli` by the lead).
+"""``mavpin plan [VEHICLE] --to X Y Z --yaw DEG ...``: a minimum-cost flight, verified by replay.
 
-Each command has ``add_*_arguments(parser)`` (argparse) and ``run_*(args) -> int`` (exit code:
-0 solved, 1 not solved / infeasible, 2 refused input).
+Argument parsing, the translation of the arguments into an :class:`optimal_control.problem.OCProblem`
+(:func:`_problem_from_args`: checks of the numbers, the plant, the end state) and printing; the
+planning itself is :class:`optimal_control.solve.Planner`.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
-PLAN_HELP = """Plan a minimum-cost point-to-point flight (hover to hover) of any bundled or user vehicle,
+from mavpin.cli.common import add_json_argument, output_path_error, refuse
+
+NAME = "plan"
+HELP = "plan a minimum-torque (or -energy) trajectory with CasADi/IPOPT"
+MAX_INTERVALS = 2000
+DESCRIPTION = """Plan a minimum-cost point-to-point flight (hover to hover) of any bundled or user vehicle,
 on its whole dynamics: actuated joints (tilt rotors, tilt wings, arms) with their URDF limits,
 wing and body-drag wrenches, wind. Every plan is replayed through Pinocchio; it succeeds (exit
 0) only if the solver converged, the constraints hold, and the replay reaches the target within
@@ -38,13 +46,13 @@ MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code about 1.2x faster per solve
 configuration is --solver fatrop (IPOPT, the default, is the more robust)."""
 
 
-def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
-    from .plant import ACTUATIONS
-    from .problem import OBJECTIVES
-    from .solve import SOLVERS, TRANSCRIPTIONS
-    from .transcriptions.shooting import INTEGRATORS
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..plant import ACTUATIONS
+    from ..problem import OBJECTIVES
+    from ..solve import SOLVERS, TRANSCRIPTIONS
+    from ..transcriptions.shooting import INTEGRATORS
 
-    parser.description = PLAN_HELP
+    parser.description = DESCRIPTION
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("vehicle", nargs="?", default="phantom2",
                         help="bundled vehicle name (mavpin list) or URDF/TOML file (default: phantom2)")
@@ -102,35 +110,16 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override every rotor's maximum speed [rad/s]")
     parser.add_argument("--plot", metavar="FILE", help="write the 3-D path and rotor speeds (PNG or SVG by suffix)")
     parser.add_argument("--csv", metavar="FILE", help="write node trajectories as CSV")
-    parser.add_argument("--json", action="store_true",
-                        help="print the result (statistics, failures, trajectories) as JSON on stdout "
-                             "(the one-line summary then goes to stderr)")
+    add_json_argument(parser, "the result (statistics, failures, trajectories; the one-line summary "
+                              "then goes to stderr)")
     parser.add_argument("--no-replay", action="store_true",
                         help="skip the Pinocchio replay (the plan is then reported as not verified, exit 1)")
 
 
-MAX_INTERVALS = 2000
-
-
-def _check_output(option: str, path: str | None) -> None:
-    """Refuse an output path whose folder does not exist or cannot be written (before any solve)."""
-    import os
-    from pathlib import Path
-
-    from .problem import ProblemError
-
-    if path is None:
-        return
-    folder = Path(path).expanduser().resolve().parent
-    if not folder.is_dir():
-        raise ProblemError(f"{option} {path}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise ProblemError(f"{option} {path}: folder {folder} is not writable")
-
-
 def _problem_from_args(args):
-    from .plant import load_plant
-    from .problem import OCProblem, ProblemError
+    from .. import targets
+    from ..plant import load_plant
+    from ..problem import OCProblem, ProblemError
 
     target = np.asarray(args.to, dtype=float)
     start = np.asarray(args.start, dtype=float)
@@ -150,8 +139,10 @@ def _problem_from_args(args):
         raise ProblemError(f"--wind must be finite [m/s], got {args.wind}")
     if args.min_altitude is not None and not np.isfinite(args.min_altitude):
         raise ProblemError(f"--min-altitude must be finite [m], got {args.min_altitude}")
-    for option in ("csv", "plot"):
-        _check_output(f"--{option}", getattr(args, option))
+    for option, path in (("--csv", args.csv), ("--plot", args.plot)):  # before any solve
+        err = output_path_error(option, path) if path else None
+        if err:
+            raise ProblemError(err)
     plant = load_plant(args.vehicle, speed_max=args.speed_max, wind=args.wind,
                        failed_rotors=args.fail_rotor, actuation=args.actuation)
     for option, vals in (("--joints-start", args.joints_start), ("--joints-target", args.joints_target)):
@@ -167,8 +158,6 @@ def _problem_from_args(args):
                                        start_joints=args.joints_start, target_joints=args.joints_target,
                                        min_altitude=args.min_altitude, hold_level=args.level,
                                        wing_stall_limits=args.stall_limits)
-    from . import targets
-
     final, free = None, ()
     if args.to_speed is not None:
         final, free = targets.trimmed_flight(plant, args.to_speed, target), ("x",)
@@ -184,11 +173,10 @@ def _problem_from_args(args):
     return plant, problem
 
 
-def run_plan(args) -> int:
-    import json
-
-    from .result import _jsonable
-    from .solve import Planner
+def run(args) -> int:
+    """0 solved and verified by the replay, 1 not, 2 refused input."""
+    from ..result import _jsonable
+    from ..solve import Planner
 
     try:
         plant, problem = _problem_from_args(args)
@@ -198,8 +186,7 @@ def run_plan(args) -> int:
         planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
                           integrator=args.integrator, steps=args.steps)
     except ValueError as exc:
-        print(f"mavpin plan: error: {exc}", file=sys.stderr)
-        return 2
+        return refuse(NAME, str(exc))
     result = planner.solve(problem, verify=not args.no_replay)
     print(result.summary(), file=sys.stderr if args.json else sys.stdout)
     if args.json:
@@ -208,9 +195,7 @@ def run_plan(args) -> int:
         result.to_csv(args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
-        from pathlib import Path
-
-        from . import plots
+        from .. import plots
 
         fig = plots.paths_figure([result], f"{plant.name}: plan to {tuple(args.to)} m, yaw {args.yaw:g}°")
         path = Path(args.plot)
@@ -221,49 +206,3 @@ def run_plan(args) -> int:
         plt.close(fig)
         print(f"wrote {path}, " + ", ".join(str(x) for x in speeds_path), file=sys.stderr)
     return 0 if (result.success and result.verified) else 1
-
-
-REPRODUCE_HELP = """Reproduce the thesis's optimal-control experiments (§4.3): the 12 cases of Table 4.2
-(Phantom 2 of Table 4.1, 5 s, 50 intervals, hover to hover from the origin; final yaw +90°,
-+45°, 0° with the standard Rot(z, ·); final positions in {s} [m]) with every transcription and
-solver, each plan replayed through Pinocchio, and the initial-guess study of §4.3.2. Writes
-table.md, table.json and figures (PNG and SVG) into --out."""
-
-
-def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.description = REPRODUCE_HELP
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("what", nargs="?", choices=["thesis"], default="thesis", help="what to reproduce")
-    parser.add_argument("--out", default="thesis_reproduction", metavar="DIR", help="output directory")
-    parser.add_argument("--guesses", type=int, default=10, help="initial guesses in the study (default 10)")
-    parser.add_argument("--no-figures", action="store_true", help="tables only")
-
-
-def run_reproduce(args) -> int:
-    from .thesis import reproduce
-
-    if args.guesses < 1:
-        print(f"mavpin reproduce: error: --guesses must be ≥ 1, got {args.guesses}", file=sys.stderr)
-        return 2
-
-    def progress(msg: str) -> None:
-        print(msg, file=sys.stderr, flush=True)
-
-    payload = reproduce(args.out, guesses=args.guesses, progress=progress, figures=not args.no_figures)
-    ok = all(r["success"] for r in payload["rows"] if r["config"].startswith("shooting/ipopt"))
-    print(f"wrote {args.out}/table.md, table.json" + ("" if args.no_figures else " and figures"))
-    return 0 if ok else 1
-
-
-def main(argv=None) -> int:
-    """Stand-alone entry point: ``python -m optimal_control.cli_commands plan|reproduce ...``."""
-    parser = argparse.ArgumentParser(prog="mavpin")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_plan_arguments(sub.add_parser("plan", help="plan an optimal flight"))
-    add_reproduce_arguments(sub.add_parser("reproduce", help="reproduce the thesis experiments"))
-    args = parser.parse_args(argv)
-    return run_plan(args) if args.command == "plan" else run_reproduce(args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,15 +1,18 @@
-"""``mavpin trim VEHICLE [--speed V] [--climb GAMMA] [--json]``: hover or steady-flight trim."""
+"""``mavpin trim VEHICLE [--speed V] [--climb GAMMA] [--json]``: hover or steady-flight trim
+(:func:`mavpin.steady_flight.trim`)."""
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 import numpy as np
 
-from .simulate_cli import airspeed, climb_angle
+from .common import (add_json_argument, add_rotor_model_argument, add_vehicle_argument, airspeed,
+                     climb_angle, refuse)
 
-HELP = """\
+NAME = "trim"
+HELP = "hover or steady (level/climbing) flight trim"
+DESCRIPTION = """\
 Finds the steady straight flight of a vehicle: constant velocity V along world x tilted up by
 the climb angle GAMMA (v_s = V (cos GAMMA, 0, sin GAMMA) in the world frame {s}, z up, calm
 air), zero angular velocity, rotors at constant speed, tilt/wing joints at rest. V = 0 is the
@@ -26,22 +29,20 @@ the trim (attitude, speeds, power, power saved, ...). Exit code 0 for a trim wit
 1 otherwise, 2 for bad arguments."""
 
 
-def add_trim_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``mavpin trim`` (called by :mod:`mavpin.cli`)."""
-    parser.description = HELP
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = DESCRIPTION
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("vehicle", help="bundled vehicle name (see 'mavpin list') or path to .urdf/.toml")
+    add_vehicle_argument(parser)
     parser.add_argument("--speed", type=airspeed, default=0.0, metavar="V",
                         help="airspeed along the flight path [m/s], >= 0 (default 0: hover)")
     parser.add_argument("--climb", type=climb_angle, default=0.0, metavar="GAMMA",
                         help="climb angle of the flight path [rad], in (-pi/2, pi/2) "
                              "(default 0: level)")
-    parser.add_argument("--rotors", choices=["bodies", "lumped", "ignored"], default="bodies",
-                        help="rotor model (thesis Table 3.1; default bodies)")
+    add_rotor_model_argument(parser)
     parser.add_argument("--no-limits", action="store_true",
                         help="leave motor voltage/current and joint effort limits out of the "
                              "solve (they are still checked and reported)")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_json_argument(parser, "the result")
 
 
 def _print(r) -> None:
@@ -67,22 +68,18 @@ def _print(r) -> None:
     print(f"residual         {r.residual:.3e} (max |a| of the Pinocchio dynamics, m/s^2 | rad/s^2)")
 
 
-def run_trim(args) -> int:
-    """Run ``mavpin trim``; exit code 0 for a feasible trim, 1 otherwise."""
-    from . import load_vehicle
-    from .steady_flight import trim
+def run(args) -> int:
+    """0 for a trim within all limits, 1 otherwise, 2 for bad arguments."""
+    from .. import load_vehicle
+    from ..steady_flight import trim
 
     veh = load_vehicle(args.vehicle, rotors=args.rotors)
     try:
         r = trim(veh, args.speed, args.climb, limits=not args.no_limits)
     except ValueError as exc:
-        print(f"mavpin trim: error: {exc}", file=sys.stderr)
-        return 2
+        return refuse(NAME, str(exc))
     if args.json:
         print(json.dumps(r.as_dict(), indent=2))
     else:
         _print(r)
     return 0 if r.feasible else 1
-
-
-__all__ = ["add_trim_arguments", "run_trim", "HELP"]

@@ -1,0 +1,142 @@
+"""What every ``mavpin`` command shares: argument types, the vehicle and rotor-model arguments,
+the output-path check, the ``--json`` rule, the frames epilog and the one-line error.
+
+Argument types (argparse ``type=``) refuse a bad value with a message naming the value and its
+unit; argparse then prints ``mavpin CMD: error: argument --X: …`` and exits with code 2.
+
+The ``--json`` rule: with ``--json`` a command prints exactly one JSON document on stdout and
+nothing else there; progress, warnings, summaries and "wrote FILE" lines go to stderr (or into
+the JSON document).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+FRAMES_EPILOG = (
+    "Frames: {s} world (z up, gravity along -z); {b} body = URDF root link frame. "
+    "Twists are (angular, linear), wrenches (moment, force) in the thesis ordering; "
+    "rotor speeds in rad/s about each rotor's axis. See docs/conventions.md."
+)
+VEHICLE_HELP = "bundled vehicle name (see 'mavpin list') or path to .urdf/.toml"
+ROTOR_MODES = ("bodies", "lumped", "ignored")
+
+
+def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
+    """The positional ``vehicle``: a bundled name or a ``.urdf``/``.toml`` path."""
+    parser.add_argument("vehicle", help=VEHICLE_HELP)
+
+
+def add_rotor_model_argument(parser: argparse.ArgumentParser) -> None:
+    """``--rotors bodies|lumped|ignored`` (thesis Table 3.1), default ``bodies``."""
+    parser.add_argument("--rotors", choices=ROTOR_MODES, default="bodies",
+                        help="rotor model (thesis Table 3.1): rotor bodies, locked and lumped into "
+                             "their parent, or ignored (default: bodies)")
+
+
+def add_json_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--json``: print ``what`` as the only output on stdout (the module's ``--json`` rule)."""
+    parser.add_argument("--json", action="store_true",
+                        help=f"print {what} as JSON on stdout, and nothing else there "
+                             "(messages go to stderr)")
+
+
+def refuse(command: str, message: str) -> int:
+    """Print ``mavpin COMMAND: error: MESSAGE`` (one line, stderr) and return exit code 2."""
+    print(f"mavpin {command}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def warn(command: str, message: str) -> None:
+    """Print ``mavpin COMMAND: warning: MESSAGE`` (one line, stderr)."""
+    print(f"mavpin {command}: warning: {message}", file=sys.stderr)
+
+
+def positive_number(unit: str):
+    """argparse ``type=``: a finite number > 0 (the message names the value and the unit)."""
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number; give a finite number > 0 [{unit}]")
+        if not (math.isfinite(x) and x > 0):
+            raise argparse.ArgumentTypeError(f"{text}: must be a finite number > 0 [{unit}]")
+        return x
+    return parse
+
+
+def finite_number(unit: str):
+    """argparse ``type=``: a finite number."""
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number [{unit}]")
+        if not math.isfinite(x):
+            raise argparse.ArgumentTypeError(f"{text}: must be a finite number [{unit}]")
+        return x
+    return parse
+
+
+def positive_integer(text: str) -> int:
+    """argparse ``type=``: an integer >= 1 (a count)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; give a whole number >= 1")
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text}: must be at least 1")
+    return n
+
+
+def airspeed(text: str) -> float:
+    """argparse ``type=``: an airspeed [m/s], finite and >= 0."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give the airspeed in m/s (>= 0)")
+    if not (math.isfinite(x) and x >= 0):
+        raise argparse.ArgumentTypeError(f"{text}: the airspeed must be a finite number >= 0 [m/s] "
+                                         "(0: hover; the flight is along world x, so no negative speed)")
+    return x
+
+
+def climb_angle(text: str) -> float:
+    """argparse ``type=``: a climb angle [rad] in (−π/2, π/2) (a path can not be vertical)."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give the climb angle in rad")
+    if not (math.isfinite(x) and abs(x) < math.pi / 2):
+        hint = (f"; {text} rad is {math.degrees(x):.4g} deg: for {text} deg write "
+                f"{math.radians(x):.6g}" if math.isfinite(x) and abs(x) < 90 else "")
+        raise argparse.ArgumentTypeError(
+            f"{text}: the climb angle of the flight path is in radians and must be strictly between "
+            f"-pi/2 and pi/2 (-1.5708 .. 1.5708 rad, i.e. less than 90 deg up or down){hint}")
+    return x
+
+
+def output_path_error(option: str, path: str, suffixes=None) -> str | None:
+    """Why ``path`` cannot be written by ``option`` (``None`` if it can), checked before any work:
+    the folder must exist and take a new file, the path must not be a folder, and its suffix must
+    be one of ``suffixes`` (if given). Probes by creating the file (removed again if it was new)."""
+    p = Path(path).expanduser()
+    where = f"{option} {path}"
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        return f"{where}: unsupported file type {p.suffix or '(none)'!r}; use one of {', '.join(sorted(suffixes))}"
+    if p.is_dir():
+        return f"{where}: is a directory; give a file name"
+    folder = p.parent
+    if not folder.is_dir():
+        return f"{where}: the folder {str(folder)!r} does not exist; create it first or choose another path"
+    existed = p.exists()
+    try:
+        with open(p, "a"):
+            pass
+    except OSError as exc:
+        return f"{where}: cannot write this file ({exc.strerror or exc}); choose a writable folder"
+    if not existed:
+        p.unlink(missing_ok=True)
+    return None

@@ -1,0 +1,194 @@
+"""``mavpin simulate``: integrate a vehicle's dynamics from the command line.
+
+    mavpin simulate VEHICLE [--duration T] [--dt DT] [--method rk4|adaptive]
+                            [--hover | --speeds W1 W2 ... | --trim V [--climb GAMMA]]
+                            [--csv FILE] [--npz FILE]
+                            [--plot FILE.png|.svg] [--json]
+
+The held inputs are :func:`mavpin.held_inputs.held_inputs`, the run
+:func:`mavpin.simulation.simulate`, the figure :func:`mavpin.simulate_plot.plot_simulation`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .common import (add_json_argument, add_rotor_model_argument, add_vehicle_argument, airspeed,
+                     climb_angle, finite_number, output_path_error, positive_number, refuse, warn)
+
+NAME = "simulate"
+HELP = "integrate the forward dynamics on the Lie group"
+DESCRIPTION = """\
+Integrates the forward dynamics (Pinocchio ABA with rotor thrust and drag torques, thesis
+eq. 3.1.5, and wing/body-drag wrenches when the vehicle has them) on the configuration Lie
+group, starting level and at rest at the origin of the world frame {s} (z up).
+Inputs are held constant: --hover uses the hover rotor speeds (mavpin.wrenches.hover);
+--speeds gives one speed per rotor [rad/s], in the order of 'mavpin info'; --trim V starts
+at the steady-flight trim at V [m/s] (see 'mavpin trim') instead of at rest. Rotors that are
+bodies of the model (--rotors bodies) start at these speeds and their motors apply the constant
+torque that balances their drag torque at t = 0; other rotors take the speeds as inputs.
+Units: SI (s, m, rad, rad/s, N, N*m, W, J). The summary reports the final position of {b} in
+{s} [m], the drift (distance from the straight line at the initial velocity) [m], the
+attitude change [rad], the maximum speed [m/s] and angular rate [rad/s].
+CSV/NPZ columns: t, q (position in {s}, quaternion x y z w, joints), v (linear and angular
+velocity of {b} in {b}, joint rates), rotor speeds, joint torques, mechanical and electrical
+power per actuator.
+Status: "success" needs the integration to reach the final time ("integration_ok") and the run
+to break no limit; "violations" lists every limit broken (rotor speed limits, joint position,
+velocity and effort limits, motor voltage/current saturation, a hover the rotors cannot hold).
+Exit code 0 for success, 1 for a failed or limit-breaking run, 2 for bad arguments.
+At most 1,000,000 output times (duration/dt) per run."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = DESCRIPTION
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    add_vehicle_argument(parser)
+    parser.add_argument("--duration", type=positive_number("s"), default=10.0, metavar="T",
+                        help="simulated time [s], > 0 (default 10)")
+    parser.add_argument("--dt", type=positive_number("s"), default=0.01, metavar="DT",
+                        help="RK4 step, and output interval of the adaptive method [s] (default 0.01)")
+    parser.add_argument("--method", choices=["rk4", "adaptive"], default="rk4",
+                        help="fixed-step RK4 on the Lie group, or adaptive Dormand-Prince 5(4) "
+                             "(default rk4)")
+    parser.add_argument("--rtol", type=positive_number("1"), default=1e-8,
+                        help="adaptive: relative tolerance per step on the state's tangent "
+                             "components (default 1e-8)")
+    parser.add_argument("--atol", type=positive_number("SI unit of each component"), default=1e-10,
+                        help="adaptive: absolute tolerance per step, in the SI unit of each tangent "
+                             "component: m, rad, m/s, rad/s (default 1e-10)")
+    add_rotor_model_argument(parser)
+    parser.add_argument("--no-drag", action="store_true", help="ignore wings and body drag")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--hover", action="store_true", help="hold the hover rotor speeds (default)")
+    group.add_argument("--speeds", type=finite_number("rad/s"), nargs="+", metavar="W",
+                       help="constant rotor speeds [rad/s], one per rotor")
+    group.add_argument("--trim", type=airspeed, metavar="V",
+                       help="start at the steady-flight trim of airspeed V [m/s] along world x "
+                            "('mavpin trim') and hold its inputs; the drift is then the distance "
+                            "from the trim's straight path")
+    parser.add_argument("--climb", type=climb_angle, default=0.0, metavar="GAMMA",
+                        help="with --trim: climb angle of the path [rad], in (-pi/2, pi/2) (default 0)")
+    parser.add_argument("--csv", metavar="FILE", help="write the trajectory as CSV")
+    parser.add_argument("--npz", metavar="FILE", help="write all arrays as NumPy .npz")
+    parser.add_argument("--plot", metavar="FILE", help="plot position, attitude, speeds (.png or .svg)")
+    add_json_argument(parser, "the summary (with the files written)")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _output_files(args) -> dict[str, str]:
+    """The files this run will write, by option (``.npz`` appended as ``numpy.savez`` does)."""
+    files = {}
+    if args.csv:
+        files["csv"] = args.csv
+    if args.npz:
+        files["npz"] = args.npz if args.npz.endswith(".npz") else args.npz + ".npz"
+    if args.plot:
+        files["plot"] = args.plot
+    return files
+
+
+def _progress_printer(quiet: bool, n_outputs: int):
+    """Prints ``t / T`` to stderr every 10 % for runs with more than 2000 output times."""
+    if quiet or n_outputs <= 2000:
+        return None
+    state = {"next": 0.1}
+
+    def report(t, duration):
+        if t >= state["next"] * duration - 1e-12:
+            print(f"  simulated {t:8.3f} of {duration:g} s ({100 * t / duration:3.0f} %)",
+                  file=sys.stderr, flush=True)
+            state["next"] += 0.1
+    return report
+
+
+def _print_summary(s: dict) -> None:
+    rows = [
+        ("vehicle", s["vehicle"], ""), ("method", s["method"], ""),
+        ("result", "success" if s["success"] else "FAILED", s["message"]),
+        *[("violation", v, "") for v in s["violations"]],
+        ("final time", f"{s['final_time']:.6g}", "s"),
+        ("final position", "(" + ", ".join(f"{x:+.6e}" for x in s["final_position"]) + ")", "m, in {s}"),
+        ("drift", f"{s['drift']:.3e}", "m, from the straight line at the initial velocity"),
+        ("attitude change", f"{s['attitude_change']:.3e}", "rad"),
+        ("max speed", f"{s['max_speed']:.6g}", "m/s"),
+        ("max angular rate", f"{s['max_angular_rate']:.6g}", "rad/s"),
+        ("mean mech. power", f"{s['mean_mechanical_power']:.6g}", "W (all actuators)"),
+        ("electrical energy", "none" if s["electrical_energy"] is None else
+         f"{s['electrical_energy']:.6g}", "J (actuators with a motor model)"),
+        ("steps", f"{s['steps']} ({s['rejected']} rejected, {s['evaluations']} dynamics calls)", ""),
+    ]
+    for name, val, unit in rows:
+        print(f"{name:<18}{val:<44} {unit}".rstrip())
+
+
+def _argument_error(args) -> str | None:
+    """What is wrong with the arguments (before the vehicle is loaded), or ``None``."""
+    from ..simulate_plot import plot_file_types
+    from ..simulation import output_count
+
+    if args.climb != 0.0 and args.trim is None:
+        return f"--climb {args.climb:g}: only meaningful with --trim V"
+    try:
+        output_count(args.duration, args.dt)
+    except ValueError as exc:
+        return f"--duration/--dt: {exc}"
+    suffixes = None
+    if args.plot:
+        suffixes = plot_file_types()
+        if suffixes is None:
+            return (f"--plot {args.plot}: plotting needs matplotlib, which is not installed "
+                    "(pip install 'mavpin[plot]')")
+    for option, path in (("--csv", args.csv), ("--npz", _output_files(args).get("npz")),
+                         ("--plot", args.plot)):
+        if path:
+            err = output_path_error(option, path, suffixes if option == "--plot" else None)
+            if err:
+                return err
+    return None
+
+
+def run(args) -> int:
+    """0 for a run that reached the final time within every limit, 1 for a failed or
+    limit-breaking run, 2 for bad arguments."""
+    from .. import load_vehicle
+    from ..held_inputs import held_inputs
+    from ..simulate_plot import plot_simulation
+    from ..simulation import simulate
+
+    err = _argument_error(args)
+    if err:
+        return refuse(NAME, err)
+    veh = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
+    try:
+        held = held_inputs(veh, speeds=args.speeds, trim_speed=args.trim, climb=args.climb)
+    except ValueError as exc:
+        option = f"--trim {args.trim:g}" if args.trim is not None else "--speeds"
+        return refuse(NAME, f"{option}: {exc}")
+    for w in held.warnings:
+        warn(NAME, w)
+    n_out = int(args.duration / args.dt)
+    try:
+        res = simulate(veh, args.duration, q0=held.q0, v0=held.v0, speeds=held.speeds,
+                       torques=held.torques, dt=args.dt, method=args.method, rtol=args.rtol,
+                       atol=args.atol, progress=_progress_printer(args.quiet or args.json, n_out))
+    except ValueError as exc:  # the library's own argument checks
+        return refuse(NAME, str(exc))
+    res = res.with_violations(held.violations)
+    files = _output_files(args)
+    if args.csv:
+        res.to_csv(args.csv)
+    if args.npz:
+        res.to_npz(args.npz)
+    if args.plot:
+        plot_simulation(res, args.plot)
+    s = res.summary()
+    if args.json:
+        s["files"] = files
+        print(json.dumps(s, indent=2))
+    else:
+        _print_summary(s)
+        for option, path in files.items():
+            print(f"{'wrote ' + option:<18}{path}")
+    return 0 if res.success else 1
