@@ -363,8 +363,8 @@ class Trajectory:
         except FileNotFoundError:
             raise TrajectoryFileError(f"{where}: no such file") from None
         except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-            why = ("it holds pickled Python objects, which are not read (allow_pickle=False)"
-                   if "pickle" in str(exc) else f"it is not a NumPy .npz archive ({exc})")
+            why = (f"it is not a NumPy .npz archive ({exc})" if not _looks_pickled(path, exc)
+                   else "it holds pickled Python objects, which are not read (allow_pickle=False)")
             raise TrajectoryFileError(f"{where}: cannot read the trajectory: {why}") from None
         if not isinstance(files, dict) or "header" not in files:
             raise TrajectoryFileError(f"{where}: field 'header' is missing (not a file written by "
@@ -426,6 +426,18 @@ class Trajectory:
                 and self.input_names == other.input_names)
 
 
+def _looks_pickled(path, exc) -> bool:
+    """Whether a file ``np.load`` refused holds pickled data: an object array in an archive,
+    or a pickle (protocol 2 or later starts with byte 0x80); numpy calls any other file a pickle."""
+    if "Object arrays" in str(exc):
+        return True
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(1) == b"\x80"
+    except OSError:
+        return False
+
+
 def _kind_of(jmodel, nq: int) -> str:
     """``"revolute"``, ``"prismatic"`` or ``"continuous"`` of a Pinocchio joint model."""
     if nq == 2:
@@ -466,7 +478,7 @@ def _float_array(where, name, x, ndim):
     if not np.all(np.isfinite(a)):
         bad = np.argwhere(~np.isfinite(a))[0]
         raise TrajectoryFileError(f"{where}: field {name!r} holds a non-finite value "
-                                  f"{a[tuple(bad)]!r} at index {tuple(int(i) for i in bad)}")
+                                  f"{float(a[tuple(bad)])!r} at index {tuple(int(i) for i in bad)}")
     a.setflags(write=False)
     return a
 
