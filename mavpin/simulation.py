@@ -40,7 +40,7 @@ motor voltage/current limits: the inputs are applied unclipped) is listed in ``v
 ``success`` needs both: the final time reached and no violation. A run records at most
 :data:`MAX_OUTPUT_SAMPLES` output times (``duration / dt``); more is refused before any work.
 
-The command line (``mavpin simulate``) is in :mod:`mavpin.simulate_cli`.
+The command line (``mavpin simulate``) is in :mod:`mavpin.cli.simulate`.
 """
 from __future__ import annotations
 

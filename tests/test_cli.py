@@ -144,3 +144,36 @@ def test_check_passes_on_phantom2_and_fails_on_a_perturbed_closed_form(capsys):
     assert main(["check", "phantom2", "--samples", "5", "--perturb", "1e-6"]) != 0
     out = capsys.readouterr().out
     assert "FAIL" in out.upper()
+
+
+# -- the library functions behind the commands ------------------------------------------------
+
+def test_info_prints_the_library_summary(capsys):
+    from mavpin import load_vehicle
+    from mavpin.summary import vehicle_summary
+
+    s = vehicle_summary(load_vehicle("quad_tilt_wing", rotors="lumped"))
+    assert main(["info", "quad_tilt_wing", "--rotors", "lumped", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(s))
+    assert s["rotor_mode"] == "lumped" and len(s["wings"]) == 4 and s["hover"]["feasible"]
+
+
+def test_held_inputs_of_simulate_refuse_what_cannot_be_held():
+    import numpy as np
+
+    from mavpin import load_vehicle
+    from mavpin.held_inputs import held_inputs
+
+    veh = load_vehicle("phantom2", rotors="lumped")
+    with pytest.raises(ValueError, match="not both"):
+        held_inputs(veh, speeds=[800.0] * 4, trim_speed=1.0)
+    with pytest.raises(ValueError, match=r"a climb angle \(0.1 rad\) needs a trim speed"):
+        held_inputs(veh, climb=0.1)
+    with pytest.raises(ValueError, match="speeds has 3 entries"):
+        held_inputs(veh, speeds=[800.0] * 3)
+    h = held_inputs(veh)  # the hover: every rotor is an input in lumped mode
+    assert h.violations == () and h.warnings == ()
+    np.testing.assert_allclose(h.speeds, 800.16, atol=0.01)
+    np.testing.assert_array_equal(h.v0, np.zeros(veh.model.nv))
+    w = held_inputs(veh, speeds=[700.0, 800.0, 900.0, 1000.0])
+    np.testing.assert_array_equal(w.speeds, [700.0, 800.0, 900.0, 1000.0])

@@ -103,7 +103,7 @@ def test_trim_refuses_bad_speeds(capsys, value):
     assert f"argument --speed: {value}: the airspeed must be a finite number >= 0 [m/s]" in err
 
 
-def test_trim_climb_is_an_angle_in_radians_below_90_degrees(capsys):
+def test_climb_of_trim_is_an_angle_in_radians_below_90_degrees(capsys):
     code, out, err = cli(capsys, "trim", "phantom2", "--climb", "10")
     assert code == 2 and out == ""
     assert "argument --climb: 10: the climb angle of the flight path is in radians" in err

@@ -54,13 +54,18 @@ def warn(command: str, message: str) -> None:
     print(f"mavpin {command}: warning: {message}", file=sys.stderr)
 
 
+def _parse(text: str, convert, expected: str):
+    """``convert(text)``, or an ``ArgumentTypeError`` "'TEXT' is not EXPECTED"."""
+    try:
+        return convert(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {expected}") from None
+
+
 def positive_number(unit: str):
     """argparse ``type=``: a finite number > 0 (the message names the value and the unit)."""
     def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number; give a finite number > 0 [{unit}]")
+        x = _parse(text, float, f"a number; give a finite number > 0 [{unit}]")
         if not (math.isfinite(x) and x > 0):
             raise argparse.ArgumentTypeError(f"{text}: must be a finite number > 0 [{unit}]")
         return x
@@ -70,10 +75,7 @@ def positive_number(unit: str):
 def finite_number(unit: str):
     """argparse ``type=``: a finite number."""
     def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number [{unit}]")
+        x = _parse(text, float, f"a number [{unit}]")
         if not math.isfinite(x):
             raise argparse.ArgumentTypeError(f"{text}: must be a finite number [{unit}]")
         return x
@@ -82,10 +84,7 @@ def finite_number(unit: str):
 
 def positive_integer(text: str) -> int:
     """argparse ``type=``: an integer >= 1 (a count)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; give a whole number >= 1")
+    n = _parse(text, int, "an integer; give a whole number >= 1")
     if n < 1:
         raise argparse.ArgumentTypeError(f"{text}: must be at least 1")
     return n
@@ -93,10 +92,7 @@ def positive_integer(text: str) -> int:
 
 def airspeed(text: str) -> float:
     """argparse ``type=``: an airspeed [m/s], finite and >= 0."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give the airspeed in m/s (>= 0)")
+    x = _parse(text, float, "a number; give the airspeed in m/s (>= 0)")
     if not (math.isfinite(x) and x >= 0):
         raise argparse.ArgumentTypeError(f"{text}: the airspeed must be a finite number >= 0 [m/s] "
                                          "(0: hover; the flight is along world x, so no negative speed)")
@@ -105,10 +101,7 @@ def airspeed(text: str) -> float:
 
 def climb_angle(text: str) -> float:
     """argparse ``type=``: a climb angle [rad] in (−π/2, π/2) (a path can not be vertical)."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give the climb angle in rad")
+    x = _parse(text, float, "a number; give the climb angle in rad")
     if not (math.isfinite(x) and abs(x) < math.pi / 2):
         hint = (f"; {text} rad is {math.degrees(x):.4g} deg: for {text} deg write "
                 f"{math.radians(x):.6g}" if math.isfinite(x) and abs(x) < 90 else "")
