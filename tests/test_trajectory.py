@@ -294,3 +294,19 @@ def test_a_trajectory_that_does_not_fit_the_vehicle_is_refused(phantom2_plan):
     veh = phantom2_plan.plant.vehicle
     with pytest.raises(ValueError, match="q0, speeds cannot be given with a trajectory"):
         simulate(veh, phantom2_plan.trajectory, q0=veh.neutral(), speeds=np.ones(4))
+
+
+def test_the_trajectory_example_of_the_simulation_doc_runs(tmp_path, monkeypatch):
+    """docs/simulation.md's trajectory block (tests/test_simulate_docs.py runs its first block)."""
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "simulation.md").read_text(encoding="utf-8")
+    section = doc.split("### Trajectory (", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert len(blocks) == 1
+    monkeypatch.chdir(tmp_path)  # the example writes hover_wobble.npz
+    ns = {}
+    exec(compile(blocks[0], "docs/simulation.md", "exec"), ns)
+    assert (tmp_path / "hover_wobble.npz").exists() and ns["again"].success
+    assert ns["mid"].q.shape == (7,)
