@@ -196,10 +196,10 @@ def state_names(vehicle: Vehicle) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return tuple(qn), tuple(vn)
 
 
-def _aero_wrench_b(vehicle, q, v, wind, t) -> np.ndarray:
-    from .aero.pinocchio_path import aero_wrenches
-
-    fext = aero_wrenches(vehicle, q, v, wind=wind, t=t)
+def body_wrench(vehicle, q, fext) -> np.ndarray:
+    """Total of the per-joint external forces ``fext`` (Pinocchio, each in its joint's frame) as
+    one wrench about the origin of ``{b}``, in ``{b}``, thesis order ``(τ, f)`` [N·m, N], at
+    configuration ``q``: ``Σ_j Ad*_{T_{j,b}} F_j``."""
     data = vehicle.data()
     pin.forwardKinematics(vehicle.model, data, q)
     bMs = data.oMi[1].inverse()
@@ -207,6 +207,12 @@ def _aero_wrench_b(vehicle, q, v, wind, t) -> np.ndarray:
     for j in range(1, vehicle.model.njoints):
         F += (bMs * data.oMi[j]).act(fext[j])
     return force_from_pin(F.vector)
+
+
+def _aero_wrench_b(vehicle, q, v, wind, t) -> np.ndarray:
+    from .aero.pinocchio_path import aero_wrenches
+
+    return body_wrench(vehicle, q, aero_wrenches(vehicle, q, v, wind=wind, t=t))
 
 
 def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
@@ -378,4 +384,4 @@ def limit_violations(vehicle, t, q, v, speeds, joint_torques, voltages, currents
     return out
 
 
-__all__ = ["SimulationResult", "record_outputs", "run_trajectory", "state_names", "limit_violations"]
+__all__ = ["SimulationResult", "record_outputs", "run_trajectory", "body_wrench", "state_names", "limit_violations"]

@@ -310,3 +310,18 @@ def test_the_trajectory_example_of_the_simulation_doc_runs(tmp_path, monkeypatch
     exec(compile(blocks[0], "docs/simulation.md", "exec"), ns)
     assert (tmp_path / "hover_wobble.npz").exists() and ns["again"].success
     assert ns["mid"].q.shape == (7,)
+
+
+def test_body_wrench_sums_the_joint_forces_in_the_body_frame():
+    """simulate_outputs.body_wrench (the aero wrench of the records) against the allocation."""
+    from mavpin.simulate_outputs import body_wrench
+    from mavpin.wrenches import allocation_matrix, rotor_external_forces
+
+    veh = mavpin.load_vehicle("tiltrotor", rotors="lumped")
+    rng = np.random.default_rng(11)
+    q = veh.neutral()
+    q[[j.idx_q for j in veh.joints]] = rng.uniform(-0.5, 0.5, len(veh.joints))
+    w = rng.uniform(200, 900, veh.n_rotors)
+    expected = allocation_matrix(veh, q) @ w**2
+    np.testing.assert_allclose(body_wrench(veh, q, rotor_external_forces(veh, w)), expected,
+                               rtol=1e-12, atol=1e-12 * np.abs(expected).max())
