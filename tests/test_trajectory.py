@@ -325,3 +325,31 @@ def test_body_wrench_sums_the_joint_forces_in_the_body_frame():
     expected = allocation_matrix(veh, q) @ w**2
     np.testing.assert_allclose(body_wrench(veh, q, rotor_external_forces(veh, w)), expected,
                                rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+
+
+def test_spline_and_rotor_body_plans_replay_alike_in_simulate():
+    """The thesis splines' rotor speeds are cubic Hermite between nodes (slopes kept); a rotor-body
+    plan's motor torques are held and its rotor speeds are joint rates."""
+    from optimal_control import OCProblem, Planner, load_plant, phantom2_table_4_1
+
+    p2 = load_plant("phantom2")
+    rs = Planner(p2, 10, "splines", "ipopt", compiled=False).solve(
+        OCProblem.point_to_point(p2, (1.0, 0.0, 0.5), 0.0, duration=2.0))
+    tr = rs.trajectory
+    assert tr.input_rules == {"rotor_speeds": "hermite"}
+    for x in np.linspace(0.0, 2.0, 37):
+        np.testing.assert_allclose(tr.sample(x).inputs["rotor_speeds"], rs.speed_function(x), rtol=1e-12)
+    run = simulate(p2.vehicle, tr, dt=rs.duration / rs.replay.steps)
+    assert np.linalg.norm(run.q[-1, :3] - rs.replay.positions[-1]) <= 1e-6
+
+    plant = phantom2_table_4_1()
+    rb = Planner(plant, 10, "rotor-bodies", "ipopt", steps=4, compiled=False).solve(
+        OCProblem.point_to_point(plant, (1.0, 0.5, 0.5), 20.0))
+    assert rb.success, rb.summary()
+    tb = rb.trajectory
+    assert tb.meta["rotor_model"] == "bodies" and tb.input_rules == {"joint_torques": "hold"}
+    veh = rb.extra["vehicle_bodies"]
+    run = simulate(veh, tb, dt=rb.duration / rb.replay.steps)
+    assert np.linalg.norm(run.q[-1, :3] - rb.replay.positions[-1]) <= 1e-6
+    idx = [veh.model.joints[r.joint_id].idx_v for r in veh.body_rotors]
+    np.testing.assert_allclose(np.abs(tb.v[:, idx]), rb.speeds, rtol=1e-14)
