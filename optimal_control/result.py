@@ -256,7 +256,10 @@ class PlanResult:
             json.dump(_jsonable(self.as_dict(trajectories)), fh, indent=2)
 
     def to_csv(self, path) -> None:
-        """One row per node: t, position (3), rotation matrix row-major (9), twist (6), speeds (n)."""
+        """One row per node: t, position (3), rotation matrix row-major (9), twist (6), speeds (n).
+
+        The trajectory CSV with units in the headers, as a simulation writes it, is
+        ``result.trajectory.to_csv(path)`` (:meth:`mavpin.trajectory.Trajectory.to_csv`)."""
         n = self.speeds.shape[1]
         head = (["t_s", "x_m", "y_m", "z_m"] + [f"R{i}{j}" for i in range(3) for j in range(3)]
                 + ["wx_rad_s", "wy_rad_s", "wz_rad_s", "vx_m_s", "vy_m_s", "vz_m_s"]
@@ -264,6 +267,11 @@ class PlanResult:
         rows = np.column_stack([self.times, self.positions, self.poses[:, :3, :3].reshape(-1, 9),
                                 self.twists, self.speeds])
         np.savetxt(path, rows, delimiter=",", header=",".join(head), comments="", fmt="%.10g")
+
+    def to_npz(self, path):
+        """The plan's :attr:`trajectory` as ``.npz`` (:meth:`mavpin.trajectory.Trajectory.to_npz`;
+        read back with ``Trajectory.from_npz``, replayed by ``mavpin.simulate``). Returns the path."""
+        return self.trajectory.to_npz(path)
 
 
 def _plan_trajectory(res: "PlanResult", Trajectory):

@@ -236,6 +236,11 @@ def test_simulate_and_plan_return_the_same_layout(phantom2_plan, tmp_path):
     _assert_same(Trajectory.from_npz(run.to_npz(tmp_path / "run.npz")), a)
     names, _ = run.columns()
     assert names[:2] == ["t [s]", "x [m]"] and "omega_rotor1 [rad/s]" in names and "P_mech_rotor1 [W]" in names
+    # a plan's files are the same writer's
+    phantom2_plan.trajectory.to_csv(tmp_path / "plan.csv")
+    with open(tmp_path / "plan.csv", encoding="utf-8") as fh:
+        assert next(csv.reader(fh)) == b.csv_columns()[0] == names[:len(b.csv_columns()[0])]
+    _assert_same(Trajectory.from_npz(phantom2_plan.to_npz(tmp_path / "plan.npz")), b)
 
 
 def test_a_plan_replayed_by_simulate_ends_where_the_plan_replay_ends(phantom2_plan):
