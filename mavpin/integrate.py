@@ -35,6 +35,9 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
+from .lie import dexp_inv_series
+from .spatial import motion_from_pin, motion_to_pin
+
 Acceleration = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 """``accel(t, q, v) -> a = v̇`` (nv,): forward dynamics with the inputs at time ``t``."""
 
@@ -68,6 +71,14 @@ RK4 = ButcherTableau(
     (1 / 6, 1 / 3, 1 / 3, 1 / 6))
 """Classical fourth-order Runge–Kutta."""
 
+BUTCHER_RK5 = ButcherTableau(
+    "butcher5", 5, (0.0, 1 / 4, 1 / 4, 1 / 2, 3 / 4, 1.0),
+    ((), (1 / 4,), (1 / 8, 1 / 8), (0.0, -1 / 2, 1.0), (3 / 16, 0.0, 0.0, 9 / 16),
+     (-3 / 7, 2 / 7, 12 / 7, -12 / 7, 8 / 7)),
+    (7 / 90, 0.0, 32 / 90, 12 / 90, 32 / 90, 7 / 90))
+"""Butcher's six-stage explicit Runge–Kutta method of order 5 (J. C. Butcher, *Numerical Methods
+for Ordinary Differential Equations*, 2nd ed., Wiley 2008, §32)."""
+
 DOPRI5 = ButcherTableau(
     "dopri5", 5, (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0),
     ((),
@@ -97,12 +108,19 @@ class Step:
 
 
 def erk_step(model: pin.Model, tableau: ButcherTableau, accel: Acceleration, t: float,
-             q0: np.ndarray, v0: np.ndarray, h: float, a0: np.ndarray | None = None) -> Step:
+             q0: np.ndarray, v0: np.ndarray, h: float, a0: np.ndarray | None = None,
+             dexp_order: int | None = None) -> Step:
     """One RKMK step of size ``h`` [s] from ``(q₀, v₀)`` at time ``t`` (see module docstring).
 
     ``a0`` is the acceleration at ``(t, q₀, v₀)`` if already known (FSAL), saving one evaluation.
+    ``dexp_order``: ``None`` (default) solves with the exact ``J(u) = pin.dIntegrate``; an integer
+    applies :func:`mavpin.lie.dexp_inv_series` of that order to the free-flyer block instead (the
+    other joints' ``J`` is 1), which keeps the tableau's order ``p`` when ``dexp_order ≥ p − 2``
+    (needs a free-flyer root and one-degree-of-freedom joints).
     """
     nv = model.nv
+    if dexp_order is not None:
+        _check_series_model(model)
     ku: list[np.ndarray] = []
     kw: list[np.ndarray] = []
     evals = 0
@@ -126,6 +144,10 @@ def erk_step(model: pin.Model, tableau: ButcherTableau, accel: Acceleration, t: 
         v = v0 + w
         a = accel(_stage_time(t, tableau.c[i], h), q, v)
         evals += 1
+        if dexp_order is not None:
+            ku.append(_dexp_inv_series(u, v, dexp_order))
+            kw.append(a)
+            continue
         J = pin.dIntegrate(model, q0, u, pin.ArgumentPosition.ARG1)
         try:
             ku.append(np.linalg.solve(J, v))
@@ -141,6 +163,23 @@ def erk_step(model: pin.Model, tableau: ButcherTableau, accel: Acceleration, t: 
         error = np.concatenate([pin.difference(model, q_low, q_new), v_new - v_low])
     a_end = a if tableau.fsal else None
     return Step(q_new, v_new, a_end, error, evals)
+
+
+def _check_series_model(model: pin.Model) -> None:
+    """Refuse a model for which the free-flyer ``dexp⁻¹`` series is not the whole ``J(u)⁻¹``."""
+    kinds = [model.joints[j].shortname() for j in range(1, model.njoints)]
+    if not kinds or kinds[0] != "JointModelFreeFlyer" or any(
+            model.joints[j].nv != 1 for j in range(2, model.njoints)):
+        raise ValueError(f"erk_step(dexp_order=...): the series needs a free-flyer root joint and "
+                         f"one-degree-of-freedom joints after it; the model has {kinds}")
+
+
+def _dexp_inv_series(u: np.ndarray, v: np.ndarray, order: int) -> np.ndarray:
+    """``J(u)⁻¹ v`` with the free-flyer block by :func:`mavpin.lie.dexp_inv_series` (Pinocchio
+    order converted to the thesis order and back); the joints' entries pass unchanged."""
+    out = np.array(v, dtype=float)
+    out[:6] = motion_to_pin(dexp_inv_series(motion_from_pin(u[:6]), motion_from_pin(v[:6]), order))
+    return out
 
 
 def _stage_time(t: float, c: float, h: float) -> float:
@@ -164,4 +203,4 @@ def error_norm(error: np.ndarray, scale: np.ndarray) -> float:
     return float(np.sqrt(np.mean((error / scale) ** 2)))
 
 
-__all__ = ["StepFailed", "Acceleration", "ButcherTableau", "RK4", "DOPRI5", "Step", "erk_step", "error_norm"]
+__all__ = ["StepFailed", "Acceleration", "ButcherTableau", "RK4", "BUTCHER_RK5", "DOPRI5", "Step", "erk_step", "error_norm"]

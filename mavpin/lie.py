@@ -397,6 +397,31 @@ def dexp_inv(S):
     return o.block([[Qi, o.zeros(3, 3)], [-(Qi @ _dexp_block(o, r, s) @ Qi), Qi]])
 
 
+def dexp_inv_series(S, V, order: int = 2):
+    """``dexp⁻¹(S) V`` by its series truncated after the ``[ad_S]^order`` term (6-vector):
+
+        ``Σ_{k=0}^{order} (−1)^k (B_k / k!) [ad_S]^k V = V + ½[ad_S]V + (1/12)[ad_S]²V − (1/720)[ad_S]⁴V + …``
+
+    (``B_k`` the Bernoulli numbers, ``B_1 = −½``; thesis order ``(ω, v)`` for ``S`` and ``V``). The
+    exact operator is :func:`dexp_inv` (``Ṡ = dexp_inv(S) V`` for ``[V] = T⁻¹Ṫ``, ``T = exp6(S)``);
+    the truncation error is ``O(‖S‖^{order+1} ‖V‖)`` (``order + 2`` for even ``order``). A
+    Runge–Kutta–Munthe-Kaas method of order ``p`` keeps its order with ``order ≥ p − 2``
+    (Munthe-Kaas 1999): the RKMK4 steps of the SE(3) shooting transcription and of the replay use
+    ``order = 2``, the series being cheaper than the exact operator in symbolic stage code.
+    """
+    if not (isinstance(order, int) and order >= 0):
+        raise ValueError(f"dexp_inv_series: order = {order!r}; it must be an integer ≥ 0")
+    o = ops(S, V)
+    adS = ad(S)
+    out = w = _vec(o, V, 6)
+    for k in range(1, order + 1):
+        w = adS @ w
+        c = (-1) ** k * _bernoulli(k) / factorial(k)
+        if c:  # (w · numerator) / denominator: 1/12 is not a binary fraction, divide exactly once
+            out = out + (w if c.numerator == 1 else c.numerator * w) / c.denominator
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # the Cayley map of SO(3): a rational retraction (no trigonometry, no series branches)
 

@@ -123,7 +123,7 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
         return reference_guess(problem, N)  # boundary attitudes not level: no yaw-only path
     dpsi = r[2]
     g = plant.gravity_world
-    # vectorised over the nodes (a planner calls this before every solve: about 1 ms at N = 50)
+    # vectorised over the nodes but for log3 (a planner calls this before every solve: ~4 ms at N = 50)
     f = plant.mass * (ddsig[:, None] * (pf - p0)[None, :] - g[None, :])  # thrust vectors in {s}
     if np.any(f[:, 2] <= 0):
         return reference_guess(problem, N)
@@ -143,7 +143,7 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
     pdot = dsig[:, None] * (pf - p0)[None, :]
     h = tf / N
     omega = np.zeros((N + 1, 3))  # central differences of the attitude: ω ≈ log(R_{k-1}ᵀ R_{k+1}) / 2h
-    omega[1:N] = _log3_batch(np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])) / (2 * h)
+    omega[1:N] = [lie.log3(dR) / (2 * h) for dR in np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])]
     domega = np.gradient(omega, h, axis=0)
     I = plant.G_b[:3, :3]
     tau = domega @ I.T + np.cross(omega, omega @ I.T)
@@ -154,19 +154,6 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
     speeds[0], speeds[N] = problem.initial.speeds, problem.final.speeds
     twists[0], twists[N] = problem.initial.twist, problem.final.twist
     return Guess(t, poses, twists, np.clip(speeds, problem.speed_min, problem.speed_max), label)
-
-
-def _log3_batch(R: np.ndarray) -> np.ndarray:
-    """Rotation vectors of the rotations ``R`` (M×3×3); :func:`mavpin.lie.log3` for any beyond π/2."""
-    w = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
-    sn = np.linalg.norm(w, axis=1)
-    cs = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)
-    big = sn > 1e-6
-    f = np.where(big, np.arctan2(sn, cs) / np.where(big, sn, 1.0), 1.0 + sn**2 / 6.0)
-    out = w * f[:, None]
-    for k in np.flatnonzero(cs < 0.0):
-        out[k] = lie.log3(R[k])
-    return out
 
 
 def hermite_guess(problem: OCProblem, N: int, label: str = "hermite") -> Guess:

@@ -4,9 +4,10 @@ The optimal rotor speeds, interpolated exactly as the transcription implies
 (:attr:`PlanResult.speed_function`: piecewise linear for multiple shooting, cubic B-spline
 for the thesis transcription), drive Pinocchio's forward dynamics (``pin.aba`` with the rotor
 thrusts and drag torques as external forces, thesis eq. 3.1.5). The state is integrated on
-the Lie group with ``pin.integrate`` by a Runge–Kutta–Munthe-Kaas scheme of order 4 (stage
-configurations ``q ⊕ Ω_i``, increments ``v + ½ [Ω, v] + (1/12) [Ω, [Ω, v]]`` computed with
-``pin.Motion.cross``), ``substeps`` steps per transcription interval. Nothing of the CasADi
+the Lie group with ``pin.integrate`` by a Runge–Kutta–Munthe-Kaas scheme of order 4
+(:func:`mavpin.integrate.erk_step` with the RK4 tableau; stage increments by the ``dexp⁻¹``
+series ``v + ½ [Ω, v] + (1/12) [Ω, [Ω, v]]``, :func:`mavpin.lie.dexp_inv_series`),
+``substeps`` steps per transcription interval. Nothing of the CasADi
 model is reused except the rotor-speed trajectory, so a wrong dynamics, a wrong integrator or a
 wrong interpolation shows up as a terminal error.
 
@@ -20,11 +21,16 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from mavpin.integrate import RK4, StepFailed, erk_step
 from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin
 from mavpin.state import VehicleState, pose_from_pin
 
 from .problem import joint_acceleration_weight
 from .result import PlanResult, ReplayReport
+
+REPLAY_DEXP_ORDER = 2
+"""Order of the ``dexp⁻¹`` series in the replay's RKMK4 steps (:func:`mavpin.lie.dexp_inv_series`;
+order 2 keeps RK4's order 4)."""
 
 
 class _PlantModel:
@@ -59,34 +65,6 @@ class _PlantModel:
         return self.vehicle.model if self.vehicle is not None else self.model
 
 
-def _dexpinv(Om: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``v + ½[Ω, v] + (1/12)[Ω, [Ω, v]]`` on the free-flyer part (Pinocchio order, linear
-    first); joint velocities (entries 6:) are additive."""
-    O = pin.Motion(Om[:6])
-    c1 = O.cross(pin.Motion(v[:6]))
-    c2 = O.cross(c1)
-    out = np.array(v, dtype=float)
-    out[:6] += 0.5 * c1.vector + c2.vector / 12.0
-    return out
-
-
-def rkmk4_step(model, q, v, h, accel):
-    """One RKMK4 step of ``(q, v)`` on the free-flyer Lie group; ``accel(q, v, s)`` with ``s ∈ [0, 1]``."""
-    cs = (0.0, 0.5, 0.5, 1.0)
-    Ks, As = [], []
-    for i, c in enumerate(cs):
-        if i == 0:
-            Om, vi, qi = np.zeros(len(v)), v, q
-        else:
-            Om = c * h * Ks[-1]
-            vi = v + c * h * As[-1]
-            qi = pin.integrate(model, q, Om)
-        As.append(accel(qi, vi, c))
-        Ks.append(vi if i == 0 else _dexpinv(Om, vi))
-    Om = h / 6 * (Ks[0] + 2 * Ks[1] + 2 * Ks[2] + Ks[3])
-    return pin.integrate(model, q, Om), v + h / 6 * (As[0] + 2 * As[1] + 2 * As[2] + As[3])
-
-
 def _initial_state(model: pin.Model, result: PlanResult, k: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Pinocchio ``(q, v)`` at the plan's node ``k`` (default the first): pose, body twist, joint
     positions and rates; joints the plan does not hold are at rest at zero."""
@@ -119,28 +97,35 @@ def _stepper(result: PlanResult, pm, model, h: float):
             tau[idx] = uj
         stage_torques = []
 
-        def accel(qi, vi, c):
-            speeds = result.speed_function(t0 + c * h)
+        def accel(t, qi, vi):
+            speeds = result.speed_function(t)
             if m and by_acceleration:
                 qdd = np.zeros(model.nv - 6)
                 qdd[[i - 6 for i in idx]] = uj
                 a_b, tau_j = hybrid_dynamics(plant.vehicle, qi, vi, qdd, omega_inputs=speeds,
-                                             wind=plant.wind, t=t0 + c * h)
+                                             wind=plant.wind, t=t)
                 stage_torques.append((tau_j[[i - 6 for i in idx]], vi[idx]))
                 return np.concatenate([a_b, qdd])
-            return pm.acceleration(qi, vi, speeds, tau, t0 + c * h)
+            return pm.acceleration(qi, vi, speeds, tau, t)
 
         return accel, uj, stage_torques
 
     return make
 
 
-def _safe_step(model, q, v, h, accel):
+def rkmk4_step(model, t, q, v, h, accel):
+    """One RKMK4 step of ``(q, v)`` from time ``t`` [s] (:func:`mavpin.integrate.erk_step` with
+    the RK4 tableau and the ``dexp⁻¹`` series of order 2 on the free flyer); ``accel(t, q, v)``."""
+    step = erk_step(model, RK4, accel, t, q, v, h, dexp_order=REPLAY_DEXP_ORDER)
+    return step.q, step.v
+
+
+def _safe_step(model, t, q, v, h, accel):
     """:func:`rkmk4_step`, or ``None`` when the state leaves the finite numbers (a diverging
     replay; Pinocchio refuses a non-finite configuration)."""
     try:
-        q2, v2 = rkmk4_step(model, q, v, h, accel)
-    except ValueError:
+        q2, v2 = rkmk4_step(model, t, q, v, h, accel)
+    except (ValueError, StepFailed):
         return None
     if not (np.all(np.isfinite(q2)) and np.all(np.isfinite(v2))) or np.abs(v2).max() > 1e8:
         return None
@@ -165,7 +150,7 @@ def interval_defects(result: PlanResult, substeps: int = 10) -> tuple[float, flo
     for k in range(result.N):
         q, v = _initial_state(model, result, k)
         for j in range(substeps):
-            nxt = _safe_step(model, q, v, h, make(k * substeps + j)[0])
+            nxt = _safe_step(model, (k * substeps + j) * h, q, v, h, make(k * substeps + j)[0])
             if nxt is None:
                 return float("inf"), float("inf"), float("inf")
             q, v = nxt
@@ -257,14 +242,14 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
             J += h * wg * float(objective(result.speed_function(t0 + xg * h), plant))
         if len(violations) < 20:
             violations += _motor_violations(plant, result.speed_function(t0), t0)
-        nxt = _safe_step(model, q, v, h, accel)
+        nxt = _safe_step(model, t0, q, v, h, accel)
         if nxt is None:
             diverged = t0
             violations.append(f"replay diverged (the state grew without bound) at t={t0:.3f} s")
             break
         q, v = nxt
         if m and by_acceleration:  # the joints' cost with the RK4 weights of the stages
-            for wgt, (tj, vj) in zip((1 / 6, 1 / 3, 1 / 3, 1 / 6), stage_torques):
+            for wgt, (tj, vj) in zip(RK4.b, stage_torques):
                 J += h * wgt * float(objective.joint_cost(tj, vj, plant, uj, eps))
                 torques_seen = np.maximum(torques_seen, np.abs(tj))
                 over = np.flatnonzero(np.abs(tj) > efforts * (1 + 1e-6))
@@ -348,10 +333,10 @@ def _replay_rotor_bodies(result: PlanResult, substeps: int) -> ReplayReport:
         tau[idx] = d * torque(t0 + 0.5 * h)
         J += h * float(np.sum(torque(t0 + 0.5 * h) ** 2))
 
-        def accel(qi, vi, c, _tau=tau):
+        def accel(t, qi, vi, _tau=tau):
             return forward_dynamics(vehicle, qi, vi, _tau)
 
-        q, v = rkmk4_step(model, q, v, h, accel)
+        q, v = rkmk4_step(model, t0, q, v, h, accel)
         times.append(t0 + h)
         positions.append(q[:3].copy())
     T_end = pose_from_pin(q[:7])

@@ -56,6 +56,7 @@ import casadi as ca
 import numpy as np
 
 from mavpin import lie
+from mavpin.integrate import BUTCHER_RK5, RK4
 
 from ..guess import Guess
 from ..problem import OCProblem
@@ -63,13 +64,6 @@ from ..compiled import CompilerUnavailable, compile_object, default_flags, link_
 from ..stagewise import oracle_functions, stage_functions
 from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked
 
-RK4 = (((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), (1 / 6, 1 / 3, 1 / 3, 1 / 6))
-"""The classical RK4 tableau ``(A rows below the diagonal, b)``."""
-BUTCHER_RK5 = (((), (1 / 4,), (1 / 8, 1 / 8), (0.0, -1 / 2, 1.0), (3 / 16, 0.0, 0.0, 9 / 16),
-                (-3 / 7, 2 / 7, 12 / 7, -12 / 7, 8 / 7)),
-               (7 / 90, 0.0, 32 / 90, 12 / 90, 32 / 90, 7 / 90))
-"""Butcher's six-stage explicit Runge–Kutta method of order 5 (J. C. Butcher, *Numerical Methods
-for Ordinary Differential Equations*, 2nd ed., Wiley 2008, §32), ``c = (0, ¼, ¼, ½, ¾, 1)``."""
 _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp", "path")
 _NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
 LARGE_STAGE_CODE = 300_000  # instructions of the stage Lagrangian Hessian above which -O0 is used
@@ -82,16 +76,6 @@ DEFAULT_STEPS = {"so3xr3-cayley-rk5": 1, "so3xr3-cayley-rk4": 2, "se3-exp-rk4": 
 def _combine(coeffs, ks, h):
     """``h Σ_j coeffs_j k_j`` over the nonzero coefficients (a row of a Runge–Kutta tableau)."""
     return sum((h * c) * k for c, k in zip(coeffs, ks) if c != 0.0)
-
-
-def dexp_inv_series(Omega, V):
-    """``dexp⁻¹_{−Ω}(V) = V + ½ [ad_Ω] V + (1/12) [ad_Ω]² V + O(‖Ω‖⁴ ‖V‖)`` (body-twist form).
-
-    For ``T(t) = T_k exp([Ω(t)])`` with body twist ``V``, ``Ω̇ = dexp⁻¹_{−Ω}(V)``.
-    """
-    adO = lie.ad(Omega)
-    w1 = adO @ V
-    return V + 0.5 * w1 + (adO @ w1) / 12.0
 
 
 class MultipleShooting(Transcription):
@@ -219,7 +203,7 @@ class MultipleShooting(Transcription):
         dR = ca.reshape(pk[9:18], 3, 3)
         dT = ca.vertcat(ca.horzcat(dR, pk[18:21]), ca.DM([[0, 0, 0, 1]]))
         Tbar = ca.vertcat(ca.horzcat(Rbar, pk[22:25]), ca.DM([[0, 0, 0, 1]]))
-        A, b = RK4
+        A, b = RK4.A, RK4.b
         cs = [sum(row) for row in A]
         T = lie.exp6(xi)
         t0 = pk[21]
@@ -239,7 +223,7 @@ class MultipleShooting(Transcription):
                 As.append(a)
                 Zs.append(zd)
                 Q = Q + (b[i] * hs) * Lj
-                Ks.append(Vi if i == 0 else dexp_inv_series(Om, Vi))
+                Ks.append(Vi if i == 0 else lie.dexp_inv_series(Om, Vi, order=2))
             T = T @ lie.exp6(_combine(b, Ks, hs))
             V = V + _combine(b, As, hs)
             z = z + _combine(b, Zs, hs)
@@ -249,7 +233,8 @@ class MultipleShooting(Transcription):
         """``steps`` RKMK steps on SO(3) × R³ with the Cayley map and the integrator's tableau
         (module docstring). Stage parameters ``pk``: ``R̄_k`` (9, column-major), ``R̄_{k+1}ᵀ R̄_k``
         (9), ``p̄_k − p̄_{k+1}`` (3), ``t_k`` (1), ``p̄_k`` (3)."""
-        A, b = BUTCHER_RK5 if self.integrator == "so3xr3-cayley-rk5" else RK4
+        tableau = BUTCHER_RK5 if self.integrator == "so3xr3-cayley-rk5" else RK4
+        A, b = tableau.A, tableau.b
         cs = [sum(row) for row in A]
         Rbar = ca.reshape(pk[0:9], 3, 3)
         dR = ca.reshape(pk[9:18], 3, 3)
