@@ -26,8 +26,8 @@ Inputs (each a constant, a callable ``t → array`` or samples on a time grid ``
 Replaying a trajectory: ``simulate(vehicle, traj)`` (or ``trajectory=traj``) with a
 :class:`mavpin.trajectory.Trajectory` — a plan's ``PlanResult.trajectory`` or an earlier run's
 ``SimulationResult.trajectory`` — starts from its first state and applies its inputs open loop
-by their own hold rules (:func:`trajectory_inputs`), over its duration unless ``duration`` is
-given. A plan replayed this way with ``dt`` equal to the plan replay's step ends where
+by their own hold rules (:func:`trajectory_inputs`), over its duration, or over ``duration``
+with ``simulate(vehicle, duration, trajectory=traj)`` (inputs held after its end). A plan replayed this way with ``dt`` equal to the plan replay's step ends where
 :func:`optimal_control.replay.replay` ends (the same inputs, the same fourth-order Lie-group
 scheme).
 

@@ -358,3 +358,15 @@ def test_spline_and_rotor_body_plans_replay_alike_in_simulate():
     assert np.linalg.norm(run.q[-1, :3] - rb.replay.positions[-1]) <= 1e-6
     idx = [veh.model.joints[r.joint_id].idx_v for r in veh.body_rotors]
     np.testing.assert_allclose(np.abs(tb.v[:, idx]), rb.speeds, rtol=1e-14)
+
+
+def test_replay_over_another_duration_keeps_the_sample_times():
+    veh = mavpin.load_vehicle("phantom2", rotors="lumped")
+    ic = hover_initial_condition(veh)
+    run = simulate(veh, 0.3, speeds=ic["speeds"], dt=0.1)
+    short = simulate(veh, 0.25, trajectory=run.trajectory, dt=0.1)
+    np.testing.assert_array_equal(short.t, [0.0, 0.1, 0.2, 0.25])
+    longer = simulate(veh, 0.5, trajectory=run.trajectory, dt=0.04, method="adaptive")
+    assert longer.success and longer.t[-1] == 0.5
+    np.testing.assert_array_equal(longer.t[[0, 3, 6, 9]], run.t)  # the samples stay output times
+    assert np.abs(longer.q[-1, :3]).max() < 1e-9  # the hover speeds are held after the end
