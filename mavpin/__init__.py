@@ -4,28 +4,12 @@ URDF (+ mavpin extension) → :class:`Vehicle` (Pinocchio model) → rotor and a
 wrenches → dynamics (Pinocchio RNEA/ABA, or the thesis's closed-form Lie-group equations on
 numpy and CasADi) → simulation and optimal control. Conventions: ``docs/conventions.md``.
 """
+from ._lazy import lazy_exports
+
 __version__ = "0.1.0"
 
-_DESCRIPTION_EXPORTS = ("load_vehicle", "list_vehicles", "Vehicle", "VehicleFormatError")
-__all__ = ["__version__", *_DESCRIPTION_EXPORTS, "simulate", "trim"]
-
-
-def __getattr__(name):
-    """Lazy exports, so that ``import mavpin`` stays cheap (Pinocchio loads on first use)."""
-    if name in _DESCRIPTION_EXPORTS:
-        from . import description
-
-        return getattr(description, name)
-    if name == "simulate":
-        from .simulation import simulate
-
-        return simulate
-    if name == "trim":
-        from .steady_flight import trim
-
-        return trim
-    raise AttributeError(f"module 'mavpin' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+_LAZY = {"load_vehicle": ".description", "list_vehicles": ".description", "Vehicle": ".description",
+         "VehicleFormatError": ".description", "simulate": ".simulation", "trim": ".steady_flight"}
+__all__ = ["__version__", *_LAZY]
+# Lazy exports, so that ``import mavpin`` stays cheap (Pinocchio loads on first use).
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, [*globals(), *__all__])

@@ -78,22 +78,6 @@ class _Numpy:
     def outer(a, b) -> np.ndarray:
         return np.outer(a, b)
 
-    # elementwise maths --------------------------------------------------------------
-    sin = staticmethod(np.sin)
-    cos = staticmethod(np.cos)
-    tan = staticmethod(np.tan)
-    exp = staticmethod(np.exp)
-    log = staticmethod(np.log)
-    sqrt = staticmethod(np.sqrt)
-    fabs = staticmethod(np.abs)
-    tanh = staticmethod(np.tanh)
-    arctan2 = staticmethod(np.arctan2)
-    arcsin = staticmethod(np.arcsin)
-    arccos = staticmethod(np.arccos)
-    sign = staticmethod(np.sign)
-    fmin = staticmethod(np.minimum)
-    fmax = staticmethod(np.maximum)
-
     @staticmethod
     def clip(x, lo, hi):
         return np.clip(x, lo, hi)
@@ -178,21 +162,6 @@ class _Casadi:
     def vcat(parts):
         return ca.vertcat(*[lift(CASADI, p) for p in parts])
 
-    sin = staticmethod(ca.sin)
-    cos = staticmethod(ca.cos)
-    tan = staticmethod(ca.tan)
-    exp = staticmethod(ca.exp)
-    log = staticmethod(ca.log)
-    sqrt = staticmethod(ca.sqrt)
-    fabs = staticmethod(ca.fabs)
-    tanh = staticmethod(ca.tanh)
-    arctan2 = staticmethod(ca.atan2)
-    arcsin = staticmethod(ca.asin)
-    arccos = staticmethod(ca.acos)
-    sign = staticmethod(ca.sign)
-    fmin = staticmethod(ca.fmin)
-    fmax = staticmethod(ca.fmax)
-
     @staticmethod
     def clip(x, lo, hi):
         return ca.fmin(ca.fmax(x, lo), hi)
@@ -213,6 +182,18 @@ class _Casadi:
         return ca.if_else(cond, a, b)
 
 
+
+_ELEMENTWISE = {  # name on the seam: (numpy, CasADi)
+    "sin": (np.sin, ca.sin), "cos": (np.cos, ca.cos), "tan": (np.tan, ca.tan),
+    "exp": (np.exp, ca.exp), "log": (np.log, ca.log), "sqrt": (np.sqrt, ca.sqrt),
+    "fabs": (np.abs, ca.fabs), "tanh": (np.tanh, ca.tanh), "arctan2": (np.arctan2, ca.atan2),
+    "arcsin": (np.arcsin, ca.asin), "arccos": (np.arccos, ca.acos), "sign": (np.sign, ca.sign),
+    "fmin": (np.minimum, ca.fmin), "fmax": (np.maximum, ca.fmax),
+}
+"""The elementwise maths of the seam, one row per operation: the two backends side by side."""
+for _name, (_np_fn, _ca_fn) in _ELEMENTWISE.items():
+    setattr(_Numpy, _name, staticmethod(_np_fn))
+    setattr(_Casadi, _name, staticmethod(_ca_fn))
 
 NUMPY = _Numpy()
 CASADI = _Casadi()

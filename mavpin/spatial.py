@@ -42,28 +42,27 @@ def _swap_halves(x, what: str):
     return o.vec(x[3:6], x[0:3])
 
 
-def motion_to_pin(V):
-    """Twist ``V = (ω, v)`` (thesis) → 6-vector ``(v, ω)`` in Pinocchio order (same frame)."""
-    return _swap_halves(V, "motion_to_pin(V)")
+def _half_swap(name: str, argument: str, pin_type, doc: str):
+    """One of the four vector conversions below: :func:`_swap_halves`, and for ``pin_type``
+    objects (``pin.Motion``, ``pin.Force``; numpy) their ``(angular, linear)`` parts."""
+    def convert(x):
+        if pin_type is not None and isinstance(x, pin_type):
+            return np.concatenate([x.angular, x.linear])
+        return _swap_halves(x, f"{name}({argument})")
+
+    convert.__name__ = convert.__qualname__ = name
+    convert.__doc__ = doc
+    return convert
 
 
-def motion_from_pin(v6):
-    """Pinocchio ``(v, ω)`` 6-vector or ``pin.Motion`` → twist ``V = (ω, v)`` (thesis order)."""
-    if isinstance(v6, pin.Motion):
-        return np.concatenate([v6.angular, v6.linear])
-    return _swap_halves(v6, "motion_from_pin(v6)")
-
-
-def force_to_pin(F):
-    """Wrench ``F = (τ, f)`` (thesis) → 6-vector ``(f, τ)`` in Pinocchio order (same frame)."""
-    return _swap_halves(F, "force_to_pin(F)")
-
-
-def force_from_pin(f6):
-    """Pinocchio ``(f, τ)`` 6-vector or ``pin.Force`` → wrench ``F = (τ, f)`` (thesis order)."""
-    if isinstance(f6, pin.Force):
-        return np.concatenate([f6.angular, f6.linear])
-    return _swap_halves(f6, "force_from_pin(f6)")
+motion_to_pin = _half_swap("motion_to_pin", "V", None, """Twist ``V = (ω, v)`` (thesis) → 6-vector
+    ``(v, ω)`` in Pinocchio order (same frame).""")
+motion_from_pin = _half_swap("motion_from_pin", "v6", pin.Motion, """Pinocchio ``(v, ω)`` 6-vector or
+    ``pin.Motion`` → twist ``V = (ω, v)`` (thesis order).""")
+force_to_pin = _half_swap("force_to_pin", "F", None, """Wrench ``F = (τ, f)`` (thesis) → 6-vector
+    ``(f, τ)`` in Pinocchio order (same frame).""")
+force_from_pin = _half_swap("force_from_pin", "f6", pin.Force, """Pinocchio ``(f, τ)`` 6-vector or
+    ``pin.Force`` → wrench ``F = (τ, f)`` (thesis order).""")
 
 
 def operator_to_pin(A):

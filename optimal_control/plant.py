@@ -35,6 +35,7 @@ from mavpin import lie
 from mavpin.backend import ops
 from mavpin.description.types import JointInfo, Motor, frozen_array
 from mavpin.dynamics.closed_form import gravity_wrench
+from mavpin.dynamics.thesis_forms import quadrotor_matrices
 
 # Table 4.1 of the thesis (DJI Phantom 2).
 TABLE_4_1 = {
@@ -377,14 +378,7 @@ def phantom2_table_4_1(speed_max: float | None = None, motor: Motor | None = Non
     """
     c = TABLE_4_1
     d, kl, kd = c["d"], c["k_thrust"], c["k_drag"]
-    K = np.array([
-        [0.0, -d * kl, 0.0, d * kl],
-        [d * kl, 0.0, -d * kl, 0.0],
-        [kd, -kd, kd, -kd],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [kl, kl, kl, kl],
-    ])
+    K, _ = quadrotor_matrices(d, kl, kd, 0.0)
     G_b = np.diag([c["Ix"], c["Iy"], c["Iz"], c["mass"], c["mass"], c["mass"]])
     wmax = c["speed_max"] if speed_max is None else float(speed_max)
     return Plant(

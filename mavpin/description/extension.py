@@ -17,7 +17,7 @@ import numpy as np
 from .aero_table import read_table
 from .attributes import check_keys, number, sign, string, vector
 from .grammar import MAX_LENGTH, MAX_SPEED
-from .types import AnalyticAero, Motor, TableAero
+from .types import AnalyticAero, Motor, RotorCoefficients, TableAero
 from .urdf_tree import UrdfTree, origin_matrix
 from .xml_extension import RawElement
 
@@ -38,7 +38,7 @@ ANALYTIC_PARAMS = {
 
 
 @dataclass(frozen=True)
-class RotorSpec:
+class RotorSpec(RotorCoefficients):
     """A validated rotor. ``T_link_r``: pose of ``{ri}`` in the frame of ``link`` (joint
     rotors: identity, ``{ri}`` is the rotor joint frame = rotor link frame); ``axis``: unit,
     in ``{ri}``, already times ``direction``."""
@@ -47,13 +47,6 @@ class RotorSpec:
     joint: str | None
     link: str
     T_link_r: np.ndarray
-    axis: np.ndarray
-    direction: int
-    spin: int
-    k_thrust: np.ndarray
-    k_drag: np.ndarray
-    speed_min: float
-    speed_max: float
     element: RawElement
 
 
@@ -145,8 +138,9 @@ def _rotor(el: RawElement, tree: UrdfTree) -> RotorSpec:
     if not speed_max > speed_min:
         raise el.error(f"{el.describe('speed_max')} must be greater than speed_min = {speed_min:g} "
                        "(rad/s)", el.attrs["speed_max"])
-    return RotorSpec(name, jname, link, T, axis, direction, spin, k_thrust, k_drag,
-                     speed_min, speed_max, el)
+    return RotorSpec(axis=axis, direction=direction, spin=spin, k_thrust=k_thrust, k_drag=k_drag,
+                     speed_min=speed_min, speed_max=speed_max, name=name, joint=jname, link=link,
+                     T_link_r=T, element=el)
 
 
 def _motor(el: RawElement, tree: UrdfTree, rotors: dict) -> tuple[str, str, Motor]:
@@ -259,6 +253,19 @@ def _drag(el: RawElement, tree: UrdfTree) -> DragSpec:
     return DragSpec(link, *vals, el)
 
 
+def _one_per_key(elements, build, key, repeated: str) -> dict:
+    """``{key(x): x}`` for ``x = build(element)``; a repeated key is refused with the message
+    ``repeated.format(key)``, blamed on the element that repeats it."""
+    out = {}
+    for el in elements:
+        x = build(el)
+        k = key(x)
+        if k in out:
+            raise el.error(repeated.format(k), k)
+        out[k] = x
+    return out
+
+
 def read_extension(elements: list[RawElement], tree: UrdfTree) -> ExtensionSpec:
     """Validate every extension element against ``tree`` (see module docstring)."""
     by_tag: dict[str, list[RawElement]] = {}
@@ -281,12 +288,9 @@ def read_extension(elements: list[RawElement], tree: UrdfTree) -> ExtensionSpec:
         rotors[r.name] = r
         if r.joint is not None:
             rotor_joints[r.joint] = r.name
-    wings: dict[str, WingSpec] = {}
-    for el in by_tag.get("wing", []):
-        w = _wing(el, tree)
-        if w.name in wings:
-            raise el.error(f'wing name "{w.name}" is declared twice; wing names must be unique', w.name)
-        wings[w.name] = w
+    wings: dict[str, WingSpec] = _one_per_key(
+        by_tag.get("wing", []), lambda el: _wing(el, tree), lambda w: w.name,
+        'wing name "{}" is declared twice; wing names must be unique')
     # Nothing may ride on a spinning rotor body except its own rotor.
     for jname, rname in rotor_joints.items():
         below = set(tree.subtree_links(jname))
@@ -311,12 +315,9 @@ def read_extension(elements: list[RawElement], tree: UrdfTree) -> ExtensionSpec:
         if target in table:
             raise el.error(f'{kind} "{target}" already has a motor; at most one motor per {kind}', target)
         table[target] = motor
-    drags: dict[str, DragSpec] = {}
-    for el in by_tag.get("body_drag", []):
-        d = _drag(el, tree)
-        if d.link in drags:
-            raise el.error(f'link "{d.link}" already has a <mavpin:body_drag>; at most one per link', d.link)
-        drags[d.link] = d
+    drags: dict[str, DragSpec] = _one_per_key(
+        by_tag.get("body_drag", []), lambda el: _drag(el, tree), lambda d: d.link,
+        'link "{}" already has a <mavpin:body_drag>; at most one per link')
     return ExtensionSpec(rho, g, tuple(rotors.values()), rotor_motors, joint_motors,
                          tuple(wings.values()), tuple(drags.values()))
 

@@ -35,7 +35,28 @@ class Motor:
 
 
 @dataclass(frozen=True, slots=True)
-class Rotor:
+class RotorCoefficients:
+    """What a vehicle file states of a rotor's axis, thrust, drag and speed range, shared by the
+    validated :class:`~mavpin.description.extension.RotorSpec` and the resolved :class:`Rotor`
+    (attributes as documented there).
+    """
+
+    axis: np.ndarray
+    direction: int
+    spin: int
+    k_thrust: np.ndarray
+    k_drag: np.ndarray
+    speed_min: float
+    speed_max: float
+
+    def thrust_wrench_coefficient(self) -> np.ndarray:
+        """``C_i = (−K_d r_i, ε_i K_l r_i)`` in ``{ri}``, thesis order (τ, f) (eq. 3.1.5)."""
+        r = self.axis
+        return np.concatenate([-self.k_drag * r, self.spin * self.k_thrust * r])
+
+
+@dataclass(frozen=True, slots=True)
+class Rotor(RotorCoefficients):
     """One rotor, resolved against the loaded Pinocchio model.
 
     Attributes
@@ -65,20 +86,8 @@ class Rotor:
     parent_joint_id: int
     joint_id: int | None
     placement: np.ndarray
-    axis: np.ndarray
-    direction: int
-    spin: int
-    k_thrust: np.ndarray
-    k_drag: np.ndarray
-    speed_min: float
-    speed_max: float
     motor: Motor | None
     frame_id: int
-
-    def thrust_wrench_coefficient(self) -> np.ndarray:
-        """``C_i = (−K_d r_i, ε_i K_l r_i)`` in ``{ri}``, thesis order (τ, f) (eq. 3.1.5)."""
-        r = self.axis
-        return np.concatenate([-self.k_drag * r, self.spin * self.k_thrust * r])
 
 
 @dataclass(frozen=True, slots=True)

@@ -249,6 +249,19 @@ def _too_many(file, root, tag: str, count: int) -> VehicleFormatError:
                               "(a vehicle has tens)", root.sourceline)
 
 
+def _by_unique_name(file, tag: str, elements, build) -> dict:
+    """``{name: build(element)}`` of the ``<tag>`` elements, refusing a missing or repeated name."""
+    out = {}
+    for el in elements:
+        name = el.get("name")
+        if not name:
+            raise _err(file, el, f"<{tag}>", None, f'every <{tag}> needs a non-empty name="..."')
+        if name in out:
+            raise _err(file, el, f'<{tag} name="{name}">', name, f"{tag} name used twice; names must be unique")
+        out[name] = build(el)
+    return out
+
+
 def read_urdf_tree(root, file: Path | None) -> UrdfTree:
     """Parse and structurally check the links and joints under ``<robot>`` (``root``)."""
     link_els, joint_els = root.findall("link"), root.findall("joint")
@@ -256,24 +269,10 @@ def read_urdf_tree(root, file: Path | None) -> UrdfTree:
         if len(els) > MAX_LINKS:
             raise _too_many(file, root, tag, len(els))
     _check_other_numbers(file, root)
-    links: dict[str, LinkSpec] = {}
-    for el in link_els:
-        name = el.get("name")
-        if not name:
-            raise _err(file, el, "<link>", None, 'every <link> needs a non-empty name="..."')
-        if name in links:
-            raise _err(file, el, f'<link name="{name}">', name, "link name used twice; names must be unique")
-        links[name] = _link(file, el)
+    links: dict[str, LinkSpec] = _by_unique_name(file, "link", link_els, lambda el: _link(file, el))
     if not links:
         raise VehicleFormatError(file, "<robot>", None, "the URDF has no <link>; a vehicle needs at least its body link")
-    joints: dict[str, JointSpec] = {}
-    for el in joint_els:
-        name = el.get("name")
-        if not name:
-            raise _err(file, el, "<joint>", None, 'every <joint> needs a non-empty name="..."')
-        if name in joints:
-            raise _err(file, el, f'<joint name="{name}">', name, "joint name used twice; names must be unique")
-        joints[name] = _joint(file, el, links)
+    joints: dict[str, JointSpec] = _by_unique_name(file, "joint", joint_els, lambda el: _joint(file, el, links))
     parents: dict[str, str] = {}
     for j in joints.values():
         if j.child in parents:

@@ -65,10 +65,8 @@ class Vehicle:
         return tuple(j.name for j in self.joints)
 
     def joint(self, name: str) -> JointInfo:
-        for j in self.joints:
-            if j.name == name:
-                return j
-        raise KeyError(f"vehicle {self.name!r} has no joint {name!r}; joints: {list(self.joint_names)}")
+        """The actuated joint called ``name``."""
+        return self._named("joint", self.joints, name)
 
     def idx_q(self, name: str) -> slice:
         """Slice of ``q`` holding joint ``name`` (``docs/conventions.md``, "State")."""
@@ -82,17 +80,18 @@ class Vehicle:
 
     def rotor(self, name: str) -> Rotor:
         """The rotor called ``name``."""
-        for r in self.rotors:
-            if r.name == name:
-                return r
-        raise KeyError(f"vehicle {self.name!r} has no rotor {name!r}; rotors: {[r.name for r in self.rotors]}")
+        return self._named("rotor", self.rotors, name)
 
     def wing(self, name: str) -> Wing:
         """The wing called ``name``."""
-        for w in self.wings:
-            if w.name == name:
-                return w
-        raise KeyError(f"vehicle {self.name!r} has no wing {name!r}; wings: {[w.name for w in self.wings]}")
+        return self._named("wing", self.wings, name)
+
+    def _named(self, kind: str, items, name: str):
+        """The item of ``items`` called ``name``; ``KeyError`` naming the ``kind``'s that exist."""
+        for x in items:
+            if x.name == name:
+                return x
+        raise KeyError(f"vehicle {self.name!r} has no {kind} {name!r}; {kind}s: {[x.name for x in items]}")
 
     @property
     def body_rotors(self) -> tuple[Rotor, ...]:

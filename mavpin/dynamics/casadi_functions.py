@@ -122,43 +122,42 @@ class _Symbols:
         return omega, fext
 
 
+def _tree_function(method, inputs, outputs, vehicle, attitude, hooks, fext_input, position_input,
+                   symbol, name) -> ca.Function:
+    """``casadi.Function`` of ``TreeDynamics.<method>``: the shared inputs of :class:`_Symbols`,
+    then ``inputs`` (``(name, rows)``, ``rows=None``: one per joint), ``omega_in``, ``p_sb`` and
+    ``F_ext`` as requested; the method's results named ``outputs``."""
+    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol, position_input)
+    extra = [s.add(label, s.tree.n if rows is None else rows) for label, rows in inputs]
+    omega, fext = s.finish()
+    out = getattr(s.tree, method)(s.R_sb, s.V_b, s.theta, s.theta_dot, *extra, omega, hooks, fext, s.p_sb)
+    return ca.Function(name, s.syms, list(out), s.names, list(outputs))
+
+
 def forward_dynamics_function(vehicle, *, attitude="rotation", hooks=None, fext_input=False,
-                             position_input=False, symbol=ca.SX,
-                             name="forward_dynamics") -> ca.Function:
+                              position_input=False, symbol=ca.SX, name="forward_dynamics") -> ca.Function:
     """``(R_sb|quat_sb, V_b, theta, theta_dot, tau[, omega_in][, p_sb][, F_ext])``
     ``→ (V_b_dot, theta_ddot)``: the closed-form articulated-body recursion
     (:meth:`TreeDynamics.forward`).
     """
-    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol, position_input)
-    tau = s.add("tau", s.tree.n)
-    omega, fext = s.finish()
-    Vd, qdd = s.tree.forward(s.R_sb, s.V_b, s.theta, s.theta_dot, tau, omega, hooks, fext, s.p_sb)
-    return ca.Function(name, s.syms, [Vd, qdd], s.names, ["V_b_dot", "theta_ddot"])
+    return _tree_function("forward", [("tau", None)], ["V_b_dot", "theta_ddot"], vehicle, attitude,
+                          hooks, fext_input, position_input, symbol, name)
 
 
 def hybrid_dynamics_function(vehicle, *, attitude="rotation", hooks=None, fext_input=False,
-                            position_input=False, symbol=ca.SX,
-                            name="hybrid_dynamics") -> ca.Function:
+                             position_input=False, symbol=ca.SX, name="hybrid_dynamics") -> ca.Function:
     """``(…, theta_ddot[, omega_in][, p_sb][, F_ext]) → (V_b_dot, tau)`` (thesis eq. 3.1.12,
     generalised to the whole tree: :meth:`TreeDynamics.hybrid`)."""
-    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol, position_input)
-    qdd = s.add("theta_ddot", s.tree.n)
-    omega, fext = s.finish()
-    Vd, tau = s.tree.hybrid(s.R_sb, s.V_b, s.theta, s.theta_dot, qdd, omega, hooks, fext, s.p_sb)
-    return ca.Function(name, s.syms, [Vd, tau], s.names, ["V_b_dot", "tau"])
+    return _tree_function("hybrid", [("theta_ddot", None)], ["V_b_dot", "tau"], vehicle, attitude,
+                          hooks, fext_input, position_input, symbol, name)
 
 
 def inverse_dynamics_function(vehicle, *, attitude="rotation", hooks=None, fext_input=False,
-                             position_input=False, symbol=ca.SX,
-                             name="inverse_dynamics") -> ca.Function:
+                              position_input=False, symbol=ca.SX, name="inverse_dynamics") -> ca.Function:
     """``(…, V_b_dot, theta_ddot[, omega_in][, p_sb][, F_ext]) → (F_b, tau)`` (Algorithm 1,
     :meth:`TreeDynamics.inverse`)."""
-    s = _Symbols(tree_of(vehicle), attitude, fext_input, symbol, position_input)
-    Vd = s.add("V_b_dot", 6)
-    qdd = s.add("theta_ddot", s.tree.n)
-    omega, fext = s.finish()
-    F_b, tau = s.tree.inverse(s.R_sb, s.V_b, s.theta, s.theta_dot, Vd, qdd, omega, hooks, fext, s.p_sb)
-    return ca.Function(name, s.syms, [F_b, tau], s.names, ["F_b", "tau"])
+    return _tree_function("inverse", [("V_b_dot", 6), ("theta_ddot", None)], ["F_b", "tau"], vehicle,
+                          attitude, hooks, fext_input, position_input, symbol, name)
 
 
 def motor_voltage_function(vehicle, *, symbol=ca.SX, name="motor_voltages") -> tuple[ca.Function, list[str]]:

@@ -79,13 +79,28 @@ class RotorParams:
 
 
 @dataclass(frozen=True, slots=True)
-class WinglessParams:
-    """The generic wingless MAV: body inertia ``G_b`` in ``{b}``, rotors, gravity ``g_s`` in ``{s}``."""
+class BodyParams:
+    """The body of a closed-form parameter set: spatial inertia ``G_b`` (6×6, thesis order, in
+    ``{b}``) [kg·m², kg·m, kg], gravity ``g_s`` (3,) in ``{s}`` [m/s²], and ``joint_nq``, the
+    ``nq`` of every joint of the Pinocchio ``q`` that ``idx_q`` fields refer to (``from_vehicle``;
+    else ``None``)."""
 
     G_b: np.ndarray
-    rotors: tuple[RotorParams, ...]
     gravity_world: np.ndarray
-    joint_nq: tuple[int, ...] | None = None  # nq of every joint of the vehicle's q (from_vehicle)
+    joint_nq: tuple[int, ...] | None = None
+
+    @staticmethod
+    def frozen_body(G_b, gravity_world, joint_nq=None) -> dict:
+        """The body fields as keyword arguments: read-only copies of checked shape."""
+        return {"G_b": frozen_array(G_b, (6, 6)), "gravity_world": frozen_array(gravity_world, (3,)),
+                "joint_nq": None if joint_nq is None else tuple(int(n) for n in joint_nq)}
+
+
+@dataclass(frozen=True, slots=True)
+class WinglessParams(BodyParams):
+    """The generic wingless MAV: the body (:class:`BodyParams`) and its rotors."""
+
+    rotors: tuple[RotorParams, ...] = ()
 
     @property
     def n_rotors(self) -> int:
@@ -104,8 +119,7 @@ class WinglessParams:
             out.append(RotorParams(r.name, frozen_array(r.M, (4, 4)), S, frozen_array(r.G, (6, 6)),
                                    frozen_array(r.C, (6,)), r.resistance, r.torque_constant,
                                    r.idx_q, r.nq, r.idx_v, r.direction))
-        return WinglessParams(frozen_array(G_b, (6, 6)), tuple(out), frozen_array(gravity_world, (3,)),
-                              None if joint_nq is None else tuple(int(n) for n in joint_nq))
+        return WinglessParams(rotors=tuple(out), **BodyParams.frozen_body(G_b, gravity_world, joint_nq))
 
     @staticmethod
     def from_vehicle(vehicle) -> "WinglessParams":
@@ -320,7 +334,7 @@ def hybrid_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta_d
 
 __all__ = [
     "ASSUMPTIONS", "TABLE_3_1", "IGNORE_DRAG", "PARALLEL_AXES", "SYMMETRY_XY", "MASSLESS_ROTORS",
-    "RotorParams", "WinglessParams", "WinglessTerms", "rotor_pose", "rotor_in_body", "gravity_wrench",
+    "RotorParams", "BodyParams", "WinglessParams", "WinglessTerms", "rotor_pose", "rotor_in_body", "gravity_wrench",
     "wingless_terms", "body_acceleration", "rotor_torques", "motor_voltages", "hybrid_dynamics",
     "forward_dynamics",
 ]

@@ -20,7 +20,7 @@ import numpy as np
 from mavpin import lie
 from mavpin.backend import lift, ops
 from mavpin.description.types import Motor, frozen_array
-from mavpin.dynamics.closed_form import (MASSLESS_ROTORS, RotorParams, WinglessParams,
+from mavpin.dynamics.closed_form import (MASSLESS_ROTORS, BodyParams, RotorParams, WinglessParams,
                                          body_acceleration, gravity_wrench, rotor_in_body)
 from mavpin.motor import motor_voltage
 
@@ -144,13 +144,11 @@ class TiltAssembly:
 
 
 @dataclass(frozen=True, slots=True)
-class TiltRotorParams:
-    """Body inertia ``G_b`` in ``{b}``, the tilt assemblies, gravity ``g_s`` in ``{s}``."""
+class TiltRotorParams(BodyParams):
+    """The tilt-rotor quadrotor: the body (:class:`~mavpin.dynamics.closed_form.BodyParams`) and
+    its tilt assemblies."""
 
-    G_b: np.ndarray
-    assemblies: tuple[TiltAssembly, ...]
-    gravity_world: np.ndarray
-    joint_nq: tuple[int, ...] | None = None  # nq of every joint of the vehicle's q (from_vehicle)
+    assemblies: tuple[TiltAssembly, ...] = ()
 
     @staticmethod
     def make(G_b, assemblies, gravity_world=(0.0, 0.0, -9.81), joint_nq=None) -> "TiltRotorParams":
@@ -160,8 +158,7 @@ class TiltRotorParams:
         a = tuple(TiltAssembly(frozen_array(x.M_alpha, (4, 4)), frozen_array(x.S_alpha, (6,)),
                                frozen_array(x.G_alpha, (6, 6)), x.rotor, x.tilt_idx_q, x.tilt_idx_v)
                   for x in assemblies)
-        return TiltRotorParams(frozen_array(G_b, (6, 6)), a, frozen_array(gravity_world, (3,)),
-                               None if joint_nq is None else tuple(int(n) for n in joint_nq))
+        return TiltRotorParams(assemblies=a, **BodyParams.frozen_body(G_b, gravity_world, joint_nq))
 
     @staticmethod
     def from_vehicle(vehicle) -> "TiltRotorParams":
