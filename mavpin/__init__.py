@@ -9,7 +9,8 @@ from ._lazy import lazy_exports
 __version__ = "0.1.0"
 
 _LAZY = {"load_vehicle": ".description", "list_vehicles": ".description", "Vehicle": ".description",
-         "VehicleFormatError": ".description", "simulate": ".simulation", "trim": ".steady_flight"}
+         "VehicleFormatError": ".description", "simulate": ".simulation", "trim": ".steady_flight",
+         "Trajectory": ".trajectory"}
 __all__ = ["__version__", *_LAZY]
 # Lazy exports, so that ``import mavpin`` stays cheap (Pinocchio loads on first use).
 __getattr__, __dir__ = lazy_exports(__name__, _LAZY, [*globals(), *__all__])

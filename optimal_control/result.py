@@ -99,7 +99,8 @@ class ReplayReport:
                 "joint_position_error": self.joint_position_error, "joint_rate_error": self.joint_rate_error,
                 "limit_violations": list(self.limit_violations),
                 "interval_defects_max_m_max_rad_sum_m": None if self.interval_defects is None else list(self.interval_defects),
-                "objective": self.objective, "steps": self.steps, "integrator": self.integrator}
+                "objective": self.objective, "steps": self.steps, "integrator": self.integrator,
+                "final_position_m": None if len(self.positions) == 0 else np.asarray(self.positions[-1]).tolist()}
 
 
 @dataclass

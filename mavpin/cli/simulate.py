@@ -4,6 +4,7 @@
                             [--hover | --speeds W1 W2 ... | --trim V [--climb GAMMA]]
                             [--csv FILE] [--npz FILE]
                             [--plot FILE.png|.svg] [--json]
+    mavpin simulate [VEHICLE] --plan FILE.npz [--dt DT] [--method rk4|adaptive] ...
 
 The held inputs are :func:`mavpin.held_inputs.held_inputs`, the run
 :func:`mavpin.simulation.simulate`, the figure :func:`mavpin.simulate_plot.plot_simulation`.
@@ -14,11 +15,12 @@ import argparse
 import json
 import sys
 
-from .common import (add_json_argument, add_rotor_model_argument, add_vehicle_argument, airspeed,
-                     climb_angle, finite_number, output_path_error, positive_number, refuse, warn)
+from .common import (ROTOR_MODES, VEHICLE_HELP, add_json_argument, airspeed, climb_angle,
+                     finite_number, output_path_error, positive_number, refuse, warn)
 
 NAME = "simulate"
 HELP = "integrate the forward dynamics on the Lie group"
+DEFAULT_DURATION = 10.0
 DESCRIPTION = """\
 Integrates the forward dynamics (Pinocchio ABA with rotor thrust and drag torques, thesis
 eq. 3.1.5, and wing/body-drag wrenches when the vehicle has them) on the configuration Lie
@@ -37,6 +39,13 @@ power per actuator.
 Status: "success" needs the integration to reach the final time ("integration_ok") and the run
 to break no limit; "violations" lists every limit broken (rotor speed limits, joint position,
 velocity and effort limits, motor voltage/current saturation, a hover the rotors cannot hold).
+--plan FILE.npz replays a saved trajectory open loop ('mavpin plan --npz', or 'mavpin simulate
+--npz'): its first state, its inputs by their hold rules (mavpin.simulate(vehicle, trajectory)),
+over its duration; the vehicle is VEHICLE or the one the file names, loaded with the file's rotor
+model. The summary adds the difference between the replay's final state and the file's last
+sample: position [m, in {s}], attitude [rad], linear and angular velocity of {b} in {b} [m/s,
+rad/s], joint positions and rates. --plan excludes --hover, --speeds, --trim, --climb and
+--duration (the file holds the inputs and the duration).
 Exit code 0 for success, 1 for a failed or limit-breaking run, 2 for bad arguments.
 At most 1,000,000 output times (duration/dt) per run."""
 
@@ -44,9 +53,10 @@ At most 1,000,000 output times (duration/dt) per run."""
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = DESCRIPTION
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    add_vehicle_argument(parser)
-    parser.add_argument("--duration", type=positive_number("s"), default=10.0, metavar="T",
-                        help="simulated time [s], > 0 (default 10)")
+    parser.add_argument("vehicle", nargs="?", default=None,
+                        help=VEHICLE_HELP + " (with --plan: default the vehicle the file names)")
+    parser.add_argument("--duration", type=positive_number("s"), default=None, metavar="T",
+                        help=f"simulated time [s], > 0 (default {DEFAULT_DURATION:g})")
     parser.add_argument("--dt", type=positive_number("s"), default=0.01, metavar="DT",
                         help="RK4 step, and output interval of the adaptive method [s] (default 0.01)")
     parser.add_argument("--method", choices=["rk4", "adaptive"], default="rk4",
@@ -58,7 +68,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--atol", type=positive_number("SI unit of each component"), default=1e-10,
                         help="adaptive: absolute tolerance per step, in the SI unit of each tangent "
                              "component: m, rad, m/s, rad/s (default 1e-10)")
-    add_rotor_model_argument(parser)
+    parser.add_argument("--rotors", choices=ROTOR_MODES, default=None,
+                        help="rotor model (thesis Table 3.1): rotor bodies, locked and lumped into "
+                             "their parent, or ignored (default: bodies; with --plan the file's)")
     parser.add_argument("--no-drag", action="store_true", help="ignore wings and body drag")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--hover", action="store_true", help="hold the hover rotor speeds (default)")
@@ -68,8 +80,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="start at the steady-flight trim of airspeed V [m/s] along world x "
                             "('mavpin trim') and hold its inputs; the drift is then the distance "
                             "from the trim's straight path")
+    group.add_argument("--plan", metavar="FILE.npz",
+                       help="replay this saved trajectory (mavpin plan --npz, mavpin simulate --npz) "
+                            "open loop: its first state, inputs and duration")
     parser.add_argument("--climb", type=climb_angle, default=0.0, metavar="GAMMA",
                         help="with --trim: climb angle of the path [rad], in (-pi/2, pi/2) (default 0)")
+    parser.set_defaults(simulate_parser=parser)
     parser.add_argument("--csv", metavar="FILE", help="write the trajectory as CSV")
     parser.add_argument("--npz", metavar="FILE", help="write all arrays as NumPy .npz")
     parser.add_argument("--plot", metavar="FILE", help="plot position, attitude, speeds (.png or .svg)")
@@ -130,10 +146,11 @@ def _argument_error(args) -> str | None:
 
     if args.climb != 0.0 and args.trim is None:
         return f"--climb {args.climb:g}: only meaningful with --trim V"
-    try:
-        output_count(args.duration, args.dt)
-    except ValueError as exc:
-        return f"--duration/--dt: {exc}"
+    if args.plan is None:
+        try:
+            output_count(args.duration, args.dt)
+        except ValueError as exc:
+            return f"--duration/--dt: {exc}"
     suffixes = None
     if args.plot:
         suffixes = plot_file_types()
@@ -149,33 +166,135 @@ def _argument_error(args) -> str | None:
     return None
 
 
+def _check_plan_conflicts(args) -> None:
+    """argparse's error (exit 2) for an option that ``--plan`` excludes and the mutually
+    exclusive group does not catch; without ``--plan``, the defaults and the required vehicle."""
+    parser = args.simulate_parser
+    if args.plan is not None:
+        for option, given in (("--duration", args.duration is not None), ("--climb", args.climb != 0.0)):
+            if given:
+                parser.error(f"argument {option}: not allowed with argument --plan")
+        return
+    if args.vehicle is None:
+        parser.error("the following arguments are required: vehicle (or --plan FILE.npz)")
+    if args.duration is None:
+        args.duration = DEFAULT_DURATION
+    if args.rotors is None:
+        args.rotors = "bodies"
+
+
+def _plan_vehicle(meta: dict) -> str | None:
+    """The vehicle a trajectory file names: its ``vehicle_file`` when that file exists, else its
+    bundled ``vehicle`` name (the Table 4.1 plant of the planner is ``phantom2``)."""
+    from pathlib import Path
+
+    from ..description import list_vehicles
+
+    path = meta.get("vehicle_file")
+    if isinstance(path, str) and path and Path(path).is_file():
+        return path
+    name = meta.get("vehicle")
+    if isinstance(name, str) and name in list_vehicles():
+        return name
+    if isinstance(path, str) and "Table 4.1" in path:
+        return "phantom2"
+    return None
+
+
+def _one_line(text: str, limit: int = 300) -> str:
+    """The first line of ``text``, at most ``limit`` characters."""
+    line = str(text).splitlines()[0] if str(text) else ""
+    return line if len(line) <= limit else line[:limit - 3] + "..."
+
+
+def plan_difference(trajectory, q, v) -> dict:
+    """Difference between a replay's final state ``(q, v)`` (Pinocchio order) and the last sample
+    of ``trajectory``: position [m, {s}], rotation angle of ``R_endᵀ R_last`` [rad], linear and
+    angular velocity of {b} in {b} [m/s, rad/s] (norms), joint positions and rates (largest
+    absolute difference, rad or m and rad/s or m/s; ``None`` without joints)."""
+    import numpy as np
+
+    from ..lie import log3
+    from ..state import quaternion_to_rotation
+
+    q_last, v_last = trajectory.q[-1], trajectory.v[-1]
+    R = quaternion_to_rotation(q[3:7]).T @ quaternion_to_rotation(q_last[3:7])
+    dq, dv = np.abs(q[7:] - q_last[7:]), np.abs(v[6:] - v_last[6:])
+    return {"position_m": float(np.linalg.norm(q[:3] - q_last[:3])),
+            "rotation_rad": float(np.linalg.norm(log3(R))),
+            "linear_velocity_m_s": float(np.linalg.norm(v[0:3] - v_last[0:3])),
+            "angular_velocity_rad_s": float(np.linalg.norm(v[3:6] - v_last[3:6])),
+            "joint_positions": float(dq.max()) if dq.size else None,
+            "joint_rates": float(dv.max()) if dv.size else None}
+
+
+def _print_plan_difference(d: dict, path: str) -> None:
+    print(f"{'plan file':<18}{path}")
+    for label, key, unit in (("plan end |dp|", "position_m", "m, replay end - last sample, in {s}"),
+                             ("plan end |dR|", "rotation_rad", "rad"),
+                             ("plan end |dv|", "linear_velocity_m_s", "m/s, in {b}"),
+                             ("plan end |dw|", "angular_velocity_rad_s", "rad/s, in {b}"),
+                             ("plan end joints", "joint_positions", "rad or m (largest)"),
+                             ("plan end rates", "joint_rates", "rad/s or m/s (largest)")):
+        if d[key] is not None:
+            print(f"{label:<18}{d[key]:<44.3e} {unit}".rstrip())
+
+
 def run(args) -> int:
     """0 for a run that reached the final time within every limit, 1 for a failed or
     limit-breaking run, 2 for bad arguments."""
     from .. import load_vehicle
     from ..held_inputs import held_inputs
     from ..simulate_plot import plot_simulation
-    from ..simulation import simulate
+    from ..simulation import output_count, simulate
+    from ..trajectory import Trajectory, TrajectoryFileError
 
+    _check_plan_conflicts(args)
     err = _argument_error(args)
     if err:
         return refuse(NAME, err)
-    veh = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
-    try:
-        held = held_inputs(veh, speeds=args.speeds, trim_speed=args.trim, climb=args.climb)
-    except ValueError as exc:
-        option = f"--trim {args.trim:g}" if args.trim is not None else "--speeds"
-        return refuse(NAME, f"{option}: {exc}")
-    for w in held.warnings:
-        warn(NAME, w)
-    n_out = int(args.duration / args.dt)
-    try:
-        res = simulate(veh, args.duration, q0=held.q0, v0=held.v0, speeds=held.speeds,
-                       torques=held.torques, dt=args.dt, method=args.method, rtol=args.rtol,
-                       atol=args.atol, progress=_progress_printer(args.quiet or args.json, n_out))
-    except ValueError as exc:  # the library's own argument checks
-        return refuse(NAME, str(exc))
-    res = res.with_violations(held.violations)
+    traj = None
+    if args.plan is not None:
+        try:
+            traj = Trajectory.from_npz(args.plan)
+        except TrajectoryFileError as exc:
+            return refuse(NAME, "--plan: " + _one_line(exc))
+        vehicle = args.vehicle or _plan_vehicle(traj.meta)
+        if vehicle is None:
+            return refuse(NAME, f"--plan {args.plan}: the file names no vehicle that can be loaded "
+                                f"(vehicle {traj.meta.get('vehicle')!r}); give VEHICLE")
+        rotors = args.rotors or str(traj.meta.get("rotor_model") or "bodies")
+        if rotors not in ROTOR_MODES:
+            return refuse(NAME, f"--plan {args.plan}: unknown rotor model {rotors!r}; give --rotors")
+        drag = not args.no_drag and bool(traj.meta.get("drag", True))
+        try:
+            output_count(traj.duration, args.dt)
+        except ValueError as exc:
+            return refuse(NAME, f"--plan/--dt: {exc}")
+        veh = load_vehicle(vehicle, rotors=rotors, drag=drag)
+        n_out = int(traj.duration / args.dt)
+        try:
+            res = simulate(veh, traj, dt=args.dt, method=args.method, rtol=args.rtol, atol=args.atol,
+                           progress=_progress_printer(args.quiet or args.json, n_out))
+        except ValueError as exc:  # a trajectory of another vehicle, a bad argument
+            return refuse(NAME, f"--plan {args.plan}: {_one_line(exc)}")
+    else:
+        veh = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
+        try:
+            held = held_inputs(veh, speeds=args.speeds, trim_speed=args.trim, climb=args.climb)
+        except ValueError as exc:
+            option = f"--trim {args.trim:g}" if args.trim is not None else "--speeds"
+            return refuse(NAME, f"{option}: {exc}")
+        for w in held.warnings:
+            warn(NAME, w)
+        n_out = int(args.duration / args.dt)
+        try:
+            res = simulate(veh, args.duration, q0=held.q0, v0=held.v0, speeds=held.speeds,
+                           torques=held.torques, dt=args.dt, method=args.method, rtol=args.rtol,
+                           atol=args.atol, progress=_progress_printer(args.quiet or args.json, n_out))
+        except ValueError as exc:  # the library's own argument checks
+            return refuse(NAME, str(exc))
+        res = res.with_violations(held.violations)
     files = _output_files(args)
     if args.csv:
         res.to_csv(args.csv)
@@ -184,11 +303,15 @@ def run(args) -> int:
     if args.plot:
         plot_simulation(res, args.plot)
     s = res.summary()
+    if traj is not None:
+        s["plan"] = {"file": str(args.plan), "final_difference": plan_difference(traj, res.q[-1], res.v[-1])}
     if args.json:
         s["files"] = files
         print(json.dumps(s, indent=2))
     else:
         _print_summary(s)
+        if traj is not None:
+            _print_plan_difference(s["plan"]["final_difference"], str(args.plan))
         for option, path in files.items():
             print(f"{'wrote ' + option:<18}{path}")
     return 0 if res.success else 1

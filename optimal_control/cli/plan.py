@@ -109,11 +109,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed-max", type=float, default=None, metavar="RAD_S",
                         help="override every rotor's maximum speed [rad/s]")
     parser.add_argument("--plot", metavar="FILE", help="write the 3-D path and rotor speeds (PNG or SVG by suffix)")
-    parser.add_argument("--csv", metavar="FILE", help="write node trajectories as CSV")
+    parser.add_argument("--csv", metavar="FILE",
+                        help="write the plan's trajectory at its N+1 nodes as CSV, the format of "
+                             "'mavpin simulate --csv' (units in the headers: t [s], position of {b} "
+                             "in {s} [m], quaternion x y z w, body velocity in {b} [m/s, rad/s], "
+                             "joints, rotor speeds [rad/s], joint inputs)")
+    parser.add_argument("--npz", metavar="FILE",
+                        help="write the plan's trajectory as NumPy .npz (.npz appended when missing), "
+                             "to replay with 'mavpin simulate --plan FILE'")
     add_json_argument(parser, "the result (statistics, failures, trajectories; the one-line summary "
                               "then goes to stderr)")
     parser.add_argument("--no-replay", action="store_true",
                         help="skip the Pinocchio replay (the plan is then reported as not verified, exit 1)")
+
+
+def _npz_path(path: str | None) -> str | None:
+    """The file ``--npz`` writes: ``.npz`` appended when missing, as ``numpy.savez`` does."""
+    if not path:
+        return None
+    return path if path.endswith(".npz") else path + ".npz"
 
 
 def _problem_from_args(args):
@@ -139,7 +153,8 @@ def _problem_from_args(args):
         raise ProblemError(f"--wind must be finite [m/s], got {args.wind}")
     if args.min_altitude is not None and not np.isfinite(args.min_altitude):
         raise ProblemError(f"--min-altitude must be finite [m], got {args.min_altitude}")
-    for option, path in (("--csv", args.csv), ("--plot", args.plot)):  # before any solve
+    for option, path in (("--csv", args.csv), ("--npz", _npz_path(args.npz)),
+                         ("--plot", args.plot)):  # before any solve
         err = output_path_error(option, path) if path else None
         if err:
             raise ProblemError(err)
@@ -188,12 +203,14 @@ def run(args) -> int:
     except ValueError as exc:
         return refuse(NAME, str(exc))
     result = planner.solve(problem, verify=not args.no_replay)
-    print(result.summary(), file=sys.stderr if args.json else sys.stdout)
-    if args.json:
-        print(json.dumps(_jsonable(result.as_dict()), indent=2))
+    out = sys.stderr if args.json else sys.stdout  # the --json rule: only the document on stdout
+    print(result.summary(), file=out)
+    files = {}
     if args.csv:
-        result.to_csv(args.csv)
-        print(f"wrote {args.csv}", file=sys.stderr)
+        result.trajectory.to_csv(args.csv)
+        files["csv"] = str(args.csv)
+    if args.npz:
+        files["npz"] = str(result.to_npz(args.npz))
     if args.plot:
         from .. import plots
 
@@ -204,5 +221,9 @@ def run(args) -> int:
         import matplotlib.pyplot as plt
 
         plt.close(fig)
-        print(f"wrote {path}, " + ", ".join(str(x) for x in speeds_path), file=sys.stderr)
+        files["plot"] = ", ".join(str(x) for x in (path, *speeds_path))
+    for option, path in files.items():
+        print(f"wrote {path}", file=out)
+    if args.json:
+        print(json.dumps(_jsonable({**result.as_dict(), "files": files}), indent=2))
     return 0 if (result.success and result.verified) else 1
