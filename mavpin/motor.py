@@ -24,7 +24,11 @@ same torque ``τ`` is the joint torque handed to ABA.
 :func:`limit_constraints` gives them as smooth inequalities ``g ≤ 0`` (for optimal control),
 :func:`voltage_bounds` as the admissible voltage interval at a speed, :func:`check_limits` raises.
 
-Every function is written once for numpy and CasADi (``mavpin.backend``).
+Every function is written once for numpy and CasADi (``mavpin.backend``), and is the only place
+these formulas are typed: the closed forms, the Pinocchio path, trim and the optimal-control
+objectives and limits call them. ``motor`` is a :class:`~mavpin.description.types.Motor` or
+anything with its ``resistance`` and ``torque_constant`` (e.g. a closed-form
+:class:`~mavpin.dynamics.closed_form.RotorParams`).
 """
 from __future__ import annotations
 
