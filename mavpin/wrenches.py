@@ -186,9 +186,7 @@ def hover(vehicle: Vehicle, q: np.ndarray | None = None) -> HoverSolution:
     w = -gravity_wrench_body(vehicle, q)
     n = A.shape[1]
     weight = max(float(np.linalg.norm(w)), 1e-12)
-    sv = np.linalg.svd(A, compute_uv=False) if n else np.zeros(0)
-    rank = int(np.sum(sv > 1e-12 * (sv[0] if sv.size else 1.0))) if n else 0
-    cond = float(sv[0] / sv[rank - 1]) if rank else float("inf")
+    rank, cond = allocation_rank(A)
     if n == 0:
         return HoverSolution(np.zeros(0), False, weight, "vehicle has no rotors", 0, cond)
     w_lo, w_hi = rotor_speed_bounds(vehicle)
@@ -225,6 +223,17 @@ def _rotors_outside(vehicle: Vehicle, u, w_lo, w_hi) -> str:
         else:
             out.append(f"rotor {name!r} would need {np.sqrt(u[i]):.1f} rad/s ({limits})")
     return "; ".join(out)
+
+
+def allocation_rank(A) -> tuple[int, float]:
+    """``(rank, condition number)`` of an allocation matrix (6×n): singular values above
+    ``1e-12`` of the largest count; the condition number is over those (``inf`` for rank 0)."""
+    A = np.asarray(A, dtype=float)
+    if A.size == 0:
+        return 0, float("inf")
+    sv = np.linalg.svd(A, compute_uv=False)
+    rank = int(np.sum(sv > 1e-12 * sv[0]))
+    return rank, (float(sv[0] / sv[rank - 1]) if rank else float("inf"))
 
 
 def hover_squared_speeds(A, w, lo, hi, u_free=None) -> np.ndarray:

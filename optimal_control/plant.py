@@ -243,7 +243,7 @@ class Plant:
         failed rotors (``speed_max = 0``), so that a ``speed_max`` below the hover speed shows as an
         infeasible boundary condition instead.
         """
-        from mavpin.wrenches import hover_squared_speeds
+        from mavpin.wrenches import allocation_rank, hover_squared_speeds
 
         K, c = self.configuration(theta)
         R = np.eye(3) if R_sb is None else np.asarray(R_sb, dtype=float)
@@ -258,9 +258,7 @@ class Plant:
         weight = max(1.0, float(np.linalg.norm(w)))
         if float(np.linalg.norm(r)) > 1e-9 * weight:
             active = np.asarray(self.speed_max) > 0
-            Ka = K[:, active]
-            sv = np.linalg.svd(Ka, compute_uv=False) if Ka.size else np.zeros(0)
-            rank = int(np.sum(sv > 1e-12 * sv[0])) if sv.size else 0
+            rank, _ = allocation_rank(K[:, active])
             names = ("roll moment", "pitch moment", "yaw moment", "x force", "y force", "z force")
             worst = int(np.argmax(np.abs(r) / np.where(np.arange(6) < 3, 0.1, 1.0)))
             failed = [n for n, a in zip(self.rotor_names, active) if not a]
