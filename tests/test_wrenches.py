@@ -114,16 +114,10 @@ def test_rotor_forces_sum_to_the_allocation_wrench():
     for j in veh.joints:
         q[j.idx_q] = rng.uniform(-0.5, 0.5)
     speeds = rng.uniform(200, 900, size=veh.n_rotors)
-    fext = rotor_external_forces(veh, speeds)
-    data = veh.data()
-    pin.forwardKinematics(veh.model, data, q)
-    bMs = data.oMi[1].inverse()
-    total = pin.Force.Zero()
-    for j in range(1, veh.model.njoints):
-        total += (bMs * data.oMi[j]).act(fext[j])
-    from mavpin.spatial import force_from_pin
+    from mavpin.simulate_outputs import body_wrench
 
-    np.testing.assert_allclose(force_from_pin(total), allocation_matrix(veh, q) @ speeds**2, rtol=1e-12,
+    fext = rotor_external_forces(veh, speeds)
+    np.testing.assert_allclose(body_wrench(veh, q, fext), allocation_matrix(veh, q) @ speeds**2, rtol=1e-12,
                                atol=1e-15)
 
 
