@@ -40,6 +40,12 @@ from .plant import Plant
 
 OBJECTIVES = ("min_torque", "min_energy", "min_power", "min_thrust2")
 FREE_PARTS = ("position", "x", "y", "z")
+"""The shorthands of ``final_free`` that ``OCProblem`` has always taken (any component name of
+:func:`boundary_components` is accepted too)."""
+POSE_COMPONENTS = ("x", "y", "z", "attitude")
+TWIST_COMPONENTS = ("wx", "wy", "wz", "vx", "vy", "vz")
+SHORTHANDS = {"position": ("x", "y", "z")}
+FREE = (-np.inf, np.inf)
 
 
 class ProblemError(ValueError):
@@ -196,9 +202,21 @@ class OCProblem:
     airspeed component that would stall the wing exceeds ``stall_free_speed`` [m/s] (below it a
     wing may stall: a tilt-wing leaves hover with its wings across the flow). Path
     constraints that always hold: joint efforts (servo-driven joints) and the voltage and current
-    limits of every motor that declares them. ``final_free`` names parts of the final state left
-    free (``"position"``: the final position of ``{b}``, or one world coordinate ``"x"``, ``"y"``,
-    ``"z"``; the given one is then the guess).
+    limits of every motor that declares them.
+
+    Boundary values (``initial``/``final``) are fixed by default. ``initial_bounds`` and
+    ``final_bounds`` map component names (:func:`boundary_components`) to ``(lo, hi)``: the
+    component at that end then lies in ``[lo, hi]`` instead of at its :class:`BoundaryState`
+    value, which stays the initial guess; ``(-inf, inf)`` leaves it free. Components:
+    ``x``, ``y``, ``z`` (position of ``{b}`` in the world ``{s}`` [m]), ``attitude`` (free only:
+    ``(-inf, inf)``), ``wx wy wz`` [rad/s] and ``vx vy vz`` [m/s] (body twist in ``{b}``), each
+    actuated joint's position by its name [rad or m] and its rate as ``"<joint>.rate"`` [rad/s or
+    m/s], each rotor's speed by its name [rad/s]; ``"position"`` stands for ``x``, ``y``, ``z``
+    (free only). The plant's joint and rotor-speed limits hold at every node as always, so a
+    bound reaching beyond them acts as clipped to them; a bound that does not meet them is refused.
+    ``final_free`` is the shorthand for final components left free (``("x",)`` is
+    ``final_bounds={"x": (-inf, inf)}``); a name in both is refused. Bad names or values raise
+    :class:`ProblemError` naming the component and the allowed names.
     """
 
     plant: Plant
@@ -213,6 +231,8 @@ class OCProblem:
     wing_stall_limits: bool = False
     final_free: tuple = ()
     stall_free_speed: float = 3.0
+    initial_bounds: dict = field(default_factory=dict)
+    final_bounds: dict = field(default_factory=dict)
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints
@@ -231,9 +251,17 @@ class OCProblem:
                 if not (j.lower - 1e-12 <= q[k] <= j.upper + 1e-12):
                     raise ProblemError(f"{label} position {q[k]:g} of joint {j.name!r} lies outside its "
                                        f"limits [{j.lower:g}, {j.upper:g}] (URDF <limit>)")
-        bad = [f for f in self.final_free if f not in FREE_PARTS]
+        if isinstance(self.final_free, str):
+            raise ProblemError(f"final_free must be a sequence of component names, got the string "
+                               f"{self.final_free!r}; write ({self.final_free!r},)")
+        object.__setattr__(self, "final_free", tuple(self.final_free))
+        allowed = boundary_components(self.plant)
+        bad = [f for f in self.final_free if f not in allowed and f not in SHORTHANDS]
         if bad:
-            raise ProblemError(f"final_free: unknown parts {bad}; choose from {list(FREE_PARTS)}")
+            raise ProblemError(f"final_free: unknown parts {bad}; choose from "
+                               f"{[*SHORTHANDS, *allowed]}")
+        for end in ("initial", "final"):
+            self.boundary_bounds(end)  # validates
         if self.hold_level:
             for label, b in (("initial", self.initial), ("final", self.final)):
                 if abs(b.pose[2, 2] - 1.0) > 1e-12:
@@ -246,6 +274,66 @@ class OCProblem:
             raise ProblemError(f"rotor-speed bounds need 0 ≤ speed_min < speed_max (or both 0 for a "
                                f"failed rotor), got {lo} and {hi}")
 
+    def boundary_bounds(self, end: str) -> dict:
+        """The components of the ``"initial"`` or ``"final"`` state that are not fixed:
+        ``{name: (lo, hi)}`` in the units of :func:`boundary_components` (``(-inf, inf)``: free),
+        shorthands expanded, ``final_free`` merged, each bound intersected with the plant's limits
+        for joints and rotor speeds. Raises :class:`ProblemError` for a bad name or value."""
+        if end not in ("initial", "final"):
+            raise ProblemError(f"boundary_bounds: end must be 'initial' or 'final', got {end!r}")
+        given = self.initial_bounds if end == "initial" else self.final_bounds
+        option = f"{end}_bounds"
+        if not isinstance(given, dict):
+            raise ProblemError(f"{option} must be a dictionary {{component: (lo, hi)}}, got "
+                               f"{type(given).__name__}")
+        allowed = boundary_components(self.plant)
+        out: dict = {}
+
+        def put(name, lo, hi, where):
+            if name in out:
+                raise ProblemError(f"{where}: component {name!r} is given twice (through a shorthand "
+                                   f"or final_free)")
+            out[name] = (lo, hi)
+
+        for name, value in given.items():
+            if name not in allowed and name not in SHORTHANDS:
+                raise ProblemError(f"{option}: unknown component {name!r}; choose from "
+                                   f"{[*SHORTHANDS, *allowed]}")
+            lo, hi = _bound_pair(f"{option}[{name!r}]", value, _unit(self.plant, name))
+            if (name in SHORTHANDS or name == "attitude") and (lo, hi) != FREE:
+                raise ProblemError(f"{option}[{name!r}]: {name} can only be left free, (-inf, inf); "
+                                   + ("bound the axes 'x', 'y', 'z' one by one" if name in SHORTHANDS
+                                      else "an attitude range is not supported"))
+            for part in SHORTHANDS.get(name, (name,)):
+                put(part, lo, hi, option)
+        if end == "final":
+            for name in self.final_free:
+                for part in SHORTHANDS.get(name, (name,)):
+                    put(part, *FREE, "final_free and final_bounds")
+        return {name: self._clipped(option, name, lo, hi) for name, (lo, hi) in out.items()}
+
+    def _clipped(self, option: str, name: str, lo: float, hi: float) -> tuple[float, float]:
+        """``[lo, hi]`` of a joint or rotor intersected with the plant's limits (others as given)."""
+        plant = self.plant
+        limit = None
+        if name in plant.rotor_names:
+            i = plant.rotor_names.index(name)
+            limit, what = (float(self.speed_min[i]), float(self.speed_max[i])), "rotor-speed bounds"
+        elif name.endswith(".rate") and name[:-5] in plant.joint_names:
+            j = plant.joints[plant.joint_names.index(name[:-5])]
+            v = j.velocity if j.velocity > 0 else np.inf
+            limit, what = (-v, v), "velocity limit (URDF <limit velocity>)"
+        elif name in plant.joint_names:
+            j = plant.joints[plant.joint_names.index(name)]
+            limit, what = (j.lower, j.upper), "position limits (URDF <limit>)"
+        if limit is None:
+            return lo, hi
+        a, b = max(lo, limit[0]), min(hi, limit[1])
+        if a > b:
+            raise ProblemError(f"{option}[{name!r}] = [{lo:g}, {hi:g}] {_unit(plant, name)} does not meet "
+                               f"the {what} [{limit[0]:g}, {limit[1]:g}]")
+        return a, b
+
     @property
     def hover_cost(self) -> float:
         """Objective of hovering for the whole horizon at :meth:`Plant.hover_speeds` (normaliser)."""
@@ -256,7 +344,8 @@ class OCProblem:
                 objective="min_torque", **options) -> "OCProblem":
         """From ``initial`` to ``final`` (e.g. from :mod:`optimal_control.targets`: a static hover,
         a trimmed flight, a frame target) in ``duration`` [s]; ``options`` as the fields
-        (``min_altitude``, ``hold_level``, ``wing_stall_limits``, ``final_free``)."""
+        (``min_altitude``, ``hold_level``, ``wing_stall_limits``, ``final_free``,
+        ``initial_bounds``, ``final_bounds``)."""
         return cls(plant=plant, duration=float(duration), initial=initial, final=final,
                    speed_min=np.asarray(plant.speed_min, dtype=float),
                    speed_max=np.asarray(plant.speed_max, dtype=float),
@@ -267,12 +356,14 @@ class OCProblem:
                        objective="min_torque", start_position=(0.0, 0.0, 0.0),
                        start_yaw_deg: float = 0.0, pitch_deg: float = 0.0, start_joints=None,
                        target_joints=None, min_altitude: float | None = None,
-                       hold_level: bool = False, wing_stall_limits: bool = False) -> "OCProblem":
+                       hold_level: bool = False, wing_stall_limits: bool = False,
+                       initial_bounds=None, final_bounds=None, final_free=()) -> "OCProblem":
         """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in
         ``{s}`` with yaw ``yaw_deg`` [deg] and pitch ``pitch_deg`` [deg] (``Rot(z, ψ) Rot(y, θ)``):
         zero twist, joints at rest at ``start_joints``/``target_joints`` (m,) [rad or m] (default:
         zero, the URDF's neutral configuration), and at both ends the hover rotor speeds of that
-        pose and configuration (thesis §4.3).
+        pose and configuration (thesis §4.3). ``initial_bounds``, ``final_bounds``, ``final_free``:
+        components of the ends that are bounded or free (see :class:`OCProblem`).
 
         Raises :class:`ProblemError` (naming the reason: allocation rank, an unbalanced moment) when
         no rotor speeds within the bounds hold the vehicle at an end.
@@ -308,7 +399,46 @@ class OCProblem:
                    speed_min=np.asarray(plant.speed_min, dtype=float),
                    speed_max=np.asarray(plant.speed_max, dtype=float),
                    objective=obj, min_altitude=min_altitude, hold_level=bool(hold_level),
-                   wing_stall_limits=bool(wing_stall_limits))
+                   wing_stall_limits=bool(wing_stall_limits), final_free=final_free,
+                   initial_bounds=dict(initial_bounds or {}), final_bounds=dict(final_bounds or {}))
+
+
+def boundary_components(plant: Plant) -> tuple[str, ...]:
+    """Names of the boundary-state components that can be bounded or left free (see
+    :class:`OCProblem`): ``x y z`` [m, {s}], ``attitude``, ``wx wy wz`` [rad/s] and ``vx vy vz``
+    [m/s] in {b}, each joint's name [rad or m] and ``"<joint>.rate"`` [rad/s or m/s], each rotor's
+    name [rad/s]."""
+    return (*POSE_COMPONENTS, *TWIST_COMPONENTS, *plant.joint_names,
+            *(f"{j}.rate" for j in plant.joint_names), *plant.rotor_names)
+
+
+def _unit(plant: Plant, name: str) -> str:
+    """The unit of a boundary component (:func:`boundary_components`)."""
+    if name in ("x", "y", "z", "position"):
+        return "m"
+    if name == "attitude":
+        return "rad"
+    if name in TWIST_COMPONENTS:
+        return "rad/s" if name.startswith("w") else "m/s"
+    if name in plant.rotor_names:
+        return "rad/s"
+    return "rad/s or m/s" if name.endswith(".rate") else "rad or m"  # revolute or prismatic joint
+
+
+def _bound_pair(where: str, value, unit: str) -> tuple[float, float]:
+    """``(lo, hi)`` as floats: two numbers, not NaN, ``lo ≤ hi``, ``lo < +inf``, ``hi > −inf``."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ProblemError(f"{where} must be a pair (lo, hi) of numbers [{unit}] (-inf/inf for no "
+                           f"bound), got {value!r}") from None
+    if np.isnan(lo) or np.isnan(hi):
+        raise ProblemError(f"{where} = ({lo}, {hi}): bounds must be numbers or ±inf, not NaN")
+    if lo > hi:
+        raise ProblemError(f"{where} = ({lo:g}, {hi:g}) [{unit}]: lo must not exceed hi")
+    if lo == np.inf or hi == -np.inf:
+        raise ProblemError(f"{where} = ({lo:g}, {hi:g}) [{unit}]: an empty range")
+    return lo, hi
 
 
 def _hover(plant: Plant, theta, R_sb):

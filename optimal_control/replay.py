@@ -278,31 +278,75 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
                            inf if m else 0.0, violations)
         result.replay = rep
         return rep
-    T_end = pose_from_pin(q[:7])
-    T_goal = result.target_pose
-    dR = T_end[:3, :3].T @ T_goal[:3, :3]
-    rot_err = float(np.linalg.norm(pin.log3(dR)))
-    pos_err = float(np.linalg.norm(T_end[:3, 3] - T_goal[:3, 3]))
-    if set(result.extra.get("final_free", ())) & {"position", "x", "y", "z"}:  # the plan's own end
-        pos_err = float(np.linalg.norm(T_end[:3, 3] - result.poses[-1][:3, 3]))
-    V_end = motion_from_pin(v[:6])
-    dV = V_end - result.target_twist
-    jp = jr = 0.0
-    if m:
-        th = plant.tree.state_from_pin(q, v)
-        jp = float(np.max(np.abs(th["theta"] - result.target_joint_positions)))
-        jr = float(np.max(np.abs(th["theta_dot"] - result.target_joint_rates)))
+    th = plant.tree.state_from_pin(q, v) if m else None
+    fe = final_errors(result, pose_from_pin(q[:7]), motion_from_pin(v[:6]),
+                      th["theta"] if m else np.zeros(0), th["theta_dot"] if m else np.zeros(0))
+    pos_err, rot_err, dV, jp, jr = fe["position"], fe["rotation"], fe["twist"], fe["joint_position"], fe["joint_rate"]
     rep = ReplayReport(pos_err, rot_err, float(np.linalg.norm(dV)), J, N * substeps,
                        f"RKMK4 on pin.integrate, h={h:g} s", np.array(times), np.array(positions),
                        angular_velocity_error=float(np.linalg.norm(dV[:3])),
                        linear_velocity_error=float(np.linalg.norm(dV[3:])),
-                       joint_position_error=jp, joint_rate_error=jr, limit_violations=violations)
+                       joint_position_error=jp, joint_rate_error=jr, limit_violations=violations,
+                       final_conditions=fe["conditions"])
     if m:
         rep.max_joint_torques = torques_seen if by_acceleration else np.abs(result.joint_torques).max(axis=0)
     if rep.misses(result.final_tolerance):  # explain a miss: interval by interval, or unstable?
         rep.interval_defects = interval_defects(result, substeps)
     result.replay = rep
     return rep
+
+
+def final_errors(result: PlanResult, T_end, V_end, theta, theta_dot) -> dict:
+    """How far the replay's final state misses the final condition, component by component
+    (:meth:`optimal_control.problem.OCProblem.boundary_bounds`, kept as
+    ``result.extra["final_bounds"]``; older results: ``final_free``):
+
+    * a fixed component: its difference to the target (:class:`BoundaryState` value);
+    * a bounded one ``[lo, hi]``: its distance outside the bounds (0 inside);
+    * a free one: its difference to the plan's own last node (it is no target, but the replay
+      must still end where the plan ends).
+
+    ``T_end`` 4×4, ``V_end = (ω, v)`` in {b}, joint positions and rates (m,). Returns
+    ``position`` [m] (norm over x, y, z in {s}), ``rotation`` [rad] (angle of ``R_endᵀ R_ref``,
+    ``R_ref`` the target's or, attitude free, the plan's), ``twist`` (6,) the per-component
+    errors (rad/s, m/s), ``joint_position`` and ``joint_rate`` (largest), ``conditions``: the
+    bounded and free components in words (``""`` when everything is fixed)."""
+    bounds = dict(result.extra.get("final_bounds") or {})
+    if "final_bounds" not in result.extra:
+        for name in result.extra.get("final_free", ()):
+            for part in (("x", "y", "z") if name == "position" else (name,)):
+                bounds[part] = (-np.inf, np.inf)
+
+    def err(name, value, target, plan_end):
+        if name not in bounds:
+            return value - target
+        lo, hi = bounds[name]
+        if lo == -np.inf and hi == np.inf:
+            return value - plan_end
+        return max(0.0, lo - value, value - hi)
+
+    p_end, p_goal, p_plan = T_end[:3, 3], result.target_pose[:3, 3], result.poses[-1][:3, 3]
+    dp = np.array([err(a, p_end[i], p_goal[i], p_plan[i]) for i, a in enumerate("xyz")])
+    R_ref = (result.poses[-1] if "attitude" in bounds else result.target_pose)[:3, :3]
+    rot = float(np.linalg.norm(pin.log3(T_end[:3, :3].T @ R_ref)))
+    names = ("wx", "wy", "wz", "vx", "vy", "vz")
+    dV = np.array([err(a, V_end[i], result.target_twist[i], result.twists[-1][i]) for i, a in enumerate(names)])
+    jp = jr = 0.0
+    if len(theta):
+        jn = list(result.joint_names)
+        jp = max(abs(err(n, theta[k], result.target_joint_positions[k], result.joint_positions[-1][k]))
+                 for k, n in enumerate(jn))
+        jr = max(abs(err(f"{n}.rate", theta_dot[k], result.target_joint_rates[k], result.joint_rates[-1][k]))
+                 for k, n in enumerate(jn))
+    free = [k for k, (lo, hi) in bounds.items() if lo == -np.inf and hi == np.inf]
+    bounded = [f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in bounds.items() if k not in free]
+    words = []
+    if bounded:
+        words.append("bounded (measured outside the bounds): " + ", ".join(bounded))
+    if free:
+        words.append("free (measured against the plan's last node): " + ", ".join(free))
+    return {"position": float(np.linalg.norm(dp)), "rotation": rot, "twist": dV,
+            "joint_position": float(jp), "joint_rate": float(jr), "conditions": "; ".join(words)}
 
 
 def result_objective(result: PlanResult):

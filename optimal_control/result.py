@@ -69,6 +69,7 @@ class ReplayReport:
     limit_violations: list = field(default_factory=list)
     max_joint_torques: np.ndarray | None = None  # largest |τ_j| along the replay [N·m or N]
     interval_defects: tuple | None = None  # (max m, max rad, summed m) replaying each interval alone, on a miss
+    final_conditions: str = ""  # the final components that are bounded or free (replay.final_errors)
 
     def misses(self, tol: FinalTolerance) -> list[str]:
         """What of the final condition the replay missed by more than ``tol`` (empty: reached)."""
@@ -81,6 +82,8 @@ class ReplayReport:
                                       ("joint rates", self.joint_rate_error, tol.joint_rate, "rad/s or m/s")):
             if not err <= lim:
                 out.append(f"replay misses the final {label} by {err:.3g} {unit} (tolerance {lim:g})")
+        if out and self.final_conditions:
+            out.append(f"final components {self.final_conditions}")
         if out and self.interval_defects is not None:
             dp, dr, total = self.interval_defects
             unstable = dp <= tol.position and dr <= tol.rotation and self.position_error > 3 * total + tol.position
@@ -99,6 +102,7 @@ class ReplayReport:
                 "joint_position_error": self.joint_position_error, "joint_rate_error": self.joint_rate_error,
                 "limit_violations": list(self.limit_violations),
                 "interval_defects_max_m_max_rad_sum_m": None if self.interval_defects is None else list(self.interval_defects),
+                "final_conditions": self.final_conditions,
                 "objective": self.objective, "steps": self.steps, "integrator": self.integrator,
                 "final_position_m": None if len(self.positions) == 0 else np.asarray(self.positions[-1]).tolist()}
 

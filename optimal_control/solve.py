@@ -261,7 +261,8 @@ class Planner:
             target_twist=problem.final.twist, plant=problem.plant,
             extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective,
                    "min_altitude": problem.min_altitude, "hold_level": problem.hold_level,
-                   "final_free": problem.final_free, **up.extra},
+                   "final_free": problem.final_free, "initial_bounds": problem.boundary_bounds("initial"),
+                   "final_bounds": problem.boundary_bounds("final"), **up.extra},
             joint_names=problem.plant.joint_names,
             joint_positions=up.extra.get("joint_positions"), joint_rates=up.extra.get("joint_rates"),
             joint_torques=up.extra.get("joint_torques"),
@@ -342,10 +343,13 @@ class SolverWorker:
 
 
 def _boundary_speed_problem(problem: OCProblem) -> str:
-    """A message when a boundary rotor speed lies outside the rotor-speed bounds, else ``""``."""
+    """A message when a fixed boundary rotor speed lies outside the rotor-speed bounds, else ``""``
+    (a bounded or free one is only the guess there)."""
     for label, b in (("initial", problem.initial), ("final", problem.final)):
         lo, hi = problem.speed_min, problem.speed_max
-        if np.any(b.speeds < lo - 1e-12) or np.any(b.speeds > hi + 1e-12):
+        loose = problem.boundary_bounds(label)
+        fixed = np.array([name not in loose for name in problem.plant.rotor_names], dtype=bool)
+        if np.any(fixed & (b.speeds < lo - 1e-12)) or np.any(fixed & (b.speeds > hi + 1e-12)):
             return (f"infeasible: the {label} rotor speeds {np.round(b.speeds, 4).tolist()} rad/s lie "
                     f"outside the bounds [{lo.min():g}, {hi.max():g}] rad/s (e.g. ω_max below the "
                     f"hover speed {problem.plant.hover_speeds(bounded=False).max():.4f} rad/s): no plan exists")

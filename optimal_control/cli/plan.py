@@ -27,9 +27,11 @@ reason is printed (and listed under "failures" in --json).
 
 Frames and units: positions in the world frame {s} (z up) [m]; yaw and pitch [deg] of the target
 attitude Rot(z, yaw) Rot(y, pitch) (positive yaw turns x towards y); start at --from with yaw
---from-yaw, level; zero body twist and hover rotor speeds at both ends; joint positions [rad, or
-m for prismatic joints] in the order of `mavpin info VEHICLE`; wind [m/s] in {s}; duration [s];
-rotor speeds [rad/s]. The default objective is the thesis's minimum torque
+--from-yaw, level; zero body twist and hover rotor speeds at both ends; joint positions [rad, or m for
+prismatic joints] in the order of `mavpin info VEHICLE`; wind [m/s] in {s}; duration [s]; rotor
+speeds [rad/s]. Every boundary component is fixed unless --free leaves it free at the end or
+--bound bounds it at the start or the end; the replay then checks a bounded component against
+its bounds and a free one against the plan's last node (docs/optimal-control.md). The default objective is the thesis's minimum torque
 ∫ (Σ k_d² θ̇⁴ + Σ τ_joint²) dt [N²·m²·s].
 
 Joints are driven by --actuation acceleration (default: ideal servos following a commanded joint
@@ -84,6 +86,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "end effector) at --to, body level and at rest (inverse kinematics first)")
     parser.add_argument("--frame-offset", nargs=3, type=float, default=[0.0, 0.0, 0.0], metavar=("X", "Y", "Z"),
                         help="the point in the link's frame [m] (default: its origin)")
+    parser.add_argument("--free", nargs="+", default=[], metavar="NAME",
+                        help="final-state components left free (the target's value is then only the "
+                             "guess): x y z (position of {b} in {s}), position (x y z), attitude, "
+                             "wx wy wz (angular velocity of {b} in {b}), vx vy vz (linear velocity of "
+                             "{b} in {b}), a joint's name, <joint>.rate, a rotor's name (its speed)")
+    parser.add_argument("--bound", nargs=4, action="append", default=[], metavar=("END", "NAME", "LO", "HI"),
+                        help="bound one boundary component instead of fixing it (repeatable): END start "
+                             "or end, NAME as for --free, LO HI in its unit: m (x y z, in {s}), rad/s "
+                             "(wx wy wz, in {b}), m/s (vx vy vz, in {b}), rad or m (joint), rad/s or m/s "
+                             "(<joint>.rate), rad/s (rotor speed); 'none' for no bound on a side "
+                             "(e.g. --bound end z 4.5 none). "
+                             "Joint and rotor limits still hold (a wider bound acts as clipped to them)")
     parser.add_argument("--stall-limits", action="store_true",
                         help="keep every wing's angle of attack within ±alpha_stall of its model")
     parser.add_argument("--level", action="store_true",
@@ -130,6 +144,26 @@ def _npz_path(path: str | None) -> str | None:
     return path if path.endswith(".npz") else path + ".npz"
 
 
+def _bounds_from_args(args) -> tuple[dict, dict]:
+    """``(initial_bounds, final_bounds)`` of :class:`~optimal_control.problem.OCProblem` from the
+    ``--bound END NAME LO HI`` options (names and ranges are checked by the problem)."""
+    from ..problem import ProblemError
+
+    ends = {"start": {}, "end": {}}
+    for end, name, lo, hi in args.bound:
+        where = f"--bound {end} {name} {lo} {hi}"
+        if end not in ends:
+            raise ProblemError(f"{where}: END must be 'start' or 'end', got {end!r}")
+        try:  # 'none': no bound on that side (argparse takes '-inf' for an option)
+            pair = (-np.inf if lo.lower() == "none" else float(lo), np.inf if hi.lower() == "none" else float(hi))
+        except ValueError:
+            raise ProblemError(f"{where}: LO and HI must be numbers, or 'none' for no bound on that side") from None
+        if name in ends[end]:
+            raise ProblemError(f"{where}: {name!r} is bounded twice at the {end}")
+        ends[end][name] = pair
+    return ends["start"], ends["end"]
+
+
 def _problem_from_args(args):
     from .. import targets
     from ..plant import load_plant
@@ -166,16 +200,21 @@ def _problem_from_args(args):
                                f"{plant.n_joints} actuated joints {list(plant.joint_names)}")
     if args.to_speed is not None and not (np.isfinite(args.to_speed) and 0 < args.to_speed <= 100):
         raise ProblemError(f"--to-speed must be in (0, 100] m/s, got {args.to_speed:g}")
+    initial_bounds, final_bounds = _bounds_from_args(args)
+    free = tuple(args.free)
     problem = OCProblem.point_to_point(plant, target, args.yaw, duration=args.duration,
                                        objective=args.objective, start_position=start,
                                        start_yaw_deg=args.from_yaw,
                                        pitch_deg=0.0 if plant.n_joints and args.joints_target is None else args.pitch,
                                        start_joints=args.joints_start, target_joints=args.joints_target,
                                        min_altitude=args.min_altitude, hold_level=args.level,
-                                       wing_stall_limits=args.stall_limits)
-    final, free = None, ()
+                                       wing_stall_limits=args.stall_limits, initial_bounds=initial_bounds,
+                                       final_bounds=final_bounds, final_free=free)
+    final = None
     if args.to_speed is not None:
-        final, free = targets.trimmed_flight(plant, args.to_speed, target), ("x",)
+        final = targets.trimmed_flight(plant, args.to_speed, target)
+        if not {"x", "position"} & set(free) and "x" not in final_bounds:
+            free = ("x", *free)
     elif args.frame is not None:
         final = targets.frame_target(plant, args.frame, target, args.frame_offset, args.yaw)
     elif args.pitch and plant.n_joints and args.joints_target is None:
@@ -184,7 +223,8 @@ def _problem_from_args(args):
         problem = OCProblem.between(plant, problem.initial, final, duration=args.duration,
                                     objective=args.objective, min_altitude=args.min_altitude,
                                     hold_level=args.level, wing_stall_limits=args.stall_limits,
-                                    final_free=free)
+                                    final_free=free, initial_bounds=initial_bounds,
+                                    final_bounds=final_bounds)
     return plant, problem
 
 
@@ -200,6 +240,7 @@ def run(args) -> int:
               file=sys.stderr, flush=True)
         planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
                           integrator=args.integrator, steps=args.steps)
+        planner.transcription.check(problem)  # e.g. bounded or free ends it cannot honour
     except ValueError as exc:
         return refuse(NAME, str(exc))
     result = planner.solve(problem, verify=not args.no_replay)

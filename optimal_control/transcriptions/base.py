@@ -109,7 +109,28 @@ class Transcription(ABC):
         if problem.objective.name != self.objective.name:
             raise ValueError(f"problem objective {problem.objective.name!r} differs from the NLP's "
                              f"{self.objective.name!r}; build another planner")
+        self.check_boundaries(problem)
+
+    def check_boundaries(self, problem: OCProblem) -> None:
+        """Refuse boundary components that are bounded or free
+        (:meth:`~optimal_control.problem.OCProblem.boundary_bounds`) when this transcription
+        cannot honour them (default: it fixes both boundary states)."""
+        loose = _loose_components(problem)
+        if loose:
+            raise ValueError(f"the {self.name} transcription fixes both boundary states; the bounded or "
+                             f"free components ({loose}) need transcription 'shooting' with solver 'ipopt'")
 
     def running_cost(self, w):
         """Unscaled running cost ``L(θ̇)`` at scaled speeds ``w`` (CasADi)."""
         return self.objective(self.speed_scale * w, self.plant)
+
+
+def _loose_components(problem: OCProblem, names=None) -> str:
+    """``"initial wz; final z, vx"``: the bounded or free boundary components of ``problem``
+    (only those in ``names``, if given), or ``""``."""
+    parts = []
+    for end in ("initial", "final"):
+        loose = [k for k in problem.boundary_bounds(end) if names is None or k in names]
+        if loose:
+            parts.append(f"{end} {', '.join(loose)}")
+    return "; ".join(parts)

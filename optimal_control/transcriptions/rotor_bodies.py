@@ -17,6 +17,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .base import Transcription
 from .shooting import MultipleShooting
 
 
@@ -51,6 +52,11 @@ class RotorBodyShooting(MultipleShooting):
         self.torque_scale = float(np.mean(plant.rotor_torques(plant.hover_speeds(bounded=False))))
         super().__init__(plant, N, objective, steps=steps, compiled=compiled, solver="ipopt",
                          integrator=integrator, motor_limits=False)
+
+    def check_boundaries(self, problem) -> None:
+        """Both boundary states fixed (its replay checks the fixed target only): bounded or free
+        components are refused, as by every transcription but :class:`MultipleShooting`."""
+        Transcription.check_boundaries(self, problem)
 
     def rates(self, R, p, V, w, u, t):
         sc, d = self.speed_scale, ca.DM(self.direction)

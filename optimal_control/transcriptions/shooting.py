@@ -62,7 +62,7 @@ from ..guess import Guess
 from ..problem import OCProblem
 from ..compiled import CompilerUnavailable, compile_object, default_flags, link_library
 from ..stagewise import oracle_functions, stage_functions
-from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked
+from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked, _loose_components
 
 _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp", "path")
 _NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
@@ -368,17 +368,59 @@ class MultipleShooting(Transcription):
             raise ValueError("wing_stall_limits needs path constraints: solver 'ipopt' and a vehicle "
                              "whose wings have an analytic model with alpha_stall")
 
+    def check_boundaries(self, problem: OCProblem) -> None:
+        """Bounded or free boundary components need IPOPT (fatrop's terminal rows are equalities)
+        and, for position and attitude, an SO(3) × R³ integrator (the chart offset ``s`` is then
+        the world position minus the chart centre's; SE(3) charts mix rotation and position)."""
+        loose = _loose_components(problem)
+        if loose and self.solver != "ipopt":
+            raise ValueError(f"bounded or free boundary components ({loose}) need solver 'ipopt'; "
+                             f"with {self.solver!r} both boundary states are fixed")
+        pose = _loose_components(problem, ("x", "y", "z", "attitude"))
+        if pose and self.integrator == "se3-exp-rk4":
+            raise ValueError(f"bounded or free boundary positions or attitudes ({pose}) need an "
+                             "SO(3) × R³ integrator (so3xr3-cayley-rk5 or so3xr3-cayley-rk4)")
+
+    def boundary_rows(self, problem: OCProblem, end: str) -> list[tuple[int, float, float]]:
+        """``(row, lo, hi)``: the entries of the node state ``x_0`` (``end="initial"``) or ``x_N``
+        (``"final"``) that are bounded or free, with their bounds in the NLP's coordinates:
+        position axes as the chart offset ``s = p − p̄`` (``p̄`` the boundary pose's position, the
+        chart centre there), the attitude's ``r`` free (three rows), twist rows directly, joint
+        positions and rates directly, rotor speeds scaled by ``speed_scale``."""
+        b = problem.initial if end == "initial" else problem.final
+        m, sc = self.m, self.speed_scale
+        joints = list(self.plant.joint_names)
+        rotors = list(self.plant.rotor_names)
+        out = []
+        for name, (lo, hi) in problem.boundary_bounds(end).items():
+            if name in ("x", "y", "z"):
+                i = "xyz".index(name)
+                out.append((3 + i, lo - b.pose[i, 3], hi - b.pose[i, 3]))
+            elif name == "attitude":
+                out += [(i, -np.inf, np.inf) for i in range(3)]
+            elif name in ("wx", "wy", "wz", "vx", "vy", "vz"):
+                out.append((6 + ("wx", "wy", "wz", "vx", "vy", "vz").index(name), lo, hi))
+            elif name.endswith(".rate") and name[:-5] in joints:
+                out.append((12 + m + joints.index(name[:-5]), lo, hi))
+            elif name in joints:
+                out.append((12 + joints.index(name), lo, hi))
+            else:
+                out.append((12 + 2 * m + rotors.index(name), lo / sc, hi / sc))
+        return out
+
     def constraint_bounds(self, problem: OCProblem):
-        """``(lbg, ubg)`` of the NLP for ``problem``: gap and terminal rows 0 (the final position's
-        rows free when ``problem.final_free`` says so), path rows by :meth:`_path_function` (stall
-        rows only when ``problem.wing_stall_limits``)."""
+        """``(lbg, ubg)`` of the NLP for ``problem``: gap rows 0; terminal rows ``x_N − x_f`` 0
+        for the fixed components, ``[lo, hi] − x_f`` for the bounded or free ones
+        (:meth:`boundary_rows`); path rows by :meth:`_path_function` (stall rows only when
+        ``problem.wing_stall_limits``)."""
         lbg, ubg = np.array(self.nlp.lbg, dtype=float), np.array(self.nlp.ubg, dtype=float)
-        axes = [i for i, name in enumerate("xyz") if name in problem.final_free or "position" in problem.final_free]
-        if axes:  # terminal rows of the chart offset s_N (world axes for SO(3) × R³)
-            if self.solver != "ipopt" or self.integrator == "se3-exp-rk4":
-                raise ValueError("a free final position needs solver 'ipopt' and an SO(3) × R³ integrator")
-            rows = self.N * (12 + self.nz) + 3 + np.array(axes)
-            lbg[rows], ubg[rows] = -np.inf, np.inf
+        rows = self.boundary_rows(problem, "final")
+        if rows:
+            self.check_boundaries(problem)
+            xf = self.terminal_state(problem)
+            base = self.N * (12 + self.nz)
+            for r, lo, hi in rows:
+                lbg[base + r], ubg[base + r] = lo - xf[r], hi - xf[r]
         nc = len(self.path_rows)
         if nc:
             lo = np.array([r[1] for r in self.path_rows], dtype=float)
@@ -491,9 +533,16 @@ class MultipleShooting(Transcription):
                                  "centres with zero roll and pitch): then R = R̄ cay(r) is level iff "
                                  "r_x = r_y = 0")
             xl[:, 0:2] = xu[:, 0:2] = 0.0
-        b = problem.initial  # x_0 fixed by the bounds; x_N by the terminal equality rows
+        b = problem.initial  # x_0 fixed by the bounds (but its bounded or free components);
+        # x_N by the terminal rows (constraint_bounds)
+        node_lo, node_hi = xl[0].copy(), xu[0].copy()
         xl[0] = xu[0] = np.concatenate([np.zeros(6), b.twist, b.joint_positions, b.joint_rates,
                                         b.speeds / self.speed_scale])
+        rows = self.boundary_rows(problem, "initial")
+        if rows:
+            self.check_boundaries(problem)
+        for r, lo, hi in rows:  # within the bounds every node has (limits, altitude, level)
+            xl[0, r], xu[0, r] = max(lo, node_lo[r]), min(hi, node_hi[r])
         ul = np.full((N, self.nu), -inf)
         uu = np.full((N, self.nu), inf)
         if self.m and not self.acceleration_control:  # torques within the effort limits (û = τ / scale)
