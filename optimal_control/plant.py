@@ -316,11 +316,8 @@ class Plant:
         :class:`PlantError` for what the planner cannot represent (rotor bodies, joints with more
         than one degree of freedom), naming it.
         """
-        import pinocchio as pin
-
         from mavpin.dynamics.recursive import TreeDynamics
-        from mavpin.spatial import inertia_from_pin
-        from mavpin.wrenches import allocation_matrix
+        from mavpin.wrenches import allocation_matrix, composite_inertia
 
         if vehicle.body_rotors:
             raise PlantError(
@@ -333,21 +330,16 @@ class Plant:
                 raise PlantError(f"vehicle {vehicle.name!r}: joint {j.name!r} has "
                                  f"{vehicle.model.joints[j.joint_id].nv} degrees of freedom; the planner "
                                  "handles revolute, continuous and prismatic joints")
-        model = vehicle.model
-        data = model.createData()
-        pin.forwardKinematics(model, data, vehicle.neutral())
-        Y = pin.Inertia.Zero()
-        bMs = data.oMi[1].inverse()
-        for j in range(1, model.njoints):
-            Y += (bMs * data.oMi[j]).act(model.inertias[j])
+        G_T = np.asarray(composite_inertia(vehicle), dtype=float)  # neutral joints, thesis order
+        mass = float(G_T[3, 3])
         rotors = vehicle.rotors
         aero = bool(vehicle.drag and (vehicle.wings or vehicle.body_drag))
-        G_b = _denoise(np.asarray(inertia_from_pin(Y), dtype=float))
+        G_b = _denoise(G_T)
         K = _denoise(allocation_matrix(vehicle))
-        com = _denoise(np.asarray(Y.lever, dtype=float), scale=1.0)
+        com = _denoise(np.asarray(lie.unskew(G_T[0:3, 3:6]), dtype=float).ravel() / mass, scale=1.0)  # m [c]
         return cls(
             name=vehicle.name,
-            mass=float(Y.mass),
+            mass=mass,
             com=frozen_array(com),
             G_b=frozen_array(G_b),
             K=frozen_array(K),
