@@ -193,3 +193,19 @@ def test_cli_help_states_units_and_frames_of_the_components(tmp_path):
                   "wx wy wz (angular velocity of {b} in {b})", "m/s (vx vy vz, in {b})",
                   "rad/s (rotor speed)", "'none' for no bound on a side"):
         assert words in text
+
+
+def test_the_documented_boundary_commands_run(tmp_path):
+    """The ``--bound``/``--free`` examples of docs/optimal-control.md succeed (exit 0)."""
+    import re
+    import shlex
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "optimal-control.md").read_text(encoding="utf-8")
+    cmds = [line for b in re.findall(r"```sh\n(.*?)```", text, flags=re.S) for line in b.splitlines()
+            if line.startswith("mavpin plan") and ("--bound" in line or "--free" in line)]
+    assert len(cmds) >= 2
+    for cmd in cmds:
+        p = cli(*shlex.split(cmd)[1:], cwd=tmp_path)
+        assert p.returncode == 0, f"{cmd}\n{p.stderr}"
+        assert "SUCCESS" in p.stdout
