@@ -241,6 +241,8 @@ class PlanResult:
             "build_time_s": self.build_time, "message": self.message,
             "speed_interpolation": self.speed_interpolation,
             "replay": None if self.replay is None else self.replay.as_dict(),
+            "boundary_bounds": {end: {k: list(v) for k, v in (self.extra.get(f"{end}_bounds") or {}).items()}
+                                for end in ("initial", "final")},
         }
         if trajectories:
             d["frames"] = "poses T_sb ({b} in {s}, z up); twists V_b=(omega, v) in {b}; speeds rad/s"

@@ -168,6 +168,8 @@ def test_cli_bound_and_free(tmp_path):
     d = json.loads(p.stdout)
     assert d["success"] and d["positions_m"][-1][2] >= 4.5 - 1e-8 and abs(d["twists"][-1][3]) > 0.1
     assert "z in [4.5, inf]" in d["replay"]["final_conditions"]
+    assert d["boundary_bounds"] == {"initial": {"wz": [-0.1, 0.1]}, "final": {"z": [4.5, "inf"],
+                                                                             "vx": ["-inf", "inf"]}}
     assert -0.1 - 1e-8 <= d["twists"][0][2] <= 0.1 + 1e-8
 
 
@@ -209,3 +211,28 @@ def test_the_documented_boundary_commands_run(tmp_path):
         p = cli(*shlex.split(cmd)[1:], cwd=tmp_path)
         assert p.returncode == 0, f"{cmd}\n{p.stderr}"
         assert "SUCCESS" in p.stdout
+
+
+def test_bounded_final_rotor_speeds(plant, planner):
+    problem = OCProblem.point_to_point(plant, (2.0, 0.0, 1.0), 0.0, duration=3.0,
+                                       final_bounds={r: (500.0, 900.0) for r in plant.rotor_names})
+    r = planner.solve(problem)
+    assert r.success, r.summary()
+    w = r.speeds[-1]
+    assert np.all(w >= 500.0 - 1e-6) and np.all(w <= 900.0 + 1e-6)
+    assert np.ptp(w) > 1.0  # no longer the (equal) hover speeds of the fixed end
+    assert np.all(r.trajectory.inputs["rotor_speeds"][-1] == w)
+
+
+def test_a_bounded_final_joint_angle_with_a_free_rate_on_the_tiltrotor():
+    plant = load_plant("tiltrotor")
+    j = plant.joint_names[0]
+    problem = OCProblem.point_to_point(plant, (1.0, 0.0, 0.5), 0.0, duration=2.0,
+                                       final_bounds={j: (-0.2, -0.1), f"{j}.rate": (-INF, INF)})
+    r = Planner(plant, 10, "shooting", "ipopt", compiled=False).solve(problem)
+    assert r.success, r.summary()
+    assert -0.2 - 1e-8 <= r.joint_positions[-1, 0] <= -0.1 + 1e-8
+    np.testing.assert_allclose(r.joint_positions[-1, 1:], 0.0, atol=1e-8)  # the other joints fixed
+    np.testing.assert_allclose(r.joint_rates[-1, 1:], 0.0, atol=1e-8)
+    assert abs(r.joint_rates[-1, 0]) > 1e-3  # the free rate was used
+    assert r.replay.joint_position_error <= 1e-3 and r.replay.joint_rate_error <= 1e-3
