@@ -104,6 +104,11 @@ class _Numpy:
         return np.linalg.solve(A, b)
 
     @staticmethod
+    def solve_spd(A, b):
+        """``A⁻¹ b`` for a symmetric positive-definite ``A`` (a spatial or articulated inertia)."""
+        return np.linalg.solve(A, b)
+
+    @staticmethod
     def trace(A):
         return float(np.trace(A))
 
@@ -180,6 +185,49 @@ class _Casadi:
     @staticmethod
     def if_else(cond, a, b):
         return ca.if_else(cond, a, b)
+
+    @staticmethod
+    def solve_spd(A, b):
+        """``A⁻¹ b`` for a symmetric positive-definite ``A`` (a spatial or articulated inertia).
+
+        On ``SX`` the LDLᵀ factorisation is written out (no pivoting: valid for SPD ``A``; it
+        reads the lower triangle only): about 0.4× the instructions of ``ca.solve``'s symbolic
+        QR for a 6×6 and 0.75× in its Hessians, which dominate the optimal-control stage code
+        of vehicles with joints. ``MX`` and numbers go to ``ca.solve``.
+        """
+        A, b = lift(CASADI, A), lift(CASADI, b)
+        if not (isinstance(A, ca.SX) or isinstance(b, ca.SX)) or isinstance(A, ca.MX) or isinstance(b, ca.MX):
+            return ca.solve(A, b)
+        A, b = ca.SX(A), ca.SX(b)
+        n = A.shape[0]
+        L = [[None] * n for _ in range(n)]
+        D = [None] * n
+        for j in range(n):
+            d = A[j, j]
+            for k in range(j):
+                d = d - L[j][k] * L[j][k] * D[k]
+            D[j] = d
+            for i in range(j + 1, n):
+                s = A[i, j]
+                for k in range(j):
+                    s = s - L[i][k] * L[j][k] * D[k]
+                L[i][j] = s / d
+        cols = []
+        for c in range(b.shape[1]):
+            y = [None] * n
+            for i in range(n):  # L y = b
+                s = b[i, c]
+                for k in range(i):
+                    s = s - L[i][k] * y[k]
+                y[i] = s
+            x = [None] * n
+            for i in reversed(range(n)):  # D Lᵀ x = y
+                s = y[i] / D[i]
+                for k in range(i + 1, n):
+                    s = s - L[k][i] * x[k]
+                x[i] = s
+            cols.append(ca.vertcat(*x))
+        return ca.horzcat(*cols)
 
 
 

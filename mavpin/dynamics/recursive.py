@@ -300,7 +300,7 @@ class TreeDynamics:
         F0, tau0, Ad = self._inverse(o, R_sb, V_b, theta, theta_dot, -g, theta_ddot,
                                      omega_inputs, hooks, fext, p_sb)
         Ic = self.composite_inertias(Ad)
-        V_b_dot = o.to_vector(o.solve(Ic[0], -F0))
+        V_b_dot = o.to_vector(o.solve_spd(Ic[0], -F0))
         acc, tau = [V_b_dot], []
         for k, body in enumerate(self.bodies):
             acc.append(Ad[k + 1] @ acc[body.parent])
@@ -333,7 +333,7 @@ class TreeDynamics:
             pa = PA[c] + Ia @ bias[c] + U[k] * (u[k] / D[k])
             IA[p] = IA[p] + Ad[c].T @ Ia @ Ad[c]
             PA[p] = PA[p] + Ad[c].T @ pa
-        acc = [o.to_vector(o.solve(IA[0], -PA[0]))]  # V̇_b − (0, g_b)
+        acc = [o.to_vector(o.solve_spd(IA[0], -PA[0]))]  # V̇_b − (0, g_b)
         qdd = []
         for k, body in enumerate(self.bodies):
             a = Ad[k + 1] @ acc[body.parent] + bias[k + 1]
