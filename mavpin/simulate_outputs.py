@@ -324,12 +324,6 @@ def _status_message(integration_ok: bool, message: str, violations) -> str:
     return f"{message}, but the run breaks a limit: {violations[0]}{more}"
 
 
-def _first_breach(t, bad, what: str) -> str:
-    """``what`` (which states the worst value) and the first output time of the rows ``bad``."""
-    k_first = int(np.argmax(bad))
-    return f"{what} (first at t = {t[k_first]:.6g} s)"
-
-
 def limit_violations(vehicle, t, q, v, speeds, joint_torques, voltages, currents,
                      rtol: float = 1e-9) -> list[str]:
     """Every limit a trajectory breaks at its output times, one message per limit and element.

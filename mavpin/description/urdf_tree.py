@@ -70,10 +70,6 @@ class UrdfTree:
         for j in self.joints.values():
             children.setdefault(j.parent, []).append(j.child)
         object.__setattr__(self, "_children", children)
-        object.__setattr__(self, "_parent_joint", {j.child: j for j in self.joints.values()})
-
-    def parent_joint_of(self, link: str) -> JointSpec | None:
-        return self._parent_joint.get(link)
 
     def child_links(self, link: str) -> list[str]:
         """Links whose parent joint has ``link`` as parent (document order)."""
