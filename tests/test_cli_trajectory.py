@@ -87,7 +87,8 @@ def test_a_bad_plan_file_is_one_line_and_exit_2(tmp_path, content):
 
 def test_a_missing_plan_file_is_one_line(tmp_path):
     p = cli("simulate", "--plan", tmp_path / "none.npz", cwd=tmp_path)
-    assert p.returncode == 2 and p.stderr.strip() == f"mavpin simulate: error: --plan: {tmp_path / 'none.npz'}: no such file"
+    assert p.returncode == 2
+    assert p.stderr.strip() == f"mavpin simulate: error: --plan: {tmp_path / 'none.npz'}: no such file"
 
 
 @pytest.mark.parametrize("extra, other", [(["--speeds", "1", "2", "3", "4"], "--speeds"),
