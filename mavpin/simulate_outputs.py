@@ -21,6 +21,7 @@ from .dynamics.pinocchio_dynamics import motor_voltages
 from .spatial import force_from_pin, force_to_pin, motion_from_pin
 from .state import pose_from_pin
 from .trajectory import Trajectory
+from .wind import wind_meta
 from .wrenches import rotor_poses_in_body, rotor_speeds
 
 
@@ -307,7 +308,8 @@ def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message
         traj = run_trajectory(vehicle, t[:K], q[:K], v[:K], om_all[:K], tau_all[:K],
                               None if u_in is None else u_in[:K], [m[0] for m in controls.motors],
                               settings.get("interpolation", "linear"),
-                              joint_accelerations=None if qdd is None else qdd[:K], method=method)
+                              joint_accelerations=None if qdd is None else qdd[:K], method=method,
+                              wind=wind_meta(wind))
     return SimulationResult(
         vehicle.name, method, t, q, v, om_all, tau_all, speeds_all, wr, aero, actuators, p_mech,
         volts, p_el, qn, vn, bool(success) and not violations,

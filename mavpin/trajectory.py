@@ -56,12 +56,15 @@ from pathlib import Path
 import numpy as np
 
 from . import lie
+from .description.errors import printable as _printable
 from .state import quaternion_to_rotation, rotation_to_quaternion
 
 __all__ = ["Trajectory", "TrajectorySample", "TrajectoryFileError", "INPUT_UNITS", "HOLD_RULES",
            "FORMAT"]
 
 FORMAT = "mavpin.trajectory/1"
+MAX_NPZ_BYTES = 1 << 30
+"""Largest unpacked size [bytes] of the arrays of a trajectory file :meth:`Trajectory.from_npz` reads."""
 """Format tag written into every ``.npz`` (``format``) and dictionary."""
 
 HOLD_RULES = ("linear", "hold", "hermite")
@@ -309,8 +312,9 @@ class Trajectory:
             groups = {g: (np.asarray(x["values"], dtype=float), tuple(x["names"]), str(x["rule"]),
                           None if x.get("slopes") is None else np.asarray(x["slopes"], dtype=float))
                       for g, x in ins.items()}
-        except (KeyError, TypeError, ValueError) as exc:
-            raise TrajectoryFileError(f"{where}: field 'inputs' is malformed ({exc})") from None
+        except (KeyError, TypeError, ValueError):
+            raise TrajectoryFileError(f"{where}: field 'inputs' is malformed (each group needs 'values': an "
+                                      "array of numbers, 'names', 'rule')") from None
         arrays = {}
         for key in ("t", "q", "v"):
             try:
@@ -356,15 +360,27 @@ class Trajectory:
         """Read a file written by :meth:`to_npz`, with ``allow_pickle=False``, and validate it:
         shapes, finite values, unit quaternions, known hold rules. Raises
         :class:`TrajectoryFileError` naming the file and the field."""
-        where = str(path)
+        where = _printable(str(path))
         try:
-            with np.load(path, allow_pickle=False) as z:
+            z = np.load(path, allow_pickle=False)
+            if not isinstance(z, np.lib.npyio.NpzFile):  # a bare .npy array, not an archive
+                raise TrajectoryFileError(f"{where}: cannot read the trajectory: it is a single NumPy "
+                                          "array, not the .npz archive Trajectory.to_npz writes")
+            with z:
+                size = sum(info.file_size for info in z.zip.infolist())
+                if size > MAX_NPZ_BYTES:
+                    raise TrajectoryFileError(
+                        f"{where}: cannot read the trajectory: its arrays take {size / 2**20:.0f} MiB "
+                        f"unpacked, more than the {MAX_NPZ_BYTES / 2**20:.0f} MiB a trajectory file may hold")
                 files = {k: z[k] for k in z.files}
         except FileNotFoundError:
             raise TrajectoryFileError(f"{where}: no such file") from None
         except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-            why = (f"it is not a NumPy .npz archive ({exc})" if not _looks_pickled(path, exc)
-                   else "it holds pickled Python objects, which are not read (allow_pickle=False)")
+            if isinstance(exc, TrajectoryFileError):
+                raise
+            why = ("it holds pickled Python objects, which are not read (allow_pickle=False)"
+                   if _looks_pickled(path, exc) else
+                   "it is not a NumPy .npz archive (the zip file Trajectory.to_npz writes)")
             raise TrajectoryFileError(f"{where}: cannot read the trajectory: {why}") from None
         if not isinstance(files, dict) or "header" not in files:
             raise TrajectoryFileError(f"{where}: field 'header' is missing (not a file written by "
@@ -372,11 +388,10 @@ class Trajectory:
         try:
             header = json.loads(str(files["header"][()]))
         except (ValueError, TypeError) as exc:
-            raise TrajectoryFileError(f"{where}: field 'header' is not valid JSON ({exc})") from None
+            raise TrajectoryFileError(f"{where}: field 'header' is not valid JSON") from None
         if not isinstance(header, dict) or header.get("format") != FORMAT:
-            raise TrajectoryFileError(f"{where}: field 'header' has format "
-                                      f"{header.get('format') if isinstance(header, dict) else header!r}; "
-                                      f"expected {FORMAT!r}")
+            raise TrajectoryFileError(f"{where}: field 'header' does not carry the format tag {FORMAT!r} "
+                                      "(not a file written by Trajectory.to_npz, or another version)")
         arrays = {}
         for key in ("t", "q", "v"):
             if key not in files:

@@ -137,3 +137,37 @@ def as_wind(wind) -> Wind:
 
 
 __all__ = ["Wind", "WindFunction", "as_wind"]
+
+
+WIND_FIELD = "field"
+"""What a trajectory file's ``meta["wind"]`` says of a wind field (a function cannot be stored)."""
+
+
+def wind_meta(wind) -> list[float] | str | None:
+    """How a run's wind is recorded in a trajectory's ``meta["wind"]``: ``None`` (still air), the
+    constant ``[w_x, w_y, w_z]`` [m/s] in ``{s}``, or :data:`WIND_FIELD` for a function of
+    position and time, which no file can hold."""
+    if wind is None:
+        return None
+    w = as_wind(wind)
+    if not w.is_constant:
+        return WIND_FIELD
+    return None if not np.any(w.velocity) else [float(x) for x in w.velocity]
+
+
+def wind_from_meta(value, where: str = "meta['wind']") -> Wind | None:
+    """The wind a trajectory file records (:func:`wind_meta`); raises :class:`ValueError` for a
+    wind field (it has to be given again from Python) or a malformed entry (the value is not
+    echoed)."""
+    if value is None:
+        return None
+    if value == WIND_FIELD:
+        raise ValueError(f"{where}: the run flew in a wind field f(p, t), which a file cannot hold; "
+                         "replay it from Python: mavpin.simulate(vehicle, trajectory, wind=f)")
+    try:
+        w = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        w = None
+    if w is None or w.shape != (3,) or not np.all(np.isfinite(w)):
+        raise ValueError(f"{where}: expected null, {WIND_FIELD!r} or three finite numbers [m/s] in {{s}}")
+    return Wind.constant(w)

@@ -39,7 +39,6 @@ from mavpin.backend import ops
 from .plant import Plant
 
 OBJECTIVES = ("min_torque", "min_energy", "min_power", "min_thrust2")
-FREE_PARTS = ("position", "x", "y", "z")
 """The shorthands of ``final_free`` that ``OCProblem`` has always taken (any component name of
 :func:`boundary_components` is accepted too)."""
 POSE_COMPONENTS = ("x", "y", "z", "attitude")

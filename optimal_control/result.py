@@ -284,6 +284,7 @@ class PlanResult:
 def _plan_trajectory(res: "PlanResult", Trajectory):
     """:attr:`PlanResult.trajectory` (see there)."""
     from mavpin.state import VehicleState
+    from mavpin.wind import wind_meta
 
     plant = res.plant
     bodies = res.extra.get("vehicle_bodies")
@@ -327,7 +328,7 @@ def _plan_trajectory(res: "PlanResult", Trajectory):
         qs.append(q)
         vs.append(v)
     meta = {"transcription": res.transcription, "solver": res.solver, "N": int(res.N),
-            "success": bool(res.success)}
+            "success": bool(res.success), "wind": wind_meta(plant.wind)}
     if vehicle is not None:
         return Trajectory.from_vehicle(vehicle, res.times, qs, vs, inputs, names, rules, slopes,
                                        source="plan", **meta)

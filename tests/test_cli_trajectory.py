@@ -2,6 +2,7 @@
 :class:`mavpin.trajectory.Trajectory`, ``mavpin simulate --plan FILE.npz`` replays it. Subprocesses
 run ``python -m mavpin.cli`` with ``MAVPIN_OCP_INTERPRETED=1`` (no compile) in a temporary folder."""
 import csv
+import dataclasses
 import json
 import os
 import subprocess
@@ -140,3 +141,33 @@ def test_the_documented_plan_then_replay_commands_run(doc, lang, tmp_path):
             p = cli(*shlex.split(cmd)[1:], cwd=tmp_path)
             assert p.returncode == 0, f"{cmd}\n{p.stderr}"
             assert p.stdout.strip()
+
+
+def test_simulate_plan_replays_in_the_recorded_wind(tmp_path):
+    """A run in a constant wind records it (meta 'wind'); --plan replays in that wind (without
+    it the winged vehicle ends elsewhere); a wind field or a malformed entry is refused, one line."""
+    import mavpin
+    from mavpin.wind import WIND_FIELD
+
+    veh = mavpin.load_vehicle("quad_fixed_wing", rotors="lumped")
+    from mavpin.wrenches import hover
+
+    h = hover(veh)
+    run = mavpin.simulate(veh, 0.5, speeds=h.speeds, wind=(4.0, 0.0, 0.0), dt=0.01)
+    assert run.trajectory.meta["wind"] == [4.0, 0.0, 0.0]
+    path = run.trajectory.to_npz(tmp_path / "windy.npz")
+    out = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "--plan", str(path), "--json",
+                          "--dt", "0.01"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)["plan"]["final_difference"]
+    assert d["position_m"] < 1e-9, d
+    calm = mavpin.simulate(veh, 0.5, speeds=h.speeds, dt=0.01)
+    assert np.linalg.norm(calm.q[-1, :3] - run.q[-1, :3]) > 1e-3  # the wind matters here
+    for value, needle in ((WIND_FIELD, "wind field"), (["SECRET", 1, 2], "three finite numbers")):
+        t = run.trajectory
+        bad = dataclasses.replace(t, meta={**t.meta, "wind": value})
+        p = bad.to_npz(tmp_path / "bad.npz")
+        out = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "--plan", str(p)],
+                             capture_output=True, text=True, timeout=300)
+        assert out.returncode == 2 and needle in out.stderr and "SECRET" not in out.stderr, out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1 and "Traceback" not in out.stderr

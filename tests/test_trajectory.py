@@ -201,6 +201,42 @@ def test_hold_rules_of_the_inputs(traj):
     assert x.q[7] == pytest.approx((1 - s) * traj.q[k, 7] + s * traj.q[k + 1, 7], rel=1e-14)
 
 
+def test_refusals_echo_no_file_content(traj, tmp_path, monkeypatch):
+    """A format tag, an input value or a file's text never appears in the message (secrets,
+    terminal escapes); the unpacked size of an archive is bounded before its arrays are read."""
+    import mavpin.trajectory as mt
+
+    secret = "SECRET\x1b[31m"
+    arrays = traj.npz_arrays()
+    header = json.loads(str(arrays["header"][()]))
+    header["format"] = secret
+    bad = _write(tmp_path / "fmt.npz", **{**arrays, "header": np.array(json.dumps(header))})
+    with pytest.raises(TrajectoryFileError) as err:
+        Trajectory.from_npz(bad)
+    assert "SECRET" not in str(err.value) and "\x1b" not in str(err.value), str(err.value)
+    assert "format tag" in str(err.value)
+    d = traj.to_dict()
+    group = next(iter(d["inputs"]))
+    d["inputs"][group]["values"] = [[secret]]
+    with pytest.raises(TrajectoryFileError) as err:
+        Trajectory.from_dict(d)
+    assert "SECRET" not in str(err.value) and "field 'inputs' is malformed" in str(err.value)
+    txt = tmp_path / "env.npz"
+    txt.write_text(f"PASSWORD={secret}\n")
+    with pytest.raises(TrajectoryFileError) as err:
+        Trajectory.from_npz(txt)
+    assert "SECRET" not in str(err.value) and "not a NumPy .npz archive" in str(err.value)
+    ok = traj.to_npz(tmp_path / "ok.npz")
+    monkeypatch.setattr(mt, "MAX_NPZ_BYTES", 100)
+    with pytest.raises(TrajectoryFileError, match=r"MiB unpacked, more than"):
+        Trajectory.from_npz(ok)
+    monkeypatch.undo()
+    np.save(tmp_path / "single.npy", traj.t)
+    single = (tmp_path / "single.npy").rename(tmp_path / "single.npz")
+    with pytest.raises(TrajectoryFileError, match="single NumPy array"):
+        Trajectory.from_npz(single)
+
+
 # -- simulate and plan ----------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def phantom2_plan():

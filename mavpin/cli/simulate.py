@@ -41,8 +41,9 @@ to break no limit; "violations" lists every limit broken (rotor speed limits, jo
 velocity and effort limits, motor voltage/current saturation, a hover the rotors cannot hold).
 --plan FILE.npz replays a saved trajectory open loop ('mavpin plan --npz', or 'mavpin simulate
 --npz'): its first state, its inputs by their hold rules (mavpin.simulate(vehicle, trajectory)),
-over its duration; the vehicle is VEHICLE or the one the file names, loaded with the file's rotor
-model. The summary adds the difference between the replay's final state and the file's last
+over its duration, in the file's constant wind [m/s, in {s}] if it records one (a plan in a wind
+field f(p, t) is refused: replay it from Python); the vehicle is VEHICLE or the one the file
+names, loaded with the file's rotor model. The summary adds the difference between the replay's final state and the file's last
 sample: position [m, in {s}], attitude [rad], linear and angular velocity of {b} in {b} [m/s,
 rad/s], joint positions and rates. --plan excludes --hover, --speeds, --trim, --climb and
 --duration (the file holds the inputs and the duration).
@@ -248,6 +249,7 @@ def run(args) -> int:
     from ..simulate_plot import plot_simulation
     from ..simulation import output_count, simulate
     from ..trajectory import Trajectory, TrajectoryFileError
+    from ..wind import wind_from_meta
 
     _check_plan_conflicts(args)
     err = _argument_error(args)
@@ -271,10 +273,14 @@ def run(args) -> int:
             output_count(traj.duration, args.dt)
         except ValueError as exc:
             return refuse(NAME, f"--plan/--dt: {exc}")
+        try:
+            wind = wind_from_meta(traj.meta.get("wind"), f"--plan {args.plan}: meta 'wind'")
+        except ValueError as exc:
+            return refuse(NAME, _one_line(exc))
         veh = load_vehicle(vehicle, rotors=rotors, drag=drag)
         n_out = int(traj.duration / args.dt)
         try:
-            res = simulate(veh, traj, dt=args.dt, method=args.method, rtol=args.rtol, atol=args.atol,
+            res = simulate(veh, traj, dt=args.dt, method=args.method, rtol=args.rtol, atol=args.atol, wind=wind,
                            progress=_progress_printer(args.quiet or args.json, n_out))
         except ValueError as exc:  # a trajectory of another vehicle, a bad argument
             return refuse(NAME, f"--plan {args.plan}: {_one_line(exc)}")
