@@ -39,8 +39,6 @@ from mavpin.backend import ops
 from .plant import Plant
 
 OBJECTIVES = ("min_torque", "min_energy", "min_power", "min_thrust2")
-"""The shorthands of ``final_free`` that ``OCProblem`` has always taken (any component name of
-:func:`boundary_components` is accepted too)."""
 POSE_COMPONENTS = ("x", "y", "z", "attitude")
 TWIST_COMPONENTS = ("wx", "wy", "wz", "vx", "vy", "vz")
 SHORTHANDS = {"position": ("x", "y", "z")}
