@@ -61,6 +61,7 @@ class Objective:
     name: str
     integrand: Callable
     unit: str
+    parts: tuple = ()  # ((weight, Objective), ...) of a weighted sum (see weighted_objective)
 
     def __call__(self, speeds, plant: Plant):
         return self.integrand(speeds, plant)
@@ -71,7 +72,11 @@ class Objective:
         driven by acceleration, ``weight · Σ θ̈_j²`` (``weight`` =
         :func:`joint_acceleration_weight`, computed once by the caller: it needs a hover solve)."""
         o = ops(tau)
-        if self.name == "min_energy":
+        if self.parts:  # weighted sum: each part's joint cost, the acceleration term once
+            total = 0.0
+            for w, part in self.parts:
+                total = total + w * part.joint_cost(tau, theta_dot, plant)
+        elif self.name == "min_energy":
             from mavpin.motor import electrical_power
 
             total = 0.0
@@ -124,10 +129,45 @@ def _min_power(speeds, plant):
     return o.dot(kappa, speeds * speeds * speeds)
 
 
+def weighted_objective(weights, plant: Plant) -> Objective:
+    """``Σ wᵢ Lᵢ``: the weighted sum of objectives ``weights`` (mapping name, callable or
+    :class:`Objective` → weight ``wᵢ ≥ 0``, at least one positive), each checked by
+    :func:`make_objective`; the joints cost ``Σ wᵢ`` times each part's joint cost. Its unit is
+    that of each part times its weight's (the weights carry the unit conversions)."""
+    if not weights:
+        raise ProblemError("a weighted objective needs at least one (objective, weight) pair")
+    parts = []
+    for obj, w in dict(weights).items():
+        try:
+            w = float(w)
+        except (TypeError, ValueError):
+            raise ProblemError(f"objective weight of {obj!r} must be a number, got {w!r}") from None
+        if not np.isfinite(w) or w < 0:
+            raise ProblemError(f"objective weight of {obj!r} must be finite and >= 0, got {w!r}")
+        if isinstance(obj, Objective) and obj.parts:
+            raise ProblemError("a weighted objective's parts cannot be weighted sums themselves")
+        parts.append((w, make_objective(obj, plant)))
+    if not any(w > 0 for w, _ in parts):
+        raise ProblemError("a weighted objective needs at least one positive weight")
+
+    def integrand(speeds, plant_):
+        total = 0.0
+        for w, part in parts:
+            total = total + w * part(speeds, plant_)
+        return total
+
+    name = "weighted:" + "+".join(f"{w:g}*{part.name}" for w, part in parts)
+    unit = " + ".join(f"w·{part.unit}" for _, part in parts)
+    return Objective(name, integrand, unit, tuple(parts))
+
+
 def make_objective(objective, plant: Plant) -> Objective:
-    """An :class:`Objective` from a name, a callable or an :class:`Objective` (checked against ``plant``)."""
+    """An :class:`Objective` from a name, a callable, an :class:`Objective` or a mapping
+    ``{objective: weight}`` (a weighted sum, :func:`weighted_objective`), checked against ``plant``."""
     if isinstance(objective, Objective):
         return objective
+    if isinstance(objective, dict):
+        return weighted_objective(objective, plant)
     if callable(objective):
         label = getattr(objective, "__name__", "user")
         return Objective(f"custom:{label}", objective, "user units·s")

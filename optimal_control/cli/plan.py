@@ -48,6 +48,39 @@ MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code about 1.2x faster per solve
 configuration is --solver fatrop (IPOPT, the default, is the more robust)."""
 
 
+def objective_spec(text: str):
+    """``--objective``: a name of :data:`OBJECTIVES`, or ``NAME=W[,NAME=W...]`` (a weighted sum,
+    returned as ``{name: weight}``)."""
+    from mavpin.description.errors import printable
+
+    from ..problem import OBJECTIVES
+
+    if "=" not in text:
+        if text not in OBJECTIVES:
+            raise argparse.ArgumentTypeError(f"unknown objective {printable(text)!r}; choose from "
+                                             f"{', '.join(OBJECTIVES)} or NAME=W[,NAME=W...]")
+        return text
+    weights = {}
+    for item in text.split(","):
+        name, _, w = item.partition("=")
+        name = name.strip()
+        if name not in OBJECTIVES:
+            raise argparse.ArgumentTypeError(f"unknown objective {printable(name)!r} in the weighted sum; "
+                                             f"choose from {', '.join(OBJECTIVES)}")
+        if name in weights:
+            raise argparse.ArgumentTypeError(f"objective {name!r} appears twice in the weighted sum")
+        try:
+            weights[name] = float(w)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"weight of {name!r} must be a number >= 0, got "
+                                             f"{printable(w)!r}") from None
+        if not (weights[name] >= 0 and weights[name] < float("inf")):
+            raise argparse.ArgumentTypeError(f"weight of {name!r} must be finite and >= 0, got {w}")
+    if not any(weights.values()):
+        raise argparse.ArgumentTypeError("a weighted objective needs at least one positive weight")
+    return weights
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..plant import ACTUATIONS
     from ..problem import OBJECTIVES
@@ -107,9 +140,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=5.0, metavar="S", help="horizon [s] (default: 5)")
     parser.add_argument("--intervals", type=int, default=50, metavar="N",
                         help=f"number of intervals, 2..{MAX_INTERVALS} (default: 50)")
-    parser.add_argument("--objective", choices=OBJECTIVES, default="min_torque",
+    parser.add_argument("--objective", type=objective_spec, default="min_torque", metavar="NAME[=W,...]",
                         help="min_torque [N²m²s], min_energy [J] (needs motors on rotors and joints), "
-                             "min_thrust2 [N²s]")
+                             "min_power [J, Σ κ θ̇³], min_thrust2 [N²s], or a weighted sum such as "
+                             "min_torque=1,min_power=0.01 (weights >= 0; default: min_torque)")
     parser.add_argument("--transcription", choices=TRANSCRIPTIONS, default="shooting",
                         help="shooting: Lie-group multiple shooting (default, any vehicle); splines: thesis "
                              "cubic splines (rigid vehicles); rotor-bodies (rigid vehicles, rotor inertia)")
