@@ -17,6 +17,11 @@ Joints are in Pinocchio order (``Vehicle.joints``), each a one-degree-of-freedom
 :func:`mavpin.spatial.motion_from_pin` / :func:`~mavpin.spatial.motion_to_pin`; this module is
 the only other place where the thesis ordering meets Pinocchio's (``docs/conventions.md``), and
 the closed-form dynamics reach it only through :mod:`mavpin.description.parameters`.
+
+:meth:`VehicleState.from_pin` also takes CasADi ``q``/``v`` (``SX``/``MX``/``DM`` columns): the
+state then holds CasADi expressions (``R_sb`` from the normalised quaternion, a continuous
+joint's angle ``atan2(sin, cos)``), for the closed form on CasADi
+(:func:`mavpin.dynamics.dynamics` with ``backend="casadi"``).
 """
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .backend import is_symbolic
 from .description.types import frozen_array
 from .spatial import motion_from_pin, motion_to_pin
 
@@ -98,6 +104,9 @@ class VehicleState:
     joint_nq: tuple[int, ...] | None = None
 
     def __post_init__(self):
+        if self.symbolic:
+            self._check_symbolic()
+            return
         theta = np.asarray(self.theta, dtype=float).ravel()
         m = theta.size
         nq = (1,) * m if self.joint_nq is None else joint_layout(self.joint_nq)
@@ -118,6 +127,8 @@ class VehicleState:
         The quaternion is normalised; a continuous joint's angle is ``atan2(sin, cos)``.
         """
         nq = joint_layout(layout)
+        if is_symbolic(q) or is_symbolic(v):
+            return cls._from_pin_symbolic(nq, q, v)
         q, v = np.asarray(q, dtype=float).ravel(), np.asarray(v, dtype=float).ravel()
         if q.shape != (7 + sum(nq),) or v.shape != (6 + len(nq),):
             raise ValueError(f"VehicleState.from_pin: q has {q.size} and v {v.size} entries; the "
@@ -130,8 +141,57 @@ class VehicleState:
         return cls(q[0:3], quaternion_to_rotation(q[3:7]), motion_from_pin(v[0:6]),
                    np.array(theta, dtype=float), v[6:], nq)
 
+    @classmethod
+    def _from_pin_symbolic(cls, nq, q, v) -> "VehicleState":
+        """:meth:`from_pin` for CasADi ``q``/``v`` (columns; numbers become ``DM``)."""
+        import casadi as ca
+
+        from .dynamics.casadi_functions import quaternion_to_rotation as rotation_of
+
+        def column(x, name, n):
+            x = x if is_symbolic(x) else ca.DM(np.asarray(x, dtype=float).reshape(-1, 1))
+            if x.shape != (n, 1) and not (n == 0 and x.numel() == 0):
+                raise ValueError(f"VehicleState.from_pin: {name} has shape {x.shape}; the layout "
+                                 f"(free flyer + joints with nq {list(nq)}) needs a ({n}, 1) column")
+            return x
+
+        q, v = column(q, "q", 7 + sum(nq)), column(v, "v", 6 + len(nq))
+        theta, i = [], 7
+        for n in nq:
+            theta.append(q[i] if n == 1 else ca.atan2(q[i + 1], q[i]))
+            i += n
+        return cls(q[0:3], rotation_of(q[3:7]), motion_from_pin(v[0:6]),
+                   ca.vertcat(*theta) if theta else type(q)(0, 1), v[6:], nq)
+
+    @property
+    def symbolic(self) -> bool:
+        """True if the state holds CasADi expressions (built from CasADi ``q``/``v``)."""
+        return any(is_symbolic(getattr(self, k)) for k in ("p_sb", "R_sb", "V_b", "theta", "theta_dot"))
+
+    def _check_symbolic(self):
+        """Shapes of a CasADi state (columns ``(n, 1)``, ``R_sb`` 3×3); values are kept as given."""
+        import casadi as ca
+
+        m = int(self.theta.numel()) if is_symbolic(self.theta) else int(np.size(self.theta))
+        nq = (1,) * m if self.joint_nq is None else joint_layout(self.joint_nq)
+        if len(nq) != m:
+            raise ValueError(f"VehicleState: {m} joint positions for a layout of {len(nq)} joints")
+        set_ = object.__setattr__
+        for k, shape in (("p_sb", (3, 1)), ("R_sb", (3, 3)), ("V_b", (6, 1)), ("theta", (m, 1)),
+                         ("theta_dot", (m, 1))):
+            x = getattr(self, k)
+            x = x if is_symbolic(x) else ca.DM(np.asarray(x, dtype=float).reshape(shape))
+            if x.shape != shape and not (m == 0 and x.numel() == 0):
+                raise ValueError(f"VehicleState: {k} has shape {x.shape}, expected {shape}")
+            set_(self, k, x)
+        set_(self, "joint_nq", nq)
+
     def as_pin(self) -> tuple[np.ndarray, np.ndarray]:
-        """Pinocchio's ``(q, v)``: quaternion ``(x, y, z, w)``, ``v`` linear first."""
+        """Pinocchio's ``(q, v)``: quaternion ``(x, y, z, w)``, ``v`` linear first (numeric
+        states only: the rotation → quaternion map has branches)."""
+        if self.symbolic:
+            raise ValueError("VehicleState.as_pin: this state holds CasADi expressions; the rotation → "
+                             "quaternion map has branches, so only numeric states convert back")
         joints = [np.array([t]) if n == 1 else np.array([np.cos(t), np.sin(t)])
                   for n, t in zip(self.joint_nq, self.theta)]
         q = np.concatenate([self.p_sb, rotation_to_quaternion(self.R_sb), *joints])
@@ -139,12 +199,19 @@ class VehicleState:
 
     @property
     def T_sb(self) -> np.ndarray:
-        """Pose of ``{b}`` in ``{s}`` (4×4)."""
+        """Pose of ``{b}`` in ``{s}`` (4×4; a CasADi matrix for a CasADi state)."""
+        if self.symbolic:
+            import casadi as ca
+
+            return ca.vertcat(ca.horzcat(self.R_sb, self.p_sb), ca.DM([[0.0, 0.0, 0.0, 1.0]]))
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = self.R_sb, self.p_sb
         return T
 
     def as_dict(self) -> dict[str, np.ndarray]:
-        """Writable copies ``{"p_sb", "R_sb", "V_b", "theta", "theta_dot"}``."""
+        """Writable copies ``{"p_sb", "R_sb", "V_b", "theta", "theta_dot"}`` (CasADi states: the
+        expressions themselves)."""
+        if self.symbolic:
+            return {k: getattr(self, k) for k in ("p_sb", "R_sb", "V_b", "theta", "theta_dot")}
         return {k: np.array(getattr(self, k)) for k in ("p_sb", "R_sb", "V_b", "theta", "theta_dot")}
 
