@@ -168,8 +168,9 @@ class VehicleDynamics:
         args = self._symbols(symbol, [("tau", self.nv)], time=False)
         u = self.motor_voltages(*(a for _, a in args))
         values = list(u.values())
-        return (ca.Function(name, [a for _, a in args], [ca.vertcat(*values) if values else symbol(0, 1)],
-                            [n for n, _ in args], ["u"]), list(u))
+        used = [(n, a) for n, a in args if a is not None]
+        return (ca.Function(name, [a for _, a in used], [ca.vertcat(*values) if values else symbol(0, 1)],
+                            [n for n, _ in used], ["u"]), list(u))
 
     def _symbols(self, symbol, extra, time=True):
         self._need_casadi("casadi.Function")
