@@ -98,8 +98,10 @@ def compare_backends(vehicle, q, v, tau, a, omega, t, wind, label, functions=Non
     if functions is not None:
         extra = [omega] if d["casadi"].n_inputs else []
         f_fwd, f_inv, f_hyb, (f_u, names) = functions
-        worst = max(worst, _assert_close(f_fwd(q, v, tau, *extra, t), ref["forward"], f"{label} forward_function"))
-        worst = max(worst, _assert_close(f_inv(q, v, a, *extra, t), ref["inverse"], f"{label} inverse_function"))
+        worst = max(worst, _assert_close(f_fwd(q, v, tau, *extra, t), ref["forward"],
+                                         f"{label} forward_function"))
+        worst = max(worst, _assert_close(f_inv(q, v, a, *extra, t), ref["inverse"],
+                                         f"{label} inverse_function"))
         out = f_hyb(q, v, a[6:], *extra, t)
         worst = max(worst, _assert_close(np.concatenate([_np(o) for o in out]), ref["hybrid"],
                                          f"{label} hybrid_function"))
@@ -240,9 +242,11 @@ def test_bad_shapes_are_refused_by_name(backend):
              (lambda: d.forward(q, v, tau), "omega_inputs"),
              (lambda: d.motor_voltages(q, v, tau, om[:3]), r"omega_inputs has shape \(3,\)"),
              (lambda: d.forward(2 * q, v, tau, om), "not a valid configuration.*norm"),
-             (lambda: d.forward(q, np.full(6, np.nan), tau, om), "v holds non-finite")]
+             (lambda: d.forward(q, np.full(6, np.nan), tau, om), "v holds non-finite"),
+             (lambda: d.inverse(q, v, tau, om, t="noon"), "t = 'noon': expected the time")]
     if backend != "casadi":
         cases.append((lambda: d.forward(ca.SX.sym("q", 7), v, tau, om), "use backend='casadi'"))
+        cases.append((lambda: d.hybrid(q, v, np.zeros(0), om, ca.SX.sym("t")), "takes a number"))
     else:
         cases.append((lambda: d.forward(ca.SX.sym("q", 1, 7), v, tau, om), r"q has shape \(1, 7\)"))
     for call, message in cases:

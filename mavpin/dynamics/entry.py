@@ -85,6 +85,7 @@ class VehicleDynamics:
         """FORWARD dynamics: ``a = v̇`` (nv,) from ``tau`` (nv,) at ``(q, v)`` (ABA; the closed
         form's articulated-body recursion, ``tau[0:6]`` entering as a wrench on ``{b}``)."""
         q, v, tau, omega_inputs = self._inputs(q, v, ("tau", tau, self.nv), omega_inputs)
+        t = self._time(t)
         if self._tree is None:
             from . import pinocchio_dynamics as pd
 
@@ -103,6 +104,7 @@ class VehicleDynamics:
         would have to add (zero for a consistent ``a``; thesis eq. 3.2.27), ``tau[6:]`` the joint
         torques (eq. 3.1.6)."""
         q, v, a, omega_inputs = self._inputs(q, v, ("a", a, self.nv), omega_inputs)
+        t = self._time(t)
         if self._tree is None:
             from . import pinocchio_dynamics as pd
 
@@ -119,6 +121,7 @@ class VehicleDynamics:
         joint accelerations; ``a_base`` is ``V̇_b`` in Pinocchio order (linear first, LOCAL)."""
         q, v, qdd, omega_inputs = self._inputs(
             q, v, ("joint_accelerations", joint_accelerations, self.n_joints), omega_inputs)
+        t = self._time(t)
         if self._tree is None:
             from . import pinocchio_dynamics as pd
 
@@ -195,6 +198,21 @@ class VehicleDynamics:
         if self.backend != "casadi":
             raise ValueError(f"{what} needs backend='casadi' (this is {self.backend!r}): "
                              f"mavpin.dynamics.dynamics(vehicle, 'casadi')")
+
+    def _time(self, t):
+        """``t`` [s]: a real number, or a CasADi scalar on ``"casadi"``."""
+        if is_symbolic(t):
+            if self.backend != "casadi" or t.numel() != 1:
+                raise ValueError(f"t is a CasADi {type(t).__name__} of shape {t.shape}; backend "
+                                 f"{self.backend!r} takes a number (a CasADi scalar only on 'casadi')")
+            return t
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise ValueError(f"t = {t!r}: expected the time in seconds (a number)") from None
+        if not np.isfinite(t):
+            raise ValueError(f"t = {t}: the time must be finite")
+        return t
 
     def _hooks(self, t):
         from ..aero.hooks import aero_hooks
