@@ -272,3 +272,13 @@ def test_dynamics_doc_example_runs():
     assert m, out.getvalue()
     assert float(m.group(1)) < 1e-9 and float(m.group(2)) < 1e-12 and float(m.group(3)) < 1e-12
     assert m.group(4)  # phantom2 has motors
+
+
+def test_dynamics_doc_names_existing_files_and_the_real_signatures():
+    text = DOC.read_text(encoding="utf-8")
+    root = DOC.parents[1]
+    paths = re.findall(r"`(mavpin/[\w/]+\.py)`", text)
+    assert len(paths) >= 4 and all((root / p).is_file() for p in paths), paths
+    d = dynamics(mavpin.load_vehicle("quad_x"), "numpy")
+    for m in METHODS:
+        assert f"`{m}{inspect.signature(getattr(d, m))}`" in text, m
