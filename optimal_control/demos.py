@@ -59,10 +59,22 @@ def _failed(vehicle):
     return build
 
 
-def _hextilt_posture():
-    plant = load_plant("hextilt_flying_arm_5")
-    target = [0.6, -0.8, 0.5, 0.0, 0.3]
-    return plant, OCProblem.point_to_point(plant, (2.0, 1.0, 1.0), 30.0, duration=4.0, target_joints=target)
+HEXTILT_BODY_RATE = 1.0  # rad/s, see _hextilt_posture
+HEXTILT_JOINT_RATE = 1.0  # rad/s
+
+
+def _hextilt_posture(max_body_rate: float | None = HEXTILT_BODY_RATE,
+                     max_joint_rate: float | None = HEXTILT_JOINT_RATE):
+    """The hextilt's body is light (I_zz = 0.003 kg·m², less than the arm's 0.009 kg·m² about
+    the same axis): unbounded, the plans yaw it at up to 17 rad/s, where one integration step per
+    interval is too coarse and its error passes for thrust (IPOPT then wanders for 500 iterations).
+    Body and joint rates bounded to 1 rad/s (a servo's rate; the URDF's 10000 rad/s is a placeholder)."""
+    def build():
+        plant = load_plant("hextilt_flying_arm_5")
+        target = [0.6, -0.8, 0.5, 0.0, 0.3]
+        return plant, OCProblem.point_to_point(plant, (2.0, 1.0, 1.0), 30.0, duration=4.0, target_joints=target,
+                                               max_body_rate=max_body_rate, max_joint_rate=max_joint_rate)
+    return build
 
 
 def _transition(reverse: bool, speed: float = 12.0, duration: float = 8.0):
@@ -118,7 +130,7 @@ DEMOS = (
     Demo("quad_x-failed", "quad_x", "rotor1 failed, to (5, 5, 3)", _failed("quad_x"), expect="infeasible",
          command="mavpin plan quad_x --fail-rotor rotor1 --to 5 5 3 --yaw 0"),
     Demo("hextilt-arm-posture", "hextilt_flying_arm_5", "to (2, 1, 1), yaw 30°, arm to a new posture in 4 s",
-         _hextilt_posture,
+         _hextilt_posture(),
          command="mavpin plan hextilt_flying_arm_5 --to 2 1 1 --yaw 30 --duration 4 "
                  "--joints-target 0.6 -0.8 0.5 0 0.3"),
 )

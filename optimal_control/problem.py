@@ -198,7 +198,12 @@ class OCProblem:
     constraints that always hold: joint efforts (servo-driven joints) and the voltage and current
     limits of every motor that declares them. ``final_free`` names parts of the final state left
     free (``"position"``: the final position of ``{b}``, or one world coordinate ``"x"``, ``"y"``,
-    ``"z"``; the given one is then the guess).
+    ``"z"``; the given one is then the guess). ``max_body_rate`` [rad/s] bounds every component
+    of the body angular velocity ``ω`` in ``{b}`` at every node, ``max_joint_rate`` (a number or
+    one per joint) [rad/s or m/s] tightens the joints' URDF velocity limits (``None``: no bound
+    beyond the URDF's); the replay checks both along the motion. They keep a plan within what its
+    integration resolves (a light body yawing at tens of rad/s is integrated coarsely and its
+    integration error can be mistaken for thrust) and within a servo's rate.
     """
 
     plant: Plant
@@ -213,6 +218,8 @@ class OCProblem:
     wing_stall_limits: bool = False
     final_free: tuple = ()
     stall_free_speed: float = 3.0
+    max_body_rate: float | None = None
+    max_joint_rate: object = None
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints
@@ -238,6 +245,20 @@ class OCProblem:
             for label, b in (("initial", self.initial), ("final", self.final)):
                 if abs(b.pose[2, 2] - 1.0) > 1e-12:
                     raise ProblemError(f"hold_level: the {label} attitude is not level")
+        if self.max_body_rate is not None and not (np.isfinite(self.max_body_rate) and self.max_body_rate > 0):
+            raise ProblemError(f"max_body_rate must be a positive number of rad/s, got {self.max_body_rate!r}")
+        if self.max_joint_rate is not None:
+            r = np.broadcast_to(np.asarray(self.max_joint_rate, dtype=float), (m,))
+            if not np.all(np.isfinite(r) & (r > 0)):
+                raise ProblemError(f"max_joint_rate must be positive and finite (one number or one per joint), "
+                                   f"got {self.max_joint_rate!r}")
+        for label, b in (("initial", self.initial), ("final", self.final)):
+            if self.max_body_rate is not None and np.any(np.abs(b.twist[0:3]) > self.max_body_rate):
+                raise ProblemError(f"the {label} body rate {b.twist[0:3].tolist()} rad/s exceeds max_body_rate "
+                                   f"{self.max_body_rate:g} rad/s")
+            if m and np.any(np.abs(b.joint_rates) > self.joint_rate_limits):
+                raise ProblemError(f"the {label} joint rates {b.joint_rates.tolist()} exceed the joint rate limits "
+                                   f"{self.joint_rate_limits.tolist()}")
         if self.min_altitude is not None and not np.isfinite(self.min_altitude):
             raise ProblemError(f"min_altitude must be finite [m], got {self.min_altitude!r}")
         lo = _finite("speed_min", self.speed_min, (n,))
@@ -245,6 +266,15 @@ class OCProblem:
         if np.any(lo < 0) or np.any(hi < lo) or np.any((hi == lo) & (hi != 0)):
             raise ProblemError(f"rotor-speed bounds need 0 ≤ speed_min < speed_max (or both 0 for a "
                                f"failed rotor), got {lo} and {hi}")
+
+    @property
+    def joint_rate_limits(self) -> np.ndarray:
+        """(m,) joint rate bounds [rad/s or m/s]: the URDF velocity limit (``inf`` when it gives
+        none), tightened by ``max_joint_rate``."""
+        urdf = np.array([j.velocity if j.velocity > 0 else np.inf for j in self.plant.joints], dtype=float)
+        if self.max_joint_rate is None:
+            return urdf
+        return np.minimum(urdf, np.broadcast_to(np.asarray(self.max_joint_rate, dtype=float), urdf.shape))
 
     @property
     def hover_cost(self) -> float:
@@ -256,7 +286,8 @@ class OCProblem:
                 objective="min_torque", **options) -> "OCProblem":
         """From ``initial`` to ``final`` (e.g. from :mod:`optimal_control.targets`: a static hover,
         a trimmed flight, a frame target) in ``duration`` [s]; ``options`` as the fields
-        (``min_altitude``, ``hold_level``, ``wing_stall_limits``, ``final_free``)."""
+        (``min_altitude``, ``hold_level``, ``wing_stall_limits``, ``final_free``, ``max_body_rate``,
+        ``max_joint_rate``)."""
         return cls(plant=plant, duration=float(duration), initial=initial, final=final,
                    speed_min=np.asarray(plant.speed_min, dtype=float),
                    speed_max=np.asarray(plant.speed_max, dtype=float),
@@ -267,7 +298,8 @@ class OCProblem:
                        objective="min_torque", start_position=(0.0, 0.0, 0.0),
                        start_yaw_deg: float = 0.0, pitch_deg: float = 0.0, start_joints=None,
                        target_joints=None, min_altitude: float | None = None,
-                       hold_level: bool = False, wing_stall_limits: bool = False) -> "OCProblem":
+                       hold_level: bool = False, wing_stall_limits: bool = False,
+                       max_body_rate: float | None = None, max_joint_rate=None) -> "OCProblem":
         """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in
         ``{s}`` with yaw ``yaw_deg`` [deg] and pitch ``pitch_deg`` [deg] (``Rot(z, ψ) Rot(y, θ)``):
         zero twist, joints at rest at ``start_joints``/``target_joints`` (m,) [rad or m] (default:
@@ -308,7 +340,8 @@ class OCProblem:
                    speed_min=np.asarray(plant.speed_min, dtype=float),
                    speed_max=np.asarray(plant.speed_max, dtype=float),
                    objective=obj, min_altitude=min_altitude, hold_level=bool(hold_level),
-                   wing_stall_limits=bool(wing_stall_limits))
+                   wing_stall_limits=bool(wing_stall_limits), max_body_rate=max_body_rate,
+                   max_joint_rate=max_joint_rate)
 
 
 def _hover(plant: Plant, theta, R_sb):

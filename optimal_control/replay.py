@@ -162,20 +162,73 @@ def interval_defects(result: PlanResult, substeps: int = 10) -> tuple[float, flo
     return dp, dr, total
 
 
-def _limit_violations(plant, t, q, v, tol: float = 1e-6, rate_tol: float = 1e-6) -> list[str]:
+def open_loop_gain(result: PlanResult, substeps: int = 10, eps: float = 1e-7,
+                   start: int = 0) -> tuple[float, float]:
+    """How much the open-loop replay amplifies a small error of the state at node ``start``
+    (default the first): ``(gain, rate)``, ``gain`` the largest singular value of
+    ``∂p_end/∂x_start`` [m per unit of state] and ``rate = ln(gain) / (t_f − t_start)`` [1/s].
+
+    ``x_start`` is Pinocchio's tangent state at the node (free-flyer ``(v, ω)`` displacement [m,
+    rad] and joint displacements, then the velocities): each direction is perturbed by ``eps``
+    and the plan's inputs replayed through Pinocchio exactly as :func:`replay` does (forward
+    differences). With interval defects ``δ`` (:func:`interval_defects`), a replay ends within
+    about ``gain · δ`` of the plan when the plan's own integration is accurate, so a plan whose
+    ``gain`` exceeds ``1e−3 m / δ`` cannot be verified open loop however the NLP is solved.
+    """
+    pm = _PlantModel(result.plant)
+    model = pm.pin_model
+    N, tf = result.N, result.duration
+    h = tf / (N * substeps)
+    make = _stepper(result, pm, model, h)
+
+    def end(q, v):
+        for step in range(start * substeps, N * substeps):
+            nxt = _safe_step(model, step * h, q, v, h, make(step)[0])
+            if nxt is None:
+                return None
+            q, v = nxt
+        return q[:3].copy()
+
+    q0, v0 = _initial_state(model, result, start)
+    p_ref = end(q0.copy(), v0.copy())
+    if p_ref is None:
+        return float("inf"), float("inf")
+    nv = model.nv
+    G = np.zeros((3, 2 * nv))
+    for i in range(2 * nv):
+        dq = np.zeros(nv)
+        q, v = q0.copy(), v0.copy()
+        if i < nv:
+            dq[i] = eps
+            q = pin.integrate(model, q0, dq)
+        else:
+            v[i - nv] += eps
+        p = end(q, v)
+        if p is None:
+            return float("inf"), float("inf")
+        G[:, i] = (p - p_ref) / eps
+    gain = float(np.linalg.svd(G, compute_uv=False)[0])
+    span = tf * (1.0 - start / N)
+    return gain, (float(np.log(gain) / span) if gain > 0 and span > 0 else float("nan"))
+
+
+def _limit_violations(plant, t, q, v, tol: float = 1e-6, rate_tol: float = 1e-6,
+                      rate_limits=None) -> list[str]:
     """Limits of the plant broken at state ``(q, v)`` at time ``t``: joint positions beyond their
-    limits by more than ``tol``, rates beyond their velocity limit by more than ``rate_tol``
-    (the replay passes the plan's final tolerances: the NLP bounds the nodes, and between nodes a
-    joint may overshoot a bound by a little)."""
+    limits by more than ``tol``, rates beyond their velocity limit (the URDF's, or ``rate_limits``
+    (m,) of the problem) by more than ``rate_tol`` (the replay passes the plan's final
+    tolerances: the NLP bounds the nodes, and between nodes a joint may overshoot a bound by a
+    little)."""
     out = []
-    for j in getattr(plant, "joints", ()):
+    for k, j in enumerate(getattr(plant, "joints", ())):
+        x, xd = q[j.idx_q], v[j.idx_v]
+        vmax = j.velocity if rate_limits is None else rate_limits[k]
+        if 0 < vmax < np.inf and abs(xd) > vmax + rate_tol:
+            out.append(f"joint {j.name!r} rate {xd:.6g} beyond ±{vmax:g} at t={t:.3f} s")
         if plant.vehicle.model.joints[j.joint_id].nq != 1:
             continue  # continuous joint: no position limit
-        x, xd = q[j.idx_q], v[j.idx_v]
         if x < j.lower - tol or x > j.upper + tol:
             out.append(f"joint {j.name!r} at {x:.6g} outside [{j.lower:g}, {j.upper:g}] at t={t:.3f} s")
-        if j.velocity > 0 and abs(xd) > j.velocity + rate_tol:
-            out.append(f"joint {j.name!r} rate {xd:.6g} beyond ±{j.velocity:g} at t={t:.3f} s")
     return out
 
 
@@ -235,6 +288,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     min_alt = result.extra.get("min_altitude")
     make = _stepper(result, pm, model, h)
     diverged = None
+    max_body_rate_seen = 0.0
     for step in range(N * substeps):
         t0 = step * h
         accel, uj, stage_torques = make(step)
@@ -262,7 +316,16 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
         positions.append(q[:3].copy())
         if m and len(violations) < 20:
             ft = result.final_tolerance
-            violations += _limit_violations(plant, t0 + h, q, v, ft.joint_position, ft.joint_rate)
+            violations += _limit_violations(plant, t0 + h, q, v, ft.joint_position, ft.joint_rate,
+                                            result.extra.get("joint_rate_limits"))
+        max_rate = result.extra.get("max_body_rate")  # a node bound: checked at the nodes
+        if max_rate is not None and (step + 1) % substeps == 0 and len(violations) < 20:
+            w = motion_from_pin(v[:6])[0:3]
+            if np.any(np.abs(w) > max_rate + result.final_tolerance.angular_velocity):
+                violations.append(f"body rate {np.round(w, 4).tolist()} rad/s beyond ±{max_rate:g} rad/s "
+                                  f"(max_body_rate) at node t={t0 + h:.3f} s")
+        if max_rate is not None:
+            max_body_rate_seen = max(max_body_rate_seen, float(np.abs(motion_from_pin(v[:6])[0:3]).max()))
         if result.extra.get("hold_level") and len(violations) < 20:
             Rz = pose_from_pin(q[:7])[2, 2]
             tilt = float(np.arccos(np.clip(Rz, -1.0, 1.0)))
@@ -299,6 +362,8 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
                        joint_position_error=jp, joint_rate_error=jr, limit_violations=violations)
     if m:
         rep.max_joint_torques = torques_seen if by_acceleration else np.abs(result.joint_torques).max(axis=0)
+    if result.extra.get("max_body_rate") is not None:
+        rep.max_body_rate = max_body_rate_seen
     if rep.misses(result.final_tolerance):  # explain a miss: interval by interval, or unstable?
         rep.interval_defects = interval_defects(result, substeps)
     result.replay = rep

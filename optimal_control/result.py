@@ -69,6 +69,7 @@ class ReplayReport:
     limit_violations: list = field(default_factory=list)
     max_joint_torques: np.ndarray | None = None  # largest |τ_j| along the replay [N·m or N]
     interval_defects: tuple | None = None  # (max m, max rad, summed m) replaying each interval alone, on a miss
+    max_body_rate: float | None = None  # largest |ω_i| in {b} along the replay [rad/s] (when bounded)
 
     def misses(self, tol: FinalTolerance) -> list[str]:
         """What of the final condition the replay missed by more than ``tol`` (empty: reached)."""
@@ -99,6 +100,7 @@ class ReplayReport:
                 "joint_position_error": self.joint_position_error, "joint_rate_error": self.joint_rate_error,
                 "limit_violations": list(self.limit_violations),
                 "interval_defects_max_m_max_rad_sum_m": None if self.interval_defects is None else list(self.interval_defects),
+                "max_body_rate_rad_s": self.max_body_rate,
                 "objective": self.objective, "steps": self.steps, "integrator": self.integrator}
 
 

@@ -79,6 +79,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--to-speed", type=float, metavar="M_S",
                         help="end in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim); "
                              "the final x is then free and the x of --to is only its first guess")
+    parser.add_argument("--from-speed", type=float, metavar="M_S",
+                        help="start in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim) "
+                             "at --from")
+    parser.add_argument("--max-body-rate", type=float, metavar="RAD_S",
+                        help="bound on every component of the body angular velocity in {b} at every node [rad/s]")
+    parser.add_argument("--max-joint-rate", type=float, metavar="RAD_S",
+                        help="bound on every joint rate at every node [rad/s or m/s], tightening the URDF's")
     parser.add_argument("--frame", metavar="LINK",
                         help="task-space target: put the point --frame-offset of this link (e.g. an "
                              "end effector) at --to, body level and at rest (inverse kinematics first)")
@@ -149,15 +156,17 @@ def _problem_from_args(args):
         if vals is not None and len(vals) != plant.n_joints:
             raise ProblemError(f"{option} has {len(vals)} values; vehicle {plant.name!r} has "
                                f"{plant.n_joints} actuated joints {list(plant.joint_names)}")
-    if args.to_speed is not None and not (np.isfinite(args.to_speed) and 0 < args.to_speed <= 100):
-        raise ProblemError(f"--to-speed must be in (0, 100] m/s, got {args.to_speed:g}")
+    for option, val in (("--to-speed", args.to_speed), ("--from-speed", args.from_speed)):
+        if val is not None and not (np.isfinite(val) and 0 < val <= 100):
+            raise ProblemError(f"{option} must be in (0, 100] m/s, got {val:g}")
+    rates = dict(max_body_rate=args.max_body_rate, max_joint_rate=args.max_joint_rate)
     problem = OCProblem.point_to_point(plant, target, args.yaw, duration=args.duration,
                                        objective=args.objective, start_position=start,
                                        start_yaw_deg=args.from_yaw,
                                        pitch_deg=0.0 if plant.n_joints and args.joints_target is None else args.pitch,
                                        start_joints=args.joints_start, target_joints=args.joints_target,
                                        min_altitude=args.min_altitude, hold_level=args.level,
-                                       wing_stall_limits=args.stall_limits)
+                                       wing_stall_limits=args.stall_limits, **rates)
     final, free = None, ()
     if args.to_speed is not None:
         final, free = targets.trimmed_flight(plant, args.to_speed, target), ("x",)
@@ -165,11 +174,16 @@ def _problem_from_args(args):
         final = targets.frame_target(plant, args.frame, target, args.frame_offset, args.yaw)
     elif args.pitch and plant.n_joints and args.joints_target is None:
         final = targets.static_hover(plant, target, args.yaw, args.pitch)  # joints solved for
+    initial = problem.initial
+    if args.from_speed is not None:
+        initial = targets.trimmed_flight(plant, args.from_speed, start)
+        if final is None:
+            final = problem.final
     if final is not None:
-        problem = OCProblem.between(plant, problem.initial, final, duration=args.duration,
+        problem = OCProblem.between(plant, initial, final, duration=args.duration,
                                     objective=args.objective, min_altitude=args.min_altitude,
                                     hold_level=args.level, wing_stall_limits=args.stall_limits,
-                                    final_free=free)
+                                    final_free=free, **rates)
     return plant, problem
 
 

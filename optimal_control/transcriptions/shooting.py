@@ -460,10 +460,10 @@ class MultipleShooting(Transcription):
 
     def state_bounds(self, problem: OCProblem):
         """Node bounds ``(lo, hi)`` of ``z = (θ, θ̇, w)``: joint position and velocity limits of
-        the URDF, rotor-speed bounds (scaled)."""
-        sc, inf = self.speed_scale, np.inf
+        the URDF (velocities tightened by ``problem.max_joint_rate``), rotor-speed bounds (scaled)."""
+        sc = self.speed_scale
         js = self.plant.joints
-        vel = np.array([j.velocity if j.velocity > 0 else inf for j in js], dtype=float)
+        vel = problem.joint_rate_limits
         lo = np.concatenate([[j.lower for j in js], -vel, problem.speed_min / sc])
         hi = np.concatenate([[j.upper for j in js], vel, problem.speed_max / sc])
         return lo, hi
@@ -477,6 +477,8 @@ class MultipleShooting(Transcription):
         hi_x = np.concatenate([np.full(12, inf), zhi])
         xl = np.tile(lo_x, (N + 1, 1))
         xu = np.tile(hi_x, (N + 1, 1))
+        if problem.max_body_rate is not None:  # ω in {b} at every node
+            xl[:, 6:9], xu[:, 6:9] = -problem.max_body_rate, problem.max_body_rate
         if problem.min_altitude is not None:
             if self.integrator == "se3-exp-rk4":
                 raise ValueError("min_altitude needs an SO(3) × R³ integrator (positions are chart "
