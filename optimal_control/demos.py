@@ -92,11 +92,23 @@ def _transition(reverse: bool, speed: float = 12.0, duration: float = 8.0):
     return build
 
 
-def _transit(drag: bool, distance: float = 200.0, duration: float = 20.0):
+def _transit(drag: bool, distance: float = 200.0, duration: float = 20.0, stall: bool = False):
     def build():
         plant = load_plant("quad_fixed_wing", drag=drag)
         return plant, OCProblem.point_to_point(plant, (distance, 0.0, 0.0), 0.0, duration=duration,
-                                               objective="min_power")
+                                               objective="min_power", wing_stall_limits=stall and drag)
+    return build
+
+
+def _cruise(drag: bool, speed: float = 10.0, distance: float = 200.0, duration: float = 20.0):
+    """From trimmed level flight at ``speed`` to the same trim ``distance`` further on, the
+    distance fixed. Hover to hover the winged plans pitch by ±30–50° and diverge open loop at
+    1.0–1.4 /s (benchmarks/results/demos_research.md); between trims the optimum is the cruise."""
+    def build():
+        plant = load_plant("quad_fixed_wing", drag=drag)
+        start = targets.trimmed_flight(plant, speed, (0.0, 0.0, 0.0))
+        end = targets.trimmed_flight(plant, speed, (distance, 0.0, 0.0))
+        return plant, OCProblem.between(plant, start, end, duration=duration, objective="min_power")
     return build
 
 
@@ -120,6 +132,18 @@ DEMOS = (
          command="mavpin plan quad_fixed_wing --to 200 0 0 --yaw 0 --duration 20 --objective min_power"),
     Demo("fixed-wing-transit-no-wing", "quad_fixed_wing", "the same without wing aerodynamics", _transit(False),
          objective="min_power", steps=3),
+    Demo("fixed-wing-cruise", "quad_fixed_wing", "trimmed 10 m/s to the same trim 200 m on, in 20 s, minimum "
+         "rotor energy", _cruise(True), objective="min_power", steps=3,
+         command="mavpin plan quad_fixed_wing --from-speed 10 --to-speed 10 --fix-x --to 200 0 0 --yaw 0 "
+                 "--duration 20 --objective min_power --steps 3"),
+    Demo("fixed-wing-cruise-no-wing", "quad_fixed_wing", "the same without wing aerodynamics", _cruise(False),
+         objective="min_power", steps=3),
+    Demo("fixed-wing-dash", "quad_fixed_wing", "hover to hover 50 m in 5 s, stall limits, minimum rotor energy",
+         _transit(True, 50.0, 5.0, stall=True), objective="min_power", steps=6,
+         command="mavpin plan quad_fixed_wing --to 50 0 0 --yaw 0 --duration 5 --stall-limits "
+                 "--objective min_power --steps 6"),
+    Demo("fixed-wing-dash-no-wing", "quad_fixed_wing", "the same without wing aerodynamics",
+         _transit(False, 50.0, 5.0), objective="min_power", steps=6),
     Demo("arm-reach", "quad_arm", "arm tip 1 m ahead and 0.5 m below the start, body at rest", _arm_reach,
          command="mavpin plan quad_arm --frame arm_link2 --frame-offset 0 0 -0.15 --to 1 0 -0.5 --yaw 0 "
                  "--duration 3"),
@@ -132,7 +156,7 @@ DEMOS = (
     Demo("hextilt-arm-posture", "hextilt_flying_arm_5", "to (2, 1, 1), yaw 30°, arm to a new posture in 4 s",
          _hextilt_posture(),
          command="mavpin plan hextilt_flying_arm_5 --to 2 1 1 --yaw 30 --duration 4 "
-                 "--joints-target 0.6 -0.8 0.5 0 0.3"),
+                 "--joints-target 0.6 -0.8 0.5 0 0.3 --max-body-rate 1 --max-joint-rate 1"),
 )
 
 

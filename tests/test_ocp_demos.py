@@ -1,8 +1,9 @@
 """The demonstrations of ``optimal_control.demos`` at small N (interpreted, no compile): each plan
 succeeds with its replay within 1e−3 m / 1e−3 rad and its limits kept, and each infeasible
 request comes back infeasible with a reason. The full-size runs, with times, are
-``benchmarks/bench_demos.py``. Not here as successes: the tilt-wing transitions, the winged
-transit and the hextilt arm posture, which do not converge yet (see docs/optimal-control.md)."""
+``benchmarks/bench_demos.py``. Not here as successes: the tilt-wing transitions and the winged
+hover-to-hover 200 m transit, whose NLP solves but whose open-loop replay diverges at about 1 /s
+(benchmarks/results/demos_research.md)."""
 import numpy as np
 import pytest
 
@@ -10,7 +11,9 @@ from optimal_control import Planner, ProblemError
 from optimal_control.demos import demo
 
 SMALL = {"tiltrotor-sideways": 20, "tiltrotor-pitch": 20, "arm-reach": 20, "hexarotor-failed": 30,
-         "octorotor-failed": 30, "fixed-wing-transit-no-wing": 40}
+         "octorotor-failed": 30, "fixed-wing-transit-no-wing": 40, "hextilt-arm-posture": 40,
+         "fixed-wing-cruise": 20, "fixed-wing-cruise-no-wing": 20, "fixed-wing-dash": 40,
+         "fixed-wing-dash-no-wing": 50}
 
 
 @pytest.mark.parametrize("name", sorted(SMALL))
@@ -55,3 +58,44 @@ def test_winged_transit_is_not_claimed():
     assert r.success == (not r.failures)
     if not r.success:
         assert r.failures
+
+
+def test_body_and_joint_rate_bounds_hold_at_the_nodes():
+    """The hextilt plan keeps |ω| ≤ max_body_rate and |θ̇| ≤ max_joint_rate at every node, and the
+    unbounded request differs (its joint rates pass the bound): the bounds are active."""
+    d = demo("hextilt-arm-posture")
+    plant, problem = d.build()
+    assert problem.max_body_rate == 1.0 and np.all(problem.joint_rate_limits == 1.0)
+    r = Planner(plant, 40, objective=d.objective, compiled=False).solve(problem)
+    assert r.success, r.summary()
+    assert np.abs(r.twists[:, 0:3]).max() <= 1.0 + 1e-9
+    assert np.abs(r.joint_rates).max() <= 1.0 + 1e-9
+    assert np.abs(r.joint_rates).max() >= 1.0 - 1e-6  # active: unbounded plans move faster
+
+
+def test_rate_bounds_are_checked():
+    from optimal_control.plant import load_plant
+    from optimal_control.problem import OCProblem
+
+    plant = load_plant("hextilt_flying_arm_5")
+    with pytest.raises(ProblemError, match="max_body_rate"):
+        OCProblem.point_to_point(plant, (1.0, 0.0, 0.0), 0.0, max_body_rate=-1.0)
+    with pytest.raises(ProblemError, match="max_joint_rate"):
+        OCProblem.point_to_point(plant, (1.0, 0.0, 0.0), 0.0, max_joint_rate=[1.0, 0.0, 1.0, 1.0, 1.0])
+
+
+def test_the_wing_makes_the_cruise_diverge_open_loop():
+    """Along the trimmed 10 m/s cruise the winged vehicle's open-loop replay amplifies an initial
+    error far more than the wingless one (an unstable real mode, about 0.43 /s in the linearisation);
+    the cruise still verifies because its interval defects are ~1e−13 m."""
+    from optimal_control.replay import open_loop_gain
+
+    gains = {}
+    for name in ("fixed-wing-cruise", "fixed-wing-cruise-no-wing"):
+        d = demo(name)
+        plant, problem = d.build()
+        r = Planner(plant, 20, objective=d.objective, compiled=False, steps=d.steps).solve(problem)
+        assert r.success, r.summary()
+        gains[name] = open_loop_gain(r)
+    (g_w, rate_w), (g_n, _) = gains["fixed-wing-cruise"], gains["fixed-wing-cruise-no-wing"]
+    assert g_w > 5 * g_n and rate_w > 0.3

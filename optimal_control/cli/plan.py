@@ -82,6 +82,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-speed", type=float, metavar="M_S",
                         help="start in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim) "
                              "at --from")
+    parser.add_argument("--fix-x", action="store_true",
+                        help="with --to-speed: keep the final x of --to fixed (default: free)")
     parser.add_argument("--max-body-rate", type=float, metavar="RAD_S",
                         help="bound on every component of the body angular velocity in {b} at every node [rad/s]")
     parser.add_argument("--max-joint-rate", type=float, metavar="RAD_S",
@@ -169,7 +171,7 @@ def _problem_from_args(args):
                                        wing_stall_limits=args.stall_limits, **rates)
     final, free = None, ()
     if args.to_speed is not None:
-        final, free = targets.trimmed_flight(plant, args.to_speed, target), ("x",)
+        final, free = targets.trimmed_flight(plant, args.to_speed, target), (() if args.fix_x else ("x",))
     elif args.frame is not None:
         final = targets.frame_target(plant, args.frame, target, args.frame_offset, args.yaw)
     elif args.pitch and plant.n_joints and args.joints_target is None:
