@@ -127,9 +127,12 @@ DEMOS = (
                  "--objective min_power"),
     Demo("tilt-wing-back", "quad_tilt_wing", "trimmed level flight at 12 m/s → hover in 8 s, stall limits",
          _transition(True), objective="min_power"),
+    # solves at N = 100 (198 iterations, 639.6 J) but does not verify open loop: open-loop gain 6.3e8
+    # (growth 1.0 /s) against interval defects of 7.8e-5 m (benchmarks/results/demos_research.md)
     Demo("fixed-wing-transit", "quad_fixed_wing", "200 m in 20 s, minimum rotor energy", _transit(True),
          objective="min_power", steps=3,
-         command="mavpin plan quad_fixed_wing --to 200 0 0 --yaw 0 --duration 20 --objective min_power"),
+         command="mavpin plan quad_fixed_wing --to 200 0 0 --yaw 0 --duration 20 --objective min_power "
+                 "--steps 3"),
     Demo("fixed-wing-transit-no-wing", "quad_fixed_wing", "the same without wing aerodynamics", _transit(False),
          objective="min_power", steps=3),
     Demo("fixed-wing-cruise", "quad_fixed_wing", "trimmed 10 m/s to the same trim 200 m on, in 20 s, minimum "
