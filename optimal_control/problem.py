@@ -239,7 +239,12 @@ class OCProblem:
     airspeed component that would stall the wing exceeds ``stall_free_speed`` [m/s] (below it a
     wing may stall: a tilt-wing leaves hover with its wings across the flow). Path
     constraints that always hold: joint efforts (servo-driven joints) and the voltage and current
-    limits of every motor that declares them.
+    limits of every motor that declares them. ``max_body_rate`` [rad/s] bounds every component
+    of the body angular velocity ``ω`` in ``{b}`` at every node, ``max_joint_rate`` (a number or
+    one per joint) [rad/s or m/s] tightens the joints' URDF velocity limits (``None``: no bound
+    beyond the URDF's); the replay checks both along the motion. They keep a plan within what its
+    integration resolves (a light body yawing at tens of rad/s is integrated coarsely and its
+    integration error can be mistaken for thrust) and within a servo's rate.
 
     Boundary values (``initial``/``final``) are fixed by default. ``initial_bounds`` and
     ``final_bounds`` map component names (:func:`boundary_components`) to ``(lo, hi)``: the
@@ -270,6 +275,8 @@ class OCProblem:
     stall_free_speed: float = 3.0
     initial_bounds: dict = field(default_factory=dict)
     final_bounds: dict = field(default_factory=dict)
+    max_body_rate: float | None = None
+    max_joint_rate: object = None
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints
@@ -303,6 +310,20 @@ class OCProblem:
             for label, b in (("initial", self.initial), ("final", self.final)):
                 if abs(b.pose[2, 2] - 1.0) > 1e-12:
                     raise ProblemError(f"hold_level: the {label} attitude is not level")
+        if self.max_body_rate is not None and not (np.isfinite(self.max_body_rate) and self.max_body_rate > 0):
+            raise ProblemError(f"max_body_rate must be a positive number of rad/s, got {self.max_body_rate!r}")
+        if self.max_joint_rate is not None:
+            r = np.broadcast_to(np.asarray(self.max_joint_rate, dtype=float), (m,))
+            if not np.all(np.isfinite(r) & (r > 0)):
+                raise ProblemError(f"max_joint_rate must be positive and finite (one number or one per joint), "
+                                   f"got {self.max_joint_rate!r}")
+        for label, b in (("initial", self.initial), ("final", self.final)):
+            if self.max_body_rate is not None and np.any(np.abs(b.twist[0:3]) > self.max_body_rate):
+                raise ProblemError(f"the {label} body rate {b.twist[0:3].tolist()} rad/s exceeds max_body_rate "
+                                   f"{self.max_body_rate:g} rad/s")
+            if m and np.any(np.abs(b.joint_rates) > self.joint_rate_limits):
+                raise ProblemError(f"the {label} joint rates {b.joint_rates.tolist()} exceed the joint rate limits "
+                                   f"{self.joint_rate_limits.tolist()}")
         if self.min_altitude is not None and not np.isfinite(self.min_altitude):
             raise ProblemError(f"min_altitude must be finite [m], got {self.min_altitude!r}")
         lo = _finite("speed_min", self.speed_min, (n,))
@@ -372,6 +393,15 @@ class OCProblem:
         return a, b
 
     @property
+    def joint_rate_limits(self) -> np.ndarray:
+        """(m,) joint rate bounds [rad/s or m/s]: the URDF velocity limit (``inf`` when it gives
+        none), tightened by ``max_joint_rate``."""
+        urdf = np.array([j.velocity if j.velocity > 0 else np.inf for j in self.plant.joints], dtype=float)
+        if self.max_joint_rate is None:
+            return urdf
+        return np.minimum(urdf, np.broadcast_to(np.asarray(self.max_joint_rate, dtype=float), urdf.shape))
+
+    @property
     def hover_cost(self) -> float:
         """Objective of hovering for the whole horizon at :meth:`Plant.hover_speeds` (normaliser)."""
         return float(self.objective(self.plant.hover_speeds(bounded=False), self.plant)) * self.duration
@@ -382,7 +412,7 @@ class OCProblem:
         """From ``initial`` to ``final`` (e.g. from :mod:`optimal_control.targets`: a static hover,
         a trimmed flight, a frame target) in ``duration`` [s]; ``options`` as the fields
         (``min_altitude``, ``hold_level``, ``wing_stall_limits``, ``final_free``,
-        ``initial_bounds``, ``final_bounds``)."""
+        ``initial_bounds``, ``final_bounds``, ``max_body_rate``, ``max_joint_rate``)."""
         return cls(plant=plant, duration=float(duration), initial=initial, final=final,
                    speed_min=np.asarray(plant.speed_min, dtype=float),
                    speed_max=np.asarray(plant.speed_max, dtype=float),
@@ -394,7 +424,8 @@ class OCProblem:
                        start_yaw_deg: float = 0.0, pitch_deg: float = 0.0, start_joints=None,
                        target_joints=None, min_altitude: float | None = None,
                        hold_level: bool = False, wing_stall_limits: bool = False,
-                       initial_bounds=None, final_bounds=None, final_free=()) -> "OCProblem":
+                       initial_bounds=None, final_bounds=None, final_free=(),
+                       max_body_rate: float | None = None, max_joint_rate=None) -> "OCProblem":
         """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in
         ``{s}`` with yaw ``yaw_deg`` [deg] and pitch ``pitch_deg`` [deg] (``Rot(z, ψ) Rot(y, θ)``):
         zero twist, joints at rest at ``start_joints``/``target_joints`` (m,) [rad or m] (default:
@@ -437,7 +468,8 @@ class OCProblem:
                    speed_max=np.asarray(plant.speed_max, dtype=float),
                    objective=obj, min_altitude=min_altitude, hold_level=bool(hold_level),
                    wing_stall_limits=bool(wing_stall_limits), final_free=final_free,
-                   initial_bounds=dict(initial_bounds or {}), final_bounds=dict(final_bounds or {}))
+                   initial_bounds=dict(initial_bounds or {}), final_bounds=dict(final_bounds or {}),
+                   max_body_rate=max_body_rate, max_joint_rate=max_joint_rate)
 
 
 def boundary_components(plant: Plant) -> tuple[str, ...]:
