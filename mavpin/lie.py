@@ -24,6 +24,7 @@ from fractions import Fraction
 from math import comb, factorial
 
 import casadi as ca
+import numpy as np
 
 from mavpin.backend import NUMPY, lift, ops
 
@@ -292,6 +293,28 @@ def log3(R):
     theta = o.arctan2(o.sqrt(o.if_else(near_pi, s2, 1.0)), cth)
     return o.if_else(near_pi, theta * k, f * w)
 
+
+
+def log3_batch(R: np.ndarray) -> np.ndarray:
+    """:func:`log3` of a stack of rotations ``R`` (K×3×3, numpy) → (K, 3) [rad], vectorised.
+
+    The ordinary branch ``r = (θ / sin θ) w`` over the whole stack; rotations of angle beyond π/2
+    (``cos θ < 0``, where that branch loses accuracy towards π) go through :func:`log3` one by
+    one. Equal to :func:`log3` row by row to rounding (tested). For numpy only (a planner's
+    initial guess, before every solve); CasADi expressions take :func:`log3`.
+    """
+    R = np.asarray(R, dtype=float)
+    if R.ndim != 3 or R.shape[1:] != (3, 3):
+        raise ValueError(f"log3_batch expects a (K, 3, 3) stack of rotations, got shape {R.shape}")
+    w = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    s = np.linalg.norm(w, axis=1)  # sin θ
+    c = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)  # cos θ
+    tiny = s < 1e-6
+    f = np.where(tiny, 1.0 + s * s / 6.0, np.arctan2(s, c) / np.where(tiny, 1.0, s))  # θ / sin θ
+    out = w * f[:, None]
+    for k in np.flatnonzero(c < 0.0):
+        out[k] = log3(R[k])
+    return out
 
 def log6(T):
     """Exponential coordinates ``S = (r, s)`` of ``T``: ``r = log3(R)``, ``s = P(r)⁻¹ p`` (§2.3)."""

@@ -123,7 +123,7 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
         return reference_guess(problem, N)  # boundary attitudes not level: no yaw-only path
     dpsi = r[2]
     g = plant.gravity_world
-    # vectorised over the nodes but for log3 (a planner calls this before every solve: ~4 ms at N = 50)
+    # vectorised over the nodes (a planner calls this before every solve: ~1 ms at N = 50)
     f = plant.mass * (ddsig[:, None] * (pf - p0)[None, :] - g[None, :])  # thrust vectors in {s}
     if np.any(f[:, 2] <= 0):
         return reference_guess(problem, N)
@@ -143,7 +143,7 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
     pdot = dsig[:, None] * (pf - p0)[None, :]
     h = tf / N
     omega = np.zeros((N + 1, 3))  # central differences of the attitude: ω ≈ log(R_{k-1}ᵀ R_{k+1}) / 2h
-    omega[1:N] = [lie.log3(dR) / (2 * h) for dR in np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])]
+    omega[1:N] = lie.log3_batch(np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])) / (2 * h)
     domega = np.gradient(omega, h, axis=0)
     I = plant.G_b[:3, :3]
     tau = domega @ I.T + np.cross(omega, omega @ I.T)

@@ -295,3 +295,11 @@ def test_log3_equals_the_guess_batch_it_replaced():
     Rs = np.array([lie.exp3(a * x) for a, x in zip(angles, axes)])
     new = np.array([lie.log3(R) for R in Rs])
     np.testing.assert_allclose(new, _old_log3_batch(Rs), rtol=0, atol=1e-15)
+    near_pi = np.array([lie.exp3((np.pi - d) * x) for d, x in zip([1e-9, 1e-6, 1e-3, 0.3], axes[:4])])
+    stack = np.concatenate([Rs, near_pi])
+    np.testing.assert_allclose(lie.log3_batch(stack), [lie.log3(R) for R in stack], rtol=0, atol=1e-15)
+    assert _defined_in(r"^def log3_batch\(") == ["mavpin/lie.py"]
+    guess = (ROOT / "optimal_control/guess.py").read_text(encoding="utf-8")
+    assert "lie.log3_batch(" in guess and "def _log3" not in guess
+    with pytest.raises(ValueError, match="stack of rotations"):
+        lie.log3_batch(np.eye(3))
