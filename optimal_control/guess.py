@@ -24,13 +24,17 @@ from .problem import OCProblem
 
 @dataclass(frozen=True)
 class Guess:
-    """Node trajectories: times (N+1,), poses (N+1,4,4), twists (N+1,6), speeds (N+1,n)."""
+    """Node trajectories: times (N+1,), poses (N+1,4,4), twists (N+1,6), speeds (N+1,n), and
+    optionally joint positions and rates (N+1,m) [rad or m, rad/s or m/s] (``None``: the
+    transcription interpolates the boundary joint positions linearly)."""
 
     times: np.ndarray
     poses: np.ndarray
     twists: np.ndarray
     speeds: np.ndarray
     label: str = "reference"
+    joint_positions: np.ndarray | None = None
+    joint_rates: np.ndarray | None = None
 
     @property
     def N(self) -> int:
@@ -189,3 +193,123 @@ def hermite_guess(problem: OCProblem, N: int, label: str = "hermite") -> Guess:
     poses[0], poses[N] = T0, Tf
     twists[:, 3:6] = np.einsum("kji,kj->ki", poses[:, :3, :3], Pd)  # Rᵀ ṗ
     return Guess(g.times, poses, twists, g.speeds, label)
+
+
+def _yaw_pitch_roll(R: np.ndarray) -> tuple[float, float, float]:
+    """``(ψ, θ, φ)`` of ``R = Rot(z, ψ) Rot(y, θ) Rot(x, φ)`` [rad]."""
+    return (float(np.arctan2(R[1, 0], R[0, 0])), float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))),
+            float(np.arctan2(R[2, 1], R[2, 2])))
+
+
+def trim_sequence_guess(problem: OCProblem, N: int, label: str = "trim-sequence",
+                        pitch_weight: float = 10.0, smooth_weight: float = 1.0) -> Guess:
+    """Nearly dynamically consistent guess through a sequence of quasi-steady trims (a VTOL
+    transition: hover to level flight and back).
+
+    The world velocity blends the boundary velocities ``v_0 = R_0 v_b(0)`` and ``v_f`` with the
+    smoothstep ``σ`` of :func:`reference_guess`, ``v(t) = v_0 + σ (v_f − v_0)``; the position is
+    its integral (plus ``σ`` times whatever is left to reach the final position). At every node the
+    body keeps zero roll and the yaw blended between the boundaries; its pitch ``θ``, the joint
+    positions and the rotor speeds solve the *accelerated trim*: with the body twist
+    ``(0, Rᵀ v)``, joints at rest, the hybrid dynamics (:meth:`Plant.hybrid`) give
+    ``V̇_b = (0, Rᵀ a)``, ``a = v̇`` (6 equations), of least ``Σ (κ θ̇²)²`` (normalised) plus
+    ``pitch_weight · (θ − θ_ref)²`` (``θ_ref`` the blend of the boundary pitches) plus
+    ``smooth_weight`` times the squared step from the previous node's (pitch, joints, scaled
+    speeds) (one continuous branch of trims, not a jump between branches), within the joint
+    and speed bounds and — when the problem asks — the wing stall rows of the transcription. The
+    nodes are solved in order, each from the previous one, so the joint positions and rotor speeds
+    follow one continuous family of trims. Angular velocities and joint rates are central
+    differences of the nodes; the end nodes are the problem's boundary states. Falls back to
+    :func:`hermite_guess` for a plant without joints, or boundary attitudes with roll.
+    """
+    import casadi as ca
+
+    plant = problem.plant
+    T0, Tf = problem.initial.pose, problem.final.pose
+    psi0, th0, phi0 = _yaw_pitch_roll(T0[:3, :3])
+    psif, thf, phif = _yaw_pitch_roll(Tf[:3, :3])
+    if plant.rigid or plant.n_joints == 0 or abs(phi0) > 1e-9 or abs(phif) > 1e-9:
+        return hermite_guess(problem, N, label=label)
+    m, n = plant.n_joints, plant.n_rotors
+    tf = problem.duration
+    t = np.linspace(0.0, tf, N + 1)
+    s = t / tf
+    sig, dsig = _smoothstep(s)
+    ddsig = 60 * s - 180 * s**2 + 120 * s**3
+    isig = 2.5 * s**4 - 3 * s**5 + s**6  # ∫_0^s σ
+    p0, pf = T0[:3, 3], Tf[:3, 3]
+    v0, vf = T0[:3, :3] @ problem.initial.twist[3:6], Tf[:3, :3] @ problem.final.twist[3:6]
+    corr = pf - (p0 + tf * v0 + 0.5 * tf * (vf - v0))
+    P = p0 + t[:, None] * v0 + (tf * isig)[:, None] * (vf - v0) + sig[:, None] * corr
+    Vs = v0 + sig[:, None] * (vf - v0) + (dsig / tf)[:, None] * corr
+    As = (dsig / tf)[:, None] * (vf - v0) + (ddsig / tf**2)[:, None] * corr
+    dpsi = np.angle(np.exp(1j * (psif - psi0)))
+    psi = psi0 + sig * dpsi
+    pitch_ref = th0 + sig * (thf - th0)
+
+    # the accelerated trim at one node, parametric in (v, a, ψ, θ_ref)
+    sc = float(np.max(plant.speed_max))
+    th_s, x_j, w = ca.SX.sym("pitch"), ca.SX.sym("theta", m), ca.SX.sym("w", n)
+    par = ca.SX.sym("par", 8 + 1 + m + n)  # (v, a, ψ, θ_ref, previous node's z)
+    cps, sps, cth, sth = ca.cos(par[6]), ca.sin(par[6]), ca.cos(th_s), ca.sin(th_s)
+    Rz = ca.vertcat(ca.horzcat(cps, -sps, 0), ca.horzcat(sps, cps, 0), ca.horzcat(0, 0, 1))
+    Ry = ca.vertcat(ca.horzcat(cth, 0, sth), ca.horzcat(0, 1, 0), ca.horzcat(-sth, 0, cth))
+    R = Rz @ Ry
+    V_b = ca.vertcat(ca.DM.zeros(3), R.T @ par[0:3])
+    zero_m = ca.DM.zeros(m)
+    Vd, _ = plant.hybrid(R, V_b, x_j, zero_m, sc * w, zero_m, p_sb=ca.DM.zeros(3))
+    g = [Vd - ca.vertcat(ca.DM.zeros(3), R.T @ par[3:6])]
+    lbg, ubg = [np.zeros(6)], [np.zeros(6)]
+    if problem.wing_stall_limits and plant.aero and plant.vehicle.wings:
+        for wing, va in zip(plant.vehicle.wings, plant.wing_airflow(R, ca.DM.zeros(3), V_b, x_j, zero_m)):
+            a_s = wing.aero.get("alpha_stall") if hasattr(wing.aero, "get") else None
+            if a_s is None:
+                continue
+            ta = float(np.tan(a_s))
+            g.append(ca.vertcat(-va[2] - ta * va[0], va[2] - ta * va[0]))
+            lbg.append(np.full(2, -np.inf))
+            ubg.append(np.full(2, problem.stall_free_speed))
+    kap = ca.DM(plant.drag_torque / max(plant.drag_torque.max(), 1e-300))
+    x = ca.vertcat(th_s, x_j, w)
+    f = ca.sumsqr(kap * w * w) + pitch_weight * (th_s - par[7]) ** 2 + smooth_weight * ca.sumsqr(x - par[8:])
+    solver = ca.nlpsol("trim_node", "ipopt", {"x": x, "p": par, "f": f, "g": ca.vertcat(*g)},
+                       {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10,
+                                                       "max_iter": 200}})
+    lbx = np.concatenate([[-np.pi / 2], [j.lower for j in plant.joints], problem.speed_min / sc])
+    ubx = np.concatenate([[np.pi / 2], [j.upper for j in plant.joints], problem.speed_max / sc])
+    z = np.clip(np.concatenate([[th0], problem.initial.joint_positions, problem.initial.speeds / sc]), lbx, ubx)
+    Z = np.empty((N + 1, 1 + m + n))
+    failed = 0
+    for k in range(N + 1):
+        sol = solver(x0=z, p=np.concatenate([Vs[k], As[k], [psi[k], pitch_ref[k]], z]), lbx=lbx, ubx=ubx,
+                     lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+        failed += not solver.stats()["success"]
+        z = np.asarray(sol["x"]).ravel()
+        Z[k] = z
+    Rs = np.array([yaw_pitch_rotation(psi[k], Z[k, 0]) for k in range(N + 1)])
+    Rs[0], Rs[N] = T0[:3, :3], Tf[:3, :3]
+    poses = np.zeros((N + 1, 4, 4))
+    poses[:, :3, :3], poses[:, :3, 3], poses[:, 3, 3] = Rs, P, 1.0
+    poses[0], poses[N] = T0, Tf
+    h = tf / N
+    omega = np.zeros((N + 1, 3))
+    omega[1:N] = _log3_batch(np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])) / (2 * h)
+    twists = np.concatenate([omega, np.einsum("kji,kj->ki", Rs, Vs)], axis=1)
+    theta = Z[:, 1:1 + m].copy()
+    theta[0], theta[N] = problem.initial.joint_positions, problem.final.joint_positions
+    speeds = sc * Z[:, 1 + m:]
+    speeds[0], speeds[N] = problem.initial.speeds, problem.final.speeds
+    twists[0], twists[N] = problem.initial.twist, problem.final.twist
+    theta_dot = np.gradient(theta, h, axis=0)
+    theta_dot[0], theta_dot[N] = problem.initial.joint_rates, problem.final.joint_rates
+    tag = label if not failed else f"{label} ({failed} of {N + 1} node trims not converged)"
+    return Guess(t, poses, twists, np.clip(speeds, problem.speed_min, problem.speed_max), tag,
+                 joint_positions=theta, joint_rates=theta_dot)
+
+
+def yaw_pitch_rotation(psi: float, theta: float) -> np.ndarray:
+    """``Rot(z, ψ) Rot(y, θ)`` [rad]."""
+    c, s = np.cos(psi), np.sin(psi)
+    ct, st = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[ct, 0.0, st], [0.0, 1.0, 0.0],
+                                                                            [-st, 0.0, ct]])

@@ -31,7 +31,7 @@ import weakref
 import casadi as ca
 import numpy as np
 
-from .guess import Guess, flat_guess, hermite_guess, reference_guess
+from .guess import Guess, flat_guess, hermite_guess, reference_guess, trim_sequence_guess
 from .plant import Plant
 from .problem import OCProblem, make_objective
 from .result import FinalTolerance, PlanResult
@@ -172,7 +172,7 @@ class Planner:
         return self.transcription.N
 
     def solve(self, problem: OCProblem, guess: Guess | None = None, *, verify: bool = True,
-              final_tolerance: FinalTolerance | None = None) -> PlanResult:
+              final_tolerance: FinalTolerance | None = None, start: PlanResult | None = None) -> PlanResult:
         """Solve ``problem`` from ``guess`` and, with ``verify`` (default), replay the plan through
         Pinocchio (:func:`optimal_control.replay.replay`): the result succeeds only if the replay
         reaches the final condition within ``final_tolerance`` (default :class:`FinalTolerance`:
@@ -181,22 +181,35 @@ class Planner:
 
         The default guess is :func:`~optimal_control.guess.flat_guess` (attitudes and rotor speeds
         from differential flatness; the smooth :func:`~optimal_control.guess.reference_guess` for
-        vehicles that are not flat in that sense or a level path; :func:`~optimal_control.guess.hermite_guess`
-        when a boundary state moves, e.g. a trimmed flight); the time taken to make it is reported as
+        vehicles that are not flat in that sense or a level path; when a boundary state moves, e.g.
+        a trimmed flight, :func:`~optimal_control.guess.trim_sequence_guess` for a vehicle with
+        actuated joints (a tilt-wing transition through quasi-steady trims) and
+        :func:`~optimal_control.guess.hermite_guess` for a rigid one); the time taken to make it is reported as
         ``result.extra["guess_time"]`` [s], beside ``solve_time``.
+
+        ``start``: a result of a planner of the same transcription and ``N`` (e.g. of another
+        objective, without the stall rows, or with fewer integrator steps) whose solution is the
+        starting point (a continuation step; its guess's chart centres are kept, ``guess`` is
+        ignored). The points of a result and of this problem's bounds are clipped together.
         """
         tr = self.transcription
         tr.check(problem)
         guess_time = 0.0
+        if start is not None:
+            if start.N != tr.N or start.transcription != tr.name or "guess" not in start.extra:
+                raise ValueError(f"start: a {start.transcription} result at N={start.N} cannot start a "
+                                 f"{tr.name} NLP at N={tr.N}")
+            guess = start.extra["guess"]
         if guess is None:
             t0 = time.perf_counter()
             moving = np.any(problem.initial.twist != 0) or np.any(problem.final.twist != 0)
-            guess = (hermite_guess(problem, tr.N) if moving else
+            guess = (trim_sequence_guess(problem, tr.N) if moving and problem.plant.n_joints else
+                     hermite_guess(problem, tr.N) if moving else
                      reference_guess(problem, tr.N) if problem.hold_level else flat_guess(problem, tr.N))
             guess_time = time.perf_counter() - t0
         p = tr.parameters(problem, guess)
         lbx, ubx = tr.bounds(problem, guess)
-        x0 = np.clip(tr.initial_point(problem, guess), lbx, ubx)
+        x0 = np.clip(tr.initial_point(problem, guess) if start is None else start.extra["x"], lbx, ubx)
         lbg, ubg = tr.constraint_bounds(problem)
         bad = _boundary_speed_problem(problem)
         if bad:
@@ -259,7 +272,7 @@ class Planner:
             solver_wall_time=wall, build_time=self.build_time, message=message,
             objective_name=problem.objective.name, target_pose=problem.final.pose,
             target_twist=problem.final.twist, plant=problem.plant,
-            extra={"x": x, "p": p, "guess_label": guess.label, "objective": problem.objective,
+            extra={"x": x, "p": p, "guess_label": guess.label, "guess": guess, "objective": problem.objective,
                    "min_altitude": problem.min_altitude, "hold_level": problem.hold_level,
                    "final_free": problem.final_free, **up.extra},
             joint_names=problem.plant.joint_names,

@@ -275,3 +275,45 @@ def test_hermite_guess_carries_the_boundary_velocities():
     assert np.allclose(g.twists[-1, 3:], problem.final.twist[3:], atol=1e-9)
     assert np.allclose(g.poses[:, :3, :3], ref.poses[:, :3, :3]) and np.allclose(g.speeds, ref.speeds)
     assert np.allclose(g.poses[-1], problem.final.pose)
+
+
+@pytest.mark.parametrize("stall", [False, True])
+def test_trim_sequence_guess_is_a_chain_of_accelerated_trims(stall):
+    """The tilt-wing transition's guess: boundary nodes are the problem's; at every interior node
+    the hybrid dynamics with the node's pitch, joints and rotor speeds (body twist ``(0, Rᵀ v)``,
+    joints at rest) give no angular acceleration and a world acceleration along the flight path
+    only (a quasi-steady trim of the speed-up, to 1e-6); the wings turn from hover to cruise
+    without jumping between trim branches; with stall limits the nodes keep the stall rows."""
+    from optimal_control.guess import trim_sequence_guess
+    from optimal_control.targets import static_hover, trimmed_flight
+
+    plant = load_plant("quad_tilt_wing")
+    problem = OCProblem.between(plant, static_hover(plant), trimmed_flight(plant, 12.0, (48.0, 0, 0)),
+                                duration=8.0, final_free=("x",), wing_stall_limits=stall)
+    N = 20
+    g = trim_sequence_guess(problem, N)
+    assert g.label == "trim-sequence", g.label  # every node trim converged
+    assert np.allclose(g.poses[0], problem.initial.pose) and np.allclose(g.poses[-1], problem.final.pose)
+    assert np.allclose(g.joint_positions[-1], problem.final.joint_positions)
+    assert np.allclose(g.speeds[0], problem.initial.speeds)
+    m = plant.n_joints
+    ta = np.tan(plant.vehicle.wings[0].aero.get("alpha_stall"))
+    for k in range(1, N):
+        R = g.poses[k][:3, :3]
+        V = np.concatenate([np.zeros(3), g.twists[k, 3:]])
+        th = g.joint_positions[k]
+        Vd, _ = plant.hybrid(R, V, th, np.zeros(m), g.speeds[k], np.zeros(m), p_sb=np.zeros(3))
+        Vd = np.asarray(Vd, dtype=float).ravel()
+        a_s = R @ Vd[3:]
+        assert np.abs(Vd[:3]).max() < 1e-6 and np.abs(a_s[1:]).max() < 1e-6 and a_s[0] > -1e-6, (k, Vd)
+        if stall:
+            for va in plant.wing_airflow(R, np.zeros(3), V, th, np.zeros(m)):
+                va = np.asarray(va, dtype=float).ravel()
+                assert abs(va[2]) - ta * va[0] <= problem.stall_free_speed + 1e-6, (k, va)
+    th = g.joint_positions[1:-1]
+    asym = max(np.abs(th[:, 0] - th[:, 1]).max(), np.abs(th[:, 2] - th[:, 3]).max())
+    assert asym < 0.02, asym  # one symmetric branch of trims: left and right wings turn together
+    assert np.abs(np.diff(g.joint_positions, axis=0)).max() < 0.5  # no jump from hover to cruise
+    lo = np.array([j.lower for j in plant.joints])
+    hi = np.array([j.upper for j in plant.joints])
+    assert np.all(g.joint_positions >= lo - 1e-9) and np.all(g.joint_positions <= hi + 1e-9)

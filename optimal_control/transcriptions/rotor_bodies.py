@@ -61,7 +61,7 @@ class RotorBodyShooting(MultipleShooting):
     def stage_cost(self, w, u, h):
         return h * ca.sumsqr(self.torque_scale * u)
 
-    def initial_controls(self, problem, xs):
+    def initial_controls(self, problem, xs, joint_accelerations: bool = False):
         w = 0.5 * (xs[:-1, 12:] + xs[1:, 12:])
         return w**2  # steady drag torque κ θ̇² in units of the hover torque
 

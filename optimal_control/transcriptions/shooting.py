@@ -522,19 +522,30 @@ class MultipleShooting(Transcription):
         N, sc, m = self.N, self.speed_scale, self.m
         s = np.linspace(0.0, 1.0, N + 1)[:, None]
         q0, qf = problem.initial.joint_positions, problem.final.joint_positions
-        theta = (1 - s) * q0[None, :] + s * qf[None, :]
-        theta_dot = np.repeat(((qf - q0) / problem.duration)[None, :], N + 1, axis=0)
+        if guess.joint_positions is not None:  # a guess that carries its joints (trim sequence)
+            theta = np.asarray(guess.joint_positions, dtype=float)
+            theta_dot = (np.gradient(theta, problem.duration / N, axis=0) if guess.joint_rates is None
+                         else np.asarray(guess.joint_rates, dtype=float))
+        else:
+            theta = (1 - s) * q0[None, :] + s * qf[None, :]
+            theta_dot = np.repeat(((qf - q0) / problem.duration)[None, :], N + 1, axis=0)
         xs = np.concatenate([np.zeros((N + 1, 6)), guess.twists, theta, theta_dot, guess.speeds / sc], axis=1)
         for k, b in ((0, problem.initial), (N, problem.final)):
             xs[k, 6:12] = b.twist
             xs[k, 12 + m:12 + 2 * m] = b.joint_rates
             xs[k, 12 + 2 * m:] = b.speeds / sc
-        return self._join(xs, self.initial_controls(problem, xs))
+        return self._join(xs, self.initial_controls(problem, xs, guess.joint_positions is not None))
 
-    def initial_controls(self, problem: OCProblem, xs: np.ndarray) -> np.ndarray:
-        """Controls of the initial point: the rotor-speed rates of the guess, zero joint torques."""
-        wdot = np.diff(xs[:, 12 + 2 * self.m:], axis=0) / (problem.duration / self.N)
-        return np.concatenate([wdot, np.zeros((self.N, self.m))], axis=1)
+    def initial_controls(self, problem: OCProblem, xs: np.ndarray, joint_accelerations: bool = False) -> np.ndarray:
+        """Controls of the initial point: the rotor-speed rates of the guess; with
+        ``joint_accelerations`` (a guess that carries its joints) and joints driven by acceleration,
+        the joint accelerations that join the guess's joint rates, else zero joint inputs."""
+        h = problem.duration / self.N
+        wdot = np.diff(xs[:, 12 + 2 * self.m:], axis=0) / h
+        uj = np.zeros((self.N, self.m))
+        if self.m and self.acceleration_control and joint_accelerations:
+            uj = np.diff(xs[:, 12 + self.m:12 + 2 * self.m], axis=0) / h / self.tau_scale[None, :]
+        return np.concatenate([wdot, uj], axis=1)
 
     def chart_pose(self, T_centre: np.ndarray, xi: np.ndarray) -> np.ndarray:
         """The pose of chart coordinates ``xi = (r, s)`` about the chart centre ``T_centre`` (4×4)."""
