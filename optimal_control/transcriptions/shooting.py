@@ -74,6 +74,12 @@ _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp", "path")
 _NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
 LARGE_STAGE_CODE = 300_000  # instructions of the stage Lagrangian Hessian above which -O0 is used
 N_REF = 50  # intervals at which the solver's objective is J/J_hover (see objective_rate)
+JOINT_LIMIT_FRACTIONS = tuple(k / 8 for k in range(1, 8))
+"""Where in each interval the position limits of servo-driven joints are path constraints (the
+nodes are bounded by the state bounds). Between two samples ``h/8`` apart a parabola of curvature
+``θ̈`` passes a bound by at most ``|θ̈| h² / 512``: 8e−4 rad for the 16 rad/s² of a tilt-wing
+transition at h = 0.16 s, below the replay's 1e−3 rad. Bounding the nodes only let a wing pass its
+limit by 2.6 mrad between them, at h/4, h/2, 3h/4 still by 3.3 mrad."""
 INTEGRATORS = ("so3xr3-cayley-rk5", "so3xr3-cayley-rk4", "se3-exp-rk4")
 DEFAULT_STEPS = {"so3xr3-cayley-rk5": 1, "so3xr3-cayley-rk4": 2, "se3-exp-rk4": 2}
 """Steps per interval when none is given: the replays of the thesis cases end within 1e−3 m."""
@@ -325,6 +331,8 @@ class MultipleShooting(Transcription):
         ``(C(x, u, p, h) -> c, rows)`` with rows ``(label, lower, upper, kind)``, or ``(None, [])``.
 
         * servo-driven joints with a finite effort: the hybrid torque ``τ_j`` within ``±effort``;
+        * servo-driven joints with position limits: the position within them at the fractions
+          :data:`JOINT_LIMIT_FRACTIONS` of the interval (exact: the position is a parabola there);
         * motors with ``voltage_max`` / ``current_max`` (rotors: drag torque ``κ θ̇²``; joints:
           their torque): ``|u| ≤ u_max``, ``|i| ≤ i_max`` (thesis eq. 3.1.22);
         * wings (kind ``"stall"``, active when the problem asks, else unbounded): with the air
@@ -351,6 +359,14 @@ class MultipleShooting(Transcription):
                     if np.isfinite(j.effort) and j.effort > 0:
                         c.append(tau[k])
                         rows.append((f"effort of joint {j.name!r} [N·m]", -j.effort, j.effort, "effort"))
+                # between the nodes a servo joint moves on the parabola θ + θ̇ τ + ½ θ̈ τ² (θ̈
+                # constant on the interval): its limits at τ = h/8, …, 7h/8 (the nodes are bounded)
+                for k, j in enumerate(plant.joints):
+                    if np.isfinite(j.lower) or np.isfinite(j.upper):
+                        for f in JOINT_LIMIT_FRACTIONS:
+                            c.append(theta[k] + theta_dot[k] * (f * h) + 0.5 * uj[k] * (f * h) ** 2)
+                            rows.append((f"position of joint {j.name!r} at {f:g} of the interval",
+                                         j.lower, j.upper, "joint"))
             else:
                 tau = uj
         motors = [(f"rotor {n!r}", m, plant.drag_torque[i] * speeds[i] ** 2, speeds[i])
