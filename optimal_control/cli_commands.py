@@ -30,7 +30,8 @@ effort limit) or torque (the joint torques are the inputs, bounded by the effort
 
 End states: --to with --yaw (and --pitch: a tilt-rotor's joints are then solved for a static
 hover at that attitude), --to-speed V (trimmed level flight, final position free), or --frame
-LINK (a link point at --to). The first plan of a rigid vehicle and objective compiles its stage
+LINK (a link point at --to). Start state: hover at --from, or --from-speed V (trimmed level
+flight there; the final position is then free along x_s: a transition back to hover). The first plan of a rigid vehicle and objective compiles its stage
 code to C (about 35 s, cached in ~/.cache/mavpin/ocp or $MAVPIN_CACHE); vehicles with joints or
 wings are interpreted by default (their stage code takes minutes to compile; MAVPIN_OCP_COMPILE=1
 compiles it once). MAVPIN_OCP_INTERPRETED=1 never compiles.
@@ -71,6 +72,9 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--to-speed", type=float, metavar="M_S",
                         help="end in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim); "
                              "the final x is then free and the x of --to is only its first guess")
+    parser.add_argument("--from-speed", type=float, metavar="M_S",
+                        help="start in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim) "
+                             "at --from; the final x is then free and the x of --to is only its first guess")
     parser.add_argument("--frame", metavar="LINK",
                         help="task-space target: put the point --frame-offset of this link (e.g. an "
                              "end effector) at --to, body level and at rest (inverse kinematics first)")
@@ -158,8 +162,9 @@ def _problem_from_args(args):
         if vals is not None and len(vals) != plant.n_joints:
             raise ProblemError(f"{option} has {len(vals)} values; vehicle {plant.name!r} has "
                                f"{plant.n_joints} actuated joints {list(plant.joint_names)}")
-    if args.to_speed is not None and not (np.isfinite(args.to_speed) and 0 < args.to_speed <= 100):
-        raise ProblemError(f"--to-speed must be in (0, 100] m/s, got {args.to_speed:g}")
+    for option, val in (("--to-speed", args.to_speed), ("--from-speed", args.from_speed)):
+        if val is not None and not (np.isfinite(val) and 0 < val <= 100):
+            raise ProblemError(f"{option} must be in (0, 100] m/s, got {val:g}")
     problem = OCProblem.point_to_point(plant, target, args.yaw, duration=args.duration,
                                        objective=args.objective, start_position=start,
                                        start_yaw_deg=args.from_yaw,
@@ -170,6 +175,10 @@ def _problem_from_args(args):
     from . import targets
 
     final, free = None, ()
+    initial = problem.initial
+    if args.from_speed is not None:
+        initial, free = targets.trimmed_flight(plant, args.from_speed, start), ("x",)
+        final = problem.final
     if args.to_speed is not None:
         final, free = targets.trimmed_flight(plant, args.to_speed, target), ("x",)
     elif args.frame is not None:
@@ -177,7 +186,7 @@ def _problem_from_args(args):
     elif args.pitch and plant.n_joints and args.joints_target is None:
         final = targets.static_hover(plant, target, args.yaw, args.pitch)  # joints solved for
     if final is not None:
-        problem = OCProblem.between(plant, problem.initial, final, duration=args.duration,
+        problem = OCProblem.between(plant, initial, final, duration=args.duration,
                                     objective=args.objective, min_altitude=args.min_altitude,
                                     hold_level=args.level, wing_stall_limits=args.stall_limits,
                                     final_free=free)

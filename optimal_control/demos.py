@@ -66,16 +66,18 @@ def _hextilt_posture():
 
 
 def _transition(reverse: bool, speed: float = 12.0, duration: float = 8.0):
+    """Hover ↔ trimmed level flight at ``speed`` along ``x_s`` in ``duration``: minimum electrical
+    energy (the vehicle has motors on its rotors and wing hinges), the wings' stall rows, the final
+    position free along the flight path (its ``x``; the given one is the first guess)."""
     def build():
         plant = load_plant("quad_tilt_wing")
-        cruise = targets.trimmed_flight(plant, speed, (speed * duration / 2, 0.0, 0.0))
-        hover = targets.static_hover(plant)
+        far = (speed * duration / 2, 0.0, 0.0)
+        hover = OCProblem.point_to_point(plant, far, 0.0, duration=duration)  # as `mavpin plan`: joints at 0
         if reverse:
-            cruise = targets.trimmed_flight(plant, speed, (0.0, 0.0, 0.0))
-            hover = targets.static_hover(plant, (speed * duration / 2, 0.0, 0.0))
-            return plant, OCProblem.between(plant, cruise, hover, duration=duration, objective="min_power",
-                                            final_free=("x",), wing_stall_limits=True)
-        return plant, OCProblem.between(plant, hover, cruise, duration=duration, objective="min_power",
+            start, end = targets.trimmed_flight(plant, speed, (0.0, 0.0, 0.0)), hover.final
+        else:
+            start, end = hover.initial, targets.trimmed_flight(plant, speed, far)
+        return plant, OCProblem.between(plant, start, end, duration=duration, objective="min_energy",
                                         final_free=("x",), wing_stall_limits=True)
     return build
 
@@ -98,11 +100,13 @@ DEMOS = (
     Demo("phantom2-pitch", "phantom2", "the same pitched hover", _tilt_pitch("phantom2"), expect="infeasible",
          command="mavpin plan phantom2 --to 0 0 0 --yaw 0 --pitch 15 --duration 2"),
     Demo("tilt-wing-transition", "quad_tilt_wing", "hover → trimmed level flight at 12 m/s in 8 s, stall limits",
-         _transition(False), objective="min_power",
+         _transition(False), objective="min_energy", steps=3,
          command="mavpin plan quad_tilt_wing --to 48 0 0 --yaw 0 --to-speed 12 --duration 8 --stall-limits "
-                 "--objective min_power"),
+                 "--objective min_energy --steps 3"),
     Demo("tilt-wing-back", "quad_tilt_wing", "trimmed level flight at 12 m/s → hover in 8 s, stall limits",
-         _transition(True), objective="min_power"),
+         _transition(True), objective="min_energy", steps=3,
+         command="mavpin plan quad_tilt_wing --from-speed 12 --to 48 0 0 --yaw 0 --duration 8 --stall-limits "
+                 "--objective min_energy --steps 3"),
     Demo("fixed-wing-transit", "quad_fixed_wing", "200 m in 20 s, minimum rotor energy", _transit(True),
          objective="min_power", steps=3,
          command="mavpin plan quad_fixed_wing --to 200 0 0 --yaw 0 --duration 20 --objective min_power"),

@@ -1,8 +1,11 @@
 """The demonstrations of ``optimal_control.demos`` at small N (interpreted, no compile): each plan
 succeeds with its replay within 1e−3 m / 1e−3 rad and its limits kept, and each infeasible
 request comes back infeasible with a reason. The full-size runs, with times, are
-``benchmarks/bench_demos.py``. Not here as successes: the tilt-wing transitions, the winged
-transit and the hextilt arm posture, which do not converge yet (see docs/optimal-control.md)."""
+``benchmarks/bench_demos.py``. Not here as successes: the winged transit and the hextilt arm
+posture, which do not converge yet, and the tilt-wing transitions, which converge and verify at
+N = 50 with 3 steps (benchmarks/results/tiltwing_research.md) but take minutes to solve
+interpreted; fewer intervals need proportionally more steps (the wings' stiff damping), so a
+small-N solve is not cheaper. Their commands are tested to state the demonstrations' problems."""
 import numpy as np
 import pytest
 
@@ -55,3 +58,23 @@ def test_winged_transit_is_not_claimed():
     assert r.success == (not r.failures)
     if not r.success:
         assert r.failures
+
+
+@pytest.mark.parametrize("name", ["tilt-wing-transition", "tilt-wing-back"])
+def test_tilt_wing_commands_state_the_demonstration(name):
+    """The documented ``mavpin plan`` command of each tilt-wing transition builds the problem of
+    the demonstration (boundary states, objective, stall rows, free final x) and its steps."""
+    import shlex
+
+    from mavpin.cli import build_parser
+    from optimal_control.cli_commands import _problem_from_args
+
+    d = demo(name)
+    _, expected = d.build()
+    args = build_parser().parse_args(shlex.split(d.command)[1:])
+    _, problem = _problem_from_args(args)
+    assert args.steps == d.steps and problem.objective.name == d.objective == "min_energy"
+    assert problem.wing_stall_limits and problem.final_free == ("x",) and problem.duration == expected.duration
+    for a, b in ((problem.initial, expected.initial), (problem.final, expected.final)):
+        assert np.allclose(a.pose, b.pose, atol=1e-9) and np.allclose(a.twist, b.twist, atol=1e-9)
+        assert np.allclose(a.speeds, b.speeds, atol=1e-6) and np.allclose(a.joint_positions, b.joint_positions, atol=1e-9)
