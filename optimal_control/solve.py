@@ -209,7 +209,8 @@ class Planner:
             guess_time = time.perf_counter() - t0
         p = tr.parameters(problem, guess)
         lbx, ubx = tr.bounds(problem, guess)
-        x0 = np.clip(tr.initial_point(problem, guess) if start is None else start.extra["x"], lbx, ubx)
+        x0 = tr.initial_point(problem, guess)  # also checks the guess against the problem's boundary poses
+        x0 = np.clip(x0 if start is None else start.extra["x"], lbx, ubx)
         lbg, ubg = tr.constraint_bounds(problem)
         bad = _boundary_speed_problem(problem)
         if bad:

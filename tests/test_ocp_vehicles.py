@@ -317,3 +317,23 @@ def test_trim_sequence_guess_is_a_chain_of_accelerated_trims(stall):
     lo = np.array([j.lower for j in plant.joints])
     hi = np.array([j.upper for j in plant.joints])
     assert np.all(g.joint_positions >= lo - 1e-9) and np.all(g.joint_positions <= hi + 1e-9)
+
+
+def test_solve_from_a_previous_result_is_a_continuation_step():
+    """``Planner.solve(start=result)`` starts from that result's point and chart centres: solving
+    the same problem again takes fewer iterations to the same optimum (IPOPT restarts its barrier:
+    a primal start saves iterations, it does not make them vanish); another objective (min_thrust2
+    after min_torque) starts from the first plan; a result of another N is refused."""
+    plant = phantom2_table_4_1()
+    problem = OCProblem.point_to_point(plant, (2.0, 1.0, 1.0), 30.0, duration=3.0)
+    planner = Planner(plant, 10, compiled=False)
+    first = planner.solve(problem)
+    again = planner.solve(problem, start=first)
+    assert first.success and again.success and again.iterations < first.iterations, (first.iterations, again.iterations)
+    assert abs(again.objective - first.objective) <= 1e-8 * first.objective
+    other = Planner(plant, 10, objective="min_thrust2", compiled=False)
+    cont = other.solve(OCProblem.point_to_point(plant, (2.0, 1.0, 1.0), 30.0, duration=3.0,
+                                                objective="min_thrust2"), start=first)
+    assert cont.success
+    with pytest.raises(ValueError):
+        Planner(plant, 12, compiled=False).solve(problem, start=first)
