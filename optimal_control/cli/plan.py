@@ -40,7 +40,8 @@ effort limit) or torque (the joint torques are the inputs, bounded by the effort
 
 End states: --to with --yaw (and --pitch: a tilt-rotor's joints are then solved for a static
 hover at that attitude), --to-speed V (trimmed level flight, final position free), or --frame
-LINK (a link point at --to). The first plan of a rigid vehicle and objective compiles its stage
+LINK (a link point at --to). Start state: hover at --from, or --from-speed V (trimmed level
+flight there; the final position is then free along x_s: a transition back to hover). The first plan of a rigid vehicle and objective compiles its stage
 code to C (about 35 s, cached in ~/.cache/mavpin/ocp or $MAVPIN_CACHE); vehicles with joints or
 wings are interpreted by default (their stage code takes minutes to compile; MAVPIN_OCP_COMPILE=1
 compiles it once). MAVPIN_OCP_INTERPRETED=1 never compiles.
@@ -116,9 +117,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the final x is then free and the x of --to is only its first guess")
     parser.add_argument("--from-speed", type=float, metavar="M_S",
                         help="start in trimmed level flight at this airspeed along x_s [m/s] (mavpin trim) "
-                             "at --from")
+                             "at --from; the final x is then free and the x of --to is only its first guess "
+                             "(unless --fix-x)")
     parser.add_argument("--fix-x", action="store_true",
-                        help="with --to-speed: keep the final x of --to fixed (default: free)")
+                        help="with --from-speed or --to-speed: keep the final x of --to fixed (default: free)")
     parser.add_argument("--max-body-rate", type=float, metavar="RAD_S",
                         help="bound on every component of the body angular velocity in {b} at every node [rad/s]")
     parser.add_argument("--max-joint-rate", type=float, metavar="RAD_S",
@@ -256,10 +258,11 @@ def _problem_from_args(args):
                                        wing_stall_limits=args.stall_limits, initial_bounds=initial_bounds,
                                        final_bounds=final_bounds, final_free=free, **rates)
     final = None
+    if (args.from_speed is not None or args.to_speed is not None) and not (
+            args.fix_x or {"x", "position"} & set(free) or "x" in final_bounds):
+        free = ("x", *free)  # a trimmed end: the distance flown along x is the optimiser's
     if args.to_speed is not None:
         final = targets.trimmed_flight(plant, args.to_speed, target)
-        if not (args.fix_x or {"x", "position"} & set(free) or "x" in final_bounds):
-            free = ("x", *free)  # the distance flown to the trimmed end is the optimiser's
     elif args.frame is not None:
         final = targets.frame_target(plant, args.frame, target, args.frame_offset, args.yaw)
     elif args.pitch and plant.n_joints and args.joints_target is None:

@@ -68,6 +68,12 @@ _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp", "path")
 _NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
 LARGE_STAGE_CODE = 300_000  # instructions of the stage Lagrangian Hessian above which -O0 is used
 N_REF = 50  # intervals at which the solver's objective is J/J_hover (see objective_rate)
+JOINT_LIMIT_FRACTIONS = tuple(k / 8 for k in range(1, 8))
+"""Where in each interval the position limits of servo-driven joints are path constraints (the
+nodes are bounded by the state bounds). Between two samples ``h/8`` apart a parabola of curvature
+``θ̈`` passes a bound by at most ``|θ̈| h² / 512``: 8e−4 rad for the 16 rad/s² of a tilt-wing
+transition at h = 0.16 s, below the replay's 1e−3 rad. Bounding the nodes only let a wing pass its
+limit by 2.6 mrad between them, at h/4, h/2, 3h/4 still by 3.3 mrad."""
 INTEGRATORS = ("so3xr3-cayley-rk5", "so3xr3-cayley-rk4", "se3-exp-rk4")
 DEFAULT_STEPS = {"so3xr3-cayley-rk5": 1, "so3xr3-cayley-rk4": 2, "se3-exp-rk4": 2}
 """Steps per interval when none is given: the replays of the thesis cases end within 1e−3 m."""
@@ -310,6 +316,8 @@ class MultipleShooting(Transcription):
         ``(C(x, u, p, h) -> c, rows)`` with rows ``(label, lower, upper, kind)``, or ``(None, [])``.
 
         * servo-driven joints with a finite effort: the hybrid torque ``τ_j`` within ``±effort``;
+        * servo-driven joints with position limits: the position within them at the fractions
+          :data:`JOINT_LIMIT_FRACTIONS` of the interval (exact: the position is a parabola there);
         * motors with ``voltage_max`` / ``current_max`` (rotors: drag torque ``κ θ̇²``; joints:
           their torque): ``|u| ≤ u_max``, ``|i| ≤ i_max`` (thesis eq. 3.1.22);
         * wings (kind ``"stall"``, active when the problem asks, else unbounded): with the air
@@ -336,6 +344,14 @@ class MultipleShooting(Transcription):
                     if np.isfinite(j.effort) and j.effort > 0:
                         c.append(tau[k])
                         rows.append((f"effort of joint {j.name!r} [N·m]", -j.effort, j.effort, "effort"))
+                # between the nodes a servo joint moves on the parabola θ + θ̇ τ + ½ θ̈ τ² (θ̈
+                # constant on the interval): its limits at τ = h/8, …, 7h/8 (the nodes are bounded)
+                for k, j in enumerate(plant.joints):
+                    if np.isfinite(j.lower) or np.isfinite(j.upper):
+                        for f in JOINT_LIMIT_FRACTIONS:
+                            c.append(theta[k] + theta_dot[k] * (f * h) + 0.5 * uj[k] * (f * h) ** 2)
+                            rows.append((f"position of joint {j.name!r} at {f:g} of the interval",
+                                         j.lower, j.upper, "joint"))
             else:
                 tau = uj
         motors = [(f"rotor {n!r}", m, plant.drag_torque[i] * speeds[i] ** 2, speeds[i])
@@ -558,19 +574,30 @@ class MultipleShooting(Transcription):
         N, sc, m = self.N, self.speed_scale, self.m
         s = np.linspace(0.0, 1.0, N + 1)[:, None]
         q0, qf = problem.initial.joint_positions, problem.final.joint_positions
-        theta = (1 - s) * q0[None, :] + s * qf[None, :]
-        theta_dot = np.repeat(((qf - q0) / problem.duration)[None, :], N + 1, axis=0)
+        if guess.joint_positions is not None:  # a guess that carries its joints (trim sequence)
+            theta = np.asarray(guess.joint_positions, dtype=float)
+            theta_dot = (np.gradient(theta, problem.duration / N, axis=0) if guess.joint_rates is None
+                         else np.asarray(guess.joint_rates, dtype=float))
+        else:
+            theta = (1 - s) * q0[None, :] + s * qf[None, :]
+            theta_dot = np.repeat(((qf - q0) / problem.duration)[None, :], N + 1, axis=0)
         xs = np.concatenate([np.zeros((N + 1, 6)), guess.twists, theta, theta_dot, guess.speeds / sc], axis=1)
         for k, b in ((0, problem.initial), (N, problem.final)):
             xs[k, 6:12] = b.twist
             xs[k, 12 + m:12 + 2 * m] = b.joint_rates
             xs[k, 12 + 2 * m:] = b.speeds / sc
-        return self._join(xs, self.initial_controls(problem, xs))
+        return self._join(xs, self.initial_controls(problem, xs, guess.joint_positions is not None))
 
-    def initial_controls(self, problem: OCProblem, xs: np.ndarray) -> np.ndarray:
-        """Controls of the initial point: the rotor-speed rates of the guess, zero joint torques."""
-        wdot = np.diff(xs[:, 12 + 2 * self.m:], axis=0) / (problem.duration / self.N)
-        return np.concatenate([wdot, np.zeros((self.N, self.m))], axis=1)
+    def initial_controls(self, problem: OCProblem, xs: np.ndarray, joint_accelerations: bool = False) -> np.ndarray:
+        """Controls of the initial point: the rotor-speed rates of the guess; with
+        ``joint_accelerations`` (a guess that carries its joints) and joints driven by acceleration,
+        the joint accelerations that join the guess's joint rates, else zero joint inputs."""
+        h = problem.duration / self.N
+        wdot = np.diff(xs[:, 12 + 2 * self.m:], axis=0) / h
+        uj = np.zeros((self.N, self.m))
+        if self.m and self.acceleration_control and joint_accelerations:
+            uj = np.diff(xs[:, 12 + self.m:12 + 2 * self.m], axis=0) / h / self.tau_scale[None, :]
+        return np.concatenate([wdot, uj], axis=1)
 
     def chart_pose(self, T_centre: np.ndarray, xi: np.ndarray) -> np.ndarray:
         """The pose of chart coordinates ``xi = (r, s)`` about the chart centre ``T_centre`` (4×4)."""
