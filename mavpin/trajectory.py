@@ -387,7 +387,7 @@ class Trajectory:
                                       "Trajectory.to_npz)")
         try:
             header = json.loads(str(files["header"][()]))
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError):
             raise TrajectoryFileError(f"{where}: field 'header' is not valid JSON") from None
         if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise TrajectoryFileError(f"{where}: field 'header' does not carry the format tag {FORMAT!r} "

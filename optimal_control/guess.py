@@ -280,7 +280,7 @@ def trim_sequence_guess(problem: OCProblem, N: int, label: str = "trim-sequence"
     poses[0], poses[N] = T0, Tf
     h = tf / N
     omega = np.zeros((N + 1, 3))
-    omega[1:N] = _log3_batch(np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])) / (2 * h)
+    omega[1:N] = lie.log3_batch(np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])) / (2 * h)
     twists = np.concatenate([omega, np.einsum("kji,kj->ki", Rs, Vs)], axis=1)
     theta = Z[:, 1:1 + m].copy()
     theta[0], theta[N] = problem.initial.joint_positions, problem.final.joint_positions

@@ -1,7 +1,6 @@
 """The suite writes no cache outside its own temporary folders (see ``tests/conftest.py``)."""
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path

@@ -84,7 +84,6 @@ def objective_spec(text: str):
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..plant import ACTUATIONS
-    from ..problem import OBJECTIVES
     from ..solve import SOLVERS, TRANSCRIPTIONS
     from ..transcriptions.shooting import INTEGRATORS
 
