@@ -204,8 +204,11 @@ def trim_sequence_guess(problem: OCProblem, N: int, label: str = "trim-sequence"
     ``smooth_weight`` times the squared step from the previous node's (pitch, joints, scaled
     speeds) (one continuous branch of trims, not a jump between branches), within the joint
     and speed bounds and — when the problem asks — the wing stall rows of the transcription. The
-    nodes are solved in order, each from the previous one, so the joint positions and rotor speeds
-    follow one continuous family of trims. Angular velocities and joint rates are central
+    nodes are solved in two chains, each node from its neighbour: forward from the initial state to
+    the middle, backward from the final state to the middle, so that each boundary's own family of
+    trims is followed away from it (one chain from the start drifted onto an asymmetric branch —
+    a left wing up, a right one down, which the trims barely distinguish — and then stepped by
+    0.6 rad into the final trim). Angular velocities and joint rates are central
     differences of the nodes; the end nodes are the problem's boundary states. Falls back to
     :func:`hermite_guess` for a plant without joints, or boundary attitudes with roll.
     """
@@ -264,15 +267,19 @@ def trim_sequence_guess(problem: OCProblem, N: int, label: str = "trim-sequence"
                                                        "max_iter": 200}})
     lbx = np.concatenate([[-np.pi / 2], [j.lower for j in plant.joints], problem.speed_min / sc])
     ubx = np.concatenate([[np.pi / 2], [j.upper for j in plant.joints], problem.speed_max / sc])
-    z = np.clip(np.concatenate([[th0], problem.initial.joint_positions, problem.initial.speeds / sc]), lbx, ubx)
     Z = np.empty((N + 1, 1 + m + n))
     failed = 0
-    for k in range(N + 1):
-        sol = solver(x0=z, p=np.concatenate([Vs[k], As[k], [psi[k], pitch_ref[k]], z]), lbx=lbx, ubx=ubx,
-                     lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
-        failed += not solver.stats()["success"]
-        z = np.asarray(sol["x"]).ravel()
-        Z[k] = z
+    # two chains that meet in the middle: from the start forward, from the end backward, so that
+    # each boundary's own branch of trims is followed away from it
+    for b, nodes in ((problem.initial, range(0, N // 2 + 1)), (problem.final, range(N, N // 2, -1))):
+        z = np.clip(np.concatenate([[_yaw_pitch_roll(b.pose[:3, :3])[1]], b.joint_positions,
+                                    b.speeds / sc]), lbx, ubx)
+        for k in nodes:
+            sol = solver(x0=z, p=np.concatenate([Vs[k], As[k], [psi[k], pitch_ref[k]], z]), lbx=lbx, ubx=ubx,
+                         lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+            failed += not solver.stats()["success"]
+            z = np.asarray(sol["x"]).ravel()
+            Z[k] = z
     Rs = np.array([yaw_pitch_rotation(psi[k], Z[k, 0]) for k in range(N + 1)])
     Rs[0], Rs[N] = T0[:3, :3], Tf[:3, :3]
     poses = np.zeros((N + 1, 4, 4))

@@ -283,7 +283,7 @@ def test_trim_sequence_guess_is_a_chain_of_accelerated_trims(stall):
     the hybrid dynamics with the node's pitch, joints and rotor speeds (body twist ``(0, Rᵀ v)``,
     joints at rest) give no angular acceleration and a world acceleration along the flight path
     only (a quasi-steady trim of the speed-up, to 1e-6); the wings turn from hover to cruise
-    without jumps; with stall limits the nodes keep the stall rows."""
+    without jumping between trim branches; with stall limits the nodes keep the stall rows."""
     from optimal_control.guess import trim_sequence_guess
     from optimal_control.targets import static_hover, trimmed_flight
 
@@ -310,13 +310,10 @@ def test_trim_sequence_guess_is_a_chain_of_accelerated_trims(stall):
             for va in plant.wing_airflow(R, np.zeros(3), V, th, np.zeros(m)):
                 va = np.asarray(va, dtype=float).ravel()
                 assert abs(va[2]) - ta * va[0] <= problem.stall_free_speed + 1e-6, (k, va)
-    # one continuous chain from the start through the interior nodes. Not asserted (a known
-    # limitation, docs/optimal-control.md): that left and right wings turn together, and no step
-    # into the final boundary node. The trims are nearly indifferent to a left wing up against a
-    # right one down; about halfway through the speed-up the chain may follow an asymmetric
-    # branch (angles up to 0.45 rad apart, depending on rounding in the hybrid dynamics), and the
-    # symmetric final trim is then up to 0.6 rad away from the last interior node.
-    assert np.abs(np.diff(g.joint_positions[:-1], axis=0)).max() < 0.5
+    th = g.joint_positions[1:-1]
+    asym = max(np.abs(th[:, 0] - th[:, 1]).max(), np.abs(th[:, 2] - th[:, 3]).max())
+    assert asym < 0.02, asym  # one symmetric branch of trims: left and right wings turn together
+    assert np.abs(np.diff(g.joint_positions, axis=0)).max() < 0.5  # no jump from hover to cruise
     lo = np.array([j.lower for j in plant.joints])
     hi = np.array([j.upper for j in plant.joints])
     slack = 2e-8 * np.maximum(1.0, np.abs([lo, hi]))  # IPOPT relaxes bounds by 1e-8·max(1, |b|) (bound_relax_factor)
