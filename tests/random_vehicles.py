@@ -171,3 +171,18 @@ def write_random_vehicles(directory: Path, n: int, seed: int) -> list[Path]:
         path.write_text(random_vehicle(rng, f"random_{k:03d}"))
         paths.append(path)
     return paths
+
+
+def vehicle_features(vehicle) -> set[str]:
+    """What a loaded vehicle exercises, for asserting that a random set covers every case: joint
+    roles (``tilt``, ``arm``, …), rotor kinds (``rotor``, ``frame``), ``motor`` (a rotor with a
+    motor), ``wing``, ``body_drag``, ``input`` (input-speed rotors), ``pure_frame_link`` (a
+    massless link below the base)."""
+    out = {j.role for j in vehicle.joints} | {r.kind for r in vehicle.rotors}
+    out |= {"motor"} if any(r.motor for r in vehicle.rotors) else set()
+    out |= {"wing"} if vehicle.wings else set()
+    out |= {"body_drag"} if vehicle.body_drag else set()
+    out |= {"input"} if vehicle.input_rotors else set()
+    out |= {"pure_frame_link"} if any(
+        vehicle.model.inertias[j].mass == 0.0 for j in range(2, vehicle.model.njoints)) else set()
+    return out

@@ -18,7 +18,7 @@ from mavpin.check import check_vehicle
 from mavpin.dynamics import casadi_functions as cf
 from mavpin.dynamics import pinocchio_dynamics as pd
 from mavpin.dynamics.recursive import TreeDynamics
-from random_vehicles import write_random_vehicles
+from random_vehicles import vehicle_features, write_random_vehicles
 
 N_VEHICLES, N_STATES, SEED = 50, 20, 20261214
 
@@ -37,12 +37,7 @@ def test_random_vehicles_conform(random_paths):
     failures, states, features, worst_rel = [], 0, set(), 0.0
     for k, path in enumerate(random_paths):
         vehicle = mavpin.load_vehicle(path)
-        features |= {j.role for j in vehicle.joints} | {r.kind for r in vehicle.rotors}
-        features |= {"motor"} if any(r.motor for r in vehicle.rotors) else set()
-        features |= {"wing"} if vehicle.wings else set()
-        features |= {"body_drag"} if vehicle.body_drag else set()
-        features |= {"pure_frame_link"} if any(
-            vehicle.model.inertias[j].mass == 0.0 for j in range(2, vehicle.model.njoints)) else set()
+        features |= vehicle_features(vehicle)
         features |= {"prismatic"} if any(b.kind == "prismatic" for b in
                                          TreeDynamics.from_vehicle(vehicle).bodies) else set()
         report = check_vehicle(vehicle, samples=N_STATES, seed=SEED + k)

@@ -7,9 +7,7 @@ example of ``docs/dynamics.md`` runs.
 """
 from __future__ import annotations
 
-import contextlib
 import inspect
-import io
 import re
 from pathlib import Path
 
@@ -21,7 +19,8 @@ import mavpin
 from mavpin.backend import ops
 from mavpin.dynamics import BACKENDS, dynamics
 from mavpin.state import VehicleState
-from random_vehicles import write_random_vehicles
+from doc_examples import run_single_example
+from random_vehicles import vehicle_features, write_random_vehicles
 
 N_VEHICLES, N_STATES, SEED = 20, 4, 20261216
 RTOL = 1e-10
@@ -142,10 +141,7 @@ def test_random_vehicles_agree_on_three_backends(random_paths):
     features, worst, compared = set(), 0.0, 0
     for k, path in enumerate(random_paths):
         vehicle = mavpin.load_vehicle(path)
-        features |= {j.role for j in vehicle.joints} | {r.kind for r in vehicle.rotors}
-        features |= {"motor"} if any(r.motor for r in vehicle.rotors) else set()
-        features |= {"wing"} if vehicle.wings else set()
-        features |= {"input"} if vehicle.input_rotors else set()
+        features |= vehicle_features(vehicle)
         wind = rng.normal(size=3) * 3.0 if vehicle.wings or vehicle.body_drag else None
         functions = _functions(vehicle, wind) if k < 5 else None
         for i in range(N_STATES):
@@ -262,14 +258,10 @@ def test_bad_shapes_are_refused_by_name(backend):
 
 # -- docs ------------------------------------------------------------------------------------
 def test_dynamics_doc_example_runs():
-    blocks = re.findall(r"```python\n(.*?)```", DOC.read_text(encoding="utf-8"), re.S)
-    assert len(blocks) == 1
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        exec(compile(blocks[0], str(DOC), "exec"), {})
+    printed = run_single_example(DOC)
     m = re.fullmatch(r"hover: \|a\| (\S+) m/s², numpy vs pinocchio (\S+), casadi vs pinocchio (\S+)\n"
-                     r"motor voltages \[V\]: (.*)\n", out.getvalue())
-    assert m, out.getvalue()
+                     r"motor voltages \[V\]: (.*)\n", printed)
+    assert m, printed
     assert float(m.group(1)) < 1e-9 and float(m.group(2)) < 1e-12 and float(m.group(3)) < 1e-12
     assert m.group(4)  # phantom2 has motors
 
