@@ -242,11 +242,10 @@ class VehicleDynamics:
                 raise ValueError(f"omega_inputs has {size} entries; vehicle {self.vehicle.name!r} has "
                                  "no input rotors (pass None)")
             omega_inputs = None
-        if not is_symbolic(q):  # numeric q: unit quaternion and (cos, sin) pairs, as Pinocchio's
-            from .pinocchio_dynamics import _check_state
+        if not is_symbolic(q):  # numeric q: unit quaternion and (cos, sin) pairs on every backend
+            from .pinocchio_dynamics import check_configuration
 
-            q = self._vector("q", q, self.nq, lift=False)
-            _check_state(self.vehicle, q, np.zeros(self.nv), "v", np.zeros(self.nv))
+            check_configuration(self.vehicle, self._vector("q", q, self.nq, lift=False))
         checked = [self._vector("q", q, self.nq), self._vector("v", v, self.nv),
                    self._vector(name, x, n)]
         checked.append(None if omega_inputs is None

@@ -44,6 +44,15 @@ def _check_state(vehicle: Vehicle, q, v, name: str, x) -> tuple[np.ndarray, np.n
             raise ValueError(f"{label} has shape {arr.shape}; vehicle {vehicle.name!r} needs ({n},)")
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{label} holds non-finite values: {arr}")
+    check_configuration(vehicle, q)
+    return q, v, x
+
+
+def check_configuration(vehicle: Vehicle, q: np.ndarray) -> None:
+    """Raise ``ValueError`` unless the finite (nq,) ``q`` is a configuration of ``vehicle``: unit
+    free-flyer quaternion and unit ``(cos, sin)`` of every continuous joint (to ``Q_UNIT_TOL``),
+    naming each joint that is not."""
+    m = vehicle.model
     if not pin.isNormalized(m, q, Q_UNIT_TOL):
         bad = []
         for jid in range(1, m.njoints):
@@ -58,7 +67,6 @@ def _check_state(vehicle: Vehicle, q, v, name: str, x) -> tuple[np.ndarray, np.n
                          f"{'; '.join(bad) or 'not normalised'}; the free-flyer quaternion (x, y, z, w) "
                          "and each continuous joint's (cos, sin) must have unit norm "
                          "(docs/conventions.md; pin.normalize(model, q) fixes rounding drift)")
-    return q, v, x
 
 
 def forward_dynamics(vehicle: Vehicle, q, v, tau, omega_inputs=None, fext_extra=None,
