@@ -59,7 +59,7 @@ from mavpin import lie
 from mavpin.integrate import BUTCHER_RK5, RK4
 
 from ..guess import Guess
-from ..problem import OCProblem
+from ..problem import TWIST_COMPONENTS, OCProblem
 from ..compiled import CompilerUnavailable, compile_object, default_flags, link_library
 from ..stagewise import oracle_functions, stage_functions
 from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked, _loose_components
@@ -414,8 +414,8 @@ class MultipleShooting(Transcription):
                 out.append((3 + i, lo - b.pose[i, 3], hi - b.pose[i, 3]))
             elif name == "attitude":
                 out += [(i, -np.inf, np.inf) for i in range(3)]
-            elif name in ("wx", "wy", "wz", "vx", "vy", "vz"):
-                out.append((6 + ("wx", "wy", "wz", "vx", "vy", "vz").index(name), lo, hi))
+            elif name in TWIST_COMPONENTS:  # thesis order (ω, v): state rows 6..11
+                out.append((6 + TWIST_COMPONENTS.index(name), lo, hi))
             elif name.endswith(".rate") and name[:-5] in joints:
                 out.append((12 + m + joints.index(name[:-5]), lo, hi))
             elif name in joints:
