@@ -19,7 +19,7 @@ import numpy as np
 
 from mavpin import lie
 
-from .problem import OCProblem
+from .problem import OCProblem, yaw_pitch_rotation
 
 
 @dataclass(frozen=True)
@@ -299,11 +299,3 @@ def trim_sequence_guess(problem: OCProblem, N: int, label: str = "trim-sequence"
     tag = label if not failed else f"{label} ({failed} of {N + 1} node trims not converged)"
     return Guess(t, poses, twists, np.clip(speeds, problem.speed_min, problem.speed_max), tag,
                  joint_positions=theta, joint_rates=theta_dot)
-
-
-def yaw_pitch_rotation(psi: float, theta: float) -> np.ndarray:
-    """``Rot(z, ψ) Rot(y, θ)`` [rad]."""
-    c, s = np.cos(psi), np.sin(psi)
-    ct, st = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[ct, 0.0, st], [0.0, 1.0, 0.0],
-                                                                            [-st, 0.0, ct]])

@@ -209,11 +209,17 @@ class BoundaryState:
     joint_rates: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
+def yaw_pitch_rotation(yaw_rad: float, pitch_rad: float = 0.0) -> np.ndarray:
+    """``Rot(z, ψ) Rot(y, θ)`` with the standard elementary rotations (``docs/conventions.md``)."""
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    ct, st = np.cos(pitch_rad), np.sin(pitch_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array(
+        [[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
+
+
 def yaw_pose(position, yaw_rad: float) -> np.ndarray:
     """``T_sb = (Rot(z, ψ), p)`` with the standard ``Rot(z, ψ)`` (``docs/conventions.md``)."""
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return lie.se3(R, np.asarray(position, dtype=float))
+    return lie.se3(yaw_pitch_rotation(yaw_rad), np.asarray(position, dtype=float))
 
 
 def _finite(name: str, x, shape) -> np.ndarray:

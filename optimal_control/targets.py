@@ -22,15 +22,13 @@ import numpy as np
 from mavpin import lie
 
 from .plant import Plant, PlantError
-from .problem import BoundaryState, ProblemError, yaw_pose
+from .problem import BoundaryState, ProblemError, yaw_pitch_rotation, yaw_pose
 
 RESIDUAL_TOL = 1e-9
 
 
 def _pitch_rotation(yaw_deg: float, pitch_deg: float) -> np.ndarray:
-    R = yaw_pose(np.zeros(3), np.radians(yaw_deg))[:3, :3]
-    c, s = np.cos(np.radians(pitch_deg)), np.sin(np.radians(pitch_deg))
-    return R @ np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return yaw_pitch_rotation(np.radians(yaw_deg), np.radians(pitch_deg))
 
 
 def _ipopt(x, f, g, x0, lbx, ubx, lbg, ubg):
