@@ -25,7 +25,6 @@ from mavpin.integrate import RK4, StepFailed, erk_step
 from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin
 from mavpin.state import VehicleState, pose_from_pin
 
-from .problem import joint_acceleration_weight
 from .result import PlanResult, ReplayReport
 
 REPLAY_DEXP_ORDER = 2
@@ -276,8 +275,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     efforts = np.array([j.effort for j in plant.joints], dtype=float) if m else np.zeros(0)
     torques_seen = np.zeros(m)
     objective = result_objective(result)
-    eps = (joint_acceleration_weight(float(objective(plant.hover_speeds(bounded=False), plant)))
-           if m and by_acceleration else 0.0)
+    eps = result.extra["acceleration_weight"] if m and by_acceleration else 0.0  # the NLP's ε
     gl_x, gl_w = np.polynomial.legendre.leggauss(5)
     gl_x = 0.5 * (gl_x + 1.0)
     gl_w = 0.5 * gl_w
