@@ -177,3 +177,14 @@ def test_held_inputs_of_simulate_refuse_what_cannot_be_held():
     np.testing.assert_array_equal(h.v0, np.zeros(veh.model.nv))
     w = held_inputs(veh, speeds=[700.0, 800.0, 900.0, 1000.0])
     np.testing.assert_array_equal(w.speeds, [700.0, 800.0, 900.0, 1000.0])
+
+
+def test_refusals_and_warnings_are_one_printable_bounded_line(capsys):
+    from mavpin.cli.common import MESSAGE_LIMIT, refuse, warn
+
+    assert refuse("x", "first\nsecond \x1b[31m\n\n") == 2
+    warn("x", "w" * (3 * MESSAGE_LIMIT))
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "mavpin x: error: first; second \\x1b[31m"
+    assert err[1].endswith("...") and len(err[1]) == len("mavpin x: warning: ") + MESSAGE_LIMIT
+    assert len(err) == 2

@@ -32,7 +32,7 @@ import sys
 from importlib import metadata
 from types import ModuleType
 
-from .common import FRAMES_EPILOG
+from .common import FRAMES_EPILOG, refuse
 
 GROUP = "mavpin.commands"
 ORDER = ("list", "info", "check", "simulate", "trim", "plan", "reproduce")
@@ -104,9 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.run(args) or 0)
     except (VehicleFormatError, FileNotFoundError, KeyError) as exc:
-        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"mavpin {args.command}: error: {msg}", file=sys.stderr)
-        return 2
+        return refuse(args.command, exc.args[0] if isinstance(exc, KeyError) and exc.args else exc)
 
 
 __all__ = ["main", "build_parser", "load_commands", "CommandLoadError", "GROUP", "ORDER"]

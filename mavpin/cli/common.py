@@ -43,15 +43,28 @@ def add_json_argument(parser: argparse.ArgumentParser, what: str) -> None:
                              "(messages go to stderr)")
 
 
-def refuse(command: str, message: str) -> int:
-    """Print ``mavpin COMMAND: error: MESSAGE`` (one line, stderr) and return exit code 2."""
-    print(f"mavpin {command}: error: {message}", file=sys.stderr)
+MESSAGE_LIMIT = 2000
+"""Longest message [characters] :func:`refuse` and :func:`warn` print (the rest is cut, marked)."""
+
+
+def one_line(message) -> str:
+    """``message`` as one printable line: line breaks joined by ``"; "``, control characters
+    escaped (:func:`mavpin.description.errors.printable`), at most :data:`MESSAGE_LIMIT` characters."""
+    from ..description.errors import printable
+
+    text = printable("; ".join(part.strip() for part in str(message).splitlines() if part.strip()))
+    return text if len(text) <= MESSAGE_LIMIT else text[:MESSAGE_LIMIT - 3] + "..."
+
+
+def refuse(command: str, message) -> int:
+    """Print ``mavpin COMMAND: error: MESSAGE`` (:func:`one_line`, stderr) and return exit code 2."""
+    print(f"mavpin {command}: error: {one_line(message)}", file=sys.stderr)
     return 2
 
 
-def warn(command: str, message: str) -> None:
-    """Print ``mavpin COMMAND: warning: MESSAGE`` (one line, stderr)."""
-    print(f"mavpin {command}: warning: {message}", file=sys.stderr)
+def warn(command: str, message) -> None:
+    """Print ``mavpin COMMAND: warning: MESSAGE`` (:func:`one_line`, stderr)."""
+    print(f"mavpin {command}: warning: {one_line(message)}", file=sys.stderr)
 
 
 def _parse(text: str, convert, expected: str):

@@ -202,12 +202,6 @@ def _plan_vehicle(meta: dict) -> str | None:
     return None
 
 
-def _one_line(text: str, limit: int = 300) -> str:
-    """The first line of ``text``, at most ``limit`` characters."""
-    line = str(text).splitlines()[0] if str(text) else ""
-    return line if len(line) <= limit else line[:limit - 3] + "..."
-
-
 def plan_difference(trajectory, q, v) -> dict:
     """Difference between a replay's final state ``(q, v)`` (Pinocchio order) and the last sample
     of ``trajectory``: position [m, {s}], rotation angle of ``R_endᵀ R_last`` [rad], linear and
@@ -260,7 +254,7 @@ def run(args) -> int:
         try:
             traj = Trajectory.from_npz(args.plan)
         except TrajectoryFileError as exc:
-            return refuse(NAME, "--plan: " + _one_line(exc))
+            return refuse(NAME, f"--plan: {exc}")
         vehicle = args.vehicle or _plan_vehicle(traj.meta)
         if vehicle is None:
             return refuse(NAME, f"--plan {args.plan}: the file names no vehicle that can be loaded "
@@ -276,14 +270,14 @@ def run(args) -> int:
         try:
             wind = wind_from_meta(traj.meta.get("wind"), f"--plan {args.plan}: meta 'wind'")
         except ValueError as exc:
-            return refuse(NAME, _one_line(exc))
+            return refuse(NAME, exc)
         veh = load_vehicle(vehicle, rotors=rotors, drag=drag)
         n_out = int(traj.duration / args.dt)
         try:
             res = simulate(veh, traj, dt=args.dt, method=args.method, rtol=args.rtol, atol=args.atol, wind=wind,
                            progress=_progress_printer(args.quiet or args.json, n_out))
         except ValueError as exc:  # a trajectory of another vehicle, a bad argument
-            return refuse(NAME, f"--plan {args.plan}: {_one_line(exc)}")
+            return refuse(NAME, f"--plan {args.plan}: {exc}")
     else:
         veh = load_vehicle(args.vehicle, rotors=args.rotors, drag=not args.no_drag)
         try:
