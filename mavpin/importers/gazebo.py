@@ -114,25 +114,41 @@ def rotors_from_plugins(path: Path, plugins, joint_axes: dict, rep: ImportReport
     if len(set(names)) != len(names):
         for n, row, _ in rows:
             row["name"] = f"rotor_{n}"
-    for n, row, plugin in rows:
-        rep.map(f"plugin {plugin.get('name')}: jointName, linkName, motorNumber",
-                f"rotor {row['name']}: joint", row["joint"], f"motorNumber {n} orders the rotors")
-        rep.map("turningDirection", f"rotor {row['name']}: spin, direction", f"{row['spin']} {row['direction']}",
+    everyone = f"all {len(rows)} rotors"
+
+    def group(values):
+        """``[(who, value)]``: one entry if every rotor has the same value."""
+        if len({fmt(v) for v in values}) == 1:
+            return [(everyone, values[0])]
+        return [(f"rotor {row['name']}", v) for (_, row, _), v in zip(rows, values)]
+
+    rep.map("plugin name, motorNumber, jointName", "rotor name, joint",
+            ", ".join(f"{n}: {row['name']} on {row['joint']}" for n, row, _ in rows),
+            "rotors ordered by motorNumber; name = plugin name without _motor_model")
+    for who, v in group([f"{row['spin']} {row['direction']}" for _, row, _ in rows]):
+        rep.map("turningDirection", f"{who}: spin, direction", v,
                 "ccw: axis +z, spin 1; cw: axis -z, spin -1; direction = turning * (joint axis . z)")
-        rep.map("motorConstant", f"rotor {row['name']}: k_thrust [N s^2/rad^2]", row["k_thrust"], "as is")
-        rep.map("momentConstant [m]", f"rotor {row['name']}: k_drag [N m s^2/rad^2]", row["k_drag"],
-                "momentConstant * motorConstant")
-        rep.map("maxRotVelocity [rad/s]", f"rotor {row['name']}: speed_max", row["speed_max"], "as is")
-        for key in NOT_MAPPED:
-            found = _text(path, plugin, key, required=False)
-            if found is not None:
-                rep.skip(f"plugin {plugin.get('name')}: {key}", found[0], NOT_MAPPED[key])
-        for child in plugin:
-            key = etree.QName(child).localname if isinstance(child.tag, str) else None
-            if key and key not in PLUGIN_KEYS and key not in ("robotNamespace", "commandSubTopic",
-                                                                "motorSpeedPubTopic"):
-                rep.skip(f"plugin {plugin.get('name')}: {key}", (child.text or "").strip(),
-                         "not a parameter mavpin maps")
+    if len({fmt(r['spin']) for _, r, _ in rows}) > 1:
+        rep.map("turningDirection", "spin, direction (per rotor)",
+                ", ".join(f"{row['name']} {row['spin']:+d} {row['direction']:+d}" for _, row, _ in rows),
+                "ccw: axis +z, spin 1; cw: axis -z, spin -1; direction = turning * (joint axis . z)")
+        rep.mapped = [m for m in rep.mapped if not (m.source == "turningDirection" and m.target.startswith("rotor "))]
+    for key, target, unit, rule in (("motorConstant", "k_thrust", "N s^2/rad^2", "as is"),
+                                    ("momentConstant [m]", "k_drag", "N m s^2/rad^2", "momentConstant * motorConstant"),
+                                    ("maxRotVelocity [rad/s]", "speed_max", "rad/s", "as is")):
+        for who, v in group([row[target] for _, row, _ in rows]):
+            rep.map(key, f"{who}: {target} [{unit}]", v, rule)
+    for key in NOT_MAPPED:
+        found = [_text(path, plugin, key, required=False) for _, _, plugin in rows]
+        values = [f[0] for f in found if f is not None]
+        if values:
+            for who, v in group(values) if len(values) == len(rows) else [("some rotors", ", ".join(values))]:
+                rep.skip(f"{key} ({who})", v, NOT_MAPPED[key])
+    extra = sorted({etree.QName(c).localname for _, _, plugin in rows for c in plugin
+                    if isinstance(c.tag, str)} - set(PLUGIN_KEYS) - {"robotNamespace", "commandSubTopic",
+                                                                      "motorSpeedPubTopic"})
+    for key in extra:
+        rep.skip(f"plugin element {key}", "", "not a parameter mavpin maps")
     rep.map("(no motor speed floor in the plugin)", "rotor.speed_min [rad/s]", 0.0, "the plugin allows 0")
     return [r[1] for r in rows]
 
