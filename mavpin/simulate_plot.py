@@ -1,11 +1,15 @@
-"""Figure of a simulation: position, attitude change and angular rate, rotor speeds over time.
+"""Figure of a simulation: position, attitude (roll/pitch/yaw), angular velocity, rotor speeds,
+joint positions, wings' angle of attack, power and energy over time (:func:`plot_simulation`).
 
 Needs matplotlib (``pip install 'mavpin[plot]'``); :func:`plot_file_types` says which file
 types it can write (``None`` without matplotlib), so a caller can refuse a path before a run.
+The panels and their readable axes are :func:`mavpin.plotting.flight_figure`'s.
 """
 from __future__ import annotations
 
-import numpy as np
+from pathlib import Path
+
+from . import plotting
 
 
 def plot_file_types() -> set[str] | None:
@@ -17,33 +21,35 @@ def plot_file_types() -> set[str] | None:
     return {"." + k for k in FigureCanvasBase.get_supported_filetypes()}
 
 
-def plot_simulation(result, path) -> None:
-    """Write the figure of a :class:`mavpin.simulate_outputs.SimulationResult` to ``path`` (the
-    suffix picks the file type): position of {b} in {s} [m]; attitude change [rad] and
-    ``|ω|`` [rad/s]; rotor speeds [rad/s]; against ``t`` [s]."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
-    for i, lab in enumerate("xyz"):
-        ax[0].plot(result.t, result.position[:, i], label=lab)
-    ax[0].set_ylabel("position of {b} in {s} [m]")
-    ax[0].legend()
-    ax[1].plot(result.t, result.attitude_error(), label="attitude change")
-    ax[1].plot(result.t, np.linalg.norm(result.v[:, 3:6], axis=1), label="|angular rate|")
-    ax[1].set_ylabel("[rad], [rad/s]")
-    ax[1].legend()
-    for i in range(result.rotor_speeds.shape[1]):
-        ax[2].plot(result.t, result.rotor_speeds[:, i], label=result.actuator_names[i])
-    ax[2].set_ylabel("rotor speed [rad/s]")
-    ax[2].set_xlabel("t [s]")
-    ax[2].legend(fontsize="small")
-    fig.suptitle(f"{result.vehicle}: {result.method}")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+def simulation_title(result) -> str:
+    """``phantom2: simulation, rk4, 1 s`` (plain numbers)."""
+    return f"{result.vehicle}: simulation, {result.method}, {float(result.t[-1] - result.t[0]):g} s"
 
 
-__all__ = ["plot_file_types", "plot_simulation"]
+def simulation_figure(result, vehicle=None, wind=None):
+    """The figure of a :class:`mavpin.simulate_outputs.SimulationResult` (not written; see
+    :func:`mavpin.plotting.flight_figure` for the panels): the run's own rotor speeds [rad/s],
+    shaft power ``τ·θ̇`` and electrical power ``u·i`` [W] per actuator, named as in the result.
+    ``vehicle`` adds the angle of attack of its wings and tells rotor joints from other joints;
+    ``wind`` (default: the constant wind the trajectory records) is the one of the run."""
+    tr = result.trajectory
+    if tr is None:
+        raise ValueError(f"the run of {result.vehicle!r} has no finite output time to plot ({result.message})")
+    K = tr.K
+    n_rot = result.rotor_speeds.shape[1]
+    if wind is None and isinstance(tr.meta.get("wind"), list):
+        wind = tr.meta["wind"]
+    power = (tuple(result.actuator_names), result.mechanical_power[:K], result.electrical_power[:K])
+    return plotting.flight_figure(
+        tr, title=simulation_title(result), vehicle=vehicle,
+        rotor_speeds=(tuple(result.actuator_names[:n_rot]), result.rotor_speeds[:K]),
+        power=power if power[0] else None, wind=wind)
+
+
+def plot_simulation(result, path, vehicle=None, wind=None) -> Path:
+    """Write :func:`simulation_figure` to ``path`` (the suffix picks the file type; nothing else
+    is written) and return the path."""
+    return plotting.save_figure(simulation_figure(result, vehicle, wind), path)
+
+
+__all__ = ["plot_file_types", "plot_simulation", "simulation_figure", "simulation_title"]

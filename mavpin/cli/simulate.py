@@ -89,7 +89,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(simulate_parser=parser)
     parser.add_argument("--csv", metavar="FILE", help="write the trajectory as CSV")
     parser.add_argument("--npz", metavar="FILE", help="write all arrays as NumPy .npz")
-    parser.add_argument("--plot", metavar="FILE", help="plot position, attitude, speeds (.png or .svg)")
+    parser.add_argument("--plot", metavar="FILE",
+                        help="write one figure to FILE (.png, .svg, ... by suffix): position in {s} [m], "
+                             "roll/pitch/yaw (z-y-x) [deg], angular velocity in {b} [rad/s], rotor speeds "
+                             "[rad/s], joints [deg or m], wing angle of attack [deg], power [W], energy [J]")
     add_json_argument(parser, "the summary (with the files written)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -301,7 +304,7 @@ def run(args) -> int:
     if args.npz:
         res.to_npz(args.npz)
     if args.plot:
-        plot_simulation(res, args.plot)
+        files["plot"] = str(plot_simulation(res, args.plot, vehicle=veh))
     s = res.summary()
     if traj is not None:
         s["plan"] = {"file": str(args.plan), "final_difference": plan_difference(traj, res.q[-1], res.v[-1])}

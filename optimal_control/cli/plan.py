@@ -166,7 +166,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, metavar="K", help="integrator steps per interval (default: the integrator's)")
     parser.add_argument("--speed-max", type=float, default=None, metavar="RAD_S",
                         help="override every rotor's maximum speed [rad/s]")
-    parser.add_argument("--plot", metavar="FILE", help="write the 3-D path and rotor speeds (PNG or SVG by suffix)")
+    parser.add_argument("--plot", metavar="FILE",
+                        help="write one figure to FILE (.png, .svg, ... by suffix): the 3-D path in {s} [m] "
+                             "with the Pinocchio replay dotted; over time [s] position [m], roll/pitch/yaw "
+                             "(z-y-x) [deg], angular velocity in {b} [rad/s], rotor speeds [rad/s], joints "
+                             "[deg or m], wing angle of attack [deg], shaft/electrical power [W], energy [J]")
     parser.add_argument("--csv", metavar="FILE",
                         help="write the plan's trajectory at its N+1 nodes as CSV, the format of "
                              "'mavpin simulate --csv' (units in the headers: t [s], position of {b} "
@@ -231,9 +235,17 @@ def _problem_from_args(args):
         raise ProblemError(f"--wind must be finite [m/s], got {args.wind}")
     if args.min_altitude is not None and not np.isfinite(args.min_altitude):
         raise ProblemError(f"--min-altitude must be finite [m], got {args.min_altitude}")
+    plot_types = None
+    if args.plot:
+        from mavpin.simulate_plot import plot_file_types
+
+        plot_types = plot_file_types()
+        if plot_types is None:
+            raise ProblemError(f"--plot {args.plot}: plotting needs matplotlib, which is not installed "
+                               "(pip install 'mavpin[plot]')")
     for option, path in (("--csv", args.csv), ("--npz", _npz_path(args.npz)),
                          ("--plot", args.plot)):  # before any solve
-        err = output_path_error(option, path) if path else None
+        err = output_path_error(option, path, plot_types if option == "--plot" else None) if path else None
         if err:
             raise ProblemError(err)
     plant = load_plant(args.vehicle, speed_max=args.speed_max, wind=args.wind,
@@ -305,16 +317,12 @@ def run(args) -> int:
     if args.npz:
         files["npz"] = str(result.to_npz(args.npz))
     if args.plot:
+        from mavpin.plotting import save_figure
+
         from .. import plots
 
-        fig = plots.paths_figure([result], f"{plant.name}: plan to {tuple(args.to)} m, yaw {args.yaw:g}°")
-        path = Path(args.plot)
-        fig.savefig(path, dpi=120)
-        speeds_path = plots.save(plots.speeds_figure([result], "rotor speeds"), path.with_name(path.stem + "_speeds"))
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
-        files["plot"] = ", ".join(str(x) for x in (path, *speeds_path))
+        fig = plots.plan_figure(result, plots.plan_title(plant.name, args.to, args.yaw))
+        files["plot"] = str(save_figure(fig, args.plot))
     for option, path in files.items():
         print(f"wrote {path}", file=out)
     if args.json:

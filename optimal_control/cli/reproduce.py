@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
+from pathlib import Path
 
 from mavpin.cli.common import refuse
 
@@ -13,7 +15,8 @@ DESCRIPTION = """Reproduce the thesis's optimal-control experiments (§4.3): the
 (Phantom 2 of Table 4.1, 5 s, 50 intervals, hover to hover from the origin; final yaw +90°,
 +45°, 0° with the standard Rot(z, ·); final positions in {s} [m]) with every transcription and
 solver, each plan replayed through Pinocchio, and the initial-guess study of §4.3.2. Writes
-table.md, table.json and figures (PNG and SVG) into --out."""
+table.md, table.json and figures (each as PNG and SVG) into --out, and
+prints the path of every file written."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,7 +38,15 @@ def run(args) -> int:
     def progress(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
+    started = time.time()
     payload = reproduce(args.out, guesses=args.guesses, progress=progress, figures=not args.no_figures)
     ok = all(r["success"] for r in payload["rows"] if r["config"].startswith("shooting/ipopt"))
-    print(f"wrote {args.out}/table.md, table.json" + ("" if args.no_figures else " and figures"))
+    for path in written_since(args.out, started):
+        print(f"wrote {path}")
     return 0 if ok else 1
+
+
+def written_since(folder, started: float) -> list[Path]:
+    """The files in ``folder`` (not below) modified at or after ``started`` (``time.time()``),
+    sorted: what a run wrote there (tables, and each figure as PNG and SVG)."""
+    return sorted(p for p in Path(folder).iterdir() if p.is_file() and p.stat().st_mtime >= started - 0.01)
