@@ -93,6 +93,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write one figure to FILE (.png, .svg, ... by suffix): position in {s} [m], "
                              "roll/pitch/yaw (z-y-x) [deg], angular velocity in {b} [rad/s], rotor speeds "
                              "[rad/s], joints [deg or m], wing angle of attack [deg], power [W], energy [J]")
+    parser.add_argument("--html", metavar="FILE",
+                        help="write the run as a 3-D replay page (one offline .html file, mavpin.viewer; "
+                             "with --plan the plan and the run in one scene)")
     add_json_argument(parser, "the summary (with the files written)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -106,6 +109,8 @@ def _output_files(args) -> dict[str, str]:
         files["npz"] = args.npz if args.npz.endswith(".npz") else args.npz + ".npz"
     if args.plot:
         files["plot"] = args.plot
+    if args.html:
+        files["html"] = args.html
     return files
 
 
@@ -162,9 +167,10 @@ def _argument_error(args) -> str | None:
             return (f"--plot {args.plot}: plotting needs matplotlib, which is not installed "
                     "(pip install 'mavpin[plot]')")
     for option, path in (("--csv", args.csv), ("--npz", _output_files(args).get("npz")),
-                         ("--plot", args.plot)):
+                         ("--plot", args.plot), ("--html", args.html)):
         if path:
-            err = output_path_error(option, path, suffixes if option == "--plot" else None)
+            err = output_path_error(option, path, suffixes if option == "--plot" else
+                                    {".html", ".htm"} if option == "--html" else None)
             if err:
                 return err
     return None
@@ -305,6 +311,11 @@ def run(args) -> int:
         res.to_npz(args.npz)
     if args.plot:
         files["plot"] = str(plot_simulation(res, args.plot, vehicle=veh))
+    if args.html:
+        from ..viewer import Flight, write_html
+
+        flights = ([Flight(traj, "plan")] if traj is not None else []) + [Flight(res.trajectory, "simulation")]
+        write_html(args.html, veh, flights, title=f"mavpin simulate {veh.name}")
     s = res.summary()
     if traj is not None:
         s["plan"] = {"file": str(args.plan), "final_difference": plan_difference(traj, res.q[-1], res.v[-1])}
