@@ -74,8 +74,10 @@ def plain_axis(ax, min_span: float, which: str = "y") -> None:
 
 
 def format_point(p, unit: str = "m") -> str:
-    """``(7, 0, 5) m``: a point's coordinates as plain numbers (``:g``), never ``np.float64(…)``."""
-    return "(" + ", ".join(f"{float(x):g}" for x in np.asarray(p, dtype=float).ravel()) + f") {unit}".rstrip()
+    """``(7, 0, 5) m``: a point's coordinates as plain numbers (``:g`` of the value rounded to
+    1e-6, so a solver's 0.9999999998 or -3e-13 reads 1 and 0), never ``np.float64(…)``."""
+    xs = (round(float(x), 6) + 0.0 for x in np.asarray(p, dtype=float).ravel())
+    return "(" + ", ".join(f"{x:g}" for x in xs) + f") {unit}".rstrip()
 
 
 # -- quantities -------------------------------------------------------------------------------
