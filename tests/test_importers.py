@@ -90,6 +90,29 @@ def test_gazebo_urdf_from_expanded_xacro(data):
     _same_vehicle(mavpin.load_vehicle(files[0]), mavpin.load_vehicle(EXPECTED / "hexa_mavpin.urdf"))
 
 
+def test_px4_sdf_without_the_camera_is_the_bundled_iris(data):
+    """The SITL-style SDF minus its camera is PX4's iris: the same vehicle as the bundled, hand-written
+    urdf/iris.toml on example-robot-data's iris.urdf (masses, rotor poses, spins, constants)."""
+    text = (data / "quad_sitl.sdf").read_text()
+    start, end = text.index("    <link name='camera_link'>"), text.index("    <link name='rotor_0'>")
+    (data / "iris_like.sdf").write_text(text[:start] + text[end:])
+    out = import_vehicle(data / "iris_like.sdf", data / "iris_like.urdf")[1][-1]
+    _same_vehicle(mavpin.load_vehicle(out), mavpin.load_vehicle("iris"))
+
+
+def test_gazebo_direction_follows_the_joint_axis(data):
+    """A rotor joint about -z turns the other way for the same turningDirection: direction flips,
+    the rotor axis (joint axis x direction), the thrust and the allocation stay."""
+    text = (data / "quad_sitl.sdf").read_text()
+    i = text.index("<joint name='rotor_0_joint'")
+    j = text.index("<xyz>0 0 1</xyz>", i)
+    (data / "flipped.sdf").write_text(text[:j] + "<xyz>0 0 -1</xyz>" + text[j + len("<xyz>0 0 1</xyz>"):])
+    imp = read_source(data / "flipped.sdf")
+    assert (imp.sections["rotor"][0]["direction"], imp.sections["rotor"][0]["spin"]) == (-1, 1)
+    a = mavpin.load_vehicle(import_vehicle(data / "flipped.sdf", data / "flipped.urdf")[1][-1])
+    _same_vehicle(a, mavpin.load_vehicle(EXPECTED / "quad_sitl_mavpin.urdf"))
+
+
 def _mapped_sources(imp):
     return " ".join(m.source for m in imp.report.mapped)
 
@@ -197,7 +220,7 @@ BAD = [
     ("cf2x.urdf", 'kf="3.16e-10"', 'kf="3.16e-1O"', [], ["cf2x.urdf", "<properties>", "3.16e-1O", "not a number"]),
     ("cf2x.urdf", 'kf="3.16e-10" ', "", [], ["cf2x.urdf", "<properties>", "kf is missing"]),
     ("quad_sitl.sdf", "<turningDirection>cw<", "<turningDirection>clockwise<", [],
-     ["quad_sitl.sdf", "front_left_motor_model", "turningDirection must be cw or ccw"]),
+     ["quad_sitl.sdf", "front_left_motor_model", 'turningDirection "clockwise" must be cw or ccw']),
     ("quad_sitl.sdf", "<jointName>rotor_3_joint<", "<jointName>rotor_9_joint<", [],
      ["quad_sitl.sdf", "back_right_motor_model", "rotor_9_joint", "is not a joint of the model"]),
     ("quad_sitl.sdf", "<sdf version='1.6'>",
@@ -213,13 +236,20 @@ BAD = [
      ["--urdf", "hexacopter.urdf"], ["hexacopter.yaml", '"base" is not a link of hexacopter.urdf']),
     ("hexacopter.yaml", "spin_direction: [1]\n\n    - translation: [0.0, -0.185",
      "spin_direction: [2]\n\n    - translation: [0.0, -0.185", ["--urdf", "hexacopter.urdf"],
-     ["hexacopter.yaml", "$rotors[3]", "spin_direction must be [1] or [-1]"]),
+     ["hexacopter.yaml", "$rotors[3]", "spin_direction [2] must be [1] or [-1]"]),
     ("hexacopter.yaml", "", "", [], ["hexacopter.yaml", "--urdf FILE"]),
     ("hexa.xacro", "", "", [], ["hexa.xacro", "$(arg namespace)", "--xacro-arg namespace=VALUE"]),
     ("hexa.xacro", 'value="${sqrt(3) / 2}"', 'value="${__import__(\'os\').system(\'true\')}"',
      ["--xacro-arg", "namespace=h"], ["hexa.xacro", "<xacro:property>", "does not evaluate"]),
     ("hexa.xacro", 'value="${sqrt(3) / 2}"', 'value="${10 ** 10 ** 10}"', ["--xacro-arg", "namespace=h"],
      ["hexa.xacro", "exponents above 64"]),
+    ("hexa.xacro", 'value="${sqrt(3) / 2}"', 'value="${\'x\' * 1000000000}"', ["--xacro-arg", "namespace=h"],
+     ["hexa.xacro", "only + joins strings"]),
+    ("hexa.xacro", '<xacro:property name="sin30" value="0.5"/>',
+     '<xacro:macro name="loop" params=""><link name="a"/><xacro:loop/><xacro:loop/></xacro:macro><xacro:loop/>',
+     ["--xacro-arg", "namespace=h"], ["hexa.xacro", "too many elements or nests macros too deeply"]),
+    ("hexacopter.yaml", "  n_rotors: 6\n", "  n_rotors: " + "9" * 5000 + "\n", ["--urdf", "hexacopter.urdf"],
+     ["hexacopter.yaml", "cannot read a value"]),
     ("hexa.xacro", '<xacro:property name="sin30" value="0.5"/>', '<xacro:call macro="x"/>',
      ["--xacro-arg", "namespace=h"], ["hexa.xacro", "<xacro:call>", "not supported"]),
 ]
@@ -240,6 +270,16 @@ def test_bad_input_is_one_line_naming_file_element_value(source, old, new, extra
     for w in words:
         assert w in lines[0], (w, lines[0])
     assert "Traceback" not in err and not (data / "out.toml").exists()
+
+
+def test_xacro_includes_stay_inside_the_folder(data, capsys):
+    (data.parent / "outside.xacro").write_text('<robot xmlns:xacro="http://ros.org/wiki/xacro"/>')
+    (data / "link.xacro").symlink_to(data.parent / "outside.xacro")
+    path = data / "hexa.xacro"
+    text = path.read_text().replace("$(find hexa_description)/urdf/multirotor_macros.xacro", "link.xacro")
+    path.write_text(text)
+    assert main(["import", str(path), "-o", str(data / "o.urdf"), "--xacro-arg", "namespace=h"]) == 2
+    assert "must be inside the imported file's folder" in capsys.readouterr().err
 
 
 def test_bad_input_does_not_echo_file_content(data, capsys):

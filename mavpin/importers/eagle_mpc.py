@@ -25,7 +25,7 @@ from ..description.errors import VehicleFormatError
 from ..description.grammar import MAX_MAGNITUDE
 from ..description.registry import ERD_PREFIX, resolve_reference
 from .report import (ImportReport, Imported, clean, matrix_rpy, parse_xml_any, quaternion_matrix,
-                     read_source)
+                     read_source, shown)
 
 FORMAT = "eagle_mpc platform YAML"
 KNOWN = ("cf", "cm", "max_thrust", "min_thrust", "base_link_name", "n_rotors", "$rotors", "rotors")
@@ -65,6 +65,10 @@ def _yaml_load(path: Path):
                                  f"at offset {e.start})") from None
     try:
         return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
+    except (ValueError, RecursionError) as e:  # e.g. an integer with more digits than Python converts
+        if isinstance(e, VehicleFormatError):
+            raise
+        raise VehicleFormatError(path, None, None, f"cannot read a value: {shown(e)}") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         problem = getattr(e, "problem", None) or "not valid YAML"
@@ -125,7 +129,7 @@ def import_file(path: Path, *, urdf: str | Path | None = None) -> Imported:
     n = p["n_rotors"]
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 1000:
         raise VehicleFormatError(path, where, n if isinstance(n, (int, float)) else None,
-                                 "n_rotors must be a whole number between 1 and 1000")
+                                 f"n_rotors {shown(n)} must be a whole number between 1 and 1000")
     rotors_in = p.get("$rotors", p.get("rotors"))
     if not isinstance(rotors_in, list) or len(rotors_in) != n:
         count = len(rotors_in) if isinstance(rotors_in, list) else 0
@@ -140,7 +144,7 @@ def import_file(path: Path, *, urdf: str | Path | None = None) -> Imported:
     root = parse_xml_any(urdf, ("robot",), "URDF")
     link_names = [lk.get("name") for lk in root.findall("link")]
     if base not in link_names:
-        raise VehicleFormatError(path, where, base, f'base_link_name "{base}" is not a link of '
+        raise VehicleFormatError(path, where, base, f'base_link_name "{shown(base)}" is not a link of '
                                  f"{Path(urdf).name}; give the URDF of this platform")
     k_max, k_min = math.sqrt(max_thrust / cf), math.sqrt(min_thrust / cf)
     rotors = []
@@ -161,7 +165,7 @@ def import_file(path: Path, *, urdf: str | Path | None = None) -> Imported:
         s = spin_list[0] if isinstance(spin_list, list) and len(spin_list) == 1 else spin_list
         if isinstance(s, bool) or s not in (1, -1):
             raise VehicleFormatError(path, w, s if isinstance(s, (int, float)) else None,
-                                     "spin_direction must be [1] or [-1] (-1: counter-clockwise)")
+                                     f"spin_direction {shown(spin_list)} must be [1] or [-1] (-1: counter-clockwise)")
         rpy = matrix_rpy(quaternion_matrix(q))
         rotors.append({"name": f"rotor_{i}", "link": base, "xyz": clean(xyz), "rpy": clean(rpy),
                        "axis": [0.0, 0.0, float(-s)], "spin": int(-s), "k_thrust": cf, "k_drag": cm,

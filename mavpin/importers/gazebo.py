@@ -25,7 +25,7 @@ from lxml import etree
 
 from ..description.errors import VehicleFormatError
 from .report import (ImportReport, Imported, clean, fmt, label, matrix_rpy, number, parse_xml_any,
-                     pose_matrix, vector)
+                     pose_matrix, shown, vector)
 
 PLUGIN_KEYS = ("jointName", "linkName", "turningDirection", "motorConstant", "momentConstant",
                "maxRotVelocity", "motorNumber", "rotorDragCoefficient", "rollingMomentCoefficient",
@@ -68,7 +68,8 @@ def rotors_from_plugins(path: Path, plugins, joint_axes: dict, rep: ImportReport
         link, _ = _text(path, plugin, "linkName")
         turning, tline = _text(path, plugin, "turningDirection")
         if turning not in ("cw", "ccw"):
-            raise VehicleFormatError(path, where, turning, "turningDirection must be cw or ccw", tline)
+            raise VehicleFormatError(path, where, turning, f'turningDirection "{shown(turning)}" must be cw or ccw '
+                                     "(ccw: counter-clockwise seen from above the rotor's z)", tline)
         vals = {}
         for key, unit, low, low_open in (("motorConstant", "N s^2/rad^2", 0.0, True),
                                          ("momentConstant", "m", 0.0, False),
@@ -81,14 +82,15 @@ def rotors_from_plugins(path: Path, plugins, joint_axes: dict, rep: ImportReport
         else:
             x = number(path, where, "motorNumber", num[0], num[1], low=0.0)
             if x != int(x):
-                raise VehicleFormatError(path, where, num[0], "motorNumber must be a whole number >= 0", num[1])
+                raise VehicleFormatError(path, where, num[0], f"motorNumber {shown(num[0])} must be a whole number >= 0",
+                                         num[1])
             motor_number = int(x)
         if joint not in joint_axes:
-            raise VehicleFormatError(path, where, joint, f'jointName "{joint}" is not a joint of the '
+            raise VehicleFormatError(path, where, joint, f'jointName "{shown(joint)}" is not a joint of the '
                                      "model; it must name the rotor's joint", jline)
         child, jtype, axis = joint_axes[joint]
         if child != link:
-            raise VehicleFormatError(path, where, link, f'linkName "{link}" is not the child link of '
+            raise VehicleFormatError(path, where, link, f'linkName "{shown(link)}" is not the child link of '
                                      f'joint "{joint}" (that is "{child}"); the rotor is that link', jline)
         if jtype not in ("revolute", "continuous"):
             raise VehicleFormatError(path, where, joint, f'joint "{joint}" is {jtype}; a rotor joint is '

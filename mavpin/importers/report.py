@@ -155,13 +155,19 @@ def label(el) -> str:
     return f"<{tag}>"
 
 
+def shown(value, limit: int = 60) -> str:
+    """A source value for a message: its text, cut to ``limit`` characters (never a whole file)."""
+    text = str(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def number(file: Path, where: str, key: str, text, line=None, *, low=None, low_open=False,
            unit: str = "") -> float:
     """``text`` (from ``where``/``key``) as a finite number of the mavpin grammar, optionally
     ``≥ low`` (``> low`` with ``low_open``); else a one-line error naming file, element, value."""
     x = parse_number(text.strip()) if isinstance(text, str) else None
     if x is None:
-        raise VehicleFormatError(file, where, text, f"{key}={json.dumps(text)} is not a number; "
+        raise VehicleFormatError(file, where, text, f"{key}={json.dumps(shown(text))} is not a number; "
                                  f"{NUMBER_RULE}", line)
     if low is not None and (x <= low if low_open else x < low):
         raise VehicleFormatError(file, where, text, f"{key}={text.strip()} must be "
@@ -173,7 +179,7 @@ def vector(file: Path, where: str, key: str, text, n: int, line=None) -> np.ndar
     """``n`` space-separated numbers."""
     vals = parse_numbers(text) if isinstance(text, str) else None
     if vals is None or len(vals) != n:
-        raise VehicleFormatError(file, where, text, f"{key}={json.dumps(text)} must be {n} numbers "
+        raise VehicleFormatError(file, where, text, f"{key}={json.dumps(shown(text))} must be {n} numbers "
                                  f"separated by spaces; {NUMBER_RULE}", line)
     return np.array(vals)
 
@@ -304,5 +310,5 @@ def _rebase_meshes(root, base: Path, out_dir: Path) -> None:
 
 
 __all__ = ["Mapping", "ImportReport", "Imported", "read_source", "parse_xml_any", "label", "number",
-           "vector", "fmt", "rpy_matrix", "matrix_rpy", "pose_matrix", "quaternion_matrix", "clean",
+           "vector", "fmt", "shown", "rpy_matrix", "matrix_rpy", "pose_matrix", "quaternion_matrix", "clean",
            "sidecar_text", "urdf_text", "MAX_SOURCE_BYTES"]

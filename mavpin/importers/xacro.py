@@ -26,7 +26,7 @@ from pathlib import Path
 from lxml import etree
 
 from ..description.errors import VehicleFormatError
-from .report import parse_xml_any
+from .report import parse_xml_any, shown
 
 XACRO_NS = ("http://ros.org/wiki/xacro", "http://www.ros.org/wiki/xacro")
 MAX_INCLUDES, MAX_DEPTH, MAX_ELEMENTS = 20, 50, 100_000
@@ -73,19 +73,23 @@ class _Expander:
                 return _value(scope[node.id])
             if node.id in self.props:
                 return _value(self.props[node.id])
-            raise self.err(el, node.id, f"${{{text}}}: unknown property {node.id!r}; define it with "
+            raise self.err(el, node.id, f"${{{shown(text)}}}: unknown property {node.id!r}; define it with "
                                         f'<xacro:property name="{node.id}" value="..."/>')
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd, ast.Not)):
             v = self._eval(node.operand, scope, el, text)
             return -v if isinstance(node.op, ast.USub) else +v if isinstance(node.op, ast.UAdd) else not v
         if isinstance(node, ast.BinOp) and type(node.op) in _BIN:
             a, b = self._eval(node.left, scope, el, text), self._eval(node.right, scope, el, text)
+            if (isinstance(a, str) or isinstance(b, str)) and not (
+                    isinstance(node.op, ast.Add) and isinstance(a, str) and isinstance(b, str)):
+                raise self.err(el, text, f"${{{shown(text)}}}: only + joins strings; other operators take "
+                                         "numbers")
             if isinstance(node.op, ast.Pow) and (not isinstance(b, (int, float)) or abs(b) > 64):
-                raise self.err(el, text, f"${{{text}}}: exponents above 64 are not evaluated")
+                raise self.err(el, text, f"${{{shown(text)}}}: exponents above 64 are not evaluated")
             try:
                 return _BIN[type(node.op)](float(a) if isinstance(a, int) and isinstance(node.op, ast.Pow) else a, b)
             except (TypeError, ZeroDivisionError, OverflowError, ValueError) as e:
-                raise self.err(el, text, f"${{{text}}} cannot be evaluated: {e}") from None
+                raise self.err(el, text, f"${{{shown(text)}}} cannot be evaluated: {e}") from None
         if isinstance(node, ast.BoolOp):
             vals = [self._eval(v, scope, el, text) for v in node.values]
             return all(vals) if isinstance(node.op, ast.And) else any(vals)
@@ -97,8 +101,8 @@ class _Expander:
             try:
                 return _FUNCS[node.func.id](*[self._eval(a, scope, el, text) for a in node.args])
             except (TypeError, ValueError) as e:
-                raise self.err(el, text, f"${{{text}}} cannot be evaluated: {e}") from None
-        raise self.err(el, text, f"${{{text}}} uses Python the importer does not evaluate (numbers, "
+                raise self.err(el, text, f"${{{shown(text)}}} cannot be evaluated: {e}") from None
+        raise self.err(el, text, f"${{{shown(text)}}} uses Python the importer does not evaluate (numbers, "
                                  "properties, arithmetic, comparisons and math functions only)")
 
     def subst(self, text: str, scope: dict, el):
@@ -125,8 +129,8 @@ class _Expander:
     def _expr(self, text, scope, el):
         try:
             tree = ast.parse(text.strip(), mode="eval")
-        except SyntaxError:
-            raise self.err(el, text, f"${{{text}}} is not an expression the importer reads") from None
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            raise self.err(el, text, f"${{{shown(text)}}} is not an expression the importer reads") from None
         return self._eval(tree, scope, el, text)
 
     # --- expansion --------------------------------------------------------------------------
