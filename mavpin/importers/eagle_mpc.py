@@ -193,7 +193,14 @@ def import_file(path: Path, *, urdf: str | Path | None = None) -> Imported:
     rep.lack("vehicle.air_density", "not in the source; mavpin's default 1.225 kg/m^3")
     rep.lack("motor (resistance, torque_constant)", "no electrical motor data; no [[motor]] written")
     rep.lack("body_drag", "no drag in a platform file; none written")
-    rep.note(f"mass, inertia and joints come from {Path(urdf).name} (rotor links there stay as they are)")
+    rep.note(f"mass, inertia and joints come from {Path(urdf).name}; the platform's rotors are massless "
+             f"rotors on {base}")
+    moving = [j.get("name") for j in root.findall("joint") if j.get("type") not in ("fixed", None)]
+    if moving:
+        rep.note(f"{len(moving)} moving joints of {Path(urdf).name} stay joints of the model (role arm: "
+                 f"no rotor is on them): {', '.join(shown(m, 40) for m in moving[:12])}"
+                 f"{' ...' if len(moving) > 12 else ''}; if they are the rotors' joints, import the "
+                 "vehicle's SDF or xacro instead, or write the rotors with joint= by hand")
     return Imported(name=path.stem, report=rep, sections={"rotor": rotors}, urdf_path=Path(urdf),
                     urdf_root=root, urdf_base=Path(urdf).parent, urdf_ref=ref)
 
