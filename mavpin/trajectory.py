@@ -39,11 +39,24 @@ the geodesic of SO(3), ``R(s) = R_k exp(s log(R_kᵀ R_{k+1}))`` (:func:`mavpin.
 :func:`mavpin.lie.log3`), so the quaternion stays unit; a continuous joint along its circle.
 At a sample time the sample itself is returned, bit for bit.
 
-Files: :meth:`Trajectory.to_npz` / :meth:`Trajectory.from_npz` (exact round trip, no pickle,
-validated on load: a bad file raises :class:`TrajectoryFileError` naming the file and the field),
-:meth:`Trajectory.to_dict` / :meth:`Trajectory.from_dict`, :meth:`Trajectory.to_csv` (one row per
-sample, units in the headers: ``t [s]``, ``x [m]``, ``qx``, ``vx_b [m/s]``, ``wx_b [rad/s]``,
-``omega_rotor1 [rad/s]``, ``tau_arm [N·m]``, ...).
+Files (``docs/trajectory-format.md``: the versioned schema, column names, units, frames): one
+schema, :data:`SCHEMA` ``"mavpin.trajectory"`` at :data:`FORMAT_VERSION` ``"1.1"`` (MAJOR.MINOR),
+in four containers, each with a reader that validates what it reads and raises
+:class:`TrajectoryFileError` naming the file and the field, never echoing file content:
+
+* :meth:`Trajectory.to_npz` / :meth:`Trajectory.from_npz`: NumPy ``.npz`` (exact, no pickle);
+* :meth:`Trajectory.to_json` / :meth:`Trajectory.from_json`: JSON (exact: floats in ``repr``
+  precision), the document of :meth:`Trajectory.to_dict` / :meth:`Trajectory.from_dict`;
+* :meth:`Trajectory.to_csv` / :meth:`Trajectory.from_csv`: a ``# {json header}`` line, one row
+  of column names with units (``t [s]``, ``x [m]``, ``qx``, ``vx_b [m/s]``, ``wx_b [rad/s]``,
+  ``omega_rotor1 [rad/s]``, ``tau_arm [N·m]``, ...), one row per sample (exact: ``repr``);
+* :meth:`Trajectory.to_parquet` / :meth:`Trajectory.from_parquet`: Apache Parquet, the CSV's
+  columns and header (needs the optional ``pyarrow``: ``pip install 'mavpin[parquet]'``).
+
+Every file carries ``schema`` and ``format_version``; a reader takes any ``1.x`` (fields it does
+not know are ignored) and refuses another major version. Files of version 1.0 (before the
+``schema`` field: ``format = "mavpin.trajectory/1"`` only) are read as 1.0. No file larger than
+:data:`MAX_FILE_BYTES` is read.
 """
 from __future__ import annotations
 
@@ -60,12 +73,21 @@ from .description.errors import printable as _printable
 from .state import quaternion_to_rotation, rotation_to_quaternion
 
 __all__ = ["Trajectory", "TrajectorySample", "TrajectoryFileError", "INPUT_UNITS", "HOLD_RULES",
-           "FORMAT"]
+           "FORMAT", "SCHEMA", "FORMAT_VERSION", "MAX_FILE_BYTES"]
 
+SCHEMA = "mavpin.trajectory"
+"""The ``schema`` field of every trajectory file and dictionary."""
+FORMAT_VERSION = "1.1"
+"""The ``format_version`` (``MAJOR.MINOR``) written; readers take every ``1.x`` and refuse other
+majors. 1.0: the ``format`` tag alone (npz, dictionaries); 1.1: ``schema`` and ``format_version``
+in every file, JSON, the CSV header line and slope columns, CSV and Parquet readers."""
 FORMAT = "mavpin.trajectory/1"
-MAX_NPZ_BYTES = 1 << 30
-"""Largest unpacked size [bytes] of the arrays of a trajectory file :meth:`Trajectory.from_npz` reads."""
-"""Format tag written into every ``.npz`` (``format``) and dictionary."""
+"""The version-1.0 format tag, still written (``format``) so that 1.0 readers read 1.1 files."""
+MAX_FILE_BYTES = 1 << 30
+"""Largest size [bytes] of a trajectory file a reader reads (for ``.npz``: its arrays unpacked)."""
+MAX_NPZ_BYTES = MAX_FILE_BYTES
+_MAJOR = 1
+_MAX_HEADER_LINE = 1 << 20  # the CSV's '# {json}' line [characters]
 
 HOLD_RULES = ("linear", "hold", "hermite")
 
@@ -159,27 +181,15 @@ class Trajectory:
 
     def state_names(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """Labels of the entries of ``q`` and ``v``, with units (the CSV headers)."""
-        qn = ["x [m]", "y [m]", "z [m]", "qx", "qy", "qz", "qw"]
-        vn = ["vx_b [m/s]", "vy_b [m/s]", "vz_b [m/s]", "wx_b [rad/s]", "wy_b [rad/s]", "wz_b [rad/s]"]
-        for name, nq, kind in zip(self.joint_names, self.joint_nq, self.joint_kinds):
-            qn += [f"{name} [{_joint_unit(kind, 0)}]"] if nq == 1 else [f"{name}.cos", f"{name}.sin"]
-            vn.append(f"{name}_rate [{_joint_unit(kind, 1)}]")
-        return tuple(qn), tuple(vn)
+        return _state_columns(self.joint_names, self.joint_nq, self.joint_kinds)
 
     def input_headers(self, group: str) -> list[str]:
         """CSV headers of an input group, e.g. ``omega_rotor1 [rad/s]``, ``tau_tilt [N·m]``."""
-        prefix = _CSV_PREFIX.get(group, group + "_")
-        kind = dict(zip(self.joint_names, self.joint_kinds))
-        out = []
-        for name in self.input_names[group]:
-            if group == "joint_torques":
-                unit = "N" if kind.get(name) == "prismatic" else "N·m"
-            elif group == "joint_accelerations":
-                unit = _joint_unit(kind.get(name, "revolute"), 2)
-            else:
-                unit = INPUT_UNITS.get(group, "")
-            out.append(f"{prefix}{name} [{unit}]" if unit else f"{prefix}{name}")
-        return out
+        return _input_columns(group, self.input_names[group], dict(zip(self.joint_names, self.joint_kinds)))
+
+    def slope_headers(self, group: str) -> list[str]:
+        """CSV headers of a group's Hermite slopes, e.g. ``omega_rotor1_slope [rad/s²]``."""
+        return [_slope_column(h) for h in self.input_headers(group)]
 
     def input(self, group: str, name: str) -> np.ndarray:
         """The column (K,) of input ``name`` in ``group`` (e.g. ``("rotor_speeds", "rotor1")``)."""
@@ -290,7 +300,8 @@ class Trajectory:
     def to_dict(self) -> dict:
         """Plain Python (lists, strings, numbers): JSON-serialisable; :meth:`from_dict` inverts it
         exactly (floats are written with ``repr`` precision by ``json``)."""
-        return {"format": FORMAT, "t": self.t.tolist(), "q": self.q.tolist(), "v": self.v.tolist(),
+        return {"schema": SCHEMA, "format_version": FORMAT_VERSION, "format": FORMAT,
+                "t": self.t.tolist(), "q": self.q.tolist(), "v": self.v.tolist(),
                 "joint_names": list(self.joint_names), "joint_nq": list(self.joint_nq),
                 "joint_kinds": list(self.joint_kinds),
                 "inputs": {g: {"names": list(self.input_names[g]), "rule": self.input_rules[g],
@@ -300,10 +311,14 @@ class Trajectory:
                 "meta": dict(self.meta)}
 
     @classmethod
-    def from_dict(cls, d, where: str = "trajectory dictionary") -> "Trajectory":
-        """Inverse of :meth:`to_dict`; ``where`` names the origin in error messages."""
+    def from_dict(cls, d, where: str = "trajectory dictionary", require_version: bool = False) -> "Trajectory":
+        """Inverse of :meth:`to_dict`; ``where`` names the origin in error messages. Its
+        ``schema``/``format_version`` are checked when present (required with
+        ``require_version``, as for a file: :meth:`from_json`)."""
         if not isinstance(d, dict):
             raise TrajectoryFileError(f"{where}: expected a dictionary, got {type(d).__name__}")
+        if require_version or any(k in d for k in ("schema", "format_version", "format")):
+            _check_version(d, where)
         for key in ("t", "q", "v"):
             if key not in d:
                 raise TrajectoryFileError(f"{where}: field {key!r} is missing")
@@ -327,7 +342,8 @@ class Trajectory:
     def npz_arrays(self) -> dict[str, np.ndarray]:
         """The arrays :meth:`to_npz` writes (no object arrays: names are unicode arrays, the
         header is a JSON string)."""
-        header = {"format": FORMAT, "joint_names": list(self.joint_names), "joint_nq": list(self.joint_nq),
+        header = {"schema": SCHEMA, "format_version": FORMAT_VERSION, "format": FORMAT,
+                  "joint_names": list(self.joint_names), "joint_nq": list(self.joint_nq),
                   "joint_kinds": list(self.joint_kinds), "meta": dict(self.meta),
                   "inputs": {g: {"names": list(self.input_names[g]), "rule": self.input_rules[g],
                                  "unit": INPUT_UNITS.get(g, ""), "slopes": g in self.input_slopes}
@@ -389,9 +405,9 @@ class Trajectory:
             header = json.loads(str(files["header"][()]))
         except (ValueError, TypeError):
             raise TrajectoryFileError(f"{where}: field 'header' is not valid JSON") from None
-        if not isinstance(header, dict) or header.get("format") != FORMAT:
-            raise TrajectoryFileError(f"{where}: field 'header' does not carry the format tag {FORMAT!r} "
-                                      "(not a file written by Trajectory.to_npz, or another version)")
+        if not isinstance(header, dict):
+            raise TrajectoryFileError(f"{where}: field 'header' is not a JSON object")
+        _check_version(header, where)
         arrays = {}
         for key in ("t", "q", "v"):
             if key not in files:
@@ -413,26 +429,166 @@ class Trajectory:
 
     def csv_columns(self, extra=()) -> tuple[list[str], np.ndarray]:
         """Headers (with units) and the (K, m) table of :meth:`to_csv`: ``t [s]``, ``q``, ``v``,
-        every input group; then ``extra``, a sequence of ``(header, (K,) values)``."""
+        every input group (and its Hermite slopes, ``<column>_slope [unit/s]``); then ``extra``, a
+        sequence of ``(header, (K,) values)`` (a producer's own columns, ignored by :meth:`from_csv`)."""
         qn, vn = self.state_names()
         names = ["t [s]", *qn, *vn]
         cols = [self.t[:, None], self.q, self.v]
         for g, a in self.inputs.items():
             names += self.input_headers(g)
             cols.append(a)
+            if g in self.input_slopes:
+                names += self.slope_headers(g)
+                cols.append(self.input_slopes[g])
         for name, x in extra:
             names.append(name)
             cols.append(np.asarray(x, dtype=float).reshape(self.K, 1))
         return names, np.concatenate(cols, axis=1)
 
-    def to_csv(self, path, extra=()) -> None:
-        """Write :meth:`csv_columns` as CSV (UTF-8, one header row, ``repr`` precision)."""
+    def file_header(self, columns: int | None = None) -> dict:
+        """The header of a CSV or Parquet file: ``schema``, ``format_version``, the joints, each
+        input group's ``names``, ``rule``, ``unit`` and whether it has ``slopes``, ``meta``, and
+        ``columns``: how many leading columns are the trajectory's (the rest are extras)."""
+        return {"schema": SCHEMA, "format_version": FORMAT_VERSION,
+                "joint_names": list(self.joint_names), "joint_nq": list(self.joint_nq),
+                "joint_kinds": list(self.joint_kinds),
+                "inputs": {g: {"names": list(self.input_names[g]), "rule": self.input_rules[g],
+                               "unit": INPUT_UNITS.get(g, ""), "slopes": g in self.input_slopes}
+                           for g in self.inputs},
+                "meta": dict(self.meta),
+                "columns": len(self.csv_columns()[0]) if columns is None else int(columns)}
+
+    def to_csv(self, path, extra=()) -> Path:
+        """Write :meth:`csv_columns` as CSV (UTF-8): line 1 ``# `` and :meth:`file_header` as
+        one-line JSON, line 2 the column names, then one row per sample (``repr`` precision, an
+        exact round trip). Returns the path."""
         names, data = self.csv_columns(extra)
+        path = Path(path)
         with open(path, "w", newline="", encoding="utf-8") as fh:
+            fh.write("# " + _json_line(self.file_header(), "to_csv") + "\n")
             w = csv.writer(fh)
             w.writerow(names)
             for row in data:
                 w.writerow([repr(float(x)) for x in row])
+        return path
+
+    @classmethod
+    def from_csv(cls, path) -> "Trajectory":
+        """Read a file written by :meth:`to_csv` (its header line, the column names it implies —
+        checked —, one row per sample; columns after the trajectory's are ignored) and validate
+        it as :meth:`from_npz` does."""
+        where = _printable(str(path))
+        _check_size(path, where)
+        try:
+            with open(path, encoding="utf-8", newline="") as fh:
+                first = fh.readline(_MAX_HEADER_LINE + 1)
+                header = _csv_header(first, where)
+                rows = list(csv.reader(fh))
+        except FileNotFoundError:
+            raise TrajectoryFileError(f"{where}: no such file") from None
+        except UnicodeDecodeError:
+            raise TrajectoryFileError(f"{where}: cannot read the trajectory: it is not UTF-8 text") from None
+        except (OSError, csv.Error) as exc:
+            if isinstance(exc, TrajectoryFileError):
+                raise
+            raise TrajectoryFileError(f"{where}: cannot read the trajectory: not a CSV file "
+                                      "Trajectory.to_csv writes") from None
+        if not rows:
+            raise TrajectoryFileError(f"{where}: line 2: the row of column names is missing")
+        names, data = rows[0], rows[1:]
+        return _from_table(header, names, _csv_numbers(data, len(names), where), where, "line 2")
+
+    def to_parquet(self, path, extra=()) -> Path:
+        """Write :meth:`csv_columns` as an Apache Parquet table (one float64 column per CSV
+        column, the same names with units), :meth:`file_header` as the JSON of the schema
+        metadata key ``mavpin.trajectory``. Needs ``pyarrow`` (``pip install 'mavpin[parquet]'``).
+        Returns the path."""
+        pa, pq = _pyarrow("to_parquet")
+        names, data = self.csv_columns(extra)
+        if len(set(names)) != len(names):
+            raise ValueError("to_parquet: two columns have the same name")
+        table = pa.table({n: pa.array(data[:, i], type=pa.float64()) for i, n in enumerate(names)})
+        header = _json_line(self.file_header(), "to_parquet")
+        table = table.replace_schema_metadata({SCHEMA: header})
+        path = Path(path)
+        pq.write_table(table, path)
+        return path
+
+    @classmethod
+    def from_parquet(cls, path) -> "Trajectory":
+        """Read a file written by :meth:`to_parquet` and validate it as :meth:`from_npz` does."""
+        pa, pq = _pyarrow("from_parquet")
+        where = _printable(str(path))
+        _check_size(path, where)
+        try:
+            pf = pq.ParquetFile(path)
+            meta = pf.schema_arrow.metadata or {}
+            if pf.metadata.num_rows * max(pf.metadata.num_columns, 1) * 8 > MAX_FILE_BYTES:
+                raise TrajectoryFileError(f"{where}: cannot read the trajectory: its columns take more than "
+                                          f"the {MAX_FILE_BYTES / 2**20:.0f} MiB a trajectory file may hold")
+            raw = meta.get(SCHEMA.encode())
+            if raw is None:
+                raise TrajectoryFileError(f"{where}: the schema metadata key {SCHEMA!r} is missing (not a "
+                                          "file written by Trajectory.to_parquet)")
+            try:
+                header = json.loads(raw.decode("utf-8"))
+            except (ValueError, UnicodeDecodeError):
+                raise TrajectoryFileError(f"{where}: the schema metadata {SCHEMA!r} is not valid JSON") from None
+            table = pf.read()
+        except FileNotFoundError:
+            raise TrajectoryFileError(f"{where}: no such file") from None
+        except (OSError, pa.ArrowException) as exc:
+            if isinstance(exc, TrajectoryFileError):
+                raise
+            raise TrajectoryFileError(f"{where}: cannot read the trajectory: it is not an Apache Parquet "
+                                      "file (Trajectory.to_parquet)") from None
+        names = list(table.column_names)
+        cols = []
+        for i, n in enumerate(names):
+            col = table.column(i)
+            if not (pa.types.is_floating(col.type) or pa.types.is_integer(col.type)) or col.null_count:
+                raise TrajectoryFileError(f"{where}: column {i + 1} is not a column of numbers without gaps")
+            cols.append(col.to_numpy().astype(float))
+        data = np.column_stack(cols) if cols else np.zeros((0, 0))
+        return _from_table(header, names, data, where, "the column names")
+
+    def to_json(self, path) -> Path:
+        """Write :meth:`to_dict` as JSON (UTF-8; floats in ``repr`` precision, an exact round
+        trip), with the column names of :meth:`csv_columns` beside (``columns``). Returns the path."""
+        d = self.to_dict()
+        qn, vn = self.state_names()
+        d["columns"] = {"t": "t [s]", "q": list(qn), "v": list(vn),
+                        **{f"input.{g}": self.input_headers(g) for g in self.inputs}}
+        path = Path(path)
+        path.write_text(_json_line(d, "to_json") + "\n", encoding="utf-8")
+        return path
+
+    @classmethod
+    def from_json(cls, path) -> "Trajectory":
+        """Read a file written by :meth:`to_json` (``schema``/``format_version`` required) and
+        validate it as :meth:`from_npz` does."""
+        where = _printable(str(path))
+        _check_size(path, where)
+        try:
+            with open(path, "rb") as fh:
+                raw = fh.read()
+        except FileNotFoundError:
+            raise TrajectoryFileError(f"{where}: no such file") from None
+        except OSError:
+            raise TrajectoryFileError(f"{where}: cannot read the file") from None
+        try:
+            d = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
+        except UnicodeDecodeError:
+            raise TrajectoryFileError(f"{where}: cannot read the trajectory: it is not UTF-8 text") from None
+        except json.JSONDecodeError as exc:
+            raise TrajectoryFileError(f"{where}: cannot read the trajectory: not valid JSON (line {exc.lineno}, "
+                                      f"column {exc.colno})") from None
+        except ValueError:  # NaN / Infinity
+            raise TrajectoryFileError(f"{where}: cannot read the trajectory: it holds NaN or Infinity, "
+                                      "which JSON does not allow and a trajectory may not hold") from None
+        if not isinstance(d, dict):
+            raise TrajectoryFileError(f"{where}: expected a JSON object with the fields of Trajectory.to_json")
+        return cls.from_dict(d, where, require_version=True)
 
     def same_layout(self, other: "Trajectory") -> bool:
         """Whether ``other`` has the same fields, joints, input groups and column names."""
@@ -451,6 +607,189 @@ def _looks_pickled(path, exc) -> bool:
             return fh.read(1) == b"\x80"
     except OSError:
         return False
+
+
+def _state_columns(joint_names, joint_nq, joint_kinds) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Column names with units of ``q`` and ``v`` for these joints."""
+    qn = ["x [m]", "y [m]", "z [m]", "qx", "qy", "qz", "qw"]
+    vn = ["vx_b [m/s]", "vy_b [m/s]", "vz_b [m/s]", "wx_b [rad/s]", "wy_b [rad/s]", "wz_b [rad/s]"]
+    for name, nq, kind in zip(joint_names, joint_nq, joint_kinds):
+        qn += [f"{name} [{_joint_unit(kind, 0)}]"] if nq == 1 else [f"{name}.cos", f"{name}.sin"]
+        vn.append(f"{name}_rate [{_joint_unit(kind, 1)}]")
+    return tuple(qn), tuple(vn)
+
+
+def _input_columns(group: str, names, kind: dict) -> list[str]:
+    """Column names with units of an input group (``kind``: joint name → kind)."""
+    prefix = _CSV_PREFIX.get(group, group + "_")
+    out = []
+    for name in names:
+        if group == "joint_torques":
+            unit = "N" if kind.get(name) == "prismatic" else "N·m"
+        elif group == "joint_accelerations":
+            unit = _joint_unit(kind.get(name, "revolute"), 2)
+        else:
+            unit = INPUT_UNITS.get(group, "")
+        out.append(f"{prefix}{name} [{unit}]" if unit else f"{prefix}{name}")
+    return out
+
+
+def _slope_column(header: str) -> str:
+    """``omega_r1 [rad/s]`` → ``omega_r1_slope [rad/s²]``: the column of a Hermite slope."""
+    name, _, unit = header.partition(" [")
+    unit = unit.rstrip("]")
+    if unit.endswith("/s²"):
+        unit = unit[:-3] + "/s³"
+    elif unit.endswith("/s"):
+        unit += "²"
+    else:
+        unit = (unit + "/s") if unit else "1/s"
+    return f"{name}_slope [{unit}]"
+
+
+def _json_line(d: dict, who: str) -> str:
+    try:
+        return json.dumps(d, ensure_ascii=False, allow_nan=False)
+    except ValueError:
+        raise ValueError(f"{who}: the trajectory's meta holds NaN or infinity, which JSON cannot hold") from None
+    except TypeError as exc:
+        raise ValueError(f"{who}: the trajectory's meta holds a value JSON cannot hold ({exc})") from None
+
+
+def _no_constant(name):
+    raise ValueError(name)
+
+
+def _check_size(path, where: str) -> None:
+    try:
+        size = Path(path).stat().st_size
+    except FileNotFoundError:
+        raise TrajectoryFileError(f"{where}: no such file") from None
+    except OSError:
+        raise TrajectoryFileError(f"{where}: cannot read the file") from None
+    if size > MAX_FILE_BYTES:
+        raise TrajectoryFileError(f"{where}: cannot read the trajectory: the file has {size / 2**20:.0f} MiB, "
+                                  f"more than the {MAX_FILE_BYTES / 2**20:.0f} MiB a trajectory file may hold")
+
+
+def _check_version(header: dict, where: str) -> tuple[int, int]:
+    """``(major, minor)`` of a file's header; raises for another schema or major version, or a
+    header without them. Values read from the file are not echoed."""
+    legacy = header.get("format")
+    if legacy is not None and legacy != FORMAT:
+        raise TrajectoryFileError(f"{where}: field 'format' does not carry the format tag {FORMAT!r} "
+                                  "(not a file written by mavpin.trajectory, or another version)")
+    if "schema" not in header and "format_version" not in header:
+        if legacy == FORMAT:
+            return 1, 0
+        raise TrajectoryFileError(f"{where}: fields 'schema' and 'format_version' are missing (not a file "
+                                  f"written by mavpin.trajectory: it writes schema {SCHEMA!r}, format_version "
+                                  f"{FORMAT_VERSION!r})")
+    if header.get("schema") != SCHEMA:
+        raise TrajectoryFileError(f"{where}: field 'schema' is not {SCHEMA!r} (not a trajectory file of mavpin)")
+    version = header.get("format_version")
+    parts = version.split(".") if isinstance(version, str) else []
+    if len(parts) != 2 or not all(p.isdigit() and len(p) <= 6 for p in parts):
+        raise TrajectoryFileError(f"{where}: field 'format_version' must be a string MAJOR.MINOR such as "
+                                  f"{FORMAT_VERSION!r}")
+    major, minor = int(parts[0]), int(parts[1])
+    if major > _MAJOR:
+        raise TrajectoryFileError(f"{where}: field 'format_version' is {major}.{minor}, a newer major version "
+                                  f"than this mavpin reads ({_MAJOR}.x); upgrade mavpin to read it")
+    if major < _MAJOR:
+        raise TrajectoryFileError(f"{where}: field 'format_version' is {major}.{minor}; this mavpin reads "
+                                  f"{_MAJOR}.x only")
+    return major, minor
+
+
+def _csv_header(first: str, where: str) -> dict:
+    if len(first) > _MAX_HEADER_LINE:
+        raise TrajectoryFileError(f"{where}: line 1: the header line is longer than {_MAX_HEADER_LINE} characters")
+    if not first.startswith("# "):
+        raise TrajectoryFileError(f"{where}: line 1: expected the header line '# {{\"schema\": \"{SCHEMA}\", "
+                                  "\"format_version\": ...}' (not a file written by Trajectory.to_csv)")
+    try:
+        header = json.loads(first[2:], parse_constant=_no_constant)
+    except ValueError:
+        raise TrajectoryFileError(f"{where}: line 1: the header after '# ' is not valid JSON") from None
+    if not isinstance(header, dict):
+        raise TrajectoryFileError(f"{where}: line 1: the header after '# ' is not a JSON object")
+    _check_version(header, where)
+    return header
+
+
+def _csv_numbers(rows, width: int, where: str) -> np.ndarray:
+    out = np.empty((len(rows), width))
+    for r, row in enumerate(rows):
+        if len(row) != width:
+            raise TrajectoryFileError(f"{where}: line {r + 3}: {len(row)} values; the row of column names "
+                                      f"has {width}")
+        try:
+            out[r] = [float(x) for x in row]
+        except ValueError:
+            c = next(i for i, x in enumerate(row) if not _is_number(x))
+            raise TrajectoryFileError(f"{where}: line {r + 3}, column {c + 1}: not a number") from None
+    return out
+
+
+def _is_number(x: str) -> bool:
+    try:
+        float(x)
+    except ValueError:
+        return False
+    return True
+
+
+def _from_table(header: dict, names, data: np.ndarray, where: str, names_at: str) -> Trajectory:
+    """A trajectory from the columns of a CSV or Parquet file and its header (the column names
+    the header implies are checked; columns after them are ignored)."""
+    try:
+        jn = [str(x) for x in header.get("joint_names", ())]
+        jq = [int(x) for x in header.get("joint_nq", ())]
+        jk = [str(x) for x in header.get("joint_kinds", ())]
+        ins = {str(g): (tuple(str(n) for n in x["names"]), str(x["rule"]), bool(x.get("slopes")))
+               for g, x in (header.get("inputs") or {}).items()}
+    except (TypeError, ValueError, KeyError, AttributeError):
+        raise TrajectoryFileError(f"{where}: the header's fields 'joint_names'/'joint_nq'/'joint_kinds'/"
+                                  "'inputs' are malformed (each input group needs 'names' and 'rule')") from None
+    if not (len(jn) == len(jq) == len(jk)):
+        raise TrajectoryFileError(f"{where}: the header's 'joint_names', 'joint_nq' and 'joint_kinds' must "
+                                  "have one entry per joint")
+    qn, vn = _state_columns(jn, jq, jk)
+    kind = dict(zip(jn, jk))
+    expected = ["t [s]", *qn, *vn]
+    spans = {"t": (0, 1), "q": (1, 1 + len(qn)), "v": (1 + len(qn), len(expected))}
+    for g, (gnames, _, has_slopes) in ins.items():
+        cols = _input_columns(g, gnames, kind)
+        spans[f"input.{g}"] = (len(expected), len(expected) + len(cols))
+        expected += cols
+        if has_slopes:
+            spans[f"slope.{g}"] = (len(expected), len(expected) + len(cols))
+            expected += [_slope_column(c) for c in cols]
+    if len(names) < len(expected):
+        raise TrajectoryFileError(f"{where}: {names_at}: {len(names)} columns; the header's joints and inputs "
+                                  f"need {len(expected)} ({', '.join(expected[:3])}, ...)")
+    for i, want in enumerate(expected):
+        if names[i] != want:
+            raise TrajectoryFileError(f"{where}: {names_at}: column {i + 1} should be named {want!r} "
+                                      "(the schema's name with its unit), as the header's joints and inputs imply")
+    if data.shape[0] == 0:
+        raise TrajectoryFileError(f"{where}: field 't' is empty (no rows of samples)")
+    cut = {k: data[:, a:b] for k, (a, b) in spans.items()}
+    arrays = {"t": cut["t"][:, 0], "q": cut["q"], "v": cut["v"]}
+    groups = {g: (cut[f"input.{g}"], gnames, rule, cut.get(f"slope.{g}") if has else None)
+              for g, (gnames, rule, has) in ins.items()}
+    return _build(arrays, jn, jq, jk, groups, header.get("meta", {}), where)
+
+
+def _pyarrow(who: str):
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ModuleNotFoundError:
+        raise ModuleNotFoundError(f"{who}: Parquet files need pyarrow, which is not installed "
+                                  "(pip install 'mavpin[parquet]')") from None
+    return pa, pq
 
 
 def _kind_of(jmodel, nq: int) -> str:

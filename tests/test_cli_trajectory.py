@@ -60,6 +60,7 @@ def test_plan_npz_replayed_by_simulate_ends_at_the_plan_replay(plan_files):
 def test_plan_csv_is_the_simulation_format_with_units(plan_files, tmp_path):
     d, _ = plan_files
     with open(d / "plan.csv", encoding="utf-8") as fh:
+        assert fh.readline().startswith("# {")  # the schema header line
         rows = list(csv.reader(fh))
     head = rows[0]
     assert head[:8] == ["t [s]", "x [m]", "y [m]", "z [m]", "qx", "qy", "qz", "qw"]
@@ -72,6 +73,7 @@ def test_plan_csv_is_the_simulation_format_with_units(plan_files, tmp_path):
             cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     with open(tmp_path / "s.csv", encoding="utf-8") as fh:
+        fh.readline()
         assert next(csv.reader(fh))[:18] == head
 
 

@@ -51,9 +51,10 @@ def test_cli_plan_writes_outputs(tmp_path, capsys):
     assert d["status"] == "Solve_Succeeded" and d["N"] == 20
     assert d["replay"]["position_error_m"] <= 1e-3
     assert np.allclose(d["positions_m"][-1], [1, 2, 1], atol=1e-8)
-    rows = np.loadtxt(csv, delimiter=",", skiprows=1)  # the trajectory CSV: t, q (7), v (6), speeds (4)
+    rows = np.loadtxt(csv, delimiter=",", skiprows=2)  # the trajectory CSV: '# {header}', names, then t, q (7), v (6), speeds (4)
     assert rows.shape == (21, 1 + 7 + 6 + 4)
     with open(csv, encoding="utf-8") as fh:
+        fh.readline()  # '# {"schema": "mavpin.trajectory", ...}'
         head = fh.readline().strip().split(",")
     assert head[:4] == ["t [s]", "x [m]", "y [m]", "z [m]"] and head[-1] == "omega_rotor4 [rad/s]"
     assert np.allclose(rows[-1, 1:4], [1, 2, 1], atol=1e-8)

@@ -215,7 +215,7 @@ def test_export_csv_npz(tmp_path, phantom2_lumped):
     res = simulate(phantom2_lumped, 0.05, speeds=ic["speeds"], dt=0.01)
     res.to_csv(tmp_path / "a.csv")
     names, data = res.columns()
-    back = np.loadtxt(tmp_path / "a.csv", delimiter=",", skiprows=1)
+    back = np.loadtxt(tmp_path / "a.csv", delimiter=",", skiprows=2)  # header line, column names
     np.testing.assert_array_equal(back, data)
     res.to_npz(tmp_path / "a.npz")
     z = np.load(tmp_path / "a.npz")

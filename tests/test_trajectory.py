@@ -76,14 +76,15 @@ def test_npz_round_trip_is_exact(traj, tmp_path):
 def test_csv_has_units_in_the_headers(traj, tmp_path):
     traj.to_csv(tmp_path / "a.csv")
     with open(tmp_path / "a.csv", encoding="utf-8") as fh:
+        assert fh.readline().startswith('# {"schema": "mavpin.trajectory", "format_version": "1.1"')
         head = next(csv.reader(fh))
     assert head[:11] == ["t [s]", "x [m]", "y [m]", "z [m]", "qx", "qy", "qz", "qw", "slide [m]",
                          "spin.cos", "spin.sin"]
     assert head[11:19] == ["vx_b [m/s]", "vy_b [m/s]", "vz_b [m/s]", "wx_b [rad/s]", "wy_b [rad/s]",
                            "wz_b [rad/s]", "slide_rate [m/s]", "spin_rate [rad/s]"]
-    assert head[19:] == ["omega_rotor1 [rad/s]", "omega_rotor2 [rad/s]", "tau_slide [N]", "tau_spin [N·m]",
-                         "u_spin [V]"]
-    data = np.loadtxt(tmp_path / "a.csv", delimiter=",", skiprows=1, encoding="utf-8")
+    assert head[19:] == ["omega_rotor1 [rad/s]", "omega_rotor2 [rad/s]", "omega_rotor1_slope [rad/s²]",
+                         "omega_rotor2_slope [rad/s²]", "tau_slide [N]", "tau_spin [N·m]", "u_spin [V]"]
+    data = np.loadtxt(tmp_path / "a.csv", delimiter=",", skiprows=2, encoding="utf-8")
     np.testing.assert_array_equal(data, traj.csv_columns()[1])
     np.testing.assert_array_equal(data[:, 1:11], traj.q)
 
@@ -275,6 +276,7 @@ def test_simulate_and_plan_return_the_same_layout(phantom2_plan, tmp_path):
     # a plan's files are the same writer's
     phantom2_plan.trajectory.to_csv(tmp_path / "plan.csv")
     with open(tmp_path / "plan.csv", encoding="utf-8") as fh:
+        fh.readline()  # the '# {header}' line
         assert next(csv.reader(fh)) == b.csv_columns()[0] == names[:len(b.csv_columns()[0])]
     _assert_same(Trajectory.from_npz(phantom2_plan.to_npz(tmp_path / "plan.npz")), b)
 
