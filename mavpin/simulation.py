@@ -51,7 +51,7 @@ import numpy as np
 import pinocchio as pin
 
 from .description.vehicle import Vehicle
-from .dynamics.pinocchio_dynamics import forward_dynamics, hybrid_dynamics, inverse_dynamics
+from .dynamics.pinocchio_dynamics import ForwardDynamics, hybrid_dynamics, inverse_dynamics
 from .integrate import DOPRI5, RK4, StepFailed, erk_step, error_norm
 from .motor import motor_torque
 from .signals import as_signal
@@ -254,6 +254,8 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
                                                             "joint_accelerations", t_grid, interpolation),
         wind)
 
+    forward = ForwardDynamics(vehicle, wind)  # one workspace, rotor actions precomputed
+
     def accel(t, qq, vv):
         if not (np.all(np.isfinite(qq)) and np.all(np.isfinite(vv))):
             raise NonFiniteState(f"the state became non-finite at t = {t:.6g} s")
@@ -264,7 +266,7 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
                 a = np.concatenate([hybrid_dynamics(vehicle, qq, vv, qdd, om, wind=wind, t=t)[0], qdd])
             else:
                 tau, om = controls(t, vv)
-                a = forward_dynamics(vehicle, qq, vv, tau, om, wind=wind, t=t)
+                a = forward(qq, vv, tau, om, t)
         if not np.all(np.isfinite(a)):
             raise NonFiniteState(f"the acceleration became non-finite at t = {t:.6g} s")
         return a

@@ -136,7 +136,51 @@ def as_wind(wind) -> Wind:
     return Wind.constant(wind)
 
 
-__all__ = ["Wind", "WindFunction", "as_wind"]
+@dataclass(frozen=True)
+class OneMinusCosineGust:
+    """A discrete "1 − cosine" gust on a steady wind, uniform in space: the air velocity in ``{s}``
+
+        ``w_s(t) = base + amplitude · ½ (1 − cos(2π (t − start) / length))``  for
+        ``start ≤ t ≤ start + length``, and ``base`` outside,
+
+    rising smoothly from the steady wind to ``base + amplitude`` at mid-gust and back (the
+    discrete-gust shape of the airworthiness standards, here as a function of time). base,
+    amplitude : (3,) [m/s] in ``{s}``; start [s]; length [s] > 0, the gust's duration.
+
+    A wind field ``f(p_s, t)`` (:meth:`Wind.from_function`) written with CasADi-aware operations,
+    so the Pinocchio path, the closed form and the compiled step (:mod:`mavpin.compiled_step`)
+    all take it. Use it as ``wind=OneMinusCosineGust(...)``.
+    """
+
+    amplitude: tuple = (3.0, 0.0, 0.0)
+    start: float = 1.0
+    length: float = 1.0
+    base: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        for name in ("amplitude", "base"):
+            x = np.asarray(getattr(self, name), dtype=float)
+            if x.shape != (3,) or not np.all(np.isfinite(x)):
+                raise ValueError(f"gust: {name} = {getattr(self, name)!r}; give three finite numbers [m/s] in {{s}}")
+            object.__setattr__(self, name, tuple(float(e) for e in x))
+        if not (np.isfinite(self.start) and np.isfinite(self.length) and self.length > 0):
+            raise ValueError(f"gust: start = {self.start!r} s, length = {self.length!r} s; the start must be "
+                             "finite and the length a finite number > 0 [s]")
+
+    def shape(self, t):
+        """The gust factor ``½ (1 − cos(2π (t − start)/length))`` inside the gust, 0 outside."""
+        o = ops(t)
+        s = (t - self.start) / self.length
+        inside = o.if_else(s >= 0, o.if_else(s <= 1, 1.0, 0.0), 0.0)
+        return inside * 0.5 * (1 - o.cos(2 * np.pi * s))
+
+    def __call__(self, p_s, t):
+        o = ops(p_s, t)
+        g = self.shape(t)
+        return o.vec(*[b + a * g for a, b in zip(self.amplitude, self.base)])
+
+
+__all__ = ["Wind", "WindFunction", "as_wind", "OneMinusCosineGust"]
 
 
 WIND_FIELD = "field"

@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from ..description.vehicle import Vehicle
 from ..motor import motor_voltage, rotor_drag_load
+from ..spatial import force_to_pin
 from ..wrenches import add_forces, rotor_external_forces, rotor_speeds
 
 Q_UNIT_TOL = 1e-8  # |norm − 1| allowed for the quaternion and (cos, sin) pairs of q
@@ -78,6 +79,72 @@ def forward_dynamics(vehicle: Vehicle, q, v, tau, omega_inputs=None, fext_extra=
     q, v, tau = _check_state(vehicle, q, v, "tau", tau)
     fext = external_forces(vehicle, q, v, omega_inputs, fext_extra, wind, t)
     return pin.aba(vehicle.model, vehicle.data(), q, v, tau, fext).copy()
+
+
+class ForwardDynamics:
+    """:func:`forward_dynamics` of one vehicle for many calls (a simulation's inner loop).
+
+    Same result as :func:`forward_dynamics` (to rounding), cheaper per call: one ``pin.Data`` and
+    one external-force vector are kept and overwritten; the rotor actions are precomputed — the
+    unit wrench ``Ad*(T_{j,ri}) C_i`` of every rotor in its parent joint's LOCAL frame (Pinocchio
+    order ``(f, τ)``) is a column of one matrix, so all rotor forces are one product with the
+    squared speeds ``θ̇²`` (thesis eq. 3.1.5); rotor-body speeds are read from ``v`` by index.
+    The wing and body-drag wrenches (vehicles loaded with ``drag=True``) are added as in
+    :func:`forward_dynamics`. No shape or unit-norm checks: the caller passes valid ``(q, v)``
+    (``q`` from ``pin.integrate``). ``wind``: as in :func:`external_forces`. Not thread-safe
+    (one workspace): make one per thread.
+    """
+
+    def __init__(self, vehicle: Vehicle, wind=None):
+        m = vehicle.model
+        self.vehicle, self.model, self.wind = vehicle, m, wind
+        self.data = m.createData()
+        self.fext = pin.StdVec_Force()
+        for _ in range(m.njoints):
+            self.fext.append(pin.Force.Zero())
+        self._joints = sorted({r.parent_joint_id for r in vehicle.rotors})
+        B = np.zeros((6 * len(self._joints), vehicle.n_rotors))
+        for i, r in enumerate(vehicle.rotors):
+            k = self._joints.index(r.parent_joint_id)
+            F_ri = pin.Force(force_to_pin(r.thrust_wrench_coefficient()))
+            B[6 * k:6 * k + 6, i] = pin.SE3(r.placement).act(F_ri).vector
+        self.rotor_matrix = B
+        """(6 · joints carrying rotors, n_rotors): the rotor wrench per squared speed, by joint."""
+        self._body = np.array([i for i, r in enumerate(vehicle.rotors) if r.joint_id is not None], dtype=int)
+        self._body_v = np.array([m.joints[vehicle.rotors[i].joint_id].idx_v for i in self._body], dtype=int)
+        self._body_dir = np.array([float(vehicle.rotors[i].direction) for i in self._body])
+        self._input = np.array([i for i, r in enumerate(vehicle.rotors) if r.joint_id is None], dtype=int)
+        self._aero = bool(vehicle.drag and (vehicle.wings or vehicle.body_drag))
+
+    def speeds(self, v, omega_inputs=None) -> np.ndarray:
+        """Speeds of all rotors [rad/s] (``vehicle.rotors`` order): rotor bodies from ``v``, the
+        others from ``omega_inputs``."""
+        w = np.empty(self.vehicle.n_rotors)
+        w[self._body] = self._body_dir * v[self._body_v]
+        if self._input.size:
+            w[self._input] = omega_inputs
+        return w
+
+    def external_forces(self, q, v, omega_inputs=None, t: float = 0.0) -> pin.StdVec_Force:
+        """Rotor (and aerodynamic) forces at ``(q, v)``, one ``pin.Force`` per joint (LOCAL)."""
+        w = self.speeds(v, omega_inputs)
+        W = self.rotor_matrix @ (w * w)
+        fext = self.fext
+        for k, j in enumerate(self._joints):
+            fext[j].vector = W[6 * k:6 * k + 6]
+        if self._aero:
+            from ..aero.pinocchio_path import aero_wrenches
+
+            fa = aero_wrenches(self.vehicle, q, v, wind=self.wind, t=t)
+            rotor_joints = set(self._joints)
+            for j in range(1, self.model.njoints):
+                fext[j].vector = (fa[j].vector + fext[j].vector) if j in rotor_joints else fa[j].vector
+        return fext
+
+    def __call__(self, q, v, tau, omega_inputs=None, t: float = 0.0) -> np.ndarray:
+        """``a = v̇`` (nv,) at ``(q, v)`` with the generalised force ``tau`` (nv,) (ABA)."""
+        fext = self.external_forces(q, v, omega_inputs, t)
+        return pin.aba(self.model, self.data, q, v, tau, fext).copy()
 
 
 def inverse_dynamics(vehicle: Vehicle, q, v, a, omega_inputs=None, fext_extra=None,

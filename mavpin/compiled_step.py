@@ -1,0 +1,428 @@
+"""A compiled Lie-group RK4 step of the closed-form dynamics: one vehicle fast, many at once.
+
+:func:`rk4_step_function` builds, in CasADi ``SX``, exactly the step of
+:func:`mavpin.integrate.erk_step` with the classical RK4 tableau (RKMK on the configuration group,
+exact ``dexp⁻¹`` of SE(3) for the free flyer, thesis §2.4), with the accelerations from the
+recursive closed form (:class:`mavpin.dynamics.recursive.TreeDynamics.forward`: rotor bodies,
+tilt/arm joints, rotor wrenches eq. 3.1.5, wing and body-drag wrenches through
+:func:`mavpin.aero.hooks.aero_hooks`, in a wind that may depend on time and position when it is
+written with CasADi-aware operations, e.g. :class:`mavpin.wind.OneMinusCosineGust`):
+
+    ``(q_next, v_next) = step(q, v, tau, [omega_in,] t, h)``
+
+in Pinocchio's ordering (``docs/conventions.md``): ``q`` (nq,), ``v`` (nv,), ``tau`` (nv − 6,) the
+joint torques (rotor bodies: ``direction ·`` motor torque) and ``omega_in`` the speeds of the input
+rotors [rad/s], both held over the step; ``t`` [s] the time at the start of the step (for the
+wind), ``h`` [s] the step. The stages are evaluated at ``t``, ``t + h/2`` and ``t + h`` (the
+Pinocchio path evaluates its last stage one ulp below ``t + h``; for a held input this is the
+same step).
+
+:class:`CompiledStepper` generates C for that function (CasADi's code generator) plus a small
+driver that loops over steps and over vehicles, compiles it once with the system C compiler
+(``$CC``, ``gcc`` or ``cc``; ``-O2``) into ``$MAVPIN_CACHE/sim`` (default
+``~/.cache/mavpin/sim``; a cache that cannot be written falls back to a temporary directory of
+the process), named by the SHA-256 of the source and flags, and calls it through ``ctypes`` (the
+GIL is released during a call, so :meth:`CompiledStepper.batch` runs its vehicles on several
+threads). Without a compiler it falls back, with one note on stderr, to CasADi's interpreter (the
+same numbers, slower): ``compiled`` tells which.
+
+* :meth:`CompiledStepper.run`: ``K`` consecutive steps of one vehicle, the inputs held over each
+  step (one row per step), in one call; the states after every step.
+* :meth:`CompiledStepper.batch`: ``N`` vehicles (or disturbance draws) at once, each its own state
+  and held inputs, ``steps`` steps each.
+
+A non-finite state stops :meth:`run` at that step (returned count) and marks the vehicle in
+:meth:`batch` (``ok`` False); nothing is checked inside a step (the caller passes unit
+quaternions; the step keeps them unit to rounding).
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from . import lie
+from .aero.hooks import aero_hooks
+from .dynamics.casadi_functions import quaternion_to_rotation
+from .dynamics.recursive import TreeDynamics
+from .wind import as_wind
+
+__all__ = ["rk4_step_function", "CompiledStepper", "cache_dir", "DEFAULT_CFLAGS"]
+
+DEFAULT_CFLAGS = ("-O2",)
+"""Compiler flags of the step library (``$MAVPIN_SIM_CFLAGS`` overrides, split on spaces)."""
+
+_FUNCTION = "mavpin_rk4_step"
+
+
+def _quaternion_product(a, b):
+    """``a ⊗ b`` of quaternions ``(x, y, z, w)``."""
+    av, aw, bv, bw = a[0:3], a[3], b[0:3], b[3]
+    return ca.vertcat(aw * bv + bw * av + ca.cross(av, bv), aw * bw - ca.dot(av, bv))
+
+
+def _quaternion_exp(r):
+    """Unit quaternion ``(x, y, z, w)`` of the rotation ``exp([r])`` (series below ‖r‖² = 1e−4)."""
+    th2 = ca.sumsqr(r)
+    small = th2 < 1e-4
+    th = ca.sqrt(ca.if_else(small, 1.0, th2))
+    k = ca.if_else(small, 0.5 - th2 / 48 + th2 ** 2 / 3840, ca.sin(th / 2) / th)
+    c = ca.if_else(small, 1 - th2 / 8 + th2 ** 2 / 384, ca.cos(th / 2))
+    return ca.vertcat(k * r, c)
+
+
+def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION) -> ca.Function:
+    """The RKMK RK4 step of ``vehicle`` as a ``casadi.Function`` (module docstring): inputs
+    ``q, v, tau[, omega_in], t, h``, outputs ``q_next, v_next``. ``wind``: ``None``, a constant
+    (3,) [m/s] in ``{s}``, or a wind field ``f(p_s, t)`` built with CasADi-aware operations."""
+    tree = TreeDynamics.from_vehicle(vehicle)
+    m = vehicle.model
+    nq, nv = m.nq, m.nv
+    n_in = len(vehicle.input_rotors)
+    q, v = ca.SX.sym("q", nq), ca.SX.sym("v", nv)
+    tau = ca.SX.sym("tau", nv - 6)
+    om = ca.SX.sym("omega_in", n_in)
+    t, h = ca.SX.sym("t"), ca.SX.sym("h")
+    w = as_wind(wind)
+    p0 = q[0:3]
+    quat0 = q[3:7]
+    R0 = quaternion_to_rotation(quat0)
+    layout = [j.nq for j in vehicle.joints]
+    th0, i = [], 7
+    for n in layout:
+        th0.append(q[i] if n == 1 else ca.atan2(q[i + 1], q[i]))
+        i += n
+    th0 = ca.vertcat(*th0) if th0 else ca.SX(0, 1)
+
+    def accel(ts, u, vv):
+        """``a`` (nv,) at ``integrate(q, u)``, velocity ``vv``, time ``ts``."""
+        r, s = u[3:6], u[0:3]
+        R = R0 @ lie.exp3(r)
+        p = p0 + R0 @ (lie.P_matrix(r) @ s)
+        V_b = ca.vertcat(vv[3:6], vv[0:3])
+        Vd, qdd = tree.forward(R, V_b, th0 + u[6:], vv[6:], tau, om if n_in else None,
+                               aero_hooks(vehicle, w, ts), None, p)
+        return ca.vertcat(Vd[3:6], Vd[0:3], qdd)
+
+    def dexp_inv(u, vv):
+        """``J(u)⁻¹ vv``: the SE(3) ``dexp⁻¹`` on the free flyer, identity on the joints."""
+        x = lie.dexp_inv(ca.vertcat(u[3:6], u[0:3])) @ ca.vertcat(vv[3:6], vv[0:3])
+        return ca.vertcat(x[3:6], x[0:3], vv[6:])
+
+    k1u, k1w = v, accel(t, ca.SX.zeros(nv), v)
+    u2, v2 = h / 2 * k1u, v + h / 2 * k1w
+    k2u, k2w = dexp_inv(u2, v2), accel(t + h / 2, u2, v2)
+    u3, v3 = h / 2 * k2u, v + h / 2 * k2w
+    k3u, k3w = dexp_inv(u3, v3), accel(t + h / 2, u3, v3)
+    u4, v4 = h * k3u, v + h * k3w
+    k4u, k4w = dexp_inv(u4, v4), accel(t + h, u4, v4)
+    U = h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u)
+    v_next = v + h / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
+    r, s = U[3:6], U[0:3]
+    parts, i, k = [p0 + R0 @ (lie.P_matrix(r) @ s), _quaternion_product(quat0, _quaternion_exp(r))], 7, 6
+    for n in layout:
+        if n == 1:
+            parts.append(q[i] + U[k])
+        else:  # (cos, sin) rotated by the joint's increment
+            c, sn, cu, su = q[i], q[i + 1], ca.cos(U[k]), ca.sin(U[k])
+            parts += [c * cu - sn * su, sn * cu + c * su]
+        i += n
+        k += 1
+    ins = [q, v, tau] + ([om] if n_in else []) + [t, h]
+    names = ["q", "v", "tau"] + (["omega_in"] if n_in else []) + ["t", "h"]
+    return ca.Function(name, ins, [ca.vertcat(*parts), v_next], names, ["q_next", "v_next"])
+
+
+_DRIVER = r"""
+#include <math.h>
+#include <stdlib.h>
+
+#define NQ {nq}
+#define NV {nv}
+#define NJ {nj}
+#define NI {ni}
+
+static int finite_state(const casadi_real* q, const casadi_real* v) {{
+  int k;
+  for (k = 0; k < NQ; ++k) if (!isfinite(q[k])) return 0;
+  for (k = 0; k < NV; ++k) if (!isfinite(v[k])) return 0;
+  return 1;
+}}
+
+typedef struct {{ const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w; }} work_t;
+
+static int work_alloc(work_t* wk) {{
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  wk->arg = (const casadi_real**) malloc(sizeof(casadi_real*) * (sz_arg > 8 ? sz_arg : 8));
+  wk->res = (casadi_real**) malloc(sizeof(casadi_real*) * (sz_res > 2 ? sz_res : 2));
+  wk->iw = (casadi_int*) malloc(sizeof(casadi_int) * (sz_iw > 1 ? sz_iw : 1));
+  wk->w = (casadi_real*) malloc(sizeof(casadi_real) * (sz_w > 1 ? sz_w : 1));
+  return wk->arg && wk->res && wk->iw && wk->w;
+}}
+
+static void work_free(work_t* wk) {{ free(wk->arg); free(wk->res); free(wk->iw); free(wk->w); }}
+
+/* one step from (q, v) into (qn, vn) */
+static int one_step(work_t* wk, const casadi_real* q, const casadi_real* v, const casadi_real* tau,
+                    const casadi_real* om, casadi_real t, casadi_real h, casadi_real* qn, casadi_real* vn) {{
+  int a = 0;
+  wk->arg[a++] = q; wk->arg[a++] = v; wk->arg[a++] = tau;
+  if (NI) wk->arg[a++] = om;
+  wk->arg[a++] = &t; wk->arg[a++] = &h;
+  wk->res[0] = qn; wk->res[1] = vn;
+  return {fn}(wk->arg, wk->res, wk->iw, wk->w, 0);
+}}
+
+/* K steps of one vehicle: qs (K+1, NQ), vs (K+1, NV) with row 0 the start; tau (K, NJ), om (K, NI)
+   held over each step; times t0 + k h. Returns the number of steps taken (< K: non-finite). */
+int mavpin_run(int K, double t0, double h, double* qs, double* vs, const double* tau, const double* om) {{
+  work_t wk; int k;
+  if (!work_alloc(&wk)) {{ work_free(&wk); return -1; }}
+  for (k = 0; k < K; ++k) {{
+    one_step(&wk, qs + (long) k * NQ, vs + (long) k * NV, tau + (long) k * NJ, om + (long) k * NI,
+             t0 + k * h, h, qs + (long) (k + 1) * NQ, vs + (long) (k + 1) * NV);
+    if (!finite_state(qs + (long) (k + 1) * NQ, vs + (long) (k + 1) * NV)) {{ work_free(&wk); return k + 1; }}
+  }}
+  work_free(&wk);
+  return K;
+}}
+
+/* N vehicles, `steps` steps each, in place: q (N, NQ), v (N, NV), tau (N, NJ), om (N, NI) held;
+   ok[n] = 0 once vehicle n became non-finite (it is not stepped further). */
+int mavpin_batch(int N, int steps, double t0, double h, double* q, double* v, const double* tau,
+                 const double* om, int* ok) {{
+  work_t wk; int n, k, j;
+  casadi_real qn[NQ > 0 ? NQ : 1], vn[NV > 0 ? NV : 1];
+  if (!work_alloc(&wk)) {{ work_free(&wk); return -1; }}
+  for (n = 0; n < N; ++n) {{
+    casadi_real* qq = q + (long) n * NQ; casadi_real* vv = v + (long) n * NV;
+    if (!ok[n]) continue;
+    for (k = 0; k < steps; ++k) {{
+      one_step(&wk, qq, vv, tau + (long) n * NJ, om + (long) n * NI, t0 + k * h, h, qn, vn);
+      for (j = 0; j < NQ; ++j) qq[j] = qn[j];
+      for (j = 0; j < NV; ++j) vv[j] = vn[j];
+      if (!finite_state(qq, vv)) {{ ok[n] = 0; break; }}
+    }}
+  }}
+  work_free(&wk);
+  return 0;
+}}
+"""
+
+
+def cache_dir() -> Path:
+    """Where compiled step libraries are kept: ``$MAVPIN_CACHE/sim`` or ``~/.cache/mavpin/sim``."""
+    d = os.environ.get("MAVPIN_CACHE")
+    return (Path(d) if d else Path.home() / ".cache" / "mavpin") / "sim"
+
+
+@functools.cache
+def _temporary_dir() -> Path:
+    return Path(tempfile.mkdtemp(prefix="mavpin-sim-"))
+
+
+def _writable(path: Path) -> bool:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".probe-")
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(probe)
+    return True
+
+
+def _flags() -> tuple[str, ...]:
+    env = os.environ.get("MAVPIN_SIM_CFLAGS", "").split()
+    return tuple(env) if env else DEFAULT_CFLAGS
+
+
+class CompilerMissing(RuntimeError):
+    """No C compiler, or it failed; the interpreted step is used instead."""
+
+
+def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int) -> Path:
+    """The shared library of ``function`` and the driver (cached by source hash)."""
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise CompilerMissing("no C compiler found ($CC, gcc, cc)")
+    with tempfile.TemporaryDirectory(prefix="mavpin-sim-gen-") as tmp:
+        gen = ca.CodeGenerator("step.c", {"with_header": False, "casadi_real": "double",
+                                          "casadi_int": "long long int"})
+        gen.add(function)
+        gen.generate(tmp + os.sep)
+        source = (Path(tmp) / "step.c").read_text()
+    source += _DRIVER.format(nq=nq, nv=nv, nj=nj, ni=ni, fn=function.name())
+    flags = _flags()
+    key = hashlib.sha256((source + "\0" + " ".join(flags) + "\0" + cc).encode()).hexdigest()[:24]
+    name = f"step-{key}.so"
+    cached = cache_dir() / name
+    if cached.exists():
+        return cached
+    out_dir = cache_dir() if _writable(cache_dir()) else _temporary_dir()
+    if out_dir != cache_dir():
+        print(f"mavpin: note: the cache {cache_dir()} cannot be written; the compiled simulation step goes "
+              f"to {out_dir} for this process only (set MAVPIN_CACHE to a writable directory)", file=sys.stderr)
+    target = out_dir / name
+    with tempfile.TemporaryDirectory(prefix="mavpin-sim-cc-") as tmp:
+        src = Path(tmp) / "step.c"
+        src.write_text(source)
+        lib = Path(tmp) / name
+        try:
+            proc = subprocess.run([cc, *flags, "-fPIC", "-shared", str(src), "-o", str(lib), "-lm"],
+                                  capture_output=True, text=True, timeout=600)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise CompilerMissing(f"{cc} could not be run ({exc})") from None
+        if proc.returncode != 0:
+            raise CompilerMissing(f"{cc} failed: {proc.stderr.strip().splitlines()[-1:] or proc.returncode}")
+        staged = out_dir / f".{name}.{os.getpid()}.tmp"
+        shutil.copyfile(lib, staged)
+        os.replace(staged, target)  # atomic: a concurrent process sees the old or the new file
+    return target
+
+
+_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+def _ptr(a: np.ndarray):
+    return a.ctypes.data_as(_DOUBLE_P)
+
+
+class CompiledStepper:
+    """RK4 steps of ``vehicle`` from the compiled :func:`rk4_step_function` (module docstring).
+
+    vehicle : a :class:`~mavpin.description.vehicle.Vehicle`; wind : as in
+    :func:`rk4_step_function`; compile : ``False`` uses CasADi's interpreter (no compiler needed).
+    Attributes: ``function`` (the ``casadi.Function``), ``compiled`` (True when the C library is
+    used), ``library`` (its path, or ``None``), ``nq``, ``nv``, ``n_joints``, ``n_inputs``.
+    """
+
+    def __init__(self, vehicle, wind=None, compile: bool = True):
+        m = vehicle.model
+        self.vehicle = vehicle
+        self.nq, self.nv, self.n_joints, self.n_inputs = m.nq, m.nv, m.nv - 6, len(vehicle.input_rotors)
+        try:
+            self.function = rk4_step_function(vehicle, wind)
+        except (TypeError, ValueError, NotImplementedError, RuntimeError) as exc:
+            raise ValueError(f"the compiled step needs a constant wind or a wind field written with "
+                             f"CasADi-aware operations (mavpin.backend.ops); building it failed: {exc}") from None
+        self.library, self._lib = None, None
+        if compile:
+            try:
+                self.library = _compile(self.function, self.nq, self.nv, self.n_joints, self.n_inputs)
+                lib = ctypes.CDLL(str(self.library))
+                lib.mavpin_run.restype = ctypes.c_int
+                lib.mavpin_run.argtypes = [ctypes.c_int, ctypes.c_double, ctypes.c_double, _DOUBLE_P,
+                                           _DOUBLE_P, _DOUBLE_P, _DOUBLE_P]
+                lib.mavpin_batch.restype = ctypes.c_int
+                lib.mavpin_batch.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_double, ctypes.c_double,
+                                             _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P,
+                                             ctypes.POINTER(ctypes.c_int)]
+                self._lib = lib
+            except (CompilerMissing, OSError) as exc:
+                print(f"mavpin: note: the simulation step is not compiled ({exc}); using CasADi's "
+                      "interpreter (same results, slower)", file=sys.stderr)
+                self.library = None
+
+    @property
+    def compiled(self) -> bool:
+        return self._lib is not None
+
+    # -- inputs ------------------------------------------------------------------------------
+    def _rows(self, x, K: int, n: int, label: str) -> np.ndarray:
+        """``x`` as a C-contiguous (K, n) array: ``None`` → zeros, one row → repeated."""
+        if x is None:
+            if n and label == "omega_in":
+                raise ValueError(f"vehicle {self.vehicle.name!r} has {n} input rotors: give omega_in [rad/s]")
+            return np.zeros((K, max(n, 1)))
+        a = np.asarray(x, dtype=float)
+        if a.ndim == 1:
+            a = np.broadcast_to(a, (K, a.size))
+        if a.shape != (K, n):
+            raise ValueError(f"{label} has shape {a.shape}; expected ({K}, {n}) or ({n},)")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{label} holds non-finite values")
+        return np.ascontiguousarray(a) if n else np.zeros((K, 1))
+
+    # -- one vehicle ---------------------------------------------------------------------------
+    def step(self, q, v, tau=None, omega_in=None, t: float = 0.0, h: float = 1e-3):
+        """One step: ``(q_next, v_next)``."""
+        qs, vs, _ = self.run(q, v, 1, tau, omega_in, t, h)
+        return qs[1], vs[1]
+
+    def run(self, q0, v0, K: int, tau=None, omega_in=None, t0: float = 0.0, h: float = 1e-3):
+        """``K`` steps of size ``h`` [s] from ``(q0, v0)`` at ``t0`` [s]: ``(q (K+1, nq), v (K+1, nv),
+        steps)`` with row 0 the start; ``tau`` (K, nv − 6) or (nv − 6,), ``omega_in`` (K, n_in) or
+        (n_in,), held over each step. ``steps < K`` when the state became non-finite (rows after it
+        are undefined)."""
+        K = int(K)
+        tau = self._rows(tau, K, self.n_joints, "tau")
+        om = self._rows(omega_in, K, self.n_inputs, "omega_in")
+        qs = np.zeros((K + 1, self.nq))
+        vs = np.zeros((K + 1, self.nv))
+        qs[0], vs[0] = q0, v0
+        if self._lib is not None:
+            done = self._lib.mavpin_run(K, float(t0), float(h), _ptr(qs), _ptr(vs), _ptr(tau), _ptr(om))
+            if done < 0:
+                raise MemoryError("the compiled step could not allocate its workspace")
+            return qs, vs, int(done)
+        for k in range(K):
+            args = [qs[k], vs[k], tau[k]] + ([om[k]] if self.n_inputs else []) + [t0 + k * h, h]
+            qn, vn = self.function(*args)
+            qs[k + 1], vs[k + 1] = np.asarray(qn).ravel(), np.asarray(vn).ravel()
+            if not (np.all(np.isfinite(qs[k + 1])) and np.all(np.isfinite(vs[k + 1]))):
+                return qs, vs, k + 1
+        return qs, vs, K
+
+    # -- many vehicles -------------------------------------------------------------------------
+    def batch(self, q, v, tau=None, omega_in=None, t0: float = 0.0, h: float = 1e-3, steps: int = 1,
+              threads: int | None = None):
+        """``N`` vehicles at once, ``steps`` steps of ``h`` [s] each from ``t0``: ``q`` (N, nq),
+        ``v`` (N, nv), ``tau`` (N, nv − 6) or (nv − 6,), ``omega_in`` (N, n_in) or (n_in,) held.
+        Returns ``(q, v, ok)`` (new arrays; ``ok`` (N,) False for a vehicle that became
+        non-finite). ``threads`` (default: the CPUs this process may use) split the vehicles."""
+        q = np.array(q, dtype=float, order="C", ndmin=2)
+        v = np.array(v, dtype=float, order="C", ndmin=2)
+        N = q.shape[0]
+        if q.shape != (N, self.nq) or v.shape != (N, self.nv):
+            raise ValueError(f"q has shape {q.shape} and v {v.shape}; expected ({N}, {self.nq}) and ({N}, {self.nv})")
+        tau = self._rows(tau, N, self.n_joints, "tau")
+        om = self._rows(omega_in, N, self.n_inputs, "omega_in")
+        ok = np.ones(N, dtype=np.intc)
+        if self._lib is None:
+            fm = self.function.map(N)
+            for k in range(int(steps)):
+                args = [q.T, v.T, tau.T[:self.n_joints]] + ([om.T] if self.n_inputs else []) + [t0 + k * h, h]
+                qn, vn = fm(*args)
+                q, v = np.array(qn).T.copy(), np.array(vn).T.copy()
+            ok[:] = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1)
+            return q, v, ok.astype(bool)
+        threads = max(1, min(threads or len(os.sched_getaffinity(0)), N))
+        bounds = np.linspace(0, N, threads + 1).astype(int)
+
+        def work(a, b):
+            if b > a:
+                self._lib.mavpin_batch(b - a, int(steps), float(t0), float(h), _ptr(q[a:b]), _ptr(v[a:b]),
+                                       _ptr(tau[a:b]), _ptr(om[a:b]),
+                                       ok[a:b].ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+
+        if threads == 1:
+            work(0, N)
+        else:
+            pool = [threading.Thread(target=work, args=(bounds[i], bounds[i + 1])) for i in range(threads)]
+            for th in pool:
+                th.start()
+            for th in pool:
+                th.join()
+        return q, v, ok.astype(bool)
