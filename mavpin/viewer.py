@@ -402,7 +402,7 @@ def _quat_xyzw(R: np.ndarray) -> np.ndarray:
 
 
 def _add_flight(scene: _Scene, g, c, vehicle: Vehicle, parts: list, sizes: dict, fr: _Frames,
-                k: int, colour: int, animated: bool):
+                k: int, colour: int, animated: bool, scale: float = 1.0):
     m = vehicle.model
     data = m.createData()
     base = f"/meshcat/mavpin/flight{k}"
@@ -426,6 +426,8 @@ def _add_flight(scene: _Scene, g, c, vehicle: Vehicle, parts: list, sizes: dict,
                    np.array([_quat_xyzw(T[:3, :3]) for T in local[:, j]]))
         else:
             _set_transform(scene, c, jp[j], local[0, j])
+    if scale != 1.0:
+        scene.commands.append(c.SetProperty("scale", [scale] * 3, _mp(jp[1])).lower())
     for p in parts:
         _set_object(scene, g, c, f"{jp[p.joint_id]}/{p.name}", p.geometry, p.material, p.placement)
     L = sizes["L"]
@@ -437,7 +439,7 @@ def _add_flight(scene: _Scene, g, c, vehicle: Vehicle, parts: list, sizes: dict,
         world = np.empty((K, 3))
         for i in range(K):
             pin.forwardKinematics(m, data, fr.q[i])
-            world[i] = pin.centerOfMass(m, data, fr.q[i], False)
+            world[i] = data.oMi[1].act(scale * com_b[i])
         _track(scene, f"{base}/com", "position", "vector3", fr.t, world)
     else:
         _set_object(scene, g, c, f"{jp[1]}/com", sphere, com_mat, _T(p=com_b[0]))
@@ -456,13 +458,13 @@ def _add_flight(scene: _Scene, g, c, vehicle: Vehicle, parts: list, sizes: dict,
         _set_object(scene, g, c, f"{a}/shaft/cyl", g.Cylinder(1.0, 0.025 * L), arrow_mat, _T(p=[0, 0.5, 0]))
         _set_object(scene, g, c, f"{a}/head/cone", g.Cylinder(0.12 * L, radiusTop=0.0, radiusBottom=0.06 * L),
                     arrow_mat, _T(p=[0, 0.06 * L, 0]))
-        scale = np.c_[np.ones(K), length, np.ones(K)]
+        stretch = np.c_[np.ones(K), length, np.ones(K)]
         tip = np.c_[np.zeros(K), length, np.zeros(K)]
         if animated and np.ptp(length) > 0:
-            _track(scene, f"{a}/shaft", "scale", "vector3", fr.t, scale)
+            _track(scene, f"{a}/shaft", "scale", "vector3", fr.t, stretch)
             _track(scene, f"{a}/head", "position", "vector3", fr.t, tip)
         else:
-            scene.commands.append(c.SetProperty("scale", scale[0].tolist(), _mp(f"{a}/shaft")).lower())
+            scene.commands.append(c.SetProperty("scale", stretch[0].tolist(), _mp(f"{a}/shaft")).lower())
             _set_transform(scene, c, f"{a}/head", _T(p=tip[0]))
     if animated:
         pts = fr.q[:, :3].astype(np.float32)
@@ -482,19 +484,27 @@ def _mp(path: str):
     return MPath(tuple(p for p in path.split("/") if p))
 
 
-def _camera(scene: _Scene, c, frames: list[_Frames], L: float):
+def _camera(frames: list[_Frames], L: float) -> dict:
+    """A camera (world coordinates, z up) that sees every path and the vehicle: looking at the
+    centre of their bounding box from the front right, above."""
     pts = np.vstack([f.q[:, :3] for f in frames])
     lo, hi = pts.min(axis=0) - 1.5 * L, pts.max(axis=0) + 1.5 * L
     centre = 0.5 * (lo + hi)
-    radius = 0.5 * float(np.linalg.norm(hi - lo))
-    d = 1.9 * radius
-    off = d * np.array([0.55, -0.7, 0.45]) / np.linalg.norm([0.55, -0.7, 0.45])
-    _set_transform(scene, c, "/Cameras/default", _T(p=centre))
-    cam = _mp("/Cameras/default/rotated/<object>")
-    # the camera's parent is rotated by Rx(π/2): world (a, b, c) is (a, c, −b) there
-    scene.commands.append(c.SetProperty("position", [float(off[0]), float(off[2]), float(-off[1])], cam).lower())
-    scene.commands.append(c.SetProperty("far", float(20 * d + 100), cam).lower())
-    scene.commands.append(c.SetProperty("near", float(max(d / 2000, 1e-3)), cam).lower())
+    d = 1.05 * float(np.linalg.norm(hi - lo))
+    direction = np.array([0.55, -0.75, 0.5])
+    eye = centre + d * direction / np.linalg.norm(direction)
+    return {"position": eye.tolist(), "target": centre.tolist(), "near": max(d / 1000, 1e-3),
+            "far": 20 * d + 100, "fov": 50}
+
+
+def _auto_scale(frames: list[_Frames], L: float, animated: bool) -> float:
+    """The drawing scale of the vehicle: 1 for the vehicle alone; for flights, large enough that
+    the vehicle's span is 2.5 % of the scene's diagonal (never below 1)."""
+    if not animated:
+        return 1.0
+    pts = np.vstack([f.q[:, :3] for f in frames])
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    return float(max(1.0, round(0.025 * diag / L, 1)))
 
 
 def _animation_command(scene: _Scene) -> dict | None:
@@ -520,9 +530,14 @@ def flights_from(trajectories, labels=None) -> list[Flight]:
     return [Flight(t, str(lab)) for t, lab in zip(trajectories, labels)]
 
 
-def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames: int = MAX_FRAMES) -> str:
+def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames: int = MAX_FRAMES,
+              vehicle_scale: float | None = None) -> str:
     """The HTML text of a page with ``vehicle`` alone (no flights: at its neutral configuration
-    with its hover thrust) or flying every :class:`Flight` of ``flights`` (or trajectories)."""
+    with its hover thrust) or flying every :class:`Flight` of ``flights`` (or trajectories).
+
+    ``vehicle_scale``: the vehicle is drawn that many times its size about its body origin
+    (paths stay true to scale); ``None``: 1 for the vehicle alone, else the smallest scale ≥ 1
+    that makes its span 2.5 % of the scene's diagonal (the page's legend states the scale)."""
     g, c, umsgpack = _meshcat()
     flights = [f if isinstance(f, Flight) else Flight(f, f"flight {i + 1}") for i, f in enumerate(flights)]
     if len(flights) > MAX_FLIGHTS:
@@ -534,15 +549,24 @@ def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames
     animated = bool(flights)
     frames = [_frames(vehicle, f.trajectory, f.label or f"flight {i + 1}", max_frames)
               for i, f in enumerate(flights)] or [_static_frames(vehicle)]
+    if vehicle_scale is None:
+        scale = _auto_scale(frames, sizes["L"], animated)
+    elif isinstance(vehicle_scale, (int, float)) and math.isfinite(vehicle_scale) and 0 < vehicle_scale <= 1000:
+        scale = float(vehicle_scale)
+    else:
+        raise ValueError(f"vehicle_scale={vehicle_scale!r} must be a number in (0, 1000] (or None: automatic)")
+    if scale != 1.0:
+        scene.notes.append(f"vehicle drawn {scale:g} times its size (paths true to scale)")
     info = {}
     for k, fr in enumerate(frames):
-        info = _add_flight(scene, g, c, vehicle, parts, sizes, fr, k, COLOURS[k % len(COLOURS)], animated)
+        info = _add_flight(scene, g, c, vehicle, parts, sizes, fr, k, COLOURS[k % len(COLOURS)], animated,
+                           scale)
         if fr.note:
             scene.notes.append(fr.note)
         if np.isnan(fr.speeds).any():
             scene.notes.append(f"{fr.label or vehicle.name}: rotor speeds unknown for "
                                f"{int(np.isnan(fr.speeds).any(axis=0).sum())} rotor(s): no thrust arrow")
-    _camera(scene, c, frames, sizes["L"])
+    camera = _camera(frames, sizes["L"] * scale)
     anim = _animation_command(scene)
     blobs = [umsgpack.packb(cmd) for cmd in scene.commands]
     if anim is not None:
@@ -550,6 +574,7 @@ def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames
     duration = float(max(f.t[-1] for f in frames)) if animated else 0.0
     t0 = float(min(f.t[0] for f in frames)) if animated else 0.0
     config = {"title": title or vehicle.name, "vehicle": vehicle.name, "duration": duration, "t0": t0,
+              "camera": camera, "scale": scale,
               "flights": scene.flights_js, "notes": scene.notes,
               "thrust": (f"thrust arrows: {info['thrust_length_m']:.3g} m = m g / n = "
                          f"{info['thrust_share_N']:.3g} N per rotor")}
@@ -557,10 +582,10 @@ def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames
 
 
 def write_html(path, vehicle: Vehicle, flights=(), title: str | None = None,
-               max_frames: int = MAX_FRAMES) -> Path:
+               max_frames: int = MAX_FRAMES, vehicle_scale: float | None = None) -> Path:
     """Write :func:`page_html` to ``path`` (UTF-8) and return the path; refuses (``ViewerError``)
     a page larger than :data:`MAX_PAGE_BYTES`."""
-    text = page_html(vehicle, flights, title, max_frames).encode("utf-8")
+    text = page_html(vehicle, flights, title, max_frames, vehicle_scale).encode("utf-8")
     if len(text) > MAX_PAGE_BYTES:
         raise ViewerError(f"the page would be {len(text) / 2**20:.1f} MiB, more than "
                           f"{MAX_PAGE_BYTES / 2**20:.0f} MiB; show fewer trajectories or frames (max_frames)")
@@ -597,6 +622,18 @@ _SCRIPT = r"""
     for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
     viewer.handle_command_bytearray(bytes);
   }
+  // the camera without a parent, in three.js's own world (y up); meshcat's scene root turns
+  // {s} (z up) into it by Rx(-90 deg): (x, y, z) -> (x, z, -y)
+  const cam = cfg.camera, camera = viewer.camera, w = (p) => [p[0], p[2], -p[1]];
+  viewer.controls.dispose();
+  if (camera.parent) camera.parent.remove(camera);
+  camera.up.set(0, 1, 0);
+  camera.position.fromArray(w(cam.position));
+  camera.near = cam.near; camera.far = cam.far; camera.fov = cam.fov;
+  viewer.set_camera(camera);
+  viewer.controls.target.fromArray(w(cam.target));
+  viewer.controls.update();
+  viewer.set_3d_pane_size();
   const an = viewer.animator;
   try { an.folder.domElement.style.display = "none"; } catch (e) {}
   for (const a of an.actions) { a.play(); }

@@ -171,6 +171,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "with the Pinocchio replay dotted; over time [s] position [m], roll/pitch/yaw "
                              "(z-y-x) [deg], angular velocity in {b} [rad/s], rotor speeds [rad/s], joints "
                              "[deg or m], wing angle of attack [deg], shaft/electrical power [W], energy [J]")
+    parser.add_argument("--html", metavar="FILE",
+                        help="write the plan as a 3-D replay page (one offline .html file, mavpin.viewer)")
     parser.add_argument("--csv", metavar="FILE",
                         help="write the plan's trajectory at its N+1 nodes as CSV, the format of "
                              "'mavpin simulate --csv' (units in the headers: t [s], position of {b} "
@@ -244,8 +246,9 @@ def _problem_from_args(args):
             raise ProblemError(f"--plot {args.plot}: plotting needs matplotlib, which is not installed "
                                "(pip install 'mavpin[plot]')")
     for option, path in (("--csv", args.csv), ("--npz", _npz_path(args.npz)),
-                         ("--plot", args.plot)):  # before any solve
-        err = output_path_error(option, path, plot_types if option == "--plot" else None) if path else None
+                         ("--plot", args.plot), ("--html", args.html)):  # before any solve
+        err = output_path_error(option, path, plot_types if option == "--plot" else
+                                {".html", ".htm"} if option == "--html" else None) if path else None
         if err:
             raise ProblemError(err)
     plant = load_plant(args.vehicle, speed_max=args.speed_max, wind=args.wind,
@@ -323,6 +326,11 @@ def run(args) -> int:
 
         fig = plots.plan_figure(result, plots.plan_title(plant.name, args.to, args.yaw))
         files["plot"] = str(save_figure(fig, args.plot))
+    if args.html:
+        from mavpin.viewer import Flight, write_html
+
+        files["html"] = str(write_html(args.html, plant.vehicle, [Flight(result.trajectory, "plan")],
+                                       title=f"{plant.name}: plan to {tuple(args.to)} m, yaw {args.yaw:g} deg"))
     for option, path in files.items():
         print(f"wrote {path}", file=out)
     if args.json:

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from mavpin.cli.common import refuse
+from mavpin.cli.common import output_path_error, refuse
 
 NAME = "reproduce"
 HELP = "reproduce the thesis's optimal-control experiments"
@@ -26,6 +26,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="thesis_reproduction", metavar="DIR", help="output directory")
     parser.add_argument("--guesses", type=int, default=10, help="initial guesses in the study (default 10)")
     parser.add_argument("--no-figures", action="store_true", help="tables only")
+    parser.add_argument("--html", metavar="FILE",
+                        help="also write one 3-D replay page (offline .html, mavpin.viewer) with the 12 "
+                             "shooting/IPOPT paths of Table 4.2, labelled by final yaw and position [m]")
+
+
+def thesis_page(path, results) -> Path:
+    """The 3-D replay page of the 12 plans of Table 4.2 (``results`` in the order of
+    :func:`optimal_control.thesis.cases`) in one scene, on the Phantom 2 they were planned for."""
+    from mavpin import load_vehicle
+    from mavpin.viewer import Flight, write_html
+
+    from ..thesis import cases
+
+    trajectories = [r.trajectory for r in results]
+    vehicle = load_vehicle("phantom2", rotors=str(trajectories[0].meta.get("rotor_model") or "lumped"))
+    return write_html(path, vehicle, [Flight(t, c.label) for t, c in zip(trajectories, cases())],
+                      title="Table 4.2: the 12 minimum-torque plans (Phantom 2, 5 s)")
 
 
 def run(args) -> int:
@@ -34,6 +51,9 @@ def run(args) -> int:
 
     if args.guesses < 1:
         return refuse(NAME, f"--guesses must be ≥ 1, got {args.guesses}")
+    err = output_path_error("--html", args.html, {".html", ".htm"}) if args.html else None
+    if err:
+        return refuse(NAME, err)
 
     def progress(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
@@ -43,6 +63,11 @@ def run(args) -> int:
     ok = all(r["success"] for r in payload["rows"] if r["config"].startswith("shooting/ipopt"))
     for path in written_since(args.out, started):
         print(f"wrote {path}")
+    if args.html:
+        from ..thesis import solve_cases
+
+        progress("the 12 shooting/ipopt plans again for the 3-D page ...")
+        print(f"wrote {thesis_page(args.html, solve_cases([('shooting', 'ipopt')])['shooting/ipopt'])}")
     return 0 if ok else 1
 
 
