@@ -35,15 +35,18 @@ def _span(ax, axis="y") -> float:
     return hi - lo
 
 
+def _tick_texts(axis) -> tuple[list[str], str]:
+    """The tick labels and the offset text (``1e-9+8.0016e2``) the axis draws, formatted as
+    drawing formats them (without rendering the figure)."""
+    fmt = axis.get_major_formatter()
+    labels = fmt.format_ticks(axis.get_majorticklocs())
+    return labels, fmt.get_offset()
+
+
 def _offset_texts(fig) -> list[str]:
-    """Every tick formatter's offset text (``1e-9+8.0016e2``), after drawing."""
-    fig.canvas.draw()
-    out = []
-    for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)):
-            if axis is not None:
-                out.append(axis.get_major_formatter().get_offset())
-    return out
+    """Every axis's offset text."""
+    return [_tick_texts(axis)[1] for ax in fig.axes
+            for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)) if axis is not None]
 
 
 @pytest.fixture(scope="module")
@@ -62,11 +65,10 @@ def plan_y0():
 
 @pytest.fixture(scope="module")
 def plan_fig(plan_y0):
-    """:func:`optimal_control.plots.plan_figure` of :func:`plan_y0`, drawn once."""
+    """:func:`optimal_control.plots.plan_figure` of :func:`plan_y0`, made once."""
     from optimal_control import plots
 
     fig = plots.plan_figure(plan_y0)
-    fig.canvas.draw()
     yield fig
     plotting.pyplot().close(fig)
 
@@ -127,7 +129,7 @@ def test_hover_noise_is_drawn_flat_with_plain_tick_labels(hover):
     assert _span(p["angular_rate"]) >= plotting.MIN_SPAN["angular_rate"]
     assert _span(p["rotor_speed"]) >= plotting.MIN_SPAN["rotor_speed"]
     assert set(_offset_texts(fig)) == {""}  # no '1e-9+8.001598848e2'
-    labels = [t.get_text() for t in p["rotor_speed"].get_yticklabels()]
+    labels, _ = _tick_texts(p["rotor_speed"].yaxis)
     assert labels and not any("e" in s for s in labels)
     plotting.pyplot().close(fig)
 
