@@ -33,7 +33,7 @@ import numpy as np
 
 __all__ = ["MIN_SPAN", "pyplot", "plain_axis", "format_point", "attitude_zyx", "joint_series",
            "angles_of_attack", "rotor_speed_series", "actuator_power", "cumulative_energy",
-           "flight_figure", "path_axes", "save_figure", "REPLAY_LABEL"]
+           "flight_figure", "path_axes", "save_figure", "REPLAY_LABEL", "MAX_POINTS"]
 
 MIN_SPAN = {"position": 1.0, "attitude": 2.0, "angular_rate": 0.2, "rotor_speed": 20.0,
             "joint": 2.0, "joint_m": 0.02, "alpha": 2.0, "power": 2.0, "energy": 2.0}
@@ -257,12 +257,25 @@ def flight_figure(trajectory, *, title: str, vehicle=None, rotor_speeds=None, po
     attack; node_times : times [s] marked on the position panel (a plan's nodes).
     """
     plt = pyplot()
-    tr, t = trajectory, trajectory.t
-    joints = joint_series(tr, vehicle)
-    alphas = angles_of_attack(vehicle, t, tr.q, tr.v, wind) if vehicle is not None else {}
+    tr = trajectory
     rnames, speeds = rotor_speeds if rotor_speeds is not None else rotor_speed_series(tr, vehicle)
     if power is None and vehicle is not None:
         power = actuator_power(tr, vehicle)
+    energy = None
+    if power is not None and len(power[0]):  # integrated on every sample, before thinning
+        energy = (cumulative_energy(tr.t, np.sum(power[1], axis=1)),
+                  cumulative_energy(tr.t, np.nansum(power[2], axis=1)) if np.isfinite(power[2]).any() else None)
+    idx = _thinned(tr.K)
+    if idx is not None:
+        tr = _subset(tr, idx)
+        speeds = np.asarray(speeds)[idx]
+        if power is not None:
+            power = (power[0], np.asarray(power[1])[idx], np.asarray(power[2])[idx])
+        if energy is not None:
+            energy = tuple(None if e is None else e[idx] for e in energy)
+    t = tr.t
+    joints = joint_series(tr, vehicle)
+    alphas = angles_of_attack(vehicle, t, tr.q, tr.v, wind) if vehicle is not None else {}
     rows = ["position", "attitude", "angular_rate", "rotor_speed"]
     rows += ["joint"] if joints else []
     rows += ["alpha"] if alphas else []
@@ -330,19 +343,16 @@ def flight_figure(trajectory, *, title: str, vehicle=None, rotor_speeds=None, po
         ax = axes["power"]
         for i, name in enumerate(names):
             ax.plot(t, mech[:, i], lw=0.9, label=f"{name} shaft")
-        total = np.sum(mech, axis=1)
-        ax.plot(t, total, "k", lw=1.6, label="total shaft τ·θ̇")
-        has_el = np.isfinite(elec).any()
-        if has_el:
-            total_el = np.nansum(elec, axis=1)
-            ax.plot(t, total_el, "k--", lw=1.6, label="total electrical u·i")
+        ax.plot(t, np.sum(mech, axis=1), "k", lw=1.6, label="total shaft τ·θ̇")
+        if energy[1] is not None:
+            ax.plot(t, np.nansum(elec, axis=1), "k--", lw=1.6, label="total electrical u·i")
         ax.set_ylabel("power [W]")
         plain_axis(ax, MIN_SPAN["power"])
         _legend(ax, len(names) + 2)
         ax = axes["energy"]
-        ax.plot(t, cumulative_energy(t, total), "k", label="shaft")
-        if has_el:
-            ax.plot(t, cumulative_energy(t, total_el), "k--", label="electrical")
+        ax.plot(t, energy[0], "k", label="shaft")
+        if energy[1] is not None:
+            ax.plot(t, energy[1], "k--", label="electrical")
         ax.set_ylabel("energy since\nstart [J]")
         plain_axis(ax, MIN_SPAN["energy"])
         _legend(ax, 2)
@@ -357,6 +367,27 @@ def flight_figure(trajectory, *, title: str, vehicle=None, rotor_speeds=None, po
     fig.suptitle(title, fontsize=10)
     fig.panels = axes  # the time-series axes by quantity, for callers and tests
     return fig
+
+
+MAX_POINTS = 20_000
+"""Most samples a flight figure draws per line; a longer run is thinned to every k-th sample
+(and its last) after its energy has been integrated on every sample."""
+
+
+def _thinned(K: int):
+    if K <= MAX_POINTS:
+        return None
+    step = -(-K // MAX_POINTS)
+    return np.unique(np.r_[np.arange(0, K, step), K - 1])
+
+
+def _subset(tr, idx):
+    from .trajectory import Trajectory
+
+    return Trajectory(tr.t[idx], tr.q[idx], tr.v[idx], tr.joint_names, tr.joint_nq, tr.joint_kinds,
+                      {g: a[idx] for g, a in tr.inputs.items()}, dict(tr.input_names),
+                      {g: ("linear" if r == "hermite" else r) for g, r in tr.input_rules.items()}, {},
+                      dict(tr.meta))
 
 
 def save_figure(fig, path) -> Path:

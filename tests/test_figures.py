@@ -281,3 +281,16 @@ def test_a_plan_figure_has_power_and_energy(plan_fig):
     assert list(fig.panels) == ["position", "attitude", "angular_rate", "rotor_speed", "power", "energy"]
     total = [ln for ln in fig.panels["power"].get_lines() if ln.get_label() == "total shaft τ·θ̇"][0]
     assert 20.0 < float(np.mean(total.get_ydata())) < 200.0  # tens of watts for a 1.3 kg quadrotor
+
+
+def test_a_long_run_is_thinned_for_drawing_but_integrated_on_every_sample(hover, monkeypatch):
+    veh, run = hover
+    monkeypatch.setattr(plotting, "MAX_POINTS", 10)
+    fig = simulation_figure(run, veh)
+    total = run.mechanical_power.sum(axis=1)
+    full = plotting.cumulative_energy(run.t, total)
+    line = fig.panels["energy"].get_lines()[0]
+    assert len(line.get_xdata()) <= 11 and line.get_xdata()[-1] == run.t[-1]
+    assert line.get_ydata()[-1] == full[-1]  # the energy of every sample, not of the thinned ones
+    assert len(fig.panels["position"].get_lines()[0].get_xdata()) == len(line.get_xdata())
+    plotting.pyplot().close(fig)
