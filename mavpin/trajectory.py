@@ -517,8 +517,11 @@ class Trajectory:
     @classmethod
     def from_parquet(cls, path) -> "Trajectory":
         """Read a file written by :meth:`to_parquet` and validate it as :meth:`from_npz` does."""
-        pa, pq = _pyarrow("from_parquet")
         where = _printable(str(path))
+        try:
+            pa, pq = _pyarrow("from_parquet")
+        except ModuleNotFoundError as exc:
+            raise TrajectoryFileError(f"{where}: cannot read the trajectory: {exc}") from None
         _check_size(path, where)
         try:
             pf = pq.ParquetFile(path)
@@ -551,6 +554,19 @@ class Trajectory:
             cols.append(col.to_numpy().astype(float))
         data = np.column_stack(cols) if cols else np.zeros((0, 0))
         return _from_table(header, names, data, where, "the column names")
+
+    @classmethod
+    def from_file(cls, path) -> "Trajectory":
+        """Read a trajectory file by its suffix: ``.npz`` (:meth:`from_npz`), ``.json``
+        (:meth:`from_json`), ``.csv`` (:meth:`from_csv`), ``.parquet`` or ``.pq``
+        (:meth:`from_parquet`)."""
+        readers = {".npz": cls.from_npz, ".json": cls.from_json, ".csv": cls.from_csv,
+                   ".parquet": cls.from_parquet, ".pq": cls.from_parquet}
+        suffix = Path(path).suffix.lower()
+        if suffix not in readers:
+            raise TrajectoryFileError(f"{_printable(str(path))}: unknown trajectory file type "
+                                      f"{_printable(suffix or '(none)')!r}; use .npz, .json, .csv or .parquet")
+        return readers[suffix](path)
 
     def to_json(self, path) -> Path:
         """Write :meth:`to_dict` as JSON (UTF-8; floats in ``repr`` precision, an exact round

@@ -301,3 +301,23 @@ def test_the_doc_lists_every_column_name_the_code_writes(simulated):
                  "`qdd_<joint> [rad/s²]`", "`u_<motor> [V]`", "`omega_<rotor>_slope [rad/s²]`"):
         assert name in text, name
     assert f'`format_version = "MAJOR.MINOR"`' in text and f'`"{FORMAT_VERSION}"`' in text
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json"])
+def test_simulate_replays_a_trajectory_file_of_any_format(tmp_path, capsys, fmt):
+    npz = tmp_path / "run.npz"
+    assert main(["simulate", "phantom2", "--rotors", "lumped", "--duration", "0.05", "--npz", str(npz)]) == 0
+    other = FORMATS[fmt][0](Trajectory.from_npz(npz), tmp_path / f"run.{fmt}")
+    capsys.readouterr()
+    assert main(["simulate", "--plan", str(other), "--dt", "0.01"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(rf"^plan file +{re.escape(str(other))}$", out, flags=re.M)
+    dp = float(re.search(r"^plan end \|dp\| +(\S+)", out, flags=re.M).group(1))
+    assert dp < 1e-12  # the same run, replayed from the other container
+
+
+def test_an_unknown_trajectory_suffix_is_one_line(tmp_path, capsys):
+    (tmp_path / "run.txt").write_text(SECRET)
+    assert main(["simulate", "--plan", str(tmp_path / "run.txt")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "unknown trajectory file type '.txt'" in err and "SECRET" not in err

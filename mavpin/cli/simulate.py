@@ -40,7 +40,8 @@ Status: "success" needs the integration to reach the final time ("integration_ok
 to break no limit; "violations" lists every limit broken (rotor speed limits, joint position,
 velocity and effort limits, motor voltage/current saturation, a hover the rotors cannot hold).
 --plan FILE.npz replays a saved trajectory open loop ('mavpin plan --npz', or 'mavpin simulate
---npz'): its first state, its inputs by their hold rules (mavpin.simulate(vehicle, trajectory)),
+--npz; or the same trajectory as .csv, .json or .parquet, docs/trajectory-format.md): its first
+state, its inputs by their hold rules (mavpin.simulate(vehicle, trajectory)),
 over its duration, in the file's constant wind [m/s, in {s}] if it records one (a plan in a wind
 field f(p, t) is refused: replay it from Python); the vehicle is VEHICLE or the one the file
 names, loaded with the file's rotor model. The summary adds the difference between the replay's final state and the file's last
@@ -82,8 +83,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                             "('mavpin trim') and hold its inputs; the drift is then the distance "
                             "from the trim's straight path")
     group.add_argument("--plan", metavar="FILE.npz",
-                       help="replay this saved trajectory (mavpin plan --npz, mavpin simulate --npz) "
-                            "open loop: its first state, inputs and duration")
+                       help="replay this saved trajectory (mavpin plan --npz, mavpin simulate --npz; "
+                            "also .csv, .json, .parquet trajectory files) open loop: its first state, "
+                            "inputs and duration")
     parser.add_argument("--climb", type=climb_angle, default=0.0, metavar="GAMMA",
                         help="with --trim: climb angle of the path [rad], in (-pi/2, pi/2) (default 0)")
     parser.set_defaults(simulate_parser=parser)
@@ -261,7 +263,7 @@ def run(args) -> int:
     traj = None
     if args.plan is not None:
         try:
-            traj = Trajectory.from_npz(args.plan)
+            traj = Trajectory.from_file(args.plan)
         except TrajectoryFileError as exc:
             return refuse(NAME, f"--plan: {exc}")
         vehicle = args.vehicle or _plan_vehicle(traj.meta)
