@@ -249,6 +249,134 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
             p_el[k, i] = u[j.name] * amps[k, i]
 
 
+def _fixed_rotor_geometry(vehicle) -> bool:
+    """True when every rotor's wrench in ``{b}`` is the same at every configuration: its frame is
+    on the body, or on its own rotor joint hung on the body (the rotor turning about its own
+    axis leaves its axial wrench unchanged)."""
+    m = vehicle.model
+    for r in vehicle.rotors:
+        if r.parent_joint_id == 1:
+            continue
+        if r.joint_id is None or r.parent_joint_id != r.joint_id or m.parents[r.joint_id] != 1:
+            return False
+    return True
+
+
+def _aero_in_body(vehicle, t, q, v, wind) -> np.ndarray | None:
+    """Wing and body-drag wrench in ``{b}`` (N, 6), thesis order, at every output time: the joint
+    kinematics from Pinocchio (one workspace), the wrenches from the closed-form hooks mapped over
+    all times in one CasADi call. ``None`` when the wind is not CasADi-aware (caller falls back)."""
+    import casadi as ca
+
+    from .aero.hooks import aero_wrench_on_joint
+    from .wind import as_wind
+
+    m = vehicle.model
+    w = as_wind(wind)
+    joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)})
+    N = len(t)
+    data = m.createData()
+    V = np.zeros((len(joints), N, 6))
+    T = np.zeros((len(joints), N, 4, 4))
+    T_sb = np.zeros((N, 4, 4))
+    for k in range(N):
+        pin.forwardKinematics(m, data, q[k], v[k])
+        T_sb[k] = data.oMi[1].homogeneous
+        for i, j in enumerate(joints):
+            x = data.v[j].vector  # Pinocchio (v, ω) → thesis (ω, v)
+            V[i, k, :3], V[i, k, 3:] = x[3:], x[:3]
+            T[i, k] = data.oMi[j].homogeneous
+    out = np.zeros((N, 6))
+    for i, j in enumerate(joints):
+        Vs, Rs, ps, ts = ca.SX.sym("V", 6), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("t")
+        try:
+            F = aero_wrench_on_joint(vehicle, j, Vs, Rs, ps, wind=w, t=ts)
+        except (TypeError, ValueError, NotImplementedError, RuntimeError):
+            return None
+        f = ca.Function("aero", [Vs, Rs, ps, ts], [F]).map(N)
+        F_k = np.asarray(f(V[i].T, np.hstack(list(T[i, :, :3, :3])), T[i, :, :3, 3].T,
+                           np.asarray(t, float)[None, :])).T
+        T_kb = np.linalg.solve(T[i], T_sb)  # F_b = [Ad_{T_kb}]ᵀ F_k, Ad = [[R, 0], [[p] R, R]]
+        R, pk = T_kb[:, :3, :3], T_kb[:, :3, 3]
+        Ad = np.zeros((N, 6, 6))
+        Ad[:, :3, :3] = R
+        Ad[:, 3:, 3:] = R
+        P = np.zeros((N, 3, 3))  # [p] of every sample
+        P[:, 0, 1], P[:, 0, 2], P[:, 1, 2] = -pk[:, 2], pk[:, 1], -pk[:, 0]
+        P[:, 1, 0], P[:, 2, 0], P[:, 2, 1] = pk[:, 2], -pk[:, 1], pk[:, 0]
+        Ad[:, 3:, :3] = np.einsum("nij,njk->nik", P, R)
+        out += np.einsum("nji,nj->ni", Ad, F_k)
+    return out
+
+
+def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
+                speeds_all, wr, aero, p_mech, volts, p_el, amps):
+    """All rows of the output arrays at once (what :func:`_record_one` does row by row)."""
+    from .motor import motor_voltage
+
+    m = vehicle.model
+    N = len(t)
+    for k in range(N):
+        tau, om = controls(t[k], v[k], q[k])
+        tau_all[k] = tau[6:]
+        if om is not None:
+            om_all[k] = om
+    tau_full = np.concatenate([np.zeros((N, 6)), tau_all], axis=1)
+    kin = 0
+    for i, r in enumerate(vehicle.rotors):
+        if r.joint_id is not None:
+            speeds_all[:, i] = r.direction * v[:, m.joints[r.joint_id].idx_v]
+        else:
+            speeds_all[:, i] = om_all[:, kin]
+            kin += 1
+    n_rot = vehicle.n_rotors
+    if _fixed_rotor_geometry(vehicle):
+        T = np.array([P.homogeneous for P in rotor_poses_in_body(vehicle)])[None]  # (1, n_rot, 4, 4)
+    else:
+        T_s = np.zeros((N, n_rot, 4, 4))
+        T_sb = np.zeros((N, 1, 4, 4))
+        data = m.createData()
+        fids = [r.frame_id for r in vehicle.rotors]
+        for k in range(N):
+            pin.framesForwardKinematics(m, data, q[k])
+            T_sb[k, 0] = data.oMi[1].homogeneous
+            for i, fid in enumerate(fids):
+                T_s[k, i] = data.oMf[fid].homogeneous
+        T = np.linalg.solve(np.broadcast_to(T_sb, T_s.shape), T_s)  # T_b,ri = T_sb⁻¹ T_s,ri
+    if n_rot:
+        C = np.array(coeff)  # (n_rot, 6) in {ri}, thesis order (τ, f)
+        R, pos = T[..., :3, :3], T[..., :3, 3]
+        f_b = np.einsum("...ij,...j->...i", R, np.broadcast_to(C[:, 3:], R.shape[:-1]))
+        tau_b = np.einsum("...ij,...j->...i", R, np.broadcast_to(C[:, :3], R.shape[:-1])) + np.cross(pos, f_b)
+        cols = np.concatenate([tau_b, f_b], axis=-1)  # (1 or N, n_rot, 6): [Ad_{T_ri,b}]ᵀ C_i
+        wr[:] = cols * (speeds_all ** 2)[:, :, None]
+    if has_aero:
+        a = _aero_in_body(vehicle, t, q, v, wind)
+        if a is None:
+            for k in range(N):
+                aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k])
+        else:
+            aero[:] = a
+    for i, r in enumerate(vehicle.rotors):
+        w = speeds_all[:, i]
+        if r.joint_id is not None:
+            torque = r.direction * tau_full[:, m.joints[r.joint_id].idx_v]
+        else:
+            torque = float(r.axis @ (r.k_drag * r.axis)) * w ** 2
+        p_mech[:, i] = torque * w
+        if r.motor is not None:
+            volts[:, i] = motor_voltage(r.motor, torque, w)
+            amps[:, i] = torque / r.motor.torque_constant
+            p_el[:, i] = volts[:, i] * amps[:, i]
+    for i, j in enumerate(others, start=vehicle.n_rotors):
+        torque, rate = tau_full[:, j.idx_v], v[:, j.idx_v]
+        p_mech[:, i] = torque * rate
+        if j.motor is not None:
+            volts[:, i] = motor_voltage(j.motor, torque, rate)
+            amps[:, i] = torque / j.motor.torque_constant
+            p_el[:, i] = volts[:, i] * amps[:, i]
+
+
 def run_trajectory(vehicle, t, q, v, input_speeds, joint_torques, voltages=None, motor_names=(),
                    interpolation: str = "linear", joint_accelerations=None, **meta) -> Trajectory:
     """The :class:`~mavpin.trajectory.Trajectory` of a run: ``rotor_speeds`` of the input rotors
@@ -289,10 +417,14 @@ def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message
     amps = np.full((N, len(actuators)), np.nan)
     has_aero = vehicle.drag and (vehicle.wings or vehicle.body_drag)
     coeff = [r.thrust_wrench_coefficient() for r in vehicle.rotors]
-    for k in range(N):
-        with np.errstate(over="ignore", invalid="ignore"):  # a diverged run records inf
-            _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all,
-                        tau_all, speeds_all, wr, aero, p_mech, volts, p_el, amps)
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverged run records inf
+        if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):
+            _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
+                        speeds_all, wr, aero, p_mech, volts, p_el, amps)
+        else:
+            for k in range(N):
+                _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all,
+                            tau_all, speeds_all, wr, aero, p_mech, volts, p_el, amps)
     qn, vn = state_names(vehicle)
     violations = tuple(limit_violations(vehicle, t, q, v, speeds_all, tau_all, volts, amps))
     u_in = qdd = None

@@ -59,6 +59,7 @@ from .simulate_outputs import SimulationResult, record_outputs
 from .trajectory import Trajectory
 
 METHODS = ("rk4", "adaptive")
+ENGINES = ("pinocchio", "compiled")
 MAX_OUTPUT_SAMPLES = 1_000_000
 """Most output times (``duration / dt + 1``) one run may record. Every output time stores the
 state, inputs, rotor wrenches and powers (about 1 kB for an octorotor), so this bounds a run's
@@ -185,7 +186,9 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
              interpolation: str = "linear", method: str = "rk4", dt: float = 0.01,
              rtol: float = 1e-8, atol: float = 1e-10, wind=None, max_steps: int = 10_000_000,
              progress: Callable[[float, float], None] | None = None,
-             trajectory: Trajectory | None = None) -> SimulationResult:
+             trajectory: Trajectory | None = None, engine: str = "pinocchio", controller=None,
+             control_rate: float = 200.0, disturbances=None,
+             motor_time_constant: float = 0.02) -> SimulationResult:
     """Integrate the forward dynamics of ``vehicle`` over ``[0, duration]`` [s].
 
     q0, v0 : initial state (``docs/conventions.md``; default neutral and at rest).
@@ -199,9 +202,35 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
         ``rtol``/``atol`` on the tangent-space error, see :func:`_scale`; output every ``dt``).
     wind : constant world wind [m/s] or ``f(p_s, t)`` (:mod:`mavpin.wind`), for wings/body drag.
     progress : optional ``progress(t, duration)`` called after every output time.
+    engine : ``"pinocchio"`` (default: ABA with the rotor and aerodynamic wrenches,
+        :class:`~mavpin.dynamics.pinocchio_dynamics.ForwardDynamics`) or ``"compiled"`` (the same RK4
+        step of the closed form compiled to C, :mod:`mavpin.compiled_step`; ``method="rk4"``,
+        inputs held over each step — constants, or samples with ``interpolation="hold"`` on the
+        step grid — no voltages or joint accelerations, and a constant wind or one written with
+        CasADi-aware operations; the result agrees with the Pinocchio engine to rounding).
+    controller : a feedback controller ``controller(t, q, v)`` (:mod:`mavpin.control`): the run is
+        closed loop (:func:`mavpin.control.closed_loop.run_closed_loop`, with ``control_rate`` [Hz],
+        ``disturbances`` and ``motor_time_constant`` [s]) and returns a
+        :class:`~mavpin.control.closed_loop.ClosedLoopResult` (its ``run`` is the SimulationResult);
+        open-loop inputs and a trajectory to replay cannot be given with it.
     Raises ``ValueError`` for a bad argument, and when ``duration / dt`` exceeds
     :data:`MAX_OUTPUT_SAMPLES` (before allocating anything).
     """
+    if controller is not None:
+        given = [k for k, x in (("speeds", speeds), ("torques", torques), ("voltages", voltages),
+                                ("joint_accelerations", joint_accelerations), ("t_grid", t_grid),
+                                ("trajectory", trajectory if trajectory is not None else
+                                 (duration if isinstance(duration, Trajectory) else None))) if x is not None]
+        if given or method != "rk4" or engine != "pinocchio":
+            raise ValueError(f"simulate: a controller drives the rotors; {', '.join(given) or 'method/engine'} "
+                             "cannot be given with it (closed loop: RK4 on the Pinocchio model)")
+        from .control.closed_loop import run_closed_loop
+
+        return run_closed_loop(vehicle, duration, controller, q0=q0, v0=v0, control_rate=control_rate,
+                               dt=dt, wind=wind, disturbances=disturbances,
+                               motor_time_constant=motor_time_constant, progress=progress)
+    if engine not in ENGINES:
+        raise ValueError(f"engine={engine!r}: use one of {ENGINES}")
     if isinstance(duration, Trajectory):
         if trajectory is not None:
             raise ValueError("simulate: a trajectory was passed twice (as duration and as trajectory=)")
@@ -280,7 +309,9 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
     stats = {"steps": 0, "rejected": 0, "evaluations": 0}
     success, message = True, "integration reached the final time"
     try:
-        if method == "rk4":
+        if engine == "compiled":
+            _run_compiled(vehicle, controls, wind, q, v, t_out, ts, qs, vs, stats, method, progress, duration)
+        elif method == "rk4":
             _run_fixed(model, accel, q, v, t_out, ts, qs, vs, stats, max_steps, progress, duration)
         else:
             _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_steps,
@@ -292,9 +323,72 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
     settings = {"dt": dt, "rtol": rtol, "atol": atol, "duration": duration, "interpolation": interpolation}
     if trajectory is not None:
         settings["replayed"] = {k: trajectory.meta.get(k) for k in ("source", "vehicle", "vehicle_file")}
+    if engine == "compiled":
+        settings["engine"] = "compiled"
     return record_outputs(vehicle, np.array(ts), np.array(qs), np.array(vs), controls, wind,
                           method=method, success=success, message=message, stats=stats,
                           settings=settings)
+
+
+_STEPPERS: dict = {}
+
+
+def compiled_stepper(vehicle: Vehicle, wind=None):
+    """The :class:`~mavpin.compiled_step.CompiledStepper` of ``vehicle`` in ``wind``, made once per
+    process (the compiled library itself is cached on disk)."""
+    from .compiled_step import CompiledStepper
+    from .wind import as_wind
+
+    w = as_wind(wind)
+    key = (id(vehicle), id(vehicle.model), None if w.velocity is None else tuple(w.velocity), w.function)
+    hit = _STEPPERS.get(key)
+    if hit is None or hit[0] is not vehicle:
+        if len(_STEPPERS) > 16:
+            _STEPPERS.clear()
+        hit = _STEPPERS[key] = (vehicle, CompiledStepper(vehicle, wind))
+    return hit[1]
+
+
+def _held(signal) -> bool:
+    """True when the signal is constant over every step of a grid it is sampled on."""
+    return signal is None or signal.constant is not None or signal.hold
+
+
+def _run_compiled(vehicle, controls, wind, q, v, t_out, ts, qs, vs, stats, method, progress, duration):
+    """RK4 steps between the output times by the compiled step, the inputs taken at each step's
+    start (held over it); chunks of up to 1000 steps per call."""
+    if method != "rk4":
+        raise ValueError("engine='compiled' integrates with RK4 (method='rk4')")
+    if controls.voltages is not None or controls.accelerations is not None:
+        raise ValueError("engine='compiled' takes rotor speeds and joint torques (no voltages or "
+                         "joint_accelerations); use engine='pinocchio'")
+    if not (_held(controls.speeds) and _held(controls.torques)):
+        raise ValueError("engine='compiled' holds the inputs over each step: give constants, or samples "
+                         "with interpolation='hold' (a callable or linear samples vary within a step; "
+                         "use engine='pinocchio')")
+    stepper = compiled_stepper(vehicle, wind)
+    t_out = np.asarray(t_out, dtype=float)
+    h = np.diff(t_out)
+    k = 0
+    while k < len(h):
+        # a chunk of equal steps (the last step of a run may be shorter)
+        j = k + 1
+        while j < len(h) and j - k < 1000 and abs(h[j] - h[k]) <= 1e-12 * max(h[k], 1e-300):
+            j += 1
+        times = t_out[k:j]
+        tau = np.array([controls.torques(tk) for tk in times]).reshape(j - k, vehicle.model.nv - 6)
+        om = None if controls.speeds is None else np.array([controls.speeds(tk) for tk in times])
+        qk, vk, done = stepper.run(q, v, j - k, tau, om, float(t_out[k]), float(h[k]))
+        stats["steps"] += done
+        stats["evaluations"] += 4 * done
+        ts.extend(float(x) for x in t_out[k + 1:k + 1 + done])
+        qs.extend(qk[1:done + 1]), vs.extend(vk[1:done + 1])
+        if done < j - k:
+            raise NonFiniteState(f"the state became non-finite at t = {t_out[k + done]:.6g} s")
+        q, v = qk[-1], vk[-1]
+        k = j
+        if progress is not None:
+            progress(float(t_out[k]), duration)
 
 
 def replay_times(nodes, duration: float, dt: float) -> np.ndarray:
@@ -449,5 +543,5 @@ def _run_adaptive(model, accel, q, v, t_out, ts, qs, vs, stats, rtol, atol, max_
 
 
 
-__all__ = ["simulate", "trajectory_inputs", "replay_times", "Trajectory", "SimulationResult", "METHODS", "MAX_OUTPUT_SAMPLES", "output_count", "NonFiniteState", "motor_joints",
+__all__ = ["simulate", "compiled_stepper", "ENGINES", "trajectory_inputs", "replay_times", "Trajectory", "SimulationResult", "METHODS", "MAX_OUTPUT_SAMPLES", "output_count", "NonFiniteState", "motor_joints",
            "state_with_rotor_speeds", "holding_torques", "hover_initial_condition"]
