@@ -41,6 +41,9 @@ MIN_SPAN = {"position": 1.0, "attitude": 2.0, "angular_rate": 0.2, "rotor_speed"
 [deg], angular rate [rad/s], rotor speed [rad/s], joint [deg] or ``joint_m`` [m], angle of attack
 [deg], power [W], energy [J]."""
 
+MIN_AIRSPEED_ALPHA = 1.0
+"""Airspeed [m/s] below which a flight figure leaves a wing's angle of attack out (a gap)."""
+
 REPLAY_LABEL = "Pinocchio replay (open loop)"
 """Legend label of the dotted line of a plan's replay through Pinocchio's dynamics."""
 
@@ -118,10 +121,12 @@ def joint_series(trajectory, vehicle=None) -> list[tuple[str, str, np.ndarray]]:
     return out
 
 
-def angles_of_attack(vehicle, t, q, v, wind=None) -> dict[str, np.ndarray]:
+def angles_of_attack(vehicle, t, q, v, wind=None, min_airspeed: float = 0.0) -> dict[str, np.ndarray]:
     """``{wing name: (K,) α}`` [rad] at the states ``(q, v)`` (Pinocchio order) and times ``t``
     [s]: the angle of attack of :func:`mavpin.aero.wing.air_data` of the wing frame's twist (its
-    LOCAL velocity) relative to the wind (``None``, a constant [m/s] in ``{s}``, a field)."""
+    LOCAL velocity) relative to the wind (``None``, a constant [m/s] in ``{s}``, a field); NaN
+    where the wing's airspeed is below ``min_airspeed`` [m/s] (there α is the direction of a
+    vanishing air velocity, not a property of the flight)."""
     import pinocchio as pin
 
     from .aero.wing import air_data
@@ -140,7 +145,9 @@ def angles_of_attack(vehicle, t, q, v, wind=None) -> dict[str, np.ndarray]:
             V_f = motion_from_pin(pin.getFrameVelocity(model, data, wing.frame_id, pin.LOCAL))
             oMf = data.oMf[wing.frame_id]
             wind_f = oMf.rotation.T @ w.at(oMf.translation.copy(), float(tk))
-            out[wing.name][k] = float(air_data(V_f, wind_f)["alpha"])
+            air = air_data(V_f, wind_f)
+            out[wing.name][k] = (float(air["alpha"]) if float(air["airspeed2"]) >= min_airspeed ** 2
+                                 else np.nan)
     return out
 
 
@@ -275,7 +282,8 @@ def flight_figure(trajectory, *, title: str, vehicle=None, rotor_speeds=None, po
             energy = tuple(None if e is None else e[idx] for e in energy)
     t = tr.t
     joints = joint_series(tr, vehicle)
-    alphas = angles_of_attack(vehicle, t, tr.q, tr.v, wind) if vehicle is not None else {}
+    alphas = (angles_of_attack(vehicle, t, tr.q, tr.v, wind, MIN_AIRSPEED_ALPHA) if vehicle is not None
+              else {})
     rows = ["position", "attitude", "angular_rate", "rotor_speed"]
     rows += ["joint"] if joints else []
     rows += ["alpha"] if alphas else []
@@ -335,7 +343,7 @@ def flight_figure(trajectory, *, title: str, vehicle=None, rotor_speeds=None, po
         ax = axes["alpha"]
         for name, a in alphas.items():
             ax.plot(t, np.degrees(a), label=name)
-        ax.set_ylabel("angle of attack\nα [deg]")
+        ax.set_ylabel(f"angle of attack α [deg]\n(airspeed ≥ {MIN_AIRSPEED_ALPHA:g} m/s)", fontsize=8)
         plain_axis(ax, MIN_SPAN["alpha"])
         _legend(ax, len(alphas))
     if "power" in axes:

@@ -294,3 +294,14 @@ def test_a_long_run_is_thinned_for_drawing_but_integrated_on_every_sample(hover,
     assert line.get_ydata()[-1] == full[-1]  # the energy of every sample, not of the thinned ones
     assert len(fig.panels["position"].get_lines()[0].get_xdata()) == len(line.get_xdata())
     plotting.pyplot().close(fig)
+
+
+def test_the_angle_of_attack_is_left_out_at_vanishing_airspeed():
+    veh = mavpin.load_vehicle("quad_fixed_wing", rotors="lumped")
+    run = simulate(veh, 0.04, speeds=hover_initial_condition(veh)["speeds"], dt=0.01)  # hover: no airspeed
+    tr = run.trajectory
+    alpha = plotting.angles_of_attack(veh, tr.t, tr.q, tr.v, min_airspeed=plotting.MIN_AIRSPEED_ALPHA)
+    assert all(np.isnan(a).all() for a in alpha.values())
+    moving = plotting.angles_of_attack(veh, tr.t, tr.q, tr.v, wind=[-5.0, 0.0, 0.0],
+                                       min_airspeed=plotting.MIN_AIRSPEED_ALPHA)  # 5 m/s head wind
+    assert all(np.isfinite(a).all() for a in moving.values())
