@@ -305,3 +305,12 @@ def test_the_angle_of_attack_is_left_out_at_vanishing_airspeed():
     moving = plotting.angles_of_attack(veh, tr.t, tr.q, tr.v, wind=[-5.0, 0.0, 0.0],
                                        min_airspeed=plotting.MIN_AIRSPEED_ALPHA)  # 5 m/s head wind
     assert all(np.isfinite(a).all() for a in moving.values())
+
+
+def test_plan_plot_is_titled_by_where_the_plan_ends(plan_y0, plan_fig):
+    """The title names the final node (the same as --to for a fixed end; a free or trimmed end
+    is wherever the optimiser put it)."""
+    from optimal_control import plots
+
+    p = plan_y0.positions[-1]
+    assert plan_fig.get_suptitle() == plots.plan_title("phantom2", p, 0.0)

@@ -324,7 +324,7 @@ def run(args) -> int:
 
         from .. import plots
 
-        fig = plots.plan_figure(result, plots.plan_title(plant.name, args.to, args.yaw))
+        fig = plots.plan_figure(result)  # titled by the final node: a free or trimmed end is not --to
         files["plot"] = str(save_figure(fig, args.plot))
     if args.html:
         from mavpin.viewer import Flight, write_html
