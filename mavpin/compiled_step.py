@@ -46,6 +46,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
@@ -57,7 +58,7 @@ from .dynamics.casadi_functions import quaternion_to_rotation
 from .dynamics.recursive import TreeDynamics
 from .wind import as_wind
 
-__all__ = ["rk4_step_function", "CompiledStepper", "cache_dir", "DEFAULT_CFLAGS"]
+__all__ = ["rk4_step_function", "CompiledStepper", "SpeedLoop", "cache_dir", "DEFAULT_CFLAGS"]
 
 DEFAULT_CFLAGS = ("-O2",)
 """Compiler flags of the step library (``$MAVPIN_SIM_CFLAGS`` overrides, split on spaces)."""
@@ -81,10 +82,27 @@ def _quaternion_exp(r):
     return ca.vertcat(k * r, c)
 
 
-def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION) -> ca.Function:
+@dataclass(frozen=True)
+class SpeedLoop:
+    """Rotor-body motors as speed loops inside the step (closed-loop runs,
+    :mod:`mavpin.control.closed_loop`): motor torque ``τ_i = k_d,i ω_c,i² + gain_i (ω_c,i − θ̇_i)``
+    clipped to ``[lower_i, upper_i]`` with ``lower/upper = (k/R)(∓u_max − k θ̇_i)`` for motors with
+    a voltage limit (``k``, ``R``, ``u_max`` per rotor body, ``u_max = inf`` without); the joint
+    torque is ``direction_i τ_i``. All tuples in ``vehicle.body_rotors`` order."""
+
+    k_drag: tuple
+    gain: tuple
+    torque_constant: tuple
+    resistance: tuple
+    voltage_max: tuple
+
+
+def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: SpeedLoop | None = None) -> ca.Function:
     """The RKMK RK4 step of ``vehicle`` as a ``casadi.Function`` (module docstring): inputs
-    ``q, v, tau[, omega_in], t, h``, outputs ``q_next, v_next``. ``wind``: ``None``, a constant
-    (3,) [m/s] in ``{s}``, or a wind field ``f(p_s, t)`` built with CasADi-aware operations."""
+    ``q, v, tau[, omega_in][, omega_cmd], t, h``, outputs ``q_next, v_next``. ``wind``: ``None``, a
+    constant (3,) [m/s] in ``{s}``, or a wind field ``f(p_s, t)`` built with CasADi-aware
+    operations. With ``speed_loop`` the rotor bodies take speed commands ``omega_cmd`` [rad/s]
+    (``vehicle.body_rotors`` order) through :class:`SpeedLoop` motors, added to ``tau``."""
     tree = TreeDynamics.from_vehicle(vehicle)
     m = vehicle.model
     nq, nv = m.nq, m.nv
@@ -104,13 +122,30 @@ def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION) -> ca.Function:
         i += n
     th0 = ca.vertcat(*th0) if th0 else ca.SX(0, 1)
 
+    body = vehicle.body_rotors
+    oc = ca.SX.sym("omega_cmd", len(body) if speed_loop is not None else 0)
+
+    def joint_torques(vv):
+        if speed_loop is None or not body:
+            return tau
+        out = [tau[k] for k in range(nv - 6)]
+        for i, r in enumerate(body):
+            k = m.joints[r.joint_id].idx_v - 6
+            wr = r.direction * vv[6 + k]
+            tm = speed_loop.k_drag[i] * oc[i] ** 2 + speed_loop.gain[i] * (oc[i] - wr)
+            if np.isfinite(speed_loop.voltage_max[i]):
+                kk, RR, um = speed_loop.torque_constant[i], speed_loop.resistance[i], speed_loop.voltage_max[i]
+                tm = ca.fmin(ca.fmax(tm, (kk / RR) * (-um - kk * wr)), (kk / RR) * (um - kk * wr))
+            out[k] = out[k] + r.direction * tm
+        return ca.vertcat(*out)
+
     def accel(ts, u, vv):
         """``a`` (nv,) at ``integrate(q, u)``, velocity ``vv``, time ``ts``."""
         r, s = u[3:6], u[0:3]
         R = R0 @ lie.exp3(r)
         p = p0 + R0 @ (lie.P_matrix(r) @ s)
         V_b = ca.vertcat(vv[3:6], vv[0:3])
-        Vd, qdd = tree.forward(R, V_b, th0 + u[6:], vv[6:], tau, om if n_in else None,
+        Vd, qdd = tree.forward(R, V_b, th0 + u[6:], vv[6:], joint_torques(vv), om if n_in else None,
                                aero_hooks(vehicle, w, ts), None, p)
         return ca.vertcat(Vd[3:6], Vd[0:3], qdd)
 
@@ -138,8 +173,8 @@ def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION) -> ca.Function:
             parts += [c * cu - sn * su, sn * cu + c * su]
         i += n
         k += 1
-    ins = [q, v, tau] + ([om] if n_in else []) + [t, h]
-    names = ["q", "v", "tau"] + (["omega_in"] if n_in else []) + ["t", "h"]
+    ins = [q, v, tau] + ([om] if n_in else []) + ([oc] if speed_loop is not None else []) + [t, h]
+    names = ["q", "v", "tau"] + (["omega_in"] if n_in else []) + (["omega_cmd"] if speed_loop is not None else []) + ["t", "h"]
     return ca.Function(name, ins, [ca.vertcat(*parts), v_next], names, ["q_next", "v_next"])
 
 
@@ -151,6 +186,8 @@ _DRIVER = r"""
 #define NV {nv}
 #define NJ {nj}
 #define NI {ni}
+#define NC {nc}
+#define HAS_OC {has_oc}
 
 static int finite_state(const casadi_real* q, const casadi_real* v) {{
   int k;
@@ -175,10 +212,12 @@ static void work_free(work_t* wk) {{ free(wk->arg); free(wk->res); free(wk->iw);
 
 /* one step from (q, v) into (qn, vn) */
 static int one_step(work_t* wk, const casadi_real* q, const casadi_real* v, const casadi_real* tau,
-                    const casadi_real* om, casadi_real t, casadi_real h, casadi_real* qn, casadi_real* vn) {{
+                    const casadi_real* om, const casadi_real* oc, casadi_real t, casadi_real h,
+                    casadi_real* qn, casadi_real* vn) {{
   int a = 0;
   wk->arg[a++] = q; wk->arg[a++] = v; wk->arg[a++] = tau;
   if (NI) wk->arg[a++] = om;
+  if (HAS_OC) wk->arg[a++] = oc;
   wk->arg[a++] = &t; wk->arg[a++] = &h;
   wk->res[0] = qn; wk->res[1] = vn;
   return {fn}(wk->arg, wk->res, wk->iw, wk->w, 0);
@@ -186,12 +225,13 @@ static int one_step(work_t* wk, const casadi_real* q, const casadi_real* v, cons
 
 /* K steps of one vehicle: qs (K+1, NQ), vs (K+1, NV) with row 0 the start; tau (K, NJ), om (K, NI)
    held over each step; times t0 + k h. Returns the number of steps taken (< K: non-finite). */
-int mavpin_run(int K, double t0, double h, double* qs, double* vs, const double* tau, const double* om) {{
+int mavpin_run(int K, double t0, double h, double* qs, double* vs, const double* tau, const double* om,
+               const double* oc) {{
   work_t wk; int k;
   if (!work_alloc(&wk)) {{ work_free(&wk); return -1; }}
   for (k = 0; k < K; ++k) {{
     one_step(&wk, qs + (long) k * NQ, vs + (long) k * NV, tau + (long) k * NJ, om + (long) k * NI,
-             t0 + k * h, h, qs + (long) (k + 1) * NQ, vs + (long) (k + 1) * NV);
+             oc + (long) k * NC, t0 + k * h, h, qs + (long) (k + 1) * NQ, vs + (long) (k + 1) * NV);
     if (!finite_state(qs + (long) (k + 1) * NQ, vs + (long) (k + 1) * NV)) {{ work_free(&wk); return k + 1; }}
   }}
   work_free(&wk);
@@ -201,7 +241,7 @@ int mavpin_run(int K, double t0, double h, double* qs, double* vs, const double*
 /* N vehicles, `steps` steps each, in place: q (N, NQ), v (N, NV), tau (N, NJ), om (N, NI) held;
    ok[n] = 0 once vehicle n became non-finite (it is not stepped further). */
 int mavpin_batch(int N, int steps, double t0, double h, double* q, double* v, const double* tau,
-                 const double* om, int* ok) {{
+                 const double* om, const double* oc, int* ok) {{
   work_t wk; int n, k, j;
   casadi_real qn[NQ > 0 ? NQ : 1], vn[NV > 0 ? NV : 1];
   if (!work_alloc(&wk)) {{ work_free(&wk); return -1; }}
@@ -209,7 +249,7 @@ int mavpin_batch(int N, int steps, double t0, double h, double* q, double* v, co
     casadi_real* qq = q + (long) n * NQ; casadi_real* vv = v + (long) n * NV;
     if (!ok[n]) continue;
     for (k = 0; k < steps; ++k) {{
-      one_step(&wk, qq, vv, tau + (long) n * NJ, om + (long) n * NI, t0 + k * h, h, qn, vn);
+      one_step(&wk, qq, vv, tau + (long) n * NJ, om + (long) n * NI, oc + (long) n * NC, t0 + k * h, h, qn, vn);
       for (j = 0; j < NQ; ++j) qq[j] = qn[j];
       for (j = 0; j < NV; ++j) vv[j] = vn[j];
       if (!finite_state(qq, vv)) {{ ok[n] = 0; break; }}
@@ -252,7 +292,7 @@ class CompilerMissing(RuntimeError):
     """No C compiler, or it failed; the interpreted step is used instead."""
 
 
-def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int) -> Path:
+def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int, nc: int, has_oc: bool) -> Path:
     """The shared library of ``function`` and the driver (cached by source hash)."""
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if cc is None:
@@ -263,7 +303,7 @@ def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int) -> Path:
         gen.add(function)
         gen.generate(tmp + os.sep)
         source = (Path(tmp) / "step.c").read_text()
-    source += _DRIVER.format(nq=nq, nv=nv, nj=nj, ni=ni, fn=function.name())
+    source += _DRIVER.format(nq=nq, nv=nv, nj=nj, ni=ni, nc=nc, has_oc=int(has_oc), fn=function.name())
     flags = _flags()
     key = hashlib.sha256((source + "\0" + " ".join(flags) + "\0" + cc).encode()).hexdigest()[:24]
     name = f"step-{key}.so"
@@ -308,26 +348,29 @@ class CompiledStepper:
     used), ``library`` (its path, or ``None``), ``nq``, ``nv``, ``n_joints``, ``n_inputs``.
     """
 
-    def __init__(self, vehicle, wind=None, compile: bool = True):
+    def __init__(self, vehicle, wind=None, compile: bool = True, speed_loop: SpeedLoop | None = None):
         m = vehicle.model
         self.vehicle = vehicle
         self.nq, self.nv, self.n_joints, self.n_inputs = m.nq, m.nv, m.nv - 6, len(vehicle.input_rotors)
+        self.speed_loop = speed_loop
+        self.n_commands = len(vehicle.body_rotors) if speed_loop is not None else 0
         try:
-            self.function = rk4_step_function(vehicle, wind)
+            self.function = rk4_step_function(vehicle, wind, speed_loop=speed_loop)
         except (TypeError, ValueError, NotImplementedError, RuntimeError) as exc:
             raise ValueError(f"the compiled step needs a constant wind or a wind field written with "
                              f"CasADi-aware operations (mavpin.backend.ops); building it failed: {exc}") from None
         self.library, self._lib = None, None
         if compile:
             try:
-                self.library = _compile(self.function, self.nq, self.nv, self.n_joints, self.n_inputs)
+                self.library = _compile(self.function, self.nq, self.nv, self.n_joints, self.n_inputs,
+                                        self.n_commands, speed_loop is not None)
                 lib = ctypes.CDLL(str(self.library))
                 lib.mavpin_run.restype = ctypes.c_int
                 lib.mavpin_run.argtypes = [ctypes.c_int, ctypes.c_double, ctypes.c_double, _DOUBLE_P,
-                                           _DOUBLE_P, _DOUBLE_P, _DOUBLE_P]
+                                           _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P]
                 lib.mavpin_batch.restype = ctypes.c_int
                 lib.mavpin_batch.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_double, ctypes.c_double,
-                                             _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P,
+                                             _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P,
                                              ctypes.POINTER(ctypes.c_int)]
                 self._lib = lib
             except (CompilerMissing, OSError) as exc:
@@ -343,8 +386,8 @@ class CompiledStepper:
     def _rows(self, x, K: int, n: int, label: str) -> np.ndarray:
         """``x`` as a C-contiguous (K, n) array: ``None`` → zeros, one row → repeated."""
         if x is None:
-            if n and label == "omega_in":
-                raise ValueError(f"vehicle {self.vehicle.name!r} has {n} input rotors: give omega_in [rad/s]")
+            if n and label in ("omega_in", "omega_cmd"):
+                raise ValueError(f"vehicle {self.vehicle.name!r} needs {label} ({n} rotor speeds [rad/s])")
             return np.zeros((K, max(n, 1)))
         a = np.asarray(x, dtype=float)
         if a.ndim == 1:
@@ -356,29 +399,31 @@ class CompiledStepper:
         return np.ascontiguousarray(a) if n else np.zeros((K, 1))
 
     # -- one vehicle ---------------------------------------------------------------------------
-    def step(self, q, v, tau=None, omega_in=None, t: float = 0.0, h: float = 1e-3):
+    def step(self, q, v, tau=None, omega_in=None, t: float = 0.0, h: float = 1e-3, omega_cmd=None):
         """One step: ``(q_next, v_next)``."""
-        qs, vs, _ = self.run(q, v, 1, tau, omega_in, t, h)
+        qs, vs, _ = self.run(q, v, 1, tau, omega_in, t, h, omega_cmd)
         return qs[1], vs[1]
 
-    def run(self, q0, v0, K: int, tau=None, omega_in=None, t0: float = 0.0, h: float = 1e-3):
+    def run(self, q0, v0, K: int, tau=None, omega_in=None, t0: float = 0.0, h: float = 1e-3, omega_cmd=None):
         """``K`` steps of size ``h`` [s] from ``(q0, v0)`` at ``t0`` [s]: ``(q (K+1, nq), v (K+1, nv),
         steps)`` with row 0 the start; ``tau`` (K, nv − 6) or (nv − 6,), ``omega_in`` (K, n_in) or
-        (n_in,), held over each step. ``steps < K`` when the state became non-finite (rows after it
-        are undefined)."""
+        (n_in,), ``omega_cmd`` (K, n_body_rotors) with a speed loop, held over each step. ``steps < K``
+        when the state became non-finite (rows after it are undefined)."""
         K = int(K)
         tau = self._rows(tau, K, self.n_joints, "tau")
         om = self._rows(omega_in, K, self.n_inputs, "omega_in")
+        oc = self._rows(omega_cmd, K, self.n_commands, "omega_cmd")
         qs = np.zeros((K + 1, self.nq))
         vs = np.zeros((K + 1, self.nv))
         qs[0], vs[0] = q0, v0
         if self._lib is not None:
-            done = self._lib.mavpin_run(K, float(t0), float(h), _ptr(qs), _ptr(vs), _ptr(tau), _ptr(om))
+            done = self._lib.mavpin_run(K, float(t0), float(h), _ptr(qs), _ptr(vs), _ptr(tau), _ptr(om), _ptr(oc))
             if done < 0:
                 raise MemoryError("the compiled step could not allocate its workspace")
             return qs, vs, int(done)
         for k in range(K):
-            args = [qs[k], vs[k], tau[k]] + ([om[k]] if self.n_inputs else []) + [t0 + k * h, h]
+            args = [qs[k], vs[k], tau[k][:self.n_joints]] + ([om[k]] if self.n_inputs else []) \
+                + ([oc[k]] if self.speed_loop is not None else []) + [t0 + k * h, h]
             qn, vn = self.function(*args)
             qs[k + 1], vs[k + 1] = np.asarray(qn).ravel(), np.asarray(vn).ravel()
             if not (np.all(np.isfinite(qs[k + 1])) and np.all(np.isfinite(vs[k + 1]))):
@@ -387,7 +432,7 @@ class CompiledStepper:
 
     # -- many vehicles -------------------------------------------------------------------------
     def batch(self, q, v, tau=None, omega_in=None, t0: float = 0.0, h: float = 1e-3, steps: int = 1,
-              threads: int | None = None):
+              threads: int | None = None, omega_cmd=None):
         """``N`` vehicles at once, ``steps`` steps of ``h`` [s] each from ``t0``: ``q`` (N, nq),
         ``v`` (N, nv), ``tau`` (N, nv − 6) or (nv − 6,), ``omega_in`` (N, n_in) or (n_in,) held.
         Returns ``(q, v, ok)`` (new arrays; ``ok`` (N,) False for a vehicle that became
@@ -399,11 +444,13 @@ class CompiledStepper:
             raise ValueError(f"q has shape {q.shape} and v {v.shape}; expected ({N}, {self.nq}) and ({N}, {self.nv})")
         tau = self._rows(tau, N, self.n_joints, "tau")
         om = self._rows(omega_in, N, self.n_inputs, "omega_in")
+        oc = self._rows(omega_cmd, N, self.n_commands, "omega_cmd")
         ok = np.ones(N, dtype=np.intc)
         if self._lib is None:
             fm = self.function.map(N)
             for k in range(int(steps)):
-                args = [q.T, v.T, tau.T[:self.n_joints]] + ([om.T] if self.n_inputs else []) + [t0 + k * h, h]
+                args = [q.T, v.T, tau.T[:self.n_joints]] + ([om.T] if self.n_inputs else []) \
+                    + ([oc.T] if self.speed_loop is not None else []) + [t0 + k * h, h]
                 qn, vn = fm(*args)
                 q, v = np.array(qn).T.copy(), np.array(vn).T.copy()
             ok[:] = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1)
@@ -414,7 +461,7 @@ class CompiledStepper:
         def work(a, b):
             if b > a:
                 self._lib.mavpin_batch(b - a, int(steps), float(t0), float(h), _ptr(q[a:b]), _ptr(v[a:b]),
-                                       _ptr(tau[a:b]), _ptr(om[a:b]),
+                                       _ptr(tau[a:b]), _ptr(om[a:b]), _ptr(oc[a:b]),
                                        ok[a:b].ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
 
         if threads == 1:

@@ -17,12 +17,14 @@ How a rotor-speed command reaches the plant:
 * rotor bodies (``"bodies"``): their motor is a speed loop, motor torque ``τ_i = k_d,i ω_c² +
   (I_i / T_m)(ω_c − θ̇_i)`` — the drag torque at the commanded speed plus a proportional term with
   the rotor's axial inertia ``I_i`` and the time constant ``T_m`` = ``motor_time_constant`` [s] —
-  so the speed follows the command like a first-order lag (joint torque ``direction · τ_i``);
+  so the speed follows the command like a first-order lag (joint torque ``direction · τ_i``),
+  limited to what the motor's ``voltage_max`` allows, ``(k/R)(±u_max − k θ̇_i)`` (eq. 3.1.22);
 * tilt/arm joints: the command's ``joint_torques`` (held), or the torques that hold them at the
   start (RNEA) if the controller gives none.
 
 Disturbances (:class:`Disturbances`): rotor-speed noise (Gaussian, standard deviation
-``rotor_noise`` [rad/s], a new draw per rotor at every control instant, seeded), a command delay
+``rotor_noise`` [rad/s], a new draw per rotor at every control instant, seeded, the result kept
+within the rotor speed limits), a command delay
 ``rotor_delay`` [s] (rounded to whole control periods; before the first delayed command the
 first one is applied), wind and gusts through ``wind`` (:class:`mavpin.wind.OneMinusCosineGust`;
 it acts on wings and body drag, see :func:`mavpin.control.models.with_body_drag`), and a model
@@ -43,6 +45,7 @@ import pinocchio as pin
 
 from ..dynamics.pinocchio_dynamics import ForwardDynamics
 from ..integrate import RK4, StepFailed, erk_step
+from ..wrenches import rotor_speed_bounds
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,10 +90,31 @@ class _HeldCommands:
             a = np.asarray(r.placement)[:3, :3] @ r.axis
             inertia.append(float(a @ m.inertias[r.joint_id].inertia @ a))
         self._gain = np.array(inertia) / time_constant
+        # motors with a voltage limit give at most (k/R)(±u_max − k θ̇) (thesis eq. 3.1.22)
+        mot = [rotors[i].motor for i in self._body]
+        lim = [m_ is not None and m_.voltage_max is not None and np.isfinite(m_.voltage_max) for m_ in mot]
+        self._limited = np.array(lim, dtype=bool)
+        self._k = np.array([m_.torque_constant if ok else 1.0 for m_, ok in zip(mot, lim)])
+        self._R = np.array([m_.resistance if ok else 1.0 for m_, ok in zip(mot, lim)])
+        self._umax = np.array([m_.voltage_max if ok else np.inf for m_, ok in zip(mot, lim)])
         self._input = np.array([i for i, r in enumerate(rotors) if r.joint_id is None], dtype=int)
         others = [j for j in vehicle.joints if j.role != "rotor"]
         self._other_v = np.array([j.idx_v for j in others], dtype=int)
         self._hold = np.asarray(hold_torques, dtype=float)[[j.idx_v - 6 for j in others]] if others else np.zeros(0)
+
+    def speed_loop(self):
+        """The same motors for the compiled step (:class:`mavpin.compiled_step.SpeedLoop`)."""
+        from ..compiled_step import SpeedLoop
+
+        return SpeedLoop(tuple(self._kd), tuple(self._gain), tuple(self._k), tuple(self._R), tuple(self._umax))
+
+    def inputs(self, k: int):
+        """``(tau (nv − 6,) of the non-rotor joints, omega_in, omega_cmd)`` of command ``k``."""
+        w_c = self.speeds[k]
+        tau = np.zeros(self.vehicle.model.nv - 6)
+        if self._other_v.size:
+            tau[self._other_v - 6] = self.torques[k]
+        return tau, (w_c[self._input] if self._input.size else None), w_c[self._body]
 
     def apply(self, t: float, speeds: np.ndarray, joint_torques) -> None:
         self.times.append(float(t))
@@ -103,7 +127,12 @@ class _HeldCommands:
         tau = np.zeros(self.vehicle.model.nv)
         if self._body.size:
             wc = w_c[self._body]
-            tau[self._body_v] = self._dir * (self._kd * wc * wc + self._gain * (wc - self._dir * v[self._body_v]))
+            w = self._dir * v[self._body_v]
+            tm = self._kd * wc * wc + self._gain * (wc - w)
+            if self._limited.any():
+                back = self._k * w
+                tm = np.clip(tm, (self._k / self._R) * (-self._umax - back), (self._k / self._R) * (self._umax - back))
+            tau[self._body_v] = self._dir * tm
         if self._other_v.size:
             tau[self._other_v] = self.torques[k]
         om = w_c[self._input] if self._input.size else None
@@ -151,11 +180,33 @@ class ClosedLoopResult:
         return s
 
 
+_STEPPERS: dict = {}
+
+
+def _stepper(vehicle, wind, loop):
+    """A :class:`~mavpin.compiled_step.CompiledStepper` with ``loop``, made once per process."""
+    from ..compiled_step import CompiledStepper
+    from ..wind import as_wind
+
+    w = as_wind(wind)
+    key = (id(vehicle), id(vehicle.model), None if w.velocity is None else tuple(w.velocity), w.function, loop)
+    hit = _STEPPERS.get(key)
+    if hit is None or hit[0] is not vehicle:
+        if len(_STEPPERS) > 16:
+            _STEPPERS.clear()
+        hit = _STEPPERS[key] = (vehicle, CompiledStepper(vehicle, wind, speed_loop=loop))
+    return hit[1]
+
+
 def run_closed_loop(vehicle, duration: float, controller, *, q0=None, v0=None, control_rate: float = 200.0,
                     dt: float = 1e-3, wind=None, disturbances: Disturbances | None = None,
-                    motor_time_constant: float = 0.02, progress=None) -> ClosedLoopResult:
+                    motor_time_constant: float = 0.02, progress=None,
+                    engine: str = "pinocchio") -> ClosedLoopResult:
     """Fly ``vehicle`` for ``duration`` [s] under ``controller`` (module docstring). ``q0``, ``v0``:
-    the start (default neutral, at rest); rotor bodies start at the speeds in ``v0``."""
+    the start (default neutral, at rest); rotor bodies start at the speeds in ``v0``. ``engine``:
+    ``"pinocchio"`` (ABA, :class:`~mavpin.dynamics.pinocchio_dynamics.ForwardDynamics`) or
+    ``"compiled"`` (the same RK4 step of the closed form with the speed loops inside, compiled to C,
+    :mod:`mavpin.compiled_step`; the same trajectory to rounding, much faster)."""
     from ..simulate_outputs import record_outputs
     from ..simulation import NonFiniteState, holding_torques, output_count
 
@@ -181,6 +232,10 @@ def run_closed_loop(vehicle, duration: float, controller, *, q0=None, v0=None, c
     om0 = np.zeros(len(vehicle.input_rotors)) if vehicle.input_rotors else None
     held = _HeldCommands(vehicle, motor_time_constant, holding_torques(vehicle, q, v, om0, wind=wind))
     forward = ForwardDynamics(vehicle, wind)
+    w_lo, w_hi = rotor_speed_bounds(vehicle)
+    if engine not in ("pinocchio", "compiled"):
+        raise ValueError(f"engine={engine!r}: use 'pinocchio' or 'compiled'")
+    stepper = _stepper(vehicle, wind, held.speed_loop()) if engine == "compiled" else None
 
     def accel(t, qq, vv):
         if not (np.all(np.isfinite(qq)) and np.all(np.isfinite(vv))):
@@ -209,13 +264,26 @@ def run_closed_loop(vehicle, duration: float, controller, *, q0=None, v0=None, c
                                  "finite speeds [rad/s]")
             cmd_t.append(t), commanded.append(speeds), saturated.append(bool(getattr(c, "saturated", False)))
             w = commanded[k - delay] if k >= delay else commanded[0]
-            if dist.rotor_noise > 0:
-                w = np.maximum(w + rng.normal(0.0, dist.rotor_noise, w.size), 0.0)
+            if dist.rotor_noise > 0:  # noisy speeds stay within the rotors' limits (the ESC's)
+                w = np.clip(w + rng.normal(0.0, dist.rotor_noise, w.size), w_lo, w_hi)
             applied.append(w)
             held.apply(t, w, getattr(c, "joint_torques", None))
             t_end = min((k + 1) * Tc, duration)
             n = max(1, int(np.ceil((t_end - t) / h - 1e-9)))
             hk = (t_end - t) / n
+            if stepper is not None:
+                tau_k, om_k, oc_k = held.inputs(k)
+                qk, vk, done = stepper.run(q, v, n, tau_k, om_k, t, hk, oc_k)
+                stats["steps"] += done
+                stats["evaluations"] += 4 * done
+                ts.extend([t + (i + 1) * hk if i < n - 1 else t_end for i in range(done)])
+                qs.extend(qk[1:done + 1]), vs.extend(vk[1:done + 1])
+                if done < n:
+                    raise NonFiniteState(f"the state became non-finite at t = {t + done * hk:.6g} s")
+                q, v = qk[-1].copy(), vk[-1].copy()
+                if progress is not None:
+                    progress(t_end, duration)
+                continue
             for i in range(n):
                 st = erk_step(model, RK4, accel, t + i * hk, q, v, hk)
                 q, v = st.q, st.v
@@ -228,9 +296,9 @@ def run_closed_loop(vehicle, duration: float, controller, *, q0=None, v0=None, c
                 progress(t_end, duration)
     except (NonFiniteState, StepFailed) as exc:
         success, message = False, f"stopped: {exc}"
-    settings = {"dt": h, "duration": duration, "interpolation": "hold", "control_rate": control_rate,
+    settings = {"dt": h, "duration": duration, "interpolation": "hold", "control_rate": control_rate, "engine": engine,
                 "motor_time_constant": motor_time_constant, "rotor_noise": dist.rotor_noise,
-                "rotor_delay": delay * Tc, "seed": dist.seed}
+                "rotor_delay": delay * Tc, "seed": dist.seed, "rotor_speed_max": [float(x) for x in w_hi]}
     ts_a = np.array(ts)
     res = record_outputs(vehicle, ts_a, np.array(qs), np.array(vs), held, wind, method="rk4",
                          success=success, message=message, stats=stats, settings=settings)

@@ -4,12 +4,13 @@ Frames: ``{s}`` world (z up, gravity ``g_s = (0, 0, −g)``), ``{b}`` body; ``R 
 angular velocity of ``{b}`` in ``{b}``; the thrust acts along ``z_b``. With the errors
 ``e_x = p − p_d``, ``e_v = ṗ − v_d`` (in ``{s}``) the controller asks for the force
 
-    ``F = −k_x e_x − k_v e_v − m g_s + m a_d``      (in ``{s}``, [N]),
+    ``F = −k_x e_x − k_v e_v − k_i ∫e_x − m g_s + m a_d``      (in ``{s}``, [N]),
 
 the thrust ``f = F · R e_3`` and the desired attitude ``R_d = [b_2 × b_3, b_2, b_3]`` with
 ``b_3 = F/‖F‖``, ``b_2 = b_3 × b_1d / ‖b_3 × b_1d‖``, ``b_1d = (cos ψ_d, sin ψ_d, 0)``; the attitude
 errors ``e_R = ½ (R_dᵀ R − Rᵀ R_d)^∨`` and ``e_Ω = Ω − Rᵀ R_d Ω_d`` give the moment about the
-centre of mass
+centre of mass (the integral term, clamped, is an addition to the 2010 law that removes the steady
+position error of a wrong mass model; with it the controller is stateful: one per run)
 
     ``M = −k_R e_R − k_Ω e_Ω + Ω × J Ω``                (in ``{b}``, [N·m])
 
@@ -41,7 +42,10 @@ law on the joint inertia ``M_jj`` of the mass matrix at neutral, ``τ = M_jj (ω
 plus the torque that holds the joints at the current state (RNEA at zero acceleration).
 
 Gains (:class:`SE3Gains`) are natural frequencies [rad/s] and damping ratios, turned into
-``k_x = m ω_x²``, ``k_v = 2 ζ_x m ω_x``, ``k_R = diag(J) ω_R²``, ``k_Ω = 2 ζ_R diag(J) ω_R``.
+``k_x = m ω_x²``, ``k_v = 2 ζ_x m ω_x``, ``k_i = m ω_x² ω_i``, ``k_R = diag(J) ω_R²``,
+``k_Ω = 2 ζ_R diag(J) ω_R`` (yaw with its own, lower ``ω_ψ``: with rotor bodies the reaction torque
+of a rotor's speed change is many times its drag torque, which a stiff yaw loop turns into a limit
+cycle).
 """
 from __future__ import annotations
 
@@ -65,11 +69,15 @@ class AllocationError(ValueError):
 
 @dataclass(frozen=True, slots=True)
 class SE3Gains:
-    """Natural frequencies [rad/s] and damping ratios of the position and attitude loops, and of
-    the PD hold of tilt/arm joints."""
+    """Natural frequencies [rad/s] and damping ratios of the position, attitude and yaw loops,
+    the integral action on the position (``k_i = m ω_x² ω_i``, the integral of ``e_x`` clamped to
+    ``integral_limit`` [m·s] per axis; ``ω_i = 0`` switches it off) and the PD hold of tilt/arm
+    joints."""
 
     position_frequency: float = 2.0
     position_damping: float = 1.0
+    integral_frequency: float = 0.5
+    integral_limit: float = 1.0
     attitude_frequency: float = 8.0
     attitude_damping: float = 1.0
     yaw_frequency: float = 1.0
@@ -150,6 +158,9 @@ class SE3Controller:
         g = self.gains
         self.k_x = self.mass * g.position_frequency ** 2
         self.k_v = 2 * g.position_damping * self.mass * g.position_frequency
+        self.k_i = self.mass * g.position_frequency ** 2 * g.integral_frequency
+        self._integral = np.zeros(3)
+        self._t_last = None
         J = np.diag(self.inertia)
         w = np.array([g.attitude_frequency, g.attitude_frequency, g.yaw_frequency])
         z = np.array([g.attitude_damping, g.attitude_damping, g.yaw_damping])
@@ -170,7 +181,7 @@ class SE3Controller:
     # -- the pieces -------------------------------------------------------------------------
     def desired(self, ref: Reference, R: np.ndarray, p: np.ndarray, v_s: np.ndarray):
         """``(F [N] in {s}, f [N], R_d)`` of the position loop."""
-        F = -self.k_x * (p - ref.position) - self.k_v * (v_s - ref.velocity) \
+        F = -self.k_x * (p - ref.position) - self.k_v * (v_s - ref.velocity) - self.k_i * self._integral \
             - self.mass * self.gravity + self.mass * ref.acceleration
         f = float(F @ R[:, 2])
         nF = np.linalg.norm(F)
@@ -205,6 +216,10 @@ class SE3Controller:
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
         ref = self.reference(t)
+        if self._t_last is not None and t > self._t_last:  # integral of e_x (rectangle rule), clamped
+            lim = self.gains.integral_limit
+            self._integral = np.clip(self._integral + (t - self._t_last) * (q[0:3] - ref.position), -lim, lim)
+        self._t_last = float(t)
         R = quaternion_to_rotation(q[3:7])
         omega = v[3:6]
         v_s = R @ v[0:3]
