@@ -30,8 +30,9 @@ def _rotor_names(r) -> tuple[str, ...]:
 
 
 def plan_title(name: str, target, yaw_deg) -> str:
-    """``phantom2: plan to (7, 0, 5) m, yaw 90°``: plain numbers whatever their type."""
-    return f"{name}: plan to {plotting.format_point(target)}, yaw {float(yaw_deg):g}°"
+    """``phantom2: plan to (7, 0, 5) m, yaw 90°``: plain numbers whatever their type (the yaw
+    rounded to 1e-3°, so a solver's -1e-15 reads 0)."""
+    return f"{name}: plan to {plotting.format_point(target)}, yaw {round(float(yaw_deg), 3) + 0.0:g}°"
 
 
 def _final_yaw_deg(r) -> float:

@@ -86,6 +86,8 @@ def test_titles_print_plain_numbers(plan_y0, plan_fig):
 
     title = plots.plan_title("phantom2", np.array([7.0, 0.0, 5.0]), np.float64(90.0))
     assert title == "phantom2: plan to (7, 0, 5) m, yaw 90°"
+    title = plots.plan_title("phantom2", np.array([0.9999999998, -3e-13, 5.0]), np.float64(-1e-15))
+    assert title == "phantom2: plan to (1, 0, 5) m, yaw 0°"
     text = plan_fig.get_suptitle()
     assert "np.float64" not in text and text == "phantom2: plan to (1, 0, 0.5) m, yaw 0°"
     fig = plots.speeds_figure([plan_y0])
