@@ -316,3 +316,18 @@ def test_plan_plot_is_titled_by_where_the_plan_ends(plan_y0, plan_fig):
 
     p = plan_y0.positions[-1]
     assert plan_fig.get_suptitle() == plots.plan_title("phantom2", p, 0.0)
+
+
+@pytest.mark.parametrize("name", ["phantom2", "tiltrotor"])
+def test_power_of_rotor_bodies_and_joints_is_the_simulation_s_own(name):
+    """Rotor joints driven by their motor torque and tilt joints by theirs: τ·θ̇ and u·i from the
+    trajectory equal what the simulation recorded, and the rotor speeds are its own."""
+    veh = mavpin.load_vehicle(name, rotors="bodies")
+    run = simulate(veh, 0.03, speeds=hover_initial_condition(veh)["speeds"], dt=0.01)
+    names, mech, elec = plotting.actuator_power(run.trajectory, veh)
+    assert names == tuple(run.actuator_names)
+    np.testing.assert_allclose(mech, run.mechanical_power, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(elec, run.electrical_power, rtol=1e-12, atol=1e-12)
+    rnames, speeds = plotting.rotor_speed_series(run.trajectory, veh)
+    assert rnames == tuple(r.name for r in veh.rotors)
+    np.testing.assert_allclose(speeds, run.rotor_speeds, rtol=1e-12)
