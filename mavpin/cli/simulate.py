@@ -40,7 +40,7 @@ Status: "success" needs the integration to reach the final time ("integration_ok
 to break no limit; "violations" lists every limit broken (rotor speed limits, joint position,
 velocity and effort limits, motor voltage/current saturation, a hover the rotors cannot hold).
 --plan FILE.npz replays a saved trajectory open loop ('mavpin plan --npz', or 'mavpin simulate
---npz; or the same trajectory as .csv, .json or .parquet, docs/trajectory-format.md): its first
+--npz'; or the same trajectory as .csv, .json or .parquet, docs/trajectory-format.md): its first
 state, its inputs by their hold rules (mavpin.simulate(vehicle, trajectory)),
 over its duration, in the file's constant wind [m/s, in {s}] if it records one (a plan in a wind
 field f(p, t) is refused: replay it from Python); the vehicle is VEHICLE or the one the file
