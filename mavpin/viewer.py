@@ -129,9 +129,13 @@ class _Scene:
 # -- the meshcat pieces ---------------------------------------------------------------------
 def _meshcat():
     """meshcat's geometry and command modules (imported without its server and IPython parts)."""
+    import warnings
+
     try:
-        import meshcat.commands as commands  # noqa: F401  (meshcat/__init__ imports the rest)
-        import meshcat.geometry as geometry
+        with warnings.catch_warnings():  # meshcat/__init__ imports its server: pyzmq's deprecation
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat.commands as commands
+            import meshcat.geometry as geometry
         import umsgpack
     except ImportError as exc:  # pragma: no cover - the message is the test
         raise ViewerError("the 3-D viewer needs meshcat, which is not installed "
@@ -207,6 +211,26 @@ def _rotor_radius(vehicle: Vehicle, L: float) -> float:
     return float(min(0.45 * d.min(), 0.6 * L)) if np.isfinite(d.min()) else 0.3 * L
 
 
+_TRIANGLES: dict = {}
+
+
+def _triangles(geo, mesh_path: str) -> np.ndarray:
+    """The (n, 3) vertex indices of a mesh's triangles (kept per file, size and time: reading them
+    from coal is one call per triangle)."""
+    try:
+        st = Path(mesh_path).stat()
+        key = (mesh_path, st.st_size, st.st_mtime_ns, int(geo.num_tris))
+    except OSError:
+        key = None
+    if key is not None and key in _TRIANGLES:
+        return _TRIANGLES[key]
+    tris = (geo.tri_indices(i) for i in range(geo.num_tris))
+    F = np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.uint32).reshape(-1, 3)
+    if key is not None and len(_TRIANGLES) < 64:
+        _TRIANGLES[key] = F
+    return F
+
+
 def _urdf_parts(vehicle: Vehicle, g, notes: list) -> tuple[list, set]:
     """The URDF visuals as parts, and the names of the links that have any."""
     try:
@@ -242,9 +266,7 @@ def _urdf_parts(vehicle: Vehicle, g, notes: list) -> tuple[list, set]:
                 notes.append(f"mesh of link {link} drawn as its bounding box (more than "
                              f"{MAX_MESH_TRIANGLES} triangles in the vehicle)")
             else:
-                F = np.array([[t[0], t[1], t[2]] for t in (geo.tri_indices(i) for i in range(geo.num_tris))],
-                             dtype=np.uint32).reshape(-1, 3)
-                shape = g.TriangularMeshGeometry(V, F)
+                shape = g.TriangularMeshGeometry(V, _triangles(geo, o.meshPath))
         else:
             notes.append(f"visual of link {link} ({kind}) not drawn")
             continue
@@ -507,15 +529,20 @@ def _auto_scale(frames: list[_Frames], L: float, animated: bool) -> float:
     return float(max(1.0, round(0.025 * diag / L, 1)))
 
 
-def _animation_command(scene: _Scene) -> dict | None:
+def _animation_command(scene: _Scene, umsgpack) -> dict | None:
+    """meshcat's ``set_animation`` of every track, times and values as float32 typed arrays
+    (msgpack extension 0x17, which the viewer decodes to ``Float32Array``; three.js's
+    ``AnimationClip.parse`` takes ``times``/``values`` arrays as they are; ``fps = 1``: times in s)."""
     if not scene.tracks:
         return None
+
+    def f32(x):
+        return umsgpack.Ext(0x17, np.ascontiguousarray(x, dtype="<f4").tobytes())
+
     anims = []
     for path, props in scene.tracks.items():
-        tracks = []
-        for prop, (jstype, t, vals) in props.items():
-            tracks.append({"name": "." + prop, "type": jstype,
-                           "keys": [{"time": float(ti), "value": [float(x) for x in v]} for ti, v in zip(t, vals)]})
+        tracks = [{"name": "." + prop, "type": jstype, "times": f32(t), "values": f32(np.ravel(vals))}
+                  for prop, (jstype, t, vals) in props.items()]
         anims.append({"path": path, "clip": {"fps": 1, "name": "default", "tracks": tracks}})
     return {"type": "set_animation", "animations": anims, "path": "",
             "options": {"play": False, "repetitions": 1, "clampWhenFinished": True, "loopMode": 2200}}
@@ -567,10 +594,10 @@ def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames
             scene.notes.append(f"{fr.label or vehicle.name}: rotor speeds unknown for "
                                f"{int(np.isnan(fr.speeds).any(axis=0).sum())} rotor(s): no thrust arrow")
     camera = _camera(frames, sizes["L"] * scale)
-    anim = _animation_command(scene)
+    anim = _animation_command(scene, umsgpack)
     blobs = [umsgpack.packb(cmd) for cmd in scene.commands]
     if anim is not None:
-        blobs.append(umsgpack.packb(anim, force_float_precision="single"))
+        blobs.append(umsgpack.packb(anim))
     duration = float(max(f.t[-1] for f in frames)) if animated else 0.0
     t0 = float(min(f.t[0] for f in frames)) if animated else 0.0
     config = {"title": title or vehicle.name, "vehicle": vehicle.name, "duration": duration, "t0": t0,
@@ -685,7 +712,7 @@ _SCRIPT = r"""
     play: () => { if (t >= T1) t = T0; playing = true; last = null; show(); },
     pause: () => { playing = false; show(); },
     seek: (x) => { playing = false; t = Math.min(Math.max(x, T0), T1); show(); },
-    bodyPositions: () => bodies.map((b) => { b.updateMatrixWorld(true); const e = b.matrixWorld.elements; return [e[12], e[13], e[14]]; }),
+    bodyPositions: () => bodies.map((b) => { b.updateMatrixWorld(true); const e = b.matrixWorld.elements; return [e[12], -e[14], e[13]]; }),  // back to {s}
   };
   document.body.setAttribute("data-mavpin-ready", "1");
 })();
@@ -709,7 +736,7 @@ def _page(config: dict, blobs: list[str]) -> str:
 <div id="mv-bar"><button id="mv-play" type="button">play</button>
 <input id="mv-slider" type="range" min="0" max="1" step="0.001" value="0" aria-label="time [s]">
 <span id="mv-time">t = 0 s</span>
-<label>speed <select id="mv-speed"><option value="0.25">0.25×</option><option value="0.5">0.5×</option>
+<label>speed <select id="mv-speed"><option value="0.1">0.1×</option><option value="0.25">0.25×</option><option value="0.5">0.5×</option>
 <option value="1" selected>1×</option><option value="2">2×</option><option value="4">4×</option></select></label></div>
 <script type="application/json" id="mv-config">{esc_json(config)}</script>
 <script type="application/json" id="mv-scene">{esc_json(blobs)}</script>
