@@ -44,6 +44,8 @@ command at every control sample (seeded, --seed); --rotor-delay S [s] delays the
 whole control periods. Wind acts on wings and body drag only: a vehicle with neither gets body
 drag on its root link when a wind or gust is given (--body-drag K1 K2 [N s/m, N s^2/m^2] per
 axis, default 0.05 0.02; 0 0 for none).
+The plant's RK4 step is compiled to C once per vehicle and setting (a few seconds, then cached in
+$MAVPIN_CACHE or ~/.cache/mavpin); --engine pinocchio integrates with Pinocchio instead.
 Report: tracking errors |p - p_ref| [m] (final, RMS over the output samples, max), the share of
 control samples whose command saturated, the final position [m, in {s}], the limits broken.
 Exit code 0 when the run reaches the end within every limit, 1 otherwise, 2 for bad arguments."""
@@ -96,6 +98,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="linear and quadratic drag per axis of the root link, for a vehicle "
                              "without wings or body drag in wind (default 0.05 0.02 when a wind or gust is given)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the rotor noise (default 0)")
+    parser.add_argument("--engine", choices=("compiled", "pinocchio"), default="compiled",
+                        help="plant integrator: the RK4 step compiled to C (built once, cached; CasADi's "
+                             "interpreter without a C compiler) or Pinocchio's ABA in Python; the same "
+                             "trajectory to rounding (default compiled)")
     parser.add_argument("--plot", metavar="FILE", help="write a figure of the flight (.png or .svg)")
     parser.add_argument("--npz", metavar="FILE", help="write the flown trajectory and outputs as .npz")
     add_json_argument(parser, "the report (with the files written)")
@@ -275,7 +281,8 @@ def run(args) -> int:
     try:
         res = run_closed_loop(plant, duration, controller, q0=q0, v0=v0, control_rate=args.rate, dt=args.dt,
                               wind=wind, disturbances=Disturbances(args.rotor_noise, args.rotor_delay, args.seed),
-                              motor_time_constant=args.motor_time_constant, progress=progress)
+                              motor_time_constant=args.motor_time_constant, progress=progress,
+                              engine=args.engine)
     except ValueError as exc:
         return refuse(NAME, exc)
     files = {}

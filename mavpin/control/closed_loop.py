@@ -175,6 +175,8 @@ class ClosedLoopResult:
     def summary(self) -> dict:
         """The plant run's summary plus the controller, the rate and :meth:`tracking`."""
         s = dict(self.run.summary())
+        for key in ("drift", "max_drift"):  # open-loop figures (distance from the initial straight line)
+            s.pop(key, None)
         s.update({"controller": self.controller, "control_rate_hz": self.control_rate, **self.tracking(),
                   "settings": self.settings})
         return s
