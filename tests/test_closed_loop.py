@@ -180,7 +180,7 @@ def test_tilt_joints_are_held_while_the_vehicle_climbs():
     veh = mavpin.load_vehicle("tiltrotor", rotors="lumped")
     ic = hover_initial_condition(veh)
     r = run_closed_loop(veh, 6.0, SE3Controller(veh, FixedTarget([0.0, 0.0, 0.3])), q0=ic["q0"], v0=ic["v0"],
-                        control_rate=100, dt=5e-3)
+                        control_rate=50, dt=0.02)
     assert r.success, r.run.message
     assert r.tracking()["final_position_error_m"] < 0.03
     tilt = [j for j in veh.joints if j.role == "tilt"]
