@@ -87,7 +87,8 @@ class SpeedLoop:
     """Rotor-body motors as speed loops inside the step (closed-loop runs,
     :mod:`mavpin.control.closed_loop`): motor torque ``τ_i = k_d,i ω_c,i² + gain_i (ω_c,i − θ̇_i)``
     clipped to ``[lower_i, upper_i]`` with ``lower/upper = (k/R)(∓u_max − k θ̇_i)`` for motors with
-    a voltage limit (``k``, ``R``, ``u_max`` per rotor body, ``u_max = inf`` without); the joint
+    a voltage limit (``k``, ``R``, ``u_max`` per rotor body, ``u_max = inf`` without), and at or
+    above ``speed_max_i`` to at most the drag torque ``k_d,i θ̇_i²`` (a governor); the joint
     torque is ``direction_i τ_i``. All tuples in ``vehicle.body_rotors`` order."""
 
     k_drag: tuple
@@ -95,6 +96,7 @@ class SpeedLoop:
     torque_constant: tuple
     resistance: tuple
     voltage_max: tuple
+    speed_max: tuple = ()
 
 
 def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: SpeedLoop | None = None) -> ca.Function:
@@ -136,6 +138,8 @@ def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: Spe
             if np.isfinite(speed_loop.voltage_max[i]):
                 kk, RR, um = speed_loop.torque_constant[i], speed_loop.resistance[i], speed_loop.voltage_max[i]
                 tm = ca.fmin(ca.fmax(tm, (kk / RR) * (-um - kk * wr)), (kk / RR) * (um - kk * wr))
+            if speed_loop.speed_max and np.isfinite(speed_loop.speed_max[i]):
+                tm = ca.if_else(wr >= speed_loop.speed_max[i], ca.fmin(tm, speed_loop.k_drag[i] * wr ** 2), tm)
             out[k] = out[k] + r.direction * tm
         return ca.vertcat(*out)
 

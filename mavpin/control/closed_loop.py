@@ -18,7 +18,9 @@ How a rotor-speed command reaches the plant:
   (I_i / T_m)(ω_c − θ̇_i)`` — the drag torque at the commanded speed plus a proportional term with
   the rotor's axial inertia ``I_i`` and the time constant ``T_m`` = ``motor_time_constant`` [s] —
   so the speed follows the command like a first-order lag (joint torque ``direction · τ_i``),
-  limited to what the motor's ``voltage_max`` allows, ``(k/R)(±u_max − k θ̇_i)`` (eq. 3.1.22);
+  limited to what the motor's ``voltage_max`` allows, ``(k/R)(±u_max − k θ̇_i)`` (eq. 3.1.22), and
+  at or above the rotor's top speed to no more than the drag torque (a governor: the speed does
+  not overshoot its limit);
 * tilt/arm joints: the command's ``joint_torques`` (held), or the torques that hold them at the
   start (RNEA) if the controller gives none.
 
@@ -97,6 +99,9 @@ class _HeldCommands:
         self._k = np.array([m_.torque_constant if ok else 1.0 for m_, ok in zip(mot, lim)])
         self._R = np.array([m_.resistance if ok else 1.0 for m_, ok in zip(mot, lim)])
         self._umax = np.array([m_.voltage_max if ok else np.inf for m_, ok in zip(mot, lim)])
+        from ..wrenches import rotor_speed_bounds
+
+        self._wmax = rotor_speed_bounds(vehicle)[1][self._body]
         self._input = np.array([i for i, r in enumerate(rotors) if r.joint_id is None], dtype=int)
         others = [j for j in vehicle.joints if j.role != "rotor"]
         self._other_v = np.array([j.idx_v for j in others], dtype=int)
@@ -106,7 +111,8 @@ class _HeldCommands:
         """The same motors for the compiled step (:class:`mavpin.compiled_step.SpeedLoop`)."""
         from ..compiled_step import SpeedLoop
 
-        return SpeedLoop(tuple(self._kd), tuple(self._gain), tuple(self._k), tuple(self._R), tuple(self._umax))
+        return SpeedLoop(tuple(self._kd), tuple(self._gain), tuple(self._k), tuple(self._R), tuple(self._umax),
+                         tuple(self._wmax))
 
     def inputs(self, k: int):
         """``(tau (nv − 6,) of the non-rotor joints, omega_in, omega_cmd)`` of command ``k``."""
@@ -132,6 +138,7 @@ class _HeldCommands:
             if self._limited.any():
                 back = self._k * w
                 tm = np.clip(tm, (self._k / self._R) * (-self._umax - back), (self._k / self._R) * (self._umax - back))
+            tm = np.where(w >= self._wmax, np.minimum(tm, self._kd * w * w), tm)  # governor at the speed limit
             tau[self._body_v] = self._dir * tm
         if self._other_v.size:
             tau[self._other_v] = self.torques[k]
