@@ -185,3 +185,20 @@ def test_tilt_joints_are_held_while_the_vehicle_climbs():
     assert r.tracking()["final_position_error_m"] < 0.03
     tilt = [j for j in veh.joints if j.role == "tilt"]
     assert tilt and max(abs(r.run.q[-1, j.idx_q]) for j in tilt) < 0.02   # held near neutral
+
+
+def test_the_closed_loop_example_of_the_simulation_doc_runs():
+    """docs/simulation.md's closed-loop block (its commands run in tests/test_simulate_docs.py and
+    tests/test_cli_trajectory.py)."""
+    from pathlib import Path
+
+    from doc_examples import python_blocks
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "simulation.md").read_text(encoding="utf-8")
+    section = doc.split("## Closed-loop flight", 1)[1].split("\n### ", 1)[0]
+    blocks = python_blocks(section)
+    assert len(blocks) == 1
+    ns = {}
+    exec(compile(blocks[0], "docs/simulation.md", "exec"), ns)
+    tr = ns["flight"].tracking()
+    assert ns["flight"].success and tr["final_position_error_m"] < 0.05 < tr["max_position_error_m"]
