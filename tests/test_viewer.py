@@ -206,10 +206,11 @@ def test_several_flights_in_one_scene_and_long_flights_resampled():
 
 @pytest.mark.parametrize("name", list_vehicles())
 def test_five_second_flight_pages_are_under_5_mb(name):
-    """A 5 s flight at the plan's grid (N = 50: 51 samples) and at simulate's default dt = 0.01 s
-    (501 samples): both under 5 MB for every bundled vehicle, nothing dropped."""
+    """A 5 s flight at simulate's default dt = 0.01 s (501 samples) under 5 MB for every bundled
+    vehicle, nothing dropped; at the plan's grid (N = 50: 51 samples) for the smallest and the
+    largest (meshes, arm) vehicle."""
     veh = mavpin.load_vehicle(name)
-    for K in (51, 501):
+    for K in (51, 501) if name in ("phantom2", "hextilt_flying_arm_5") else (501,):
         text = viewer.page_html(veh, [flight(veh, K)])
         size = len(text.encode("utf-8"))
         cfg, _ = scene_of(text)
@@ -225,12 +226,35 @@ def test_simulate_and_plan_write_pages(tmp_path, capsys):
     assert [f["label"] for f in cfg["flights"]] == ["simulation"] and cfg["duration"] == pytest.approx(0.5)
 
 
+def test_reproduce_thesis_page_has_the_12_paths(tmp_path, monkeypatch):
+    """``reproduce thesis --html``'s page (optimal_control.cli.reproduce.thesis_page) on the 12 cases
+    of Table 4.2 solved for real, at N = 6 (interpreted, a few seconds) instead of 50."""
+    monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")
+    from optimal_control.cli.reproduce import thesis_page
+    from optimal_control.thesis import cases, solve_cases
+
+    results = solve_cases([("shooting", "ipopt")], N=6, replay_substeps=2)["shooting/ipopt"]
+    assert all(r.status == "Solve_Succeeded" for r in results)
+    page = thesis_page(tmp_path / "thesis.html", results)
+    text = page.read_text(encoding="utf-8")
+    assert page.stat().st_size < 5 * MIB
+    assert_self_contained(text)
+    cfg, cmds = scene_of(text)
+    assert [f["label"] for f in cfg["flights"]] == [c.label for c in cases()]
+    assert len({f["colour"] for f in cfg["flights"]}) == 12
+    for k, (r, case) in enumerate(zip(results, cases())):
+        _, p = _keys(cmds, f"/flight{k}/j1", "position")
+        np.testing.assert_allclose(p[-1], case.position, atol=1e-4)
+
+
 # -- bad input ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("args, words", [
     (["view", "phantom2", "--html", "x.txt"], ["--html x.txt", "unsupported file type '.txt'", ".html"]),
     (["view", "phantom2", "--html", "no/such/folder/x.html"], ["--html no/such/folder/x.html", "does not exist"]),
     (["view", "phantom2", "--trajectory", "missing.npz"], ["--trajectory", "missing.npz"]),
     (["simulate", "phantom2", "--html", "x.png"], ["--html x.png", "unsupported file type"]),
+    (["reproduce", "thesis", "--html", "x.svg"], ["--html x.svg", "unsupported file type"]),
+    (["plan", "phantom2", "--html", "nowhere/x.html"], ["--html nowhere/x.html", "does not exist"]),
 ])
 def test_bad_html_arguments_are_refused_in_one_line(args, words, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)

@@ -1,5 +1,5 @@
 """The 3-D replay pages in a real browser: headless Chromium (Debian's ``chromium``, installed by
-.ci/run) driven by Playwright. Pages of ``mavpin view`` (primitives and meshes), ``mavpin plan
+.ci/run) driven by Playwright. Pages of ``mavpin view`` (iris: meshes), ``mavpin plan
 --html`` and ``mavpin simulate --html`` (one trajectory, and a plan with its replay: two in one
 scene) must load with every request but the file itself aborted and none made, log no console
 error, draw the vehicle (pixel variance, the magenta centre of mass), change while playing, and
@@ -53,7 +53,6 @@ def browser():
 def pages(tmp_path_factory):
     """The pages under test, written by the command line: name -> (path, trajectories shown)."""
     d = tmp_path_factory.mktemp("pages")
-    cli("view", "phantom2", "--html", d / "view_phantom2.html", cwd=d)
     cli("view", "iris", "--html", d / "view_iris.html", cwd=d)
     cli("plan", "phantom2", "--to", 1, 0, 0.5, "--yaw", 0, "--duration", 2, "--intervals", 10,
         "--npz", d / "plan.npz", "--html", d / "plan.html", cwd=d)
@@ -112,7 +111,7 @@ def check_loaded(p: Page) -> np.ndarray:
     return img
 
 
-@pytest.mark.parametrize("name", ["view_phantom2", "view_iris"])
+@pytest.mark.parametrize("name", ["view_iris"])  # meshes; phantom2's primitives fly below
 def test_vehicle_page_loads_offline_and_draws_the_vehicle(browser, pages, name):
     p = Page(browser, pages / f"{name}.html")
     try:
