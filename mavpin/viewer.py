@@ -71,8 +71,9 @@ MAX_FRAMES = 1500
 """Largest number of frames of one trajectory in a page (more samples: uniform resampling)."""
 MAX_PAGE_BYTES = 5 * 1024 * 1024
 """Largest page [bytes] :func:`write_html` writes (a bigger scene is refused, not cut)."""
-MAX_MESH_TRIANGLES = 400_000
-"""Largest number of mesh triangles of one vehicle drawn as meshes (beyond: their bounding boxes)."""
+MAX_MESH_TRIANGLES = 100_000
+"""Largest number of mesh triangles of one vehicle drawn as meshes (the meshes beyond it: their
+bounding boxes), so that a vehicle's meshes take at most about 2.5 MB of a page."""
 MAX_FLIGHTS = 64
 """Largest number of trajectories in one page."""
 
@@ -614,8 +615,8 @@ def write_html(path, vehicle: Vehicle, flights=(), title: str | None = None,
     a page larger than :data:`MAX_PAGE_BYTES`."""
     text = page_html(vehicle, flights, title, max_frames, vehicle_scale).encode("utf-8")
     if len(text) > MAX_PAGE_BYTES:
-        raise ViewerError(f"the page would be {len(text) / 2**20:.1f} MiB, more than "
-                          f"{MAX_PAGE_BYTES / 2**20:.0f} MiB; show fewer trajectories or frames (max_frames)")
+        raise ViewerError(f"the page would be {len(text) / 2**20:.3g} MiB, more than "
+                          f"{MAX_PAGE_BYTES / 2**20:.3g} MiB; show fewer trajectories or frames (max_frames)")
     p = Path(path)
     p.write_bytes(text)
     return p

@@ -282,6 +282,22 @@ def test_page_limits():
         viewer.page_html(veh, [flight(veh, 2)], vehicle_scale=-1.0)
 
 
+def test_meshes_beyond_the_triangle_budget_are_drawn_as_boxes(monkeypatch):
+    monkeypatch.setattr(viewer, "MAX_MESH_TRIANGLES", 20_000)  # iris: 13596 + 4 propellers of ~4000
+    cfg, cmds = scene_of(viewer.page_html(mavpin.load_vehicle("iris")))
+    kinds = [c["object"]["geometries"][0]["type"] for c in cmds if c["type"] == "set_object" and "/visual_" in c["path"]]
+    assert kinds == ["BufferGeometry", "BufferGeometry", "BoxGeometry", "BoxGeometry", "BoxGeometry"]
+    assert sum("drawn as its bounding box" in n for n in cfg["notes"]) == 3
+
+
+def test_a_page_over_the_size_limit_is_refused_not_cut(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(viewer, "MAX_PAGE_BYTES", 100_000)
+    out = tmp_path / "big.html"
+    assert main(["view", "phantom2", "--html", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--html {out}" in err and "MiB" in err and not out.exists()
+
+
 def test_viewer_imports_no_optimal_control():
     code = "import sys, mavpin.viewer, mavpin.cli.view; print(any(m.startswith('optimal_control') for m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

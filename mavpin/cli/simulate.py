@@ -314,10 +314,13 @@ def run(args) -> int:
     if args.plot:
         files["plot"] = str(plot_simulation(res, args.plot, vehicle=veh))
     if args.html:
-        from ..viewer import Flight, write_html
+        from ..viewer import Flight, ViewerError, write_html
 
         flights = ([Flight(traj, "plan")] if traj is not None else []) + [Flight(res.trajectory, "simulation")]
-        write_html(args.html, veh, flights, title=f"mavpin simulate {veh.name}")
+        try:
+            write_html(args.html, veh, flights, title=f"mavpin simulate {veh.name}")
+        except ViewerError as exc:
+            return refuse(NAME, f"--html {args.html}: {exc}")
     s = res.summary()
     if traj is not None:
         s["plan"] = {"file": str(args.plan), "final_difference": plan_difference(traj, res.q[-1], res.v[-1])}

@@ -327,10 +327,13 @@ def run(args) -> int:
         fig = plots.plan_figure(result)  # titled by the final node: a free or trimmed end is not --to
         files["plot"] = str(save_figure(fig, args.plot))
     if args.html:
-        from mavpin.viewer import Flight, write_html
+        from mavpin.viewer import Flight, ViewerError, write_html
 
-        files["html"] = str(write_html(args.html, plant.vehicle, [Flight(result.trajectory, "plan")],
-                                       title=f"{plant.name}: plan to {tuple(args.to)} m, yaw {args.yaw:g} deg"))
+        try:
+            files["html"] = str(write_html(args.html, plant.vehicle, [Flight(result.trajectory, "plan")],
+                                           title=f"{plant.name}: plan to {tuple(args.to)} m, yaw {args.yaw:g} deg"))
+        except ViewerError as exc:
+            return refuse(NAME, f"--html {args.html}: {exc}")
     for option, path in files.items():
         print(f"wrote {path}", file=out)
     if args.json:

@@ -66,8 +66,13 @@ def run(args) -> int:
     if args.html:
         from ..thesis import solve_cases
 
+        from mavpin.viewer import ViewerError
+
         progress("the 12 shooting/ipopt plans again for the 3-D page ...")
-        print(f"wrote {thesis_page(args.html, solve_cases([('shooting', 'ipopt')])['shooting/ipopt'])}")
+        try:
+            print(f"wrote {thesis_page(args.html, solve_cases([('shooting', 'ipopt')])['shooting/ipopt'])}")
+        except ViewerError as exc:
+            return refuse(NAME, f"--html {args.html}: {exc}")
     return 0 if ok else 1
 
 
