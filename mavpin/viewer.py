@@ -277,8 +277,8 @@ def _urdf_parts(vehicle: Vehicle, g, notes: list) -> tuple[list, set]:
 
 
 def _thickness(vehicle: Vehicle, rotor, links: set) -> float:
-    """Half the thickness [m] of a rotor's own URDF visual along its axis (0 without one), so
-    that the spin arc is drawn just above it."""
+    """How far [m] the spin arc is lifted off the rotor plane to clear the rotor's own URDF visual:
+    1 cm when the rotor is a link with a visual (a propeller disc or mesh), else 0."""
     return 0.01 if rotor.link_name in links and rotor.kind == "joint" else 0.0
 
 
@@ -308,8 +308,7 @@ def _vehicle_parts(vehicle: Vehicle, g, notes: list) -> tuple[list, dict]:
     parts, links = _urdf_parts(vehicle, g, notes)
     meshes = any(isinstance(p.geometry, g.TriangularMeshGeometry) for p in parts)
     m = vehicle.model
-    root = m.frames[m.getFrameId(m.names[1])].name if m.existFrame(m.names[1]) else None
-    body_link = next((f.name for f in m.frames if f.parentJoint == 1 and f.type == pin.BODY), root)
+    body_link = next((f.name for f in m.frames if f.parentJoint == 1 and f.type == pin.BODY), None)
     grey = g.MeshPhongMaterial(color=0x9a9a9a)
     if body_link not in links:
         parts.append(_Part("body", 1, np.eye(4), g.Box([0.5 * L, 0.5 * L, 0.15 * L]), grey))
@@ -360,7 +359,6 @@ def _frames(vehicle: Vehicle, traj, label: str, max_frames: int) -> _Frames:
         note = f"{label}: {traj.K} samples shown at {max_frames} uniform times"
     else:
         Q, Vv, inputs = traj.q, traj.v, traj.inputs
-    m = vehicle.model
     q = np.tile(vehicle.neutral(), (t.size, 1))
     q[:, :7] = Q[:, :7]
     q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
@@ -380,7 +378,6 @@ def _frames(vehicle: Vehicle, traj, label: str, max_frames: int) -> _Frames:
             speeds[:, i] = inputs["rotor_speeds"][:, names.index(r.name)]
         elif r.joint_name in where:
             speeds[:, i] = r.direction * Vv[:, where[r.joint_name][2]]
-    del m
     return _Frames(t, q, speeds, label, note)
 
 
