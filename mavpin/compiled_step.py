@@ -58,7 +58,7 @@ from .dynamics.casadi_functions import quaternion_to_rotation
 from .dynamics.recursive import TreeDynamics
 from .wind import as_wind
 
-__all__ = ["rk4_step_function", "CompiledStepper", "SpeedLoop", "cache_dir", "DEFAULT_CFLAGS"]
+__all__ = ["rk4_step_function", "CompiledStepper", "SpeedLoop", "lanes_source", "simd_isa", "cache_dir", "DEFAULT_CFLAGS"]
 
 DEFAULT_CFLAGS = ("-O2",)
 """Compiler flags of the step library (``$MAVPIN_SIM_CFLAGS`` overrides, split on spaces)."""
@@ -99,7 +99,8 @@ class SpeedLoop:
     speed_max: tuple = ()
 
 
-def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: SpeedLoop | None = None) -> ca.Function:
+def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: SpeedLoop | None = None,
+                      angle_input: bool = False) -> ca.Function:
     """The RKMK RK4 step of ``vehicle`` as a ``casadi.Function`` (module docstring): inputs
     ``q, v, tau[, omega_in][, omega_cmd], t, h``, outputs ``q_next, v_next``. ``wind``: ``None``, a
     constant (3,) [m/s] in ``{s}``, or a wind field ``f(p_s, t)`` built with CasADi-aware
@@ -118,11 +119,15 @@ def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: Spe
     quat0 = q[3:7]
     R0 = quaternion_to_rotation(quat0)
     layout = [j.nq for j in vehicle.joints]
-    th0, i = [], 7
-    for n in layout:
-        th0.append(q[i] if n == 1 else ca.atan2(q[i + 1], q[i]))
-        i += n
-    th0 = ca.vertcat(*th0) if th0 else ca.SX(0, 1)
+    theta_in = ca.SX.sym("theta", len(layout))
+    if angle_input:  # the joint angles given (the (cos, sin) of continuous joints' atan2 done outside)
+        th0 = theta_in
+    else:
+        th0, i = [], 7
+        for n in layout:
+            th0.append(q[i] if n == 1 else ca.atan2(q[i + 1], q[i]))
+            i += n
+        th0 = ca.vertcat(*th0) if th0 else ca.SX(0, 1)
 
     body = vehicle.body_rotors
     oc = ca.SX.sym("omega_cmd", len(body) if speed_loop is not None else 0)
@@ -177,8 +182,10 @@ def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: Spe
             parts += [c * cu - sn * su, sn * cu + c * su]
         i += n
         k += 1
-    ins = [q, v, tau] + ([om] if n_in else []) + ([oc] if speed_loop is not None else []) + [t, h]
-    names = ["q", "v", "tau"] + (["omega_in"] if n_in else []) + (["omega_cmd"] if speed_loop is not None else []) + ["t", "h"]
+    ins = [q, v, tau] + ([om] if n_in else []) + ([oc] if speed_loop is not None else []) + [t, h] \
+        + ([theta_in] if angle_input else [])
+    names = ["q", "v", "tau"] + (["omega_in"] if n_in else []) + (["omega_cmd"] if speed_loop is not None else []) \
+        + ["t", "h"] + (["theta"] if angle_input else [])
     return ca.Function(name, ins, [ca.vertcat(*parts), v_next], names, ["q_next", "v_next"])
 
 
@@ -298,9 +305,6 @@ class CompilerMissing(RuntimeError):
 
 def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int, nc: int, has_oc: bool) -> Path:
     """The shared library of ``function`` and the driver (cached by source hash)."""
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        raise CompilerMissing("no C compiler found ($CC, gcc, cc)")
     with tempfile.TemporaryDirectory(prefix="mavpin-sim-gen-") as tmp:
         gen = ca.CodeGenerator("step.c", {"with_header": False, "casadi_real": "double",
                                           "casadi_int": "long long int"})
@@ -308,9 +312,17 @@ def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int, nc: int,
         gen.generate(tmp + os.sep)
         source = (Path(tmp) / "step.c").read_text()
     source += _DRIVER.format(nq=nq, nv=nv, nj=nj, ni=ni, nc=nc, has_oc=int(has_oc), fn=function.name())
-    flags = _flags()
+    return _build(source, _flags(), ("-lm",), "step")
+
+
+def _build(source: str, flags, libs, prefix: str) -> Path:
+    """Compile ``source`` into a shared library in the cache (named by the hash of the source,
+    flags and compiler), unless it is there already; returns its path."""
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise CompilerMissing("no C compiler found ($CC, gcc, cc)")
     key = hashlib.sha256((source + "\0" + " ".join(flags) + "\0" + cc).encode()).hexdigest()[:24]
-    name = f"step-{key}.so"
+    name = f"{prefix}-{key}.so"
     cached = cache_dir() / name
     if cached.exists():
         return cached
@@ -320,11 +332,11 @@ def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int, nc: int,
               f"to {out_dir} for this process only (set MAVPIN_CACHE to a writable directory)", file=sys.stderr)
     target = out_dir / name
     with tempfile.TemporaryDirectory(prefix="mavpin-sim-cc-") as tmp:
-        src = Path(tmp) / "step.c"
+        src = Path(tmp) / f"{prefix}.c"
         src.write_text(source)
         lib = Path(tmp) / name
         try:
-            proc = subprocess.run([cc, *flags, "-fPIC", "-shared", str(src), "-o", str(lib), "-lm"],
+            proc = subprocess.run([cc, *flags, "-fPIC", "-shared", str(src), "-o", str(lib), *libs],
                                   capture_output=True, text=True, timeout=600)
         except (OSError, subprocess.TimeoutExpired) as exc:
             raise CompilerMissing(f"{cc} could not be run ({exc})") from None
@@ -334,6 +346,157 @@ def _compile(function: ca.Function, nq: int, nv: int, nj: int, ni: int, nc: int,
         shutil.copyfile(lib, staged)
         os.replace(staged, target)  # atomic: a concurrent process sees the old or the new file
     return target
+
+
+# -- many vehicles per instruction (SIMD lanes) ---------------------------------------------------
+_ISA = {"e": (8, ("-mavx512f", "-mavx512dq", "-mfma"), "_mm512"),   # AVX-512: 8 doubles
+        "d": (4, ("-mavx2", "-mfma"), "_mm256")}                     # AVX2: 4 doubles
+
+
+def simd_isa() -> str | None:
+    """``"e"`` (AVX-512), ``"d"`` (AVX2) or ``None``: the vector extension the lanes code uses
+    (``$MAVPIN_SIM_LANES=off`` switches it off), from ``/proc/cpuinfo``."""
+    if os.environ.get("MAVPIN_SIM_LANES", "").lower() in ("off", "0", "no"):
+        return None
+    try:
+        flags = next((line.split(":", 1)[1].split() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                      if line.startswith("flags")), [])
+    except OSError:
+        return None
+    if {"avx512f", "avx512dq", "fma"} <= set(flags):
+        return "e"
+    if {"avx2", "fma"} <= set(flags):
+        return "d"
+    return None
+
+
+_UNARY = {ca.OP_SIN: "sin", ca.OP_COS: "cos", ca.OP_TAN: "tan", ca.OP_EXP: "exp", ca.OP_LOG: "log",
+          ca.OP_TANH: "tanh", ca.OP_ASIN: "asin", ca.OP_ACOS: "acos", ca.OP_ATAN: "atan", ca.OP_SINH: "sinh",
+          ca.OP_COSH: "cosh", ca.OP_ERF: "erf"}
+_BINARY = {ca.OP_ATAN2: "atan2", ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow"}
+
+
+def lanes_source(function: ca.Function, isa: str, name: str = "mavpin_lanes") -> str:
+    """C of ``function`` evaluated for ``L`` independent inputs at once (``L`` = 8 for AVX-512, 4
+    for AVX2): CasADi's instruction list written with GCC vector types, one vector operation per
+    instruction, the elementary functions from glibc's vector math library (libmvec). Inputs and
+    outputs are blocks ``[nonzero][lane]``."""
+    L, _, mm = _ISA[isa]
+
+    def vname(fn, n):
+        return f"_ZGV{isa}N{L}{'v' * n}_{fn}"
+
+    def one(m):  # a lane mask (−1 / 0) as 1.0 / 0.0
+        return f"__builtin_convertvector(-({m}), vd)"
+
+    expr = {ca.OP_ASSIGN: "{0}", ca.OP_ADD: "{0}+{1}", ca.OP_SUB: "{0}-{1}", ca.OP_MUL: "{0}*{1}",
+            ca.OP_DIV: "{0}/{1}", ca.OP_NEG: "-{0}", ca.OP_SQRT: mm + "_sqrt_pd({0})", ca.OP_SQ: "{0}*{0}",
+            ca.OP_TWICE: "{0}+{0}", ca.OP_LT: one("{0}<{1}"), ca.OP_LE: one("{0}<={1}"),
+            ca.OP_EQ: one("{0}=={1}"), ca.OP_NE: one("{0}!={1}"), ca.OP_NOT: one("{0}==Z"),
+            ca.OP_AND: one("({0}!=Z)&({1}!=Z)"), ca.OP_OR: one("({0}!=Z)|({1}!=Z)"),
+            ca.OP_FABS: "(vd)((vl){0}&ABS)", ca.OP_IF_ELSE_ZERO: "(vd)((vl){1}&({0}!=Z))",
+            ca.OP_FMIN: mm + "_min_pd({0},{1})", ca.OP_FMAX: mm + "_max_pd({0},{1})", ca.OP_INV: "ONE/{0}",
+            ca.OP_SIGN: "(" + one("{0}>Z") + "-" + one("{0}<Z") + ")"}
+    used = {function.instruction_id(k) for k in range(function.n_instructions())}
+    unknown = used - set(expr) - set(_UNARY) - set(_BINARY) - {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+    if unknown:
+        raise CompilerMissing(f"the lanes code has no vector form of CasADi operations {sorted(unknown)}")
+    out = ["#include <immintrin.h>", "#include <string.h>",
+           f"typedef double vd __attribute__((vector_size({8 * L})));",
+           f"typedef long long vl __attribute__((vector_size({8 * L})));"]
+    out += [f"extern vd {vname(_UNARY[op], 1)}(vd);" for op in sorted(used & set(_UNARY))]
+    out += sorted({f"extern vd {vname(_BINARY[op], 2)}(vd, vd);" for op in used & set(_BINARY)})
+    params = [f"const double* restrict in{i}" for i in range(function.n_in())] + \
+             [f"double* restrict out{i}" for i in range(function.n_out())]
+    out += [f"static void {name}({', '.join(params)}) {{",
+            f"  const vd Z = {{{', '.join(['0.0'] * L)}}};", f"  const vd ONE = {{{', '.join(['1.0'] * L)}}};",
+            f"  const vl ABS = {{{', '.join(['0x7fffffffffffffffLL'] * L)}}};",
+            "  vd " + ", ".join(f"w{i}" for i in range(max(function.sz_w(), 1))) + ";"]
+    for k in range(function.n_instructions()):
+        op, i, o = function.instruction_id(k), function.instruction_input(k), function.instruction_output(k)
+        a = [f"w{j}" for j in i]
+        if op == ca.OP_INPUT:
+            out.append(f"  memcpy(&w{o[0]}, in{i[0]} + {i[1] * L}, sizeof(vd));")
+        elif op == ca.OP_OUTPUT:
+            out.append(f"  memcpy(out{o[0]} + {o[1] * L}, &w{i[0]}, sizeof(vd));")
+        elif op == ca.OP_CONST:
+            out.append(f"  w{o[0]} = Z + {float(function.instruction_constant(k))!r};")
+        elif op in _UNARY:
+            out.append(f"  w{o[0]} = {vname(_UNARY[op], 1)}({a[0]});")
+        elif op in _BINARY:
+            out.append(f"  w{o[0]} = {vname(_BINARY[op], 2)}({a[0]}, {a[1]});")
+        else:
+            out.append(f"  w{o[0]} = " + expr[op].format(*a) + ";")
+    out.append("}")
+    return "\n".join(out) + "\n"
+
+
+_LANES_DRIVER = r"""
+#include <math.h>
+#define L {L}
+#define NQ {nq}
+#define NV {nv}
+#define NJ {nj}
+#define NI {ni}
+#define NC {nc}
+#define M1(x) ((x) > 0 ? (x) : 1)
+static const int JQ[M1(NJ)] = {{{jq}}};
+static const int JN[M1(NJ)] = {{{jn}}};
+
+/* N vehicles, `steps` steps each, L at a time, in place (as mavpin_batch); lanes past N repeat the
+   last vehicle. ok[n] = 0 for a vehicle whose state is not finite at the end. */
+int mavpin_lanes_batch(int N, int steps, double t0, double h, double* q, double* v, const double* tau,
+                       const double* om, const double* oc, int* ok) {{
+  double bq[NQ * L], bv[NV * L], bqn[NQ * L], bvn[NV * L], bt[M1(NJ) * L], bo[M1(NI) * L], bc[M1(NC) * L];
+  double bth[M1(NJ) * L], bT[L], bH[L];
+  int n0, l, k, s;
+  for (n0 = 0; n0 < N; n0 += L) {{
+    for (l = 0; l < L; ++l) {{
+      long src = n0 + l < N ? n0 + l : N - 1;
+      for (k = 0; k < NQ; ++k) bq[k * L + l] = q[src * NQ + k];
+      for (k = 0; k < NV; ++k) bv[k * L + l] = v[src * NV + k];
+      for (k = 0; k < NJ; ++k) bt[k * L + l] = tau[src * NJ + k];
+      for (k = 0; k < NI; ++k) bo[k * L + l] = om[src * NI + k];
+      for (k = 0; k < NC; ++k) bc[k * L + l] = oc[src * NC + k];
+      bH[l] = h;
+    }}
+    for (s = 0; s < steps; ++s) {{
+      for (l = 0; l < L; ++l) {{
+        bT[l] = t0 + s * h;
+        for (k = 0; k < NJ; ++k)
+          bth[k * L + l] = JN[k] == 1 ? bq[JQ[k] * L + l] : atan2(bq[(JQ[k] + 1) * L + l], bq[JQ[k] * L + l]);
+      }}
+      mavpin_lanes({args});
+      for (k = 0; k < NQ * L; ++k) bq[k] = bqn[k];
+      for (k = 0; k < NV * L; ++k) bv[k] = bvn[k];
+    }}
+    for (l = 0; l < L && n0 + l < N; ++l) {{
+      long dst = n0 + l;
+      int fin = ok[dst];
+      for (k = 0; k < NQ; ++k) {{ q[dst * NQ + k] = bq[k * L + l]; fin = fin && isfinite(bq[k * L + l]); }}
+      for (k = 0; k < NV; ++k) {{ v[dst * NV + k] = bv[k * L + l]; fin = fin && isfinite(bv[k * L + l]); }}
+      ok[dst] = fin;
+    }}
+  }}
+  return 0;
+}}
+"""
+
+
+def _compile_lanes(vehicle, wind, speed_loop, isa: str) -> Path:
+    """The lanes library of the step with the joint angles as an input (no ``atan2`` in the vector
+    code: the driver computes the angles of continuous joints per vehicle)."""
+    f = rk4_step_function(vehicle, wind, speed_loop=speed_loop, angle_input=True)
+    m = vehicle.model
+    args = ["bq", "bv", "bt"] + (["bo"] if vehicle.input_rotors else []) + (["bc"] if speed_loop is not None else []) \
+        + ["bT", "bH", "bth", "bqn", "bvn"]
+    jq = ", ".join(str(j.idx_q) for j in vehicle.joints) or "0"
+    jn = ", ".join(str(j.nq) for j in vehicle.joints) or "0"
+    nc = len(vehicle.body_rotors) if speed_loop is not None else 0
+    source = lanes_source(f, isa) + _LANES_DRIVER.format(
+        L=_ISA[isa][0], nq=m.nq, nv=m.nv, nj=m.nv - 6, ni=len(vehicle.input_rotors), nc=nc, jq=jq, jn=jn,
+        args=", ".join(args))
+    return _build(source, ("-O2", *_ISA[isa][1]), ("-lmvec", "-lm"), f"lanes{isa}")
 
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
@@ -358,6 +521,8 @@ class CompiledStepper:
         self.nq, self.nv, self.n_joints, self.n_inputs = m.nq, m.nv, m.nv - 6, len(vehicle.input_rotors)
         self.speed_loop = speed_loop
         self.n_commands = len(vehicle.body_rotors) if speed_loop is not None else 0
+        self._wind = wind
+        self._lanes, self._lanes_tried, self.lanes = None, False, 0
         try:
             self.function = rk4_step_function(vehicle, wind, speed_loop=speed_loop)
         except (TypeError, ValueError, NotImplementedError, RuntimeError) as exc:
@@ -435,12 +600,31 @@ class CompiledStepper:
         return qs, vs, K
 
     # -- many vehicles -------------------------------------------------------------------------
+    def _lanes_library(self):
+        """The SIMD lanes library (:func:`lanes_source`), built at the first batch; ``None`` when the
+        CPU has neither AVX-512 nor AVX2, or it cannot be built (then one note on stderr)."""
+        if not self._lanes_tried:
+            self._lanes_tried = True
+            isa = simd_isa()
+            if isa is not None and self._lib is not None:
+                try:
+                    lib = ctypes.CDLL(str(_compile_lanes(self.vehicle, self._wind, self.speed_loop, isa)))
+                    lib.mavpin_lanes_batch.restype = ctypes.c_int
+                    lib.mavpin_lanes_batch.argtypes = self._lib.mavpin_batch.argtypes
+                    self._lanes, self.lanes = lib, _ISA[isa][0]
+                except (CompilerMissing, OSError) as exc:
+                    print(f"mavpin: note: the batched step runs one vehicle at a time ({exc})", file=sys.stderr)
+        return self._lanes
+
     def batch(self, q, v, tau=None, omega_in=None, t0: float = 0.0, h: float = 1e-3, steps: int = 1,
-              threads: int | None = None, omega_cmd=None):
+              threads: int | None = None, omega_cmd=None, simd: bool = True):
         """``N`` vehicles at once, ``steps`` steps of ``h`` [s] each from ``t0``: ``q`` (N, nq),
         ``v`` (N, nv), ``tau`` (N, nv − 6) or (nv − 6,), ``omega_in`` (N, n_in) or (n_in,) held.
         Returns ``(q, v, ok)`` (new arrays; ``ok`` (N,) False for a vehicle that became
-        non-finite). ``threads`` (default: the CPUs this process may use) split the vehicles."""
+        non-finite). ``threads`` (default: the CPUs this process may use) split the vehicles.
+        ``simd``: step 8 (AVX-512) or 4 (AVX2) vehicles per vector instruction (:func:`lanes_source`,
+        built at the first call; ``lanes`` tells how many, 0 for one at a time); a vehicle then
+        stops being finite only at the end of the call (it is stepped on with its neighbours)."""
         q = np.array(q, dtype=float, order="C", ndmin=2)
         v = np.array(v, dtype=float, order="C", ndmin=2)
         N = q.shape[0]
@@ -459,14 +643,17 @@ class CompiledStepper:
                 q, v = np.array(qn).T.copy(), np.array(vn).T.copy()
             ok[:] = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1)
             return q, v, ok.astype(bool)
+        lanes = self._lanes_library() if simd else None
+        run = self._lib.mavpin_batch if lanes is None else lanes.mavpin_lanes_batch
+        block = self.lanes if lanes is not None else 1
         threads = max(1, min(threads or len(os.sched_getaffinity(0)), N))
-        bounds = np.linspace(0, N, threads + 1).astype(int)
+        bounds = np.minimum(np.linspace(0, N, threads + 1) // block * block, N).astype(int)
+        bounds[-1] = N
 
         def work(a, b):
             if b > a:
-                self._lib.mavpin_batch(b - a, int(steps), float(t0), float(h), _ptr(q[a:b]), _ptr(v[a:b]),
-                                       _ptr(tau[a:b]), _ptr(om[a:b]), _ptr(oc[a:b]),
-                                       ok[a:b].ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+                run(b - a, int(steps), float(t0), float(h), _ptr(q[a:b]), _ptr(v[a:b]), _ptr(tau[a:b]),
+                    _ptr(om[a:b]), _ptr(oc[a:b]), ok[a:b].ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
 
         if threads == 1:
             work(0, N)

@@ -97,11 +97,17 @@ def test_compiled_library_equals_interpreted_function(phantom2_compiled):
     for _ in range(7):
         qq, vv, _, _ = _random_state(veh, rng)
         Q.append(qq), V.append(vv)
-    Qn, Vn, ok = stepper.batch(np.array(Q), np.array(V), tau, None, 0.0, 1e-3, steps=5, threads=2)
-    assert ok.all()
-    for k in range(7):
-        qk, vk, _ = stepper.run(Q[k], V[k], 5, tau, None, 0.0, 1e-3)
-        assert np.abs(Qn[k] - qk[-1]).max() <= 1e-13 and np.abs(Vn[k] - vk[-1]).max() <= 1e-11
+    from mavpin.compiled_step import simd_isa
+
+    for simd in (False, True):  # one vehicle at a time; 8 or 4 per vector instruction (AVX-512, AVX2)
+        Qn, Vn, ok = stepper.batch(np.array(Q + Q[:4]), np.array(V + V[:4]), tau, None, 0.0, 1e-3, steps=5,
+                                   threads=2, simd=simd)
+        assert ok.all() and Qn.shape == (11, veh.model.nq)
+        assert stepper.lanes == (0 if simd_isa() is None else {"e": 8, "d": 4}[simd_isa()]) or not simd
+        for k in range(7):
+            qk, vk, _ = stepper.run(Q[k], V[k], 5, tau, None, 0.0, 1e-3)
+            assert np.abs(Qn[k] - qk[-1]).max() <= 1e-13 and np.abs(Vn[k] - vk[-1]).max() <= 1e-12 * np.abs(vk[-1]).max()
+            assert np.array_equal(Qn[k], Qn[7 + k]) if k < 4 else True
 
 
 def test_compiled_run_stops_at_a_non_finite_state(phantom2_compiled):
