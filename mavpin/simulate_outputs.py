@@ -262,7 +262,33 @@ def _fixed_rotor_geometry(vehicle) -> bool:
     return True
 
 
-def _aero_in_body(vehicle, t, q, v, wind) -> np.ndarray | None:
+def _kinematics(vehicle, q, v, joints, rotors: bool):
+    """One pass of Pinocchio's forward kinematics over all output times (one workspace):
+    ``(T_sb (N, 4, 4), T_s,ri (N, n_rotors, 4, 4) or None, V (len(joints), N, 6), T_sj (len(joints),
+    N, 4, 4))`` — the body pose, the rotor frames (if ``rotors``), and the twist (thesis order, in
+    the joint's frame) and pose of each of ``joints``."""
+    m = vehicle.model
+    N = len(q)
+    data = m.createData()
+    T_sb = np.zeros((N, 4, 4))
+    T_r = np.zeros((N, vehicle.n_rotors, 4, 4)) if rotors else None
+    V = np.zeros((len(joints), N, 6))
+    T = np.zeros((len(joints), N, 4, 4))
+    fids = [r.frame_id for r in vehicle.rotors]
+    for k in range(N):
+        pin.forwardKinematics(m, data, q[k], v[k])
+        T_sb[k] = data.oMi[1].homogeneous
+        if rotors:
+            for i, fid in enumerate(fids):
+                T_r[k, i] = pin.updateFramePlacement(m, data, fid).homogeneous
+        for i, j in enumerate(joints):
+            x = data.v[j].vector  # Pinocchio (v, ω) → thesis (ω, v)
+            V[i, k, :3], V[i, k, 3:] = x[3:], x[:3]
+            T[i, k] = data.oMi[j].homogeneous
+    return T_sb, T_r, V, T
+
+
+def _aero_in_body(vehicle, t, q, v, wind, kin=None) -> np.ndarray | None:
     """Wing and body-drag wrench in ``{b}`` (N, 6), thesis order, at every output time: the joint
     kinematics from Pinocchio (one workspace), the wrenches from the closed-form hooks mapped over
     all times in one CasADi call. ``None`` when the wind is not CasADi-aware (caller falls back)."""
@@ -271,21 +297,10 @@ def _aero_in_body(vehicle, t, q, v, wind) -> np.ndarray | None:
     from .aero.hooks import aero_wrench_on_joint
     from .wind import as_wind
 
-    m = vehicle.model
     w = as_wind(wind)
     joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)})
     N = len(t)
-    data = m.createData()
-    V = np.zeros((len(joints), N, 6))
-    T = np.zeros((len(joints), N, 4, 4))
-    T_sb = np.zeros((N, 4, 4))
-    for k in range(N):
-        pin.forwardKinematics(m, data, q[k], v[k])
-        T_sb[k] = data.oMi[1].homogeneous
-        for i, j in enumerate(joints):
-            x = data.v[j].vector  # Pinocchio (v, ω) → thesis (ω, v)
-            V[i, k, :3], V[i, k, 3:] = x[3:], x[:3]
-            T[i, k] = data.oMi[j].homogeneous
+    T_sb, _, V, T = kin if kin is not None else _kinematics(vehicle, q, v, joints, False)
     out = np.zeros((N, 6))
     for i, j in enumerate(joints):
         Vs, Rs, ps, ts = ca.SX.sym("V", 6), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("t")
@@ -330,19 +345,14 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
             speeds_all[:, i] = om_all[:, kin]
             kin += 1
     n_rot = vehicle.n_rotors
-    if _fixed_rotor_geometry(vehicle):
+    fixed = _fixed_rotor_geometry(vehicle)
+    aero_joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)}) if has_aero else []
+    kin = _kinematics(vehicle, q, v, aero_joints, not fixed) if (has_aero or not fixed) else None
+    if fixed:
         T = np.array([P.homogeneous for P in rotor_poses_in_body(vehicle)])[None]  # (1, n_rot, 4, 4)
     else:
-        T_s = np.zeros((N, n_rot, 4, 4))
-        T_sb = np.zeros((N, 1, 4, 4))
-        data = m.createData()
-        fids = [r.frame_id for r in vehicle.rotors]
-        for k in range(N):
-            pin.framesForwardKinematics(m, data, q[k])
-            T_sb[k, 0] = data.oMi[1].homogeneous
-            for i, fid in enumerate(fids):
-                T_s[k, i] = data.oMf[fid].homogeneous
-        T = np.linalg.solve(np.broadcast_to(T_sb, T_s.shape), T_s)  # T_b,ri = T_sb⁻¹ T_s,ri
+        T_s = kin[1]
+        T = np.linalg.solve(np.broadcast_to(kin[0][:, None], T_s.shape), T_s)  # T_b,ri = T_sb⁻¹ T_s,ri
     if n_rot:
         C = np.array(coeff)  # (n_rot, 6) in {ri}, thesis order (τ, f)
         R, pos = T[..., :3, :3], T[..., :3, 3]
@@ -351,7 +361,7 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
         cols = np.concatenate([tau_b, f_b], axis=-1)  # (1 or N, n_rot, 6): [Ad_{T_ri,b}]ᵀ C_i
         wr[:] = cols * (speeds_all ** 2)[:, :, None]
     if has_aero:
-        a = _aero_in_body(vehicle, t, q, v, wind)
+        a = _aero_in_body(vehicle, t, q, v, wind, kin)
         if a is None:
             for k in range(N):
                 aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k])
