@@ -110,8 +110,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _argument_error(args) -> str | None:
-    from ..control.models import scaled_vehicle  # noqa: F401  (import check only)
-
+    """What is wrong with the arguments (before any vehicle is loaded), or ``None``."""
     if args.controller not in _controllers():
         return f"--controller {args.controller}: unknown controller; known: {', '.join(_controllers())}"
     for option, e in (("--mass-error", args.mass_error), ("--inertia-error", args.inertia_error)):
