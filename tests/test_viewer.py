@@ -218,6 +218,19 @@ def test_five_second_flight_pages_are_under_5_mb(name):
         assert len(cfg["flights"][0]["t"]) == K and not any("uniform times" in n for n in cfg["notes"])
 
 
+def test_view_flies_trajectory_files_at_the_scale_asked(tmp_path, capsys):
+    veh = mavpin.load_vehicle("phantom2")
+    flight(veh, 11).to_npz(tmp_path / "a.npz")
+    out = tmp_path / "a.html"
+    assert main(["view", "phantom2", "--trajectory", str(tmp_path / "a.npz"), "--vehicle-scale", "3",
+                 "--html", str(out)]) == 0
+    cfg, cmds = scene_of(out.read_text(encoding="utf-8"))
+    assert [f["label"] for f in cfg["flights"]] == ["a"] and cfg["scale"] == 3.0
+    assert "vehicle drawn 3 times its size (paths true to scale)" in cfg["notes"]
+    scale = [c for c in cmds if c["type"] == "set_property" and c["path"].endswith("/flight0/j1")]
+    assert scale and scale[0]["property"] == "scale" and scale[0]["value"] == [3.0, 3.0, 3.0]
+
+
 def test_simulate_and_plan_write_pages(tmp_path, capsys):
     out = tmp_path / "hover.html"
     assert main(["simulate", "phantom2", "--hover", "--duration", "0.5", "--html", str(out)]) == 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .common import (FRAMES_EPILOG, add_rotor_model_argument, add_vehicle_argument,
-                     output_path_error, refuse)
+                     output_path_error, positive_number, refuse)
 
 NAME = "view"
 HELP = "the vehicle (and trajectories) in 3-D, one self-contained offline HTML page"
@@ -31,6 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trajectory", metavar="FILE.npz", nargs="+", default=[],
                         help="trajectory files (mavpin.trajectory .npz) to fly in the page")
     parser.add_argument("--title", default=None, help="page title (default: the vehicle name)")
+    parser.add_argument("--vehicle-scale", type=positive_number("1"), default=None, metavar="S",
+                        help="draw the vehicle S times its size about its body origin, paths true to "
+                             "scale (default: 1 alone; with trajectories, its span 2.5 %% of the scene)")
 
 
 def run(args) -> int:
@@ -64,7 +67,7 @@ def run(args) -> int:
 
     try:
         path = write_html(html, veh, flights_from([t for t, _ in flights], [lab for _, lab in flights]),
-                          title=args.title)
+                          title=args.title, vehicle_scale=args.vehicle_scale)
     except ViewerError as exc:
         return refuse(NAME, f"--html {html}: {exc}")
     except ValueError as exc:  # a trajectory of another vehicle
