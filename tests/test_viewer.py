@@ -266,6 +266,7 @@ def test_reproduce_thesis_page_has_the_12_paths(tmp_path, monkeypatch):
     (["view", "phantom2", "--html", "no/such/folder/x.html"], ["--html no/such/folder/x.html", "does not exist"]),
     (["view", "phantom2", "--trajectory", "missing.npz"], ["--trajectory", "missing.npz"]),
     (["simulate", "phantom2", "--html", "x.png"], ["--html x.png", "unsupported file type"]),
+    (["view", "phantom2", "--vehicle-scale", "5000"], ["--vehicle-scale 5000", "at most 1000"]),
     (["reproduce", "thesis", "--html", "x.svg"], ["--html x.svg", "unsupported file type"]),
     (["plan", "phantom2", "--html", "nowhere/x.html"], ["--html nowhere/x.html", "does not exist"]),
 ])

@@ -44,6 +44,8 @@ def run(args) -> int:
     from ..trajectory import Trajectory, TrajectoryFileError
     from ..viewer import ViewerError, write_html
 
+    if args.vehicle_scale is not None and args.vehicle_scale > 1000:
+        return refuse(NAME, f"--vehicle-scale {args.vehicle_scale:g}: must be at most 1000 (a factor, 1 = true size)")
     if args.html is not None:
         err = output_path_error("--html", args.html, {".html", ".htm"})
         if err:
