@@ -47,7 +47,8 @@ slider, speed, legend) that drives meshcat's animation mixer, and a Content-Secu
 forbids every network request.
 
 The page exposes ``window.mavpin`` (``duration``, ``time()``, ``seek(t)``, ``play()``,
-``pause()``, ``playing()``, ``bodyPositions()``) for scripting and the browser tests.
+``pause()``, ``playing()``, ``setSpeed(x)``, ``bodyPositions()``) for scripting and the browser
+tests.
 """
 from __future__ import annotations
 
@@ -710,6 +711,11 @@ _SCRIPT = r"""
     play: () => { if (t >= T1) t = T0; playing = true; last = null; show(); },
     pause: () => { playing = false; show(); },
     seek: (x) => { playing = false; t = Math.min(Math.max(x, T0), T1); show(); },
+    setSpeed: (x) => {  // any replay speed factor > 0 (the menu offers 0.1 to 4)
+      let o = Array.from(speed.options).find((e) => parseFloat(e.value) === x);
+      if (!o) { o = document.createElement("option"); o.value = String(x); o.textContent = x + "×"; speed.appendChild(o); }
+      speed.value = o.value;
+    },
     bodyPositions: () => bodies.map((b) => { b.updateMatrixWorld(true); const e = b.matrixWorld.elements; return [e[12], -e[14], e[13]]; }),  // back to {s}
   };
   document.body.setAttribute("data-mavpin-ready", "1");

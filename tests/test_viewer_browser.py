@@ -132,11 +132,14 @@ def test_flight_page_plays_and_the_slider_moves_the_vehicle(browser, pages, name
         legend = p.page.inner_text("#mv-legend")
         assert all(lab in legend for lab in (["plan"] if name == "plan" else ["plan", "simulation"]))
         # playing: two screenshots at different times differ
-        p.page.select_option("#mv-speed", "0.1")  # a 2 s flight plays for 20 s
-        p.js("window.mavpin.seek(0); window.mavpin.play()")
-        p.page.wait_for_function("window.mavpin.time() > 0.02")
+        p.page.select_option("#mv-speed", "0.1")  # the menu sets the replay speed ...
+        assert p.js("document.getElementById('mv-speed').value") == "0.1"
+        p.js("window.mavpin.setSpeed(0.05)")  # ... slower still: a 2 s flight plays for 40 s
+        mid = 0.4 * trajs[0].t[-1]  # from mid-flight, where the vehicle is fast
+        p.js(f"window.mavpin.seek({mid}); window.mavpin.play()")
+        p.page.wait_for_function(f"window.mavpin.time() > {mid + 0.01}")
         a, ta = p.shot(), p.js("window.mavpin.time()")
-        p.page.wait_for_function(f"window.mavpin.time() > {ta + 0.05}")
+        p.page.wait_for_function(f"window.mavpin.time() > {ta + 0.15}", timeout=60_000)
         b, tb = p.shot(), p.js("window.mavpin.time()")
         assert p.js("window.mavpin.playing()") and ta < tb < trajs[0].t[-1], (ta, tb)
         assert np.abs(a - b).mean() > 0.05 and np.sum(np.abs(a - b).max(axis=-1) > 30) > 50
