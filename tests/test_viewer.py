@@ -128,6 +128,29 @@ def test_vehicle_without_visuals_gets_generated_arms_discs_and_wings(tmp_path):
     assert arm["object"]["geometries"][0]["height"] == pytest.approx(np.hypot(0.16, np.hypot(0.16, 0.02)))
 
 
+def test_missing_meshes_fall_back_to_generated_shapes(tmp_path):
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = re.findall(r"```xml\n(.*?)```", readme, re.S)[0].replace(
+        "</inertial>", '</inertial>\n    <visual><geometry><mesh filename="package://nowhere/body.stl"/></geometry></visual>', 1)
+    (tmp_path / "q.urdf").write_text(text, encoding="utf-8")
+    cfg, cmds = scene_of(viewer.page_html(mavpin.load_vehicle(tmp_path / "q.urdf")))
+    assert any(n.startswith("URDF visuals not drawn (Mesh package://nowhere/body.stl could not be found")
+               for n in cfg["notes"])
+    paths = [c["path"] for c in cmds if c["type"] == "set_object"]
+    assert sum(p.endswith("/body") for p in paths) == 1 and sum("/arm_" in p for p in paths) == 4
+
+
+def test_browser_tests_fail_without_chromium_never_skip(tmp_path):
+    """Without Chromium the browser tests fail and say how to install it (CI installs it)."""
+    env = dict(os.environ, MAVPIN_CHROMIUM=str(tmp_path / "no-chromium"))
+    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "view_iris",
+                        str(ROOT / "tests" / "test_viewer_browser.py")], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 1, p.stdout[-2000:]
+    assert "apt-get install -y --no-install-recommends chromium" in p.stdout
+    assert "skipped" not in p.stdout and "1 error" in p.stdout
+
+
 def test_spin_arc_colour_follows_the_sense_of_rotation():
     """phantom2: rotors 2 and 4 turn about +z_b with thrust +z_b (counter-clockwise from above,
     green), rotors 1 and 3 about −z_b (clockwise, orange)."""
