@@ -44,6 +44,7 @@ ALLOWED = {  # docs/vehicle-format.md: element -> allowed attributes
     "rotor": {"name", "joint", "link", "xyz", "rpy", "axis", "direction", "spin", "k_thrust",
               "k_drag", "speed_min", "speed_max"},
     "motor": {"rotor", "joint", "resistance", "torque_constant", "voltage_max", "current_max"},
+    "servo": {"joint", "time_constant", "rate_max", "command_lower", "command_upper"},
     "wing": {"name", "link", "rpy", "area", "chord", "span"},
     "analytic": {"CL0", "CL_alpha", "CL_q", "CD0", "oswald", "CD_q", "alpha_stall", "blend_rate",
                  "CD_plate", "Cm0", "Cm_alpha", "Cm_q", "CY_beta", "CY_p", "CY_r", "Cl_beta",

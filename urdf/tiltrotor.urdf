@@ -210,4 +210,17 @@
   <mavpin:motor joint="tilt2_joint" resistance="16" torque_constant="0.8" voltage_max="6"/>
   <mavpin:motor joint="tilt3_joint" resistance="16" torque_constant="0.8" voltage_max="6"/>
   <mavpin:motor joint="tilt4_joint" resistance="16" torque_constant="0.8" voltage_max="6"/>
+
+  <!--
+    Servos (used by actuation="servo", mavpin plan with the servo actuation; the default actuation
+    "acceleration" ignores them). Tilt joints: a standard hobby servo, 0.14 s per 60 deg at 6 V, i.e.
+    rate_max = (pi/3) / 0.14 = 7.5 rad/s, the no-load speed of the motor above and the URDF
+    <limit velocity>. Time constant 0.05 s of its first-order position response: an assumption
+    (hobby servos settle a small step in about 3 time constants, 0.1-0.2 s). Command range: the
+    URDF position limits (the default).
+  -->
+  <mavpin:servo joint="tilt1_joint" time_constant="0.05" rate_max="7.5"/>
+  <mavpin:servo joint="tilt2_joint" time_constant="0.05" rate_max="7.5"/>
+  <mavpin:servo joint="tilt3_joint" time_constant="0.05" rate_max="7.5"/>
+  <mavpin:servo joint="tilt4_joint" time_constant="0.05" rate_max="7.5"/>
 </robot>

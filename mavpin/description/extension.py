@@ -1,15 +1,15 @@
 """Validation of the mavpin extension elements against the URDF tree.
 
 Turns the :class:`~.xml_extension.RawElement` list (from the URDF's namespaced elements or a
-sidecar TOML) into *specs*: rotors, motors, wings and body drag bound to URDF names but not
-yet to a Pinocchio model (that is :mod:`.resolve`). Every attribute of
+sidecar TOML) into *specs*: rotors, motors, joint servos, wings and body drag bound to URDF
+names but not yet to a Pinocchio model (that is :mod:`.resolve`). Every attribute of
 ``docs/vehicle-format.md`` is read here with its unit, default and range; anything unknown,
 missing, out of range or referring to an unknown joint/link is an error.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path, PureWindowsPath
 
 import numpy as np
@@ -17,7 +17,7 @@ import numpy as np
 from .aero_table import read_table
 from .attributes import check_keys, number, sign, string, vector
 from .grammar import MAX_LENGTH, MAX_SPEED
-from .types import AnalyticAero, Motor, RotorCoefficients, TableAero
+from .types import AnalyticAero, Motor, RotorCoefficients, Servo, TableAero
 from .urdf_tree import UrdfTree, origin_matrix
 from .xml_extension import RawElement
 
@@ -83,6 +83,7 @@ class ExtensionSpec:
     joint_motors: dict  # joint name → Motor
     wings: tuple
     body_drag: tuple
+    servos: dict = field(default_factory=dict)  # joint name → Servo (defaults from the URDF <limit>)
 
 
 def _vehicle(el: RawElement):
@@ -170,6 +171,39 @@ def _motor(el: RawElement, tree: UrdfTree, rotors: dict) -> tuple[str, str, Moto
                   number(el, "voltage_max", "V", default=None, positive=True),
                   number(el, "current_max", "A", default=None, positive=True))
     return kind, target, motor
+
+
+def _servo(el: RawElement, tree: UrdfTree, rotors: dict) -> tuple[str, Servo]:
+    """``<mavpin:servo joint="J" time_constant=".." rate_max=".." command_lower=".." command_upper="..">``:
+    the joint's position servo, its defaults taken from the URDF ``<limit>`` of ``J`` (``rate_max``
+    its ``velocity``, the command range its ``lower``/``upper``; 0 or none: unbounded)."""
+    check_keys(el, ("joint", "time_constant", "rate_max", "command_lower", "command_upper"))
+    name = string(el, "joint")
+    if name not in tree.joints:
+        raise el.error(f"{el.describe('joint')} refers to an unknown joint; joints: "
+                       f"{', '.join(tree.joints) or 'none'}", name)
+    j = tree.joints[name]
+    if j.type not in ("revolute", "continuous", "prismatic"):
+        raise el.error(f'joint "{name}" has type="{j.type}"; a servo drives a revolute, continuous or '
+                       "prismatic joint", j.type)
+    for r in rotors.values():
+        if r.joint == name:
+            raise el.error(f'joint "{name}" is the joint of rotor "{r.name}"; a rotor is driven by its '
+                           "speed, not by a servo (a servo drives a tilt, wing or arm joint)", name)
+    unit = "m" if j.type == "prismatic" else "rad"
+    time_constant = number(el, "time_constant", "s", positive=True)
+    bounded = j.type in ("revolute", "prismatic")
+    velocity = j.velocity if j.velocity else math.inf
+    lower = j.lower if bounded and j.lower is not None else -math.inf
+    upper = j.upper if bounded and j.upper is not None else math.inf
+    rate_max = number(el, "rate_max", f"{unit}/s", default=velocity, positive=True)
+    lo = number(el, "command_lower", unit, default=lower)
+    hi = number(el, "command_upper", unit, default=upper)
+    if not lo < hi:
+        key = "command_upper" if "command_upper" in el.attrs else "command_lower"
+        raise el.error(f"command range [{lo:g}, {hi:g}] {unit} is empty: command_lower must be below "
+                       f"command_upper (defaults: the joint's URDF <limit lower upper>)", el.attrs.get(key))
+    return name, Servo(time_constant, float(rate_max), float(lo), float(hi))
 
 
 def _analytic(el: RawElement, aspect_ratio: float) -> AnalyticAero:
@@ -315,11 +349,17 @@ def read_extension(elements: list[RawElement], tree: UrdfTree) -> ExtensionSpec:
         if target in table:
             raise el.error(f'{kind} "{target}" already has a motor; at most one motor per {kind}', target)
         table[target] = motor
+    servos: dict[str, Servo] = {}
+    for el in by_tag.get("servo", []):
+        jname, servo = _servo(el, tree, rotors)
+        if jname in servos:
+            raise el.error(f'joint "{jname}" already has a servo; at most one servo per joint', jname)
+        servos[jname] = servo
     drags: dict[str, DragSpec] = _one_per_key(
         by_tag.get("body_drag", []), lambda el: _drag(el, tree), lambda d: d.link,
         'link "{}" already has a <mavpin:body_drag>; at most one per link')
     return ExtensionSpec(rho, g, tuple(rotors.values()), rotor_motors, joint_motors,
-                         tuple(wings.values()), tuple(drags.values()))
+                         tuple(wings.values()), tuple(drags.values()), servos)
 
 
 __all__ = ["RotorSpec", "WingSpec", "DragSpec", "ExtensionSpec", "read_extension",

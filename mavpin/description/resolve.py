@@ -207,7 +207,7 @@ def joint_infos(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple[J
     """A :class:`JointInfo` per non-root joint of ``model``, in Pinocchio order.
 
     role: ``rotor`` (a rotor joint), ``tilt`` (a revolute/continuous joint that carries a rotor
-    or wing in its subtree), ``arm`` (any other). Limits come from the URDF ``<limit>``
+    or wing in its subtree), ``arm`` (any other); ``servo`` its ``<mavpin:servo>``, if any. Limits come from the URDF ``<limit>``
     (``effort="0"``/``velocity="0"``, as written by some exporters for "unspecified", mean no limit).
     """
     rotor_by_joint = {r.joint: r for r in ext.rotors if r.joint is not None}
@@ -230,7 +230,7 @@ def joint_infos(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple[J
         j = model.joints[jid]
         out.append(JointInfo(name=name, joint_id=jid, idx_q=j.idx_q, nq=j.nq, idx_v=j.idx_v,
                              role=role, motor=motor, lower=float(lower), upper=float(upper),
-                             effort=float(effort), velocity=float(velocity)))
+                             effort=float(effort), velocity=float(velocity), servo=ext.servos.get(name)))
     return tuple(out)
 
 

@@ -2,7 +2,7 @@
 
 A sidecar names its URDF (``urdf = "erd:iris_description/robots/iris.urdf"`` or a path
 relative to the TOML file) and holds the same content as the namespaced XML elements, as
-``[vehicle]``, ``[[rotor]]``, ``[[motor]]``, ``[[wing]]`` (with ``analytic = {...}`` or
+``[vehicle]``, ``[[rotor]]``, ``[[motor]]``, ``[[servo]]``, ``[[wing]]`` (with ``analytic = {...}`` or
 ``table = {...}``) and ``[[body_drag]]`` tables (``docs/vehicle-format.md``). Values are
 converted to the attribute strings of the XML form, so one validator serves both.
 """
@@ -22,8 +22,8 @@ from .limits import MAX_SIDECAR_BYTES, MAX_TOML_DEPTH, read_bounded
 from .registry import resolve_reference
 from .xml_extension import RawElement
 
-TOP_KEYS = ("urdf", "name", "vehicle", "rotor", "motor", "wing", "body_drag")
-ARRAY_TABLES = ("rotor", "motor", "wing", "body_drag")
+TOP_KEYS = ("urdf", "name", "vehicle", "rotor", "motor", "servo", "wing", "body_drag")
+ARRAY_TABLES = ("rotor", "motor", "servo", "wing", "body_drag")
 
 
 @dataclass(frozen=True)

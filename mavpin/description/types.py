@@ -35,6 +35,22 @@ class Motor:
 
 
 @dataclass(frozen=True, slots=True)
+class Servo:
+    """A position servo on a joint (``<mavpin:servo>``): it takes a position command ``θ_c`` and
+    responds to first order, ``θ̇ = (θ_c − θ) / time_constant``, with ``|θ̇| ≤ rate_max``.
+
+    time_constant ``T_s > 0`` [s]; rate_max ``> 0`` [rad/s or m/s] (default: the URDF
+    ``<limit velocity>``, ``inf`` without one); command_lower ≤ command_upper: the range of the
+    command [rad or m] (default: the URDF position limits, ``±inf`` for a continuous joint).
+    """
+
+    time_constant: float
+    rate_max: float = np.inf
+    command_lower: float = -np.inf
+    command_upper: float = np.inf
+
+
+@dataclass(frozen=True, slots=True)
 class RotorCoefficients:
     """What a vehicle file states of a rotor's axis, thrust, drag and speed range, shared by the
     validated :class:`~mavpin.description.extension.RotorSpec` and the resolved :class:`Rotor`
@@ -171,6 +187,7 @@ class JointInfo:
         subtree), ``arm`` (any other).
     lower, upper : position limits [rad or m] (``±inf`` for continuous joints); effort [N·m or N]
         and velocity limits from the URDF ``<limit>`` (``inf`` when absent or written as 0).
+    servo : its position servo (``<mavpin:servo>``, defaults resolved), or ``None``.
     """
 
     name: str
@@ -184,9 +201,10 @@ class JointInfo:
     upper: float = np.inf
     effort: float = np.inf
     velocity: float = np.inf  # URDF <limit velocity> [rad/s or m/s]; 0 or absent: no limit
+    servo: Servo | None = None
 
 
 __all__ = [
-    "frozen_array", "Motor", "Rotor", "AnalyticAero", "TableAero", "Wing", "BodyDrag",
+    "frozen_array", "Motor", "Servo", "Rotor", "AnalyticAero", "TableAero", "Wing", "BodyDrag",
     "RotorMode", "JointInfo", "field",
 ]

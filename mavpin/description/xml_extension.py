@@ -24,7 +24,7 @@ from .errors import VehicleFormatError
 MAVPIN_NS = "https://mavpin.readthedocs.io/urdf/1"
 """The namespace URI of the mavpin extension elements (``docs/vehicle-format.md``)."""
 
-TOP_LEVEL_TAGS = ("vehicle", "rotor", "motor", "wing", "body_drag")
+TOP_LEVEL_TAGS = ("vehicle", "rotor", "motor", "servo", "wing", "body_drag")
 WING_CHILD_TAGS = ("analytic", "table")
 
 
