@@ -373,7 +373,7 @@ def _run_compiled(vehicle, controls, wind, q, v, t_out, ts, qs, vs, stats, metho
     while k < len(h):
         # a chunk of equal steps (the last step of a run may be shorter)
         j = k + 1
-        while j < len(h) and j - k < 1000 and abs(h[j] - h[k]) <= 1e-12 * max(h[k], 1e-300):
+        while j < len(h) and j - k < 1000 and abs(h[j] - h[k]) <= 1e-9 * h[k]:  # equal up to the rounding of t_out
             j += 1
         times = t_out[k:j]
         tau = np.array([controls.torques(tk) for tk in times]).reshape(j - k, vehicle.model.nv - 6)

@@ -26,7 +26,8 @@ otherwise :class:`SE3Controller` refuses the vehicle naming the rank
 (:func:`mavpin.wrenches.allocation_rank`). The wanted wrench is ``(M + c × f e_3, f)`` and the
 squared speeds ``u = θ̇²`` the minimum-norm solution ``A₄⁺ (·)``.
 
-**Saturation** (speeds within :func:`mavpin.wrenches.rotor_speed_bounds`): *thrust priority,
+**Saturation** (speeds within :func:`mavpin.wrenches.rotor_speed_bounds`, the top speed less
+:data:`SPEED_HEADROOM`): *thrust priority,
 then roll and pitch, then yaw*. The solution is split as ``u = u_f + s_1 u_rp + s_2 u_yaw`` into
 the thrust part ``u_f`` (``f`` and its moment ``c × f e_3``), the roll/pitch part and the yaw
 part of ``M``; ``s_1`` is the largest in ``[0, 1]`` that keeps every rotor within its bounds, then
@@ -58,6 +59,10 @@ from ..lie import skew, unskew
 from ..state import quaternion_to_rotation
 from ..wrenches import allocation_matrix, allocation_rank, composite_inertia, rotor_speed_bounds
 from .reference import FixedTarget, Reference
+
+SPEED_HEADROOM = 0.005
+"""The allocation keeps the rotor speeds this fraction below their top speed: room for the speed
+loops, whose rotors the body's motion can push a little past their command."""
 
 AUTHORITY_ROWS = (0, 1, 2, 5)
 """Rows of the allocation matrix the controller uses: moments ``τ_x, τ_y, τ_z`` and thrust ``f_z``."""
@@ -167,7 +172,7 @@ class SE3Controller:
         self.k_R = J * w ** 2
         self.k_W = 2 * z * J * w
         lo, hi = rotor_speed_bounds(vehicle)
-        self.u_lo, self.u_hi = lo ** 2, hi ** 2
+        self.u_lo, self.u_hi = lo ** 2, (hi * (1.0 - SPEED_HEADROOM)) ** 2
         model = vehicle.model
         self._joints = [j for j in vehicle.joints if j.role != "rotor"]
         self.joint_names = tuple(j.name for j in self._joints)
@@ -238,4 +243,4 @@ class SE3Controller:
 
 
 __all__ = ["SE3Controller", "SE3Gains", "Command", "AllocationError", "authority", "saturate",
-           "AUTHORITY_ROWS"]
+           "AUTHORITY_ROWS", "SPEED_HEADROOM"]
