@@ -352,17 +352,18 @@ def test_doc_has_commands():
     assert len(_doc_commands()) >= 5
 
 
-def test_doc_commands_run_in_order(tmp_path):
+def test_doc_commands_run_in_order(tmp_path, monkeypatch, capsys):
     """Every command of docs/viewer.md, in order, in one folder (later ones read the plan file of
-    an earlier one); each exits 0 and names the files it wrote. Plans run interpreted (no compile)."""
-    env = dict(os.environ, MPLBACKEND="Agg", MAVPIN_OCP_INTERPRETED="1")
+    an earlier one); each exits 0 and names the files it wrote. Plans run interpreted (no compile);
+    the commands run in this process (``mavpin.cli.main``, what the console script calls)."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")
     for cmd in _doc_commands():
         args = shlex.split(cmd)[1:]
-        p = subprocess.run([sys.executable, "-m", "mavpin.cli", *args], cwd=tmp_path, env=env,
-                           capture_output=True, text=True, timeout=600)
-        assert p.returncode == 0, (cmd, p.stderr)
+        assert main(args) == 0, (cmd, capsys.readouterr().err)
+        out = capsys.readouterr().out
         html = tmp_path / args[args.index("--html") + 1]
-        assert html.stat().st_size < 5 * MIB and str(html.name) in p.stdout, cmd
+        assert html.stat().st_size < 5 * MIB and str(html.name) in out, cmd
         assert_self_contained(html.read_text(encoding="utf-8"))
 
 

@@ -10,8 +10,6 @@ never skipped."""
 import io
 import os
 import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -26,11 +24,20 @@ VIEWPORT = {"width": 800, "height": 560}
 
 
 def cli(*args, cwd):
-    env = dict(os.environ, MPLBACKEND="Agg", MAVPIN_OCP_INTERPRETED="1")
-    p = subprocess.run([sys.executable, "-m", "mavpin.cli", *map(str, args)], cwd=cwd, env=env,
-                       capture_output=True, text=True, timeout=600)
-    assert p.returncode == 0, (args, p.stderr)
-    return p
+    """A ``mavpin`` command in this process (``mavpin.cli.main``), in ``cwd``, plans interpreted."""
+    from mavpin.cli import main
+
+    saved = os.getcwd(), os.environ.get("MAVPIN_OCP_INTERPRETED")
+    os.chdir(cwd)
+    os.environ["MAVPIN_OCP_INTERPRETED"] = "1"
+    try:
+        assert main([str(a) for a in args]) == 0, args
+    finally:
+        os.chdir(saved[0])
+        if saved[1] is None:
+            os.environ.pop("MAVPIN_OCP_INTERPRETED")
+        else:
+            os.environ["MAVPIN_OCP_INTERPRETED"] = saved[1]
 
 
 @pytest.fixture(scope="module")
@@ -89,6 +96,17 @@ class Page:
         return np.asarray(Image.open(io.BytesIO(self.page.locator("canvas").first.screenshot())).convert("RGB"),
                           dtype=float)
 
+    def frame(self) -> np.ndarray:
+        """The canvas as WebGL draws it now (meshcat's ``capture_image``: render, then read the
+        drawing buffer), without waiting for the compositor, which is slow while a software-GL
+        page animates."""
+        import base64
+
+        from PIL import Image
+
+        url = self.js("viewer.capture_image()")
+        return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"), dtype=float)
+
     def js(self, code):
         return self.page.evaluate(code)
 
@@ -105,6 +123,7 @@ def magenta(img: np.ndarray) -> int:
 def check_loaded(p: Page) -> np.ndarray:
     assert p.requests == [], f"the page requested {p.requests[:5]}"
     assert p.errors == [], p.errors[:5]
+    p.js("window.mavpin.pause()")  # a flight page plays on load; a still page is quick to capture
     img = p.shot()
     assert img.std() > 10.0  # not one colour
     assert magenta(img) > 20  # the vehicle is drawn (its centre-of-mass marker)
@@ -138,9 +157,9 @@ def test_flight_page_plays_and_the_slider_moves_the_vehicle(browser, pages, name
         mid = 0.4 * trajs[0].t[-1]  # from mid-flight, where the vehicle is fast
         p.js(f"window.mavpin.seek({mid}); window.mavpin.play()")
         p.page.wait_for_function(f"window.mavpin.time() > {mid + 0.01}")
-        a, ta = p.shot(), p.js("window.mavpin.time()")
-        p.page.wait_for_function(f"window.mavpin.time() > {ta + 0.15}", timeout=60_000)
-        b, tb = p.shot(), p.js("window.mavpin.time()")
+        a, ta = p.frame(), p.js("window.mavpin.time()")
+        p.page.wait_for_function(f"window.mavpin.time() > {ta + 0.1}", timeout=60_000)
+        b, tb = p.frame(), p.js("window.mavpin.time()")
         assert p.js("window.mavpin.playing()") and ta < tb < trajs[0].t[-1], (ta, tb)
         assert np.abs(a - b).mean() > 0.05 and np.sum(np.abs(a - b).max(axis=-1) > 30) > 50
         # the slider: pause, move it to the start and to 80 % of the flight
