@@ -277,6 +277,18 @@ def _urdf_parts(vehicle: Vehicle, g, notes: list) -> tuple[list, set]:
     return parts, links
 
 
+def _is_mesh(g, part: _Part) -> bool:
+    return part.name.startswith("visual_") and isinstance(part.geometry, g.TriangularMeshGeometry)
+
+
+def _boxed(g, part: _Part) -> _Part:
+    """A mesh part as its bounding box (same material, same link)."""
+    V = part.geometry.vertices.astype(float)
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    return _Part(part.name, part.joint_id, part.placement @ _T(p=0.5 * (lo + hi)),
+                 g.Box((hi - lo).tolist()), part.material)
+
+
 def _thickness(vehicle: Vehicle, rotor, links: set) -> float:
     """How far [m] the spin arc is lifted off the rotor plane to clear the rotor's own URDF visual:
     1 cm when the rotor is a link with a visual (a propeller disc or mesh), else 0."""
@@ -584,8 +596,16 @@ def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames
     if scale != 1.0:
         scene.notes.append(f"vehicle drawn {scale:g} times its size (paths true to scale)")
     info = {}
+    mesh_triangles = sum(p.geometry.faces.shape[0] for p in parts if _is_mesh(g, p))
+    boxed = [_boxed(g, p) if _is_mesh(g, p) else p for p in parts]
+    shown = 0
     for k, fr in enumerate(frames):
-        info = _add_flight(scene, g, c, vehicle, parts, sizes, fr, k, COLOURS[k % len(COLOURS)], animated,
+        use = parts if shown + mesh_triangles <= MAX_MESH_TRIANGLES or k == 0 else boxed
+        shown += mesh_triangles if use is parts else 0
+        if use is boxed and boxed is not parts:
+            scene.notes.append(f"{fr.label}: meshes drawn as their bounding boxes (more than "
+                               f"{MAX_MESH_TRIANGLES} triangles in the page)")
+        info = _add_flight(scene, g, c, vehicle, use, sizes, fr, k, COLOURS[k % len(COLOURS)], animated,
                            scale)
         if fr.note:
             scene.notes.append(fr.note)

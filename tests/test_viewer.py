@@ -327,6 +327,21 @@ def test_meshes_beyond_the_triangle_budget_are_drawn_as_boxes(monkeypatch):
     assert sum("drawn as its bounding box" in n for n in cfg["notes"]) == 3
 
 
+def test_meshes_of_further_flights_beyond_the_budget_are_boxes():
+    """Each flight draws its own vehicle: iris's 30,022 mesh triangles fit three times in the
+    page's budget, the fourth iris and later ones are drawn with bounding boxes."""
+    veh = mavpin.load_vehicle("iris")
+    text = viewer.page_html(veh, [flight(veh, 3)] * 5)
+    cfg, cmds = scene_of(text)
+    for k in range(5):
+        kinds = {c["object"]["geometries"][0]["type"] for c in cmds
+                 if c["type"] == "set_object" and c["path"].startswith(f"/meshcat/mavpin/flight{k}/")
+                 and "/visual_" in c["path"]}
+        assert kinds == ({"BufferGeometry"} if k < 3 else {"BoxGeometry"}), k
+    assert sum("meshes drawn as their bounding boxes" in n for n in cfg["notes"]) == 2
+    assert len(text.encode("utf-8")) < 5 * MIB
+
+
 def test_a_page_over_the_size_limit_is_refused_not_cut(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(viewer, "MAX_PAGE_BYTES", 100_000)
     out = tmp_path / "big.html"
