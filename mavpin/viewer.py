@@ -73,8 +73,9 @@ MAX_FRAMES = 1500
 MAX_PAGE_BYTES = 5 * 1024 * 1024
 """Largest page [bytes] :func:`write_html` writes (a bigger scene is refused, not cut)."""
 MAX_MESH_TRIANGLES = 100_000
-"""Largest number of mesh triangles of one vehicle drawn as meshes (the meshes beyond it: their
-bounding boxes), so that a vehicle's meshes take at most about 2.5 MB of a page."""
+"""Largest number of mesh triangles drawn as meshes in one page, over all its flights (each flight
+draws its own vehicle); the meshes beyond it are drawn as their bounding boxes (the legend says
+so), so that meshes take at most about 2.5 MB of a page."""
 MAX_FLIGHTS = 64
 """Largest number of trajectories in one page."""
 
