@@ -8,7 +8,8 @@ vehicle file that the dynamics of a plan need:
   (body wrench per squared rotor speed, thesis eq. 3.3.29), drag-torque and thrust coefficients,
   speed bounds and DC motors;
 * the actuated joints (tilt rotors, tilt wings, arms; ``Vehicle.joints`` order) with the URDF's
-  position, velocity and effort limits; they are torque-controlled;
+  position, velocity and effort limits and their position servos (``<mavpin:servo>``); how they
+  are driven is :attr:`Plant.actuation` (:data:`ACTUATIONS`);
 * the wings and body-drag links (when ``vehicle.drag``), and a wind (constant, or a callable of
   world position and time, :mod:`mavpin.wind`);
 * the recursive closed-form dynamics of the whole tree, on numpy and CasADi
@@ -33,7 +34,7 @@ import numpy as np
 
 from mavpin import lie
 from mavpin.backend import ops
-from mavpin.description.types import JointInfo, Motor, frozen_array
+from mavpin.description.types import JointInfo, Motor, Servo, frozen_array
 from mavpin.dynamics.closed_form import gravity_wrench
 from mavpin.dynamics.thesis_forms import quadrotor_matrices
 
@@ -50,7 +51,11 @@ TABLE_4_1 = {
 THESIS_HOVER_SPEED = 800.1628  # rad/s, thesis §4.3 (ω_hv)
 
 
-ACTUATIONS = ("acceleration", "torque")
+ACTUATIONS = ("acceleration", "torque", "servo")
+"""Joint actuations (:attr:`Plant.actuation`)."""
+HYBRID_ACTUATIONS = ("acceleration", "servo")
+"""Actuations whose NLP controls are the joint accelerations (the torques follow from the hybrid
+dynamics)."""
 
 
 class PlantError(ValueError):
@@ -90,6 +95,12 @@ class Plant:
         dynamics, thesis eq. 3.1.12, and is held to the effort limit) or ``"torque"`` (the joint
         torques are the inputs; forward dynamics). Servo links are light, so torque control makes
         the joint equations stiff: the integrator then needs many more steps per interval.
+        ``"servo"``: every joint is a first-order position servo (its :class:`Servo`, the
+        vehicle's ``<mavpin:servo>``): it follows a position command ``θ_c`` as
+        ``θ̇ = (θ_c − θ)/T_s`` with ``|θ̇| ≤ rate_max``. The plan is posed as for
+        ``"acceleration"`` (the controls are ``θ̈``) and the command is ``θ_c = θ + T_s θ̇``, held
+        within its range; the replay drives the joints by the servo law from that command
+        (``docs/optimal-control.md``, "Servo joints").
     """
 
     name: str
@@ -225,10 +236,39 @@ class Plant:
         return out
 
     def with_actuation(self, actuation: str) -> "Plant":
-        """The same plant with its joints driven by ``"acceleration"`` (servo) or ``"torque"``."""
+        """The same plant with its joints driven by ``"acceleration"`` (ideal servo following a
+        commanded acceleration), ``"torque"`` or ``"servo"`` (first-order position servos: every
+        joint needs its :class:`Servo`, else :class:`PlantError` names the joints without one)."""
         if actuation not in ACTUATIONS:
             raise PlantError(f"joint actuation {actuation!r}: choose one of {list(ACTUATIONS)}")
+        if actuation == "servo":
+            missing = [j.name for j in self.joints if j.servo is None]
+            if missing:
+                where = f" ({self.source})" if self.source else ""
+                raise PlantError(
+                    f"actuation 'servo' needs servo data for every actuated joint; vehicle {self.name!r}"
+                    f"{where} has none for joints {missing}: add <mavpin:servo joint=\"...\" "
+                    f"time_constant=\"...\"/> (or a [[servo]] table to its sidecar), or use actuation "
+                    f"'acceleration' or 'torque'")
         return replace(self, actuation=actuation)
+
+    def with_servos(self, servos) -> "Plant":
+        """The same plant with the joints' servos replaced: ``servos`` one :class:`Servo` for every
+        joint, or a mapping joint name → :class:`Servo` (the other joints keep theirs)."""
+        table = servos if isinstance(servos, dict) else {j.name: servos for j in self.joints}
+        unknown = [n for n in table if n not in self.joint_names]
+        if unknown:
+            raise PlantError(f"vehicle {self.name!r} has no joint {unknown}; joints: {list(self.joint_names)}")
+        for n, sv in table.items():
+            if not isinstance(sv, Servo) or not (np.isfinite(sv.time_constant) and sv.time_constant > 0):
+                raise PlantError(f"servo of joint {n!r} must be a Servo with a positive finite "
+                                 f"time_constant [s], got {sv!r}")
+        return replace(self, joints=tuple(replace(j, servo=table.get(j.name, j.servo)) for j in self.joints))
+
+    @property
+    def servo_time_constants(self) -> np.ndarray:
+        """(m,) the joints' servo time constants ``T_s`` [s] (``nan`` for a joint without a servo)."""
+        return np.array([np.nan if j.servo is None else j.servo.time_constant for j in self.joints], dtype=float)
 
     def hover_speeds(self, theta=None, R_sb=None, bounded: bool = True) -> np.ndarray:
         """Rotor speeds [rad/s] that hold the vehicle at rest — level, or at attitude ``R_sb`` —

@@ -401,8 +401,11 @@ class OCProblem:
     @property
     def joint_rate_limits(self) -> np.ndarray:
         """(m,) joint rate bounds [rad/s or m/s]: the URDF velocity limit (``inf`` when it gives
-        none), tightened by ``max_joint_rate``."""
+        none), tightened by the servos' ``rate_max`` (``plant.actuation == "servo"``) and by
+        ``max_joint_rate``."""
         urdf = np.array([j.velocity if j.velocity > 0 else np.inf for j in self.plant.joints], dtype=float)
+        if self.plant.actuation == "servo":
+            urdf = np.minimum(urdf, [j.servo.rate_max for j in self.plant.joints])
         if self.max_joint_rate is None:
             return urdf
         return np.minimum(urdf, np.broadcast_to(np.asarray(self.max_joint_rate, dtype=float), urdf.shape))

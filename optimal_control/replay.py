@@ -11,6 +11,22 @@ series ``v + ½ [Ω, v] + (1/12) [Ω, [Ω, v]]``, :func:`mavpin.lie.dexp_inv_ser
 model is reused except the rotor-speed trajectory, so a wrong dynamics, a wrong integrator or a
 wrong interpolation shows up as a terminal error.
 
+Joints: a plan with ``actuation="torque"`` applies its piecewise-constant joint torques (forward
+dynamics), one with ``"acceleration"`` prescribes its piecewise-constant joint accelerations
+(hybrid dynamics, the torques they take checked against the effort limits). A plan with
+``"servo"`` (first-order position servos) feeds each servo the plan's command ``θ_c(t)``
+(:class:`~optimal_control.result.ServoCommand`) and lets the servo law move the joint: the
+prescribed joint acceleration is the servo's response
+
+    ``θ̈ = (θ̇_c − θ̇)/T_s + (θ_c − θ − T_s θ̇)/T_s²``
+
+with the time constants ``T_s`` of the *replay's* plant. It is the time derivative of
+``θ̇ = (θ_c − θ)/T_s`` with the invariant ``e = θ_c − θ − T_s θ̇`` fed back: ``ė = −e/T_s``, so
+an error of the integration decays instead of accumulating. When ``T_s`` is the plan's, the
+replayed joint follows the plan's parabola exactly (``e ≡ 0``); a servo whose ``T_s`` differs
+from the plan's flies another motion and the replay shows the miss. The steps are at most
+``T_s/2`` long (more substeps when needed: the servo loop is a double pole at ``−1/T_s``).
+
 The dynamics model is the plant's :class:`~mavpin.description.vehicle.Vehicle` (via
 :func:`mavpin.dynamics.pinocchio_dynamics.forward_dynamics`: joints, rotor, wing and body-drag
 wrenches, wind) when it has one, else (the Table 4.1 constants) a one-body Pinocchio model built
@@ -25,6 +41,7 @@ from mavpin.integrate import RK4, StepFailed, erk_step
 from mavpin.spatial import force_to_pin, inertia_to_pin, motion_from_pin
 from mavpin.state import VehicleState, pose_from_pin
 
+from .plant import HYBRID_ACTUATIONS
 from .result import PlanResult, ReplayReport
 
 REPLAY_DEXP_ORDER = 2
@@ -76,40 +93,99 @@ def _initial_state(model: pin.Model, result: PlanResult, k: int = 0) -> tuple[np
     return VehicleState(T[:3, 3], T[:3, :3], result.twists[k], th, thd, layout).as_pin()
 
 
+def _hybrid(result: PlanResult) -> bool:
+    """Whether the plan's joints are prescribed by accelerations (``"acceleration"``, ``"servo"``)."""
+    return result.extra.get("joint_actuation") in HYBRID_ACTUATIONS
+
+
+def servo_substeps(result: PlanResult, substeps: int) -> int:
+    """``substeps`` per interval, raised for a servo plan so that a step is at most ``T_s / 2``
+    (the smallest time constant of the replay's plant; explicit RK4 on the servo's double pole
+    at ``−1/T_s`` needs ``h < 2.8 T_s``)."""
+    if result.servo_command is None:
+        return substeps
+    T = np.asarray(result.plant.servo_time_constants, dtype=float)
+    if not np.all(np.isfinite(T) & (T > 0)):
+        missing = [j.name for j, t in zip(result.plant.joints, T) if not (np.isfinite(t) and t > 0)]
+        raise ValueError(f"replay of a servo plan: the plant's joints {missing} have no servo time constant")
+    return max(int(substeps), int(np.ceil(2.0 * (result.duration / result.N) / float(T.min()))))
+
+
+def _joint_positions(plant, qi, near) -> np.ndarray:
+    """The actuated joints' positions in ``qi`` [rad or m]; a continuous joint's angle (``(cos,
+    sin)`` in ``q``) on the turn nearest ``near`` (m,)."""
+    out = np.empty(plant.n_joints)
+    for k, j in enumerate(plant.joints):
+        if j.nq == 1:
+            out[k] = qi[j.idx_q]
+        else:
+            a = np.arctan2(qi[j.idx_q + 1], qi[j.idx_q])
+            out[k] = near[k] + (a - near[k] + np.pi) % (2 * np.pi) - np.pi
+    return out
+
+
 def _stepper(result: PlanResult, pm, model, h: float):
     """``make(step) -> (accel, joint input, stage torques)`` for the replay step ``step`` of
-    length ``h``: the plan's rotor speeds, and its joint torques (forward dynamics) or joint
-    accelerations (hybrid dynamics, the stage torques collected for the checks)."""
+    length ``h``: the plan's rotor speeds, and its joint torques (forward dynamics), joint
+    accelerations (hybrid dynamics) or servo commands (hybrid dynamics with the accelerations of
+    the servo law, module docstring); for the hybrid dynamics the stage torques, rates and
+    accelerations are collected for the checks."""
     from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics
 
     plant = result.plant
     m = getattr(plant, "n_joints", 0)
     joint_input = result.extra.get("joint_input_function")
-    by_acceleration = result.extra.get("joint_actuation") == "acceleration"
+    hybrid = _hybrid(result)
+    servo = result.servo_command if m else None
+    T = np.asarray(plant.servo_time_constants, dtype=float) if servo is not None else None
     idx = [j.idx_v for j in plant.joints] if m else []
+    jv = [i - 6 for i in idx]
+    H = result.duration / result.N
 
     def make(step):
         t0 = step * h
         tau = np.zeros(model.nv)
         uj = joint_input(t0 + 0.5 * h) if m else None
-        if m and not by_acceleration:
+        k = int(min(max(np.floor((t0 + 0.5 * h) / H), 0), result.N - 1))  # the plan's interval
+        if m and not hybrid:
             tau[idx] = uj
         stage_torques = []
 
         def accel(t, qi, vi):
             speeds = result.speed_function(t)
-            if m and by_acceleration:
+            if m and hybrid:
                 qdd = np.zeros(model.nv - 6)
-                qdd[[i - 6 for i in idx]] = uj
+                if servo is None:
+                    qdd[jv] = uj
+                else:  # the servo's response to the plan's command (module docstring)
+                    c, cd = servo.local(k, t)
+                    th, thd = _joint_positions(plant, qi, c), vi[idx]
+                    qdd[jv] = (cd - thd) / T + (c - th - T * thd) / (T * T)
                 a_b, tau_j = hybrid_dynamics(plant.vehicle, qi, vi, qdd, omega_inputs=speeds,
                                              wind=plant.wind, t=t)
-                stage_torques.append((tau_j[[i - 6 for i in idx]], vi[idx]))
+                stage_torques.append((tau_j[jv], vi[idx], qdd[jv]))
                 return np.concatenate([a_b, qdd])
             return pm.acceleration(qi, vi, speeds, tau, t)
 
         return accel, uj, stage_torques
 
     return make
+
+
+def _command_violations(result: PlanResult, t: float, tol: float) -> list[str]:
+    """Servo commands of the plan at time ``t`` beyond the command range of the replay plant's
+    servos by more than ``tol`` [rad or m]."""
+    cmd = result.servo_command
+    if cmd is None:
+        return []
+    c = cmd(t)
+    out = []
+    for k, j in enumerate(result.plant.joints):
+        sv = j.servo
+        if sv is not None and not (sv.command_lower - tol <= c[k] <= sv.command_upper + tol):
+            out.append(f"servo command {c[k]:.6g} of joint {j.name!r} outside [{sv.command_lower:g}, "
+                       f"{sv.command_upper:g}] at t={t:.3f} s")
+    return out
 
 
 def rkmk4_step(model, t, q, v, h, accel):
@@ -143,6 +219,7 @@ def interval_defects(result: PlanResult, substeps: int = 10) -> tuple[float, flo
     """
     pm = _PlantModel(result.plant)
     model = pm.pin_model
+    substeps = servo_substeps(result, substeps)
     h = result.duration / (result.N * substeps)
     make = _stepper(result, pm, model, h)
     dp = dr = total = 0.0
@@ -177,6 +254,7 @@ def open_loop_gain(result: PlanResult, substeps: int = 10, eps: float = 1e-7,
     pm = _PlantModel(result.plant)
     model = pm.pin_model
     N, tf = result.N, result.duration
+    substeps = servo_substeps(result, substeps)
     h = tf / (N * substeps)
     make = _stepper(result, pm, model, h)
 
@@ -252,8 +330,8 @@ def _motor_violations(plant, speeds, t: float) -> list[str]:
 def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     """Replay ``result``'s inputs from its initial state; compare the end with the target.
 
-    Inputs: rotor speeds as the transcription interpolates them, and joint torques (piecewise
-    constant) for a plant with actuated joints; the dynamics are Pinocchio's ABA of the plant's
+    Inputs: rotor speeds as the transcription interpolates them, and for a plant with actuated
+    joints their torques, accelerations or servo commands (module docstring); the dynamics are Pinocchio's ABA of the plant's
     vehicle with rotor, wing and body-drag wrenches and the plant's wind
     (:func:`mavpin.dynamics.pinocchio_dynamics.forward_dynamics`). Returns the terminal position
     error [m], rotation error [rad] (angle of ``R_endᵀ R_target``), twist and joint errors, the
@@ -267,10 +345,11 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
     pm = _PlantModel(plant)
     model = pm.pin_model
     N, tf = result.N, result.duration
+    substeps = servo_substeps(result, substeps)
     h = tf / (N * substeps)
     q, v = _initial_state(model, result)
     m = getattr(plant, "n_joints", 0)
-    by_acceleration = result.extra.get("joint_actuation") == "acceleration"
+    by_acceleration = _hybrid(result)
     idx = [j.idx_v for j in plant.joints] if m else []
     efforts = np.array([j.effort for j in plant.joints], dtype=float) if m else np.zeros(0)
     torques_seen = np.zeros(m)
@@ -301,8 +380,8 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
             break
         q, v = nxt
         if m and by_acceleration:  # the joints' cost with the RK4 weights of the stages
-            for wgt, (tj, vj) in zip(RK4.b, stage_torques):
-                J += h * wgt * float(objective.joint_cost(tj, vj, plant, uj, eps))
+            for wgt, (tj, vj, aj) in zip(RK4.b, stage_torques):
+                J += h * wgt * float(objective.joint_cost(tj, vj, plant, aj, eps))
                 torques_seen = np.maximum(torques_seen, np.abs(tj))
                 over = np.flatnonzero(np.abs(tj) > efforts * (1 + 1e-6))
                 for i in over[:max(0, 20 - len(violations))]:
@@ -316,6 +395,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
             ft = result.final_tolerance
             violations += _limit_violations(plant, t0 + h, q, v, ft.joint_position, ft.joint_rate,
                                             result.extra.get("joint_rate_limits"))
+            violations += _command_violations(result, t0 + h, ft.joint_position)
         max_rate = result.extra.get("max_body_rate")  # a node bound: checked at the nodes
         if max_rate is not None and (step + 1) % substeps == 0 and len(violations) < 20:
             w = motion_from_pin(v[:6])[0:3]

@@ -108,9 +108,77 @@ class ReplayReport:
                 "final_position_m": None if len(self.positions) == 0 else np.asarray(self.positions[-1]).tolist()}
 
 
+@dataclass(frozen=True)
+class ServoCommand:
+    """The position commands ``θ_c(t)`` [rad or m] of a plan's first-order servos
+    (``actuation="servo"``; ``docs/optimal-control.md``, "Servo joints").
+
+    On interval ``k`` (``t_k ≤ t ≤ t_{k+1}``, ``τ = t − t_k``) the plan's joint moves on the parabola
+    ``θ = θ_k + θ̇_k τ + ½ θ̈_k τ²`` (``θ̈_k`` its piecewise-constant control), so the command
+    ``θ_c = θ + T_s θ̇`` for which the servo law ``θ̇ = (θ_c − θ)/T_s`` reproduces it is
+    ``θ_c = θ_k + θ̇_k τ + ½ θ̈_k τ² + T_s (θ̇_k + θ̈_k τ)``, continuous, its rate
+    ``θ̇_c = θ̇ + T_s θ̈`` jumping at the nodes by ``T_s Δθ̈``. ``time_constants`` are the ``T_s``
+    of the plant the plan was made for, frozen here: a replay on a plant whose servos differ
+    feeds them this command and shows the difference.
+
+    times (N+1,) [s]; theta, theta_dot (N+1, m) the plan's joint states; theta_ddot (N, m) its
+    joint accelerations per interval; time_constants (m,) [s]; joint_names.
+    """
+
+    times: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    theta_ddot: np.ndarray
+    time_constants: np.ndarray
+    joint_names: tuple = ()
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """(N+1, m) the command at the nodes, ``θ_k + T_s θ̇_k``."""
+        return self.theta + self.time_constants[None, :] * self.theta_dot
+
+    def interval(self, t: float) -> int:
+        """The interval ``k`` that holds time ``t`` (the last one for ``t = t_f``)."""
+        N = len(self.times) - 1
+        return int(min(max(np.searchsorted(self.times, t, side="right") - 1, 0), N - 1))
+
+    def local(self, k: int, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(θ_c, θ̇_c)`` (m,) at time ``t`` on interval ``k`` (its formula, also at the nodes)."""
+        tau = t - self.times[k]
+        a, v, x, T = self.theta_ddot[k], self.theta_dot[k], self.theta[k], self.time_constants
+        return x + v * tau + 0.5 * a * tau * tau + T * (v + a * tau), v + a * tau + T * a
+
+    def __call__(self, t: float) -> np.ndarray:
+        """``θ_c(t)`` (m,) [rad or m]."""
+        return self.local(self.interval(t), t)[0]
+
+    def rate(self, t: float) -> np.ndarray:
+        """``θ̇_c(t)`` (m,) [rad/s or m/s] (at a node: the rate on the interval that starts there)."""
+        return self.local(self.interval(t), t)[1]
+
+    def node_slopes(self) -> np.ndarray:
+        """(N+1, m) slopes at the nodes for a cubic Hermite through :attr:`nodes`: the mean of the
+        rates on the two sides (one-sided at the ends). The Hermite cubic is then within
+        ``0.15 h T_s |Δθ̈|`` of the command on an interval of length ``h`` next to an acceleration
+        jump ``Δθ̈`` (exact where ``θ̈`` does not jump)."""
+        T = self.time_constants[None, :]
+        left = self.theta_dot[1:] + T * self.theta_ddot  # end of interval k, node k+1
+        right = self.theta_dot[:-1] + T * self.theta_ddot  # start of interval k, node k
+        mid = 0.5 * (left[:-1] + right[1:])
+        return np.concatenate([right[:1], mid, left[-1:]], axis=0)
+
+    def as_dict(self) -> dict:
+        return {"joint_names": list(self.joint_names), "time_constants_s": self.time_constants.tolist(),
+                "nodes": self.nodes.tolist(), "rule": "theta_k + T_s theta_dot_k at the nodes; between "
+                "them theta + T_s theta_dot along the plan's joint parabola"}
+
+
 @dataclass
 class PlanResult:
-    """Trajectories and statistics of one optimal-control solve."""
+    """Trajectories and statistics of one optimal-control solve.
+
+    With ``actuation="servo"``, :attr:`servo_command` holds the servos' position commands
+    (:class:`ServoCommand`, built when the result is)."""
 
     transcription: str
     solver: str
@@ -146,6 +214,19 @@ class PlanResult:
     joint_torques: np.ndarray | None = field(default=None, repr=False)  # (N, m), piecewise constant
     target_joint_positions: np.ndarray | None = field(default=None, repr=False)
     target_joint_rates: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if (self.extra.get("joint_actuation") == "servo" and "servo_command" not in self.extra
+                and self.joint_positions is not None and self.plant is not None):
+            self.extra["servo_command"] = ServoCommand(
+                np.asarray(self.times, dtype=float), np.asarray(self.joint_positions, dtype=float),
+                np.asarray(self.joint_rates, dtype=float), np.asarray(self.extra["joint_inputs"], dtype=float),
+                np.asarray(self.plant.servo_time_constants, dtype=float), tuple(self.joint_names))
+
+    @property
+    def servo_command(self) -> ServoCommand | None:
+        """The servos' position commands of a ``actuation="servo"`` plan (``None`` otherwise)."""
+        return self.extra.get("servo_command")
 
     @property
     def failures(self) -> list[str]:
@@ -198,9 +279,12 @@ class PlanResult:
         * ``rotor_speeds`` [rad/s] by rotor name: ``"linear"`` between nodes for multiple
           shooting (the rotor accelerations are piecewise constant), ``"hermite"`` with the
           spline's slopes for the thesis spline transcription;
-        * ``joint_accelerations`` [rad/s² or m/s²] (servo actuation) or ``joint_torques``
-          [N·m or N] (torque actuation) by joint name: ``"hold"``, constant over each interval,
-          the last node repeating the last interval's value;
+        * ``joint_accelerations`` [rad/s² or m/s²] (acceleration and servo actuations) or
+          ``joint_torques`` [N·m or N] (torque actuation) by joint name: ``"hold"``, constant over
+          each interval, the last node repeating the last interval's value;
+        * ``servo_command`` [rad or m] by joint name (servo actuation): the command at the nodes,
+          ``"hermite"`` with :meth:`ServoCommand.node_slopes` (exact between nodes where the joint
+          acceleration does not jump; :attr:`servo_command` is the exact command);
         * rotor-body plans: ``joint_torques`` ``direction ·`` motor torque of each rotor joint
           (``"hold"``); the rotor angles in ``q`` (which the dynamics do not depend on) are the
           trapezoid integral of the speeds from zero.
@@ -257,6 +341,8 @@ class PlanResult:
                 d["joint_positions"] = self.joint_positions.tolist()
                 d["joint_rates"] = self.joint_rates.tolist()
                 d["joint_torques_piecewise_constant"] = self.joint_torques.tolist()
+            if self.servo_command is not None:
+                d["servo_command"] = self.servo_command.as_dict()
         return d
 
     def to_json(self, path, trajectories: bool = True) -> None:
@@ -318,10 +404,15 @@ def _plan_trajectory(res: "PlanResult", Trajectory):
             rules["rotor_speeds"] = "linear"
         if joints and res.joint_positions is not None:
             theta, theta_dot = res.joint_positions, res.joint_rates
-            group = ("joint_accelerations" if res.extra.get("joint_actuation") == "acceleration"
+            group = ("joint_accelerations" if res.extra.get("joint_actuation") in ("acceleration", "servo")
                      else "joint_torques")
             inputs[group] = per_node(res.extra["joint_inputs"])
             names[group], rules[group] = tuple(res.joint_names), "hold"
+            cmd = res.servo_command
+            if cmd is not None:
+                inputs["servo_command"] = cmd.nodes
+                names["servo_command"], rules["servo_command"] = tuple(res.joint_names), "hermite"
+                slopes["servo_command"] = cmd.node_slopes()
     qs, vs = [], []
     for k in range(K):
         T = res.poses[k]

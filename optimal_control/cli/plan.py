@@ -36,7 +36,10 @@ its bounds and a free one against the plan's last node (docs/optimal-control.md)
 
 Joints are driven by --actuation acceleration (default: ideal servos following a commanded joint
 acceleration; their torques follow from the dynamics and the replay holds them to the URDF
-effort limit) or torque (the joint torques are the inputs, bounded by the effort limit).
+effort limit), torque (the joint torques are the inputs, bounded by the effort limit) or servo
+(first-order position servos of the vehicle's <mavpin:servo> elements: time constant T_s [s],
+rate limit [rad/s]; the plan's position command theta + T_s theta_dot [rad] stays within the
+command range and the replay drives each servo with it).
 
 End states: --to with --yaw (and --pitch: a tilt-rotor's joints are then solved for a static
 hover at that attitude), --to-speed V (trimmed level flight, final position free), or --frame
@@ -146,7 +149,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--level", action="store_true",
                         help="keep the body level (zero roll and pitch) along the whole path")
     parser.add_argument("--actuation", choices=ACTUATIONS, default="acceleration",
-                        help="how joints are driven (see above; default: acceleration)")
+                        help="how joints are driven: acceleration, torque [N·m] or servo (position "
+                             "command [rad]; see above; default: acceleration)")
     parser.add_argument("--duration", type=float, default=5.0, metavar="S", help="horizon [s] (default: 5)")
     parser.add_argument("--intervals", type=int, default=50, metavar="N",
                         help=f"number of intervals, 2..{MAX_INTERVALS} (default: 50)")

@@ -124,7 +124,7 @@ class MultipleShooting(Transcription):
         self.nu = plant.n_rotors + self.m  # (ẇ, τ̂)
         from ..problem import JOINT_ACCELERATION_REFERENCE
 
-        self.acceleration_control = plant.actuation == "acceleration"
+        self.acceleration_control = plant.actuation in ("acceleration", "servo")  # controls θ̈
         self.tau_scale = np.array([JOINT_ACCELERATION_REFERENCE if self.acceleration_control else
                                    (j.effort if np.isfinite(j.effort) and j.effort > 0 else 1.0)
                                    for j in plant.joints], dtype=float)  # joint controls u = input / scale
@@ -318,6 +318,9 @@ class MultipleShooting(Transcription):
         * servo-driven joints with a finite effort: the hybrid torque ``τ_j`` within ``±effort``;
         * servo-driven joints with position limits: the position within them at the fractions
           :data:`JOINT_LIMIT_FRACTIONS` of the interval (exact: the position is a parabola there);
+        * first-order servos (``plant.actuation == "servo"``, kind ``"command"``): the command
+          ``θ_c = θ + T_s θ̇`` within ``[command_lower, command_upper]`` at the start, the fractions
+          :data:`JOINT_LIMIT_FRACTIONS` and the end of the interval (rows linear in ``x`` and ``u``);
         * motors with ``voltage_max`` / ``current_max`` (rotors: drag torque ``κ θ̇²``; joints:
           their torque): ``|u| ≤ u_max``, ``|i| ≤ i_max`` (thesis eq. 3.1.22);
         * wings (kind ``"stall"``, active when the problem asks, else unbounded): with the air
@@ -352,6 +355,17 @@ class MultipleShooting(Transcription):
                             c.append(theta[k] + theta_dot[k] * (f * h) + 0.5 * uj[k] * (f * h) ** 2)
                             rows.append((f"position of joint {j.name!r} at {f:g} of the interval",
                                          j.lower, j.upper, "joint"))
+                # servos: the command θ_c = θ + T_s θ̇ (a parabola on the interval too) within its
+                # range at τ = 0, h/8, …, h (τ = h is the next node; the last node has no interval)
+                for k, j in enumerate(plant.joints if plant.actuation == "servo" else ()):
+                    sv = j.servo
+                    if np.isfinite(sv.command_lower) or np.isfinite(sv.command_upper):
+                        for f in (0.0, *JOINT_LIMIT_FRACTIONS, 1.0):
+                            tq = f * h
+                            c.append(theta[k] + theta_dot[k] * tq + 0.5 * uj[k] * tq ** 2
+                                     + sv.time_constant * (theta_dot[k] + uj[k] * tq))
+                            rows.append((f"servo command of joint {j.name!r} at {f:g} of the interval",
+                                         sv.command_lower, sv.command_upper, "command"))
             else:
                 tau = uj
         motors = [(f"rotor {n!r}", m, plant.drag_torque[i] * speeds[i] ** 2, speeds[i])
