@@ -43,7 +43,8 @@ SOLVERS = ("ipopt", "fatrop")
 
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
                        steps: int | None = None, solver: str = "ipopt", compiler_flags=None,
-                       integrator: str | None = None, motor_limits: bool = True) -> Transcription:
+                       integrator: str | None = None, motor_limits: bool = True,
+                       threads: int | None = None) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
     vehicle, motor torques as controls); the last two plan rigid vehicles only. ``integrator``
@@ -54,7 +55,7 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
 
         return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled, solver=solver,
                                 compiler_flags=compiler_flags, integrator=integrator,
-                                motor_limits=motor_limits)
+                                motor_limits=motor_limits, threads=threads)
     if name in ("rotor-bodies", "splines") and not plant.rigid:
         from .plant import PlantError
 
@@ -128,6 +129,8 @@ class Planner:
         replay, with one RK5 step by 8e−6 m).
     motor_limits : the motors' voltage and current limits as path constraints (IPOPT; default
         True). The replay checks them in any case.
+    threads : threads that evaluate the stage Jacobians and Hessians of the shooting
+        transcription (default ``$MAVPIN_OCP_THREADS``, else the CPUs available, at most 4).
     fatrop_timeout : seconds after which a fatrop solve (run in a forked child process) is
         stopped and reported as failed (``status="fatrop_timeout"``) instead of hanging.
     """
@@ -136,7 +139,7 @@ class Planner:
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
                  max_iter: int = 500, jit: bool = False, compiled: bool | None = None,
                  steps: int | None = None, fatrop_timeout: float = 60.0, compiler_flags=None,
-                 integrator: str | None = None, motor_limits: bool = True):
+                 integrator: str | None = None, motor_limits: bool = True, threads: int | None = None):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -151,7 +154,8 @@ class Planner:
         self.objective = make_objective(objective, plant)
         self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
                                                 solver=solver, compiler_flags=compiler_flags,
-                                                integrator=integrator, motor_limits=motor_limits)
+                                                integrator=integrator, motor_limits=motor_limits,
+                                                threads=threads)
         self.solver_name = solver
         self.fatrop_timeout = float(fatrop_timeout)
         self.tol = float(tol)

@@ -31,6 +31,29 @@ import numpy as np
 SOLVER_LAYOUTS = ("ipopt", "fatrop")
 
 
+def default_threads() -> int:
+    """Threads that evaluate the stage Jacobians and Hessians of the Lagrangian (the bulk of an
+    iteration): ``$MAVPIN_OCP_THREADS``, else the number of CPUs this process may run on, at
+    most 4 (the stages are independent; CasADi's ``map(N, "thread", k)``, pthreads in the
+    generated code)."""
+    import os
+
+    env = os.environ.get("MAVPIN_OCP_THREADS", "").strip()
+    if env:
+        try:
+            k = int(env)
+        except ValueError:
+            raise ValueError(f"MAVPIN_OCP_THREADS={env!r}: expected a whole number of threads ≥ 1") from None
+        if k < 1:
+            raise ValueError(f"MAVPIN_OCP_THREADS={env!r}: expected a whole number of threads ≥ 1")
+        return k
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    return max(1, min(4, cpus))
+
+
 def stage_functions(F: ca.Function, nx: int, nu: int, label: str, C: ca.Function | None = None) -> list[ca.Function]:
     """From ``F(x, u, p, h) -> (x_next, cost)`` (SX) and optional path constraints
     ``C(x, u, p, h) -> c`` (``nc`` rows, bounded per problem) the six stage functions (``label_*``):
@@ -108,7 +131,7 @@ def _block_entries(sp: ca.Sparsity, N: int, row_step: int, col_step: int, keep=N
 
 
 def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int, cost_rate: float,
-                     solver: str) -> StagewiseNLP:
+                     solver: str, threads: int = 1) -> StagewiseNLP:
     """The NLP of the module docstring and its oracle functions for ``solver``'s interface.
 
     Path constraints (``stage["path"]`` with ``nc > 0`` rows, IPOPT only) come after the gap and
@@ -122,6 +145,7 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     ``nlp_g``, ``nlp_grad`` (needed by the solver set-up) and, per solver, ``nlp_grad_f``,
     ``nlp_jac_g``, ``nlp_hess_l`` (IPOPT: ``[f, grad]`` and the upper triangle of the Hessian;
     fatrop: the dense gradient alone, and the full Hessian with the Lagrangian's gradient).
+    ``threads`` (≥ 1) threads evaluate the stage Jacobians and Hessians (:func:`default_threads`).
     """
     if solver not in SOLVER_LAYOUTS:
         raise ValueError(f"unknown solver layout {solver!r}; choose one of {list(SOLVER_LAYOUTS)}")
@@ -155,7 +179,9 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     _, Gz = stage["cost"].map(N)(X, U, P, h)
     grad = ca.densify(ca.vertcat(ca.vec(Gz), ca.MX(nx, 1)) / scale)
     # Jacobian of g: −∂F/∂z_k blocks, +I on x_{k+1}, +I on x_N for the terminal rows
-    Jz = stage["jac"].map(N)(X, U, P, h)
+    # the two largest stage functions, evaluated by ``threads`` threads (each its own stages)
+    par = (lambda f: f.map(N, "thread", min(threads, N))) if threads > 1 else (lambda f: f.map(N))
+    Jz = par(stage["jac"])(X, U, P, h)
     jr, jc, je = _block_entries(stage["jac"].sparsity_out(0), N, nx, nz)
     diag_r = np.arange(ng0)
     diag_c = np.concatenate([(np.arange(N)[:, None] * nz + nz + np.arange(nx)[None, :]).ravel(),
@@ -171,7 +197,7 @@ def oracle_functions(stage: dict, N: int, nx: int, nu: int, n_stage_params: int,
     sig = lam_f / scale
     Lam = ca.reshape(lam_g[:N * nx], nx, N)
     Mu = ca.reshape(lam_g[ng0:], nc, N)
-    Gl, Hb = stage["lag"].map(N)(X, U, P, h, sig, Lam, Mu)
+    Gl, Hb = par(stage["lag"])(X, U, P, h, sig, Lam, Mu)
     E = ca.DM(ca.Sparsity.triplet(nw, ng, diag_c.tolist(), diag_r.tolist()), 1.0)  # ∂g/∂w, identity part
     grad_lag = ca.densify(ca.vertcat(ca.vec(Gl), ca.MX(nx, 1)) + ca.mtimes(E, lam_g))
     upper = (lambda r, c: r <= c) if solver == "ipopt" else None

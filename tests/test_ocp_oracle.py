@@ -135,3 +135,38 @@ def test_solver_objective_is_hover_normalised_and_scaled_with_N(plant):
         f = float(ca.Function("f", [nlp.x, nlp.p], [nlp.f])(x, p))
         J = float(ca.Function("J", [nlp.x, nlp.p], [nlp.J])(x, p))
         assert f == pytest.approx(J / (tr.hover_rate * p[0]) * n / N_REF, rel=1e-13)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_threaded_stage_evaluation_gives_the_same_oracle(plant, compiled):
+    """The stage Jacobians and Hessians evaluated by 3 threads (N = 4 stages: uneven shares) are
+    the single-threaded ones, bit for bit; a planner's default is ``default_threads()``."""
+    from optimal_control.stagewise import default_threads
+
+    x = p = None
+    outs = {}
+    for threads in (1, 3):
+        tr = MultipleShooting(plant, N, make_objective("min_torque", plant), steps=2, compiled=compiled,
+                              threads=threads)
+        if x is None:
+            x, p, lf, lg = _point(tr)
+        nlp = tr.nlp
+        fn = ({name: ca.external(name, nlp.library) for name in ("nlp_jac_g", "nlp_hess_l")} if compiled else
+              {"nlp_jac_g": nlp.options["jac_g"], "nlp_hess_l": nlp.options["hess_lag"]})
+        outs[threads] = (_dense(fn["nlp_jac_g"](x, p)[1]), _dense(fn["nlp_hess_l"](x, p, lf, lg)))
+    assert np.abs(outs[1][0]).max() > 0 and np.abs(outs[1][1]).max() > 0
+    assert np.array_equal(outs[1][0], outs[3][0]) and np.array_equal(outs[1][1], outs[3][1])
+    assert MultipleShooting(plant, N, make_objective("min_torque", plant), compiled=False).threads == default_threads()
+
+
+def test_default_threads_reads_the_environment(monkeypatch):
+    from optimal_control.stagewise import default_threads
+
+    monkeypatch.setenv("MAVPIN_OCP_THREADS", "3")
+    assert default_threads() == 3
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv("MAVPIN_OCP_THREADS", bad)
+        with pytest.raises(ValueError, match="MAVPIN_OCP_THREADS"):
+            default_threads()
+    monkeypatch.delenv("MAVPIN_OCP_THREADS")
+    assert 1 <= default_threads() <= 4

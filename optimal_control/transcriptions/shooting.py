@@ -61,12 +61,11 @@ from mavpin.integrate import BUTCHER_RK5, RK4
 from ..guess import Guess
 from ..problem import TWIST_COMPONENTS, OCProblem
 from ..compiled import CompilerUnavailable, compile_object, default_flags, link_library
-from ..stagewise import oracle_functions, stage_functions
+from ..stagewise import default_threads, oracle_functions, stage_functions
 from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked, _loose_components
 
 _STAGE_KEYS = ("step", "jac", "cost", "lag", "lagp", "path")
 _NP = 25  # stage parameters (9 + 9 + 3 + 1 + 3), see the integrators' step methods
-LARGE_STAGE_CODE = 300_000  # instructions of the stage Lagrangian Hessian above which -O0 is used
 N_REF = 50  # intervals at which the solver's objective is J/J_hover (see objective_rate)
 JOINT_LIMIT_FRACTIONS = tuple(k / 8 for k in range(1, 8))
 """Where in each interval the position limits of servo-driven joints are path constraints (the
@@ -93,7 +92,8 @@ class MultipleShooting(Transcription):
 
     ``steps`` RKMK steps per interval of ``integrator`` (:data:`INTEGRATORS`, default the first;
     steps default :data:`DEFAULT_STEPS`). ``solver`` (``"ipopt"`` or ``"fatrop"``) selects the
-    oracle layout. ``compiled`` (default) compiles the per-stage functions to C once (cached on
+    oracle layout. ``threads`` (default :func:`optimal_control.stagewise.default_threads`) threads
+    evaluate the stage Jacobians and Hessians. ``compiled`` (default) compiles the per-stage functions to C once (cached on
     disk, flags ``compiler_flags``, default :func:`optimal_control.compiled.default_flags`) and
     links the N-specific NLP oracle into a library the solver is created from
     (:mod:`optimal_control.stagewise`, :mod:`optimal_control.compiled`); otherwise IPOPT gets
@@ -106,8 +106,11 @@ class MultipleShooting(Transcription):
 
     def __init__(self, plant, N, objective, steps: int | None = None, compiled: bool = True,
                  solver: str = "ipopt", compiler_flags=None, integrator: str | None = None,
-                 motor_limits: bool = True):
+                 motor_limits: bool = True, threads: int | None = None):
         integrator = INTEGRATORS[0] if integrator is None else integrator
+        self.threads = default_threads() if threads is None else int(threads)
+        if self.threads < 1:
+            raise ValueError(f"threads must be at least 1, got {threads!r}")
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}")
         self.integrator = integrator
@@ -278,15 +281,15 @@ class MultipleShooting(Transcription):
         label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
         C, self.path_rows = self._path_function() if self.solver == "ipopt" else (None, [])
         fns = stage_functions(F, nx, nu, label, C)
+        # -O1 whatever the size: on the tiltrotor's 0.7 M-instruction stage Hessian, code built with
+        # -O0 runs only 1.4x as fast as CasADi's interpreter, with -O1 13x (measured side by side)
         flags = self.compiler_flags
-        if flags is None and fns[3].n_instructions() > LARGE_STAGE_CODE:
-            flags = ("-O0",)  # gcc -O1 on ~1e6 instructions takes > 10 min; -O0 about a minute
-        self.compiler_flags = flags
         if self.compiled:
             try:
                 obj, ext = compile_object(fns, label, flags)
                 stage = {k: ext[f"{label}_{k}"] for k in _STAGE_KEYS}
-                a = oracle_functions(stage, self.N, nx, nu, _NP, self.objective_rate, self.solver)
+                a = oracle_functions(stage, self.N, nx, nu, _NP, self.objective_rate, self.solver,
+                                     threads=self.threads)
                 lib = link_library(list(a.functions.values()), f"{label}_{self.solver}_N{self.N}", [obj])
                 self.compile_status = f"compiled ({' '.join(self.compiler_flags or default_flags())}): {lib.name}"
                 return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
@@ -295,7 +298,8 @@ class MultipleShooting(Transcription):
                 self.compile_status = f"interpreted ({exc})"
         if self.solver == "fatrop":
             return self._build_sx(F)
-        a = oracle_functions(dict(zip(_STAGE_KEYS, fns)), self.N, nx, nu, _NP, self.objective_rate, "ipopt")
+        a = oracle_functions(dict(zip(_STAGE_KEYS, fns)), self.N, nx, nu, _NP, self.objective_rate, "ipopt",
+                             threads=self.threads)
         return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
                    stagewise=True, options=a.ipopt_options())
 
