@@ -61,6 +61,21 @@ def figure(result, plant, title, path):
     plt.close(fig)
 
 
+def rotor_shaft_energy(result, plant) -> float:
+    """Rotor shaft energy ``∫ Σ κ_i θ̇_i³ dt`` [J] of a plan (the ``min_power`` integrand) with its
+    piecewise-linear rotor speeds, by 3-point Gauss–Legendre per interval (exact: degree 3)."""
+    from optimal_control.problem import make_objective
+    from optimal_control.transcriptions.base import GL3_NODES, GL3_WEIGHTS
+
+    power = make_objective("min_power", plant)
+    t, w = np.asarray(result.times), np.asarray(result.speeds)
+    E = 0.0
+    for k in range(len(t) - 1):
+        h = t[k + 1] - t[k]
+        E += h * sum(wt * float(power(w[k] + s * (w[k + 1] - w[k]), plant)) for s, wt in zip(GL3_NODES, GL3_WEIGHTS))
+    return E
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--N", type=int, default=50, help="intervals (default 50)")
@@ -102,6 +117,8 @@ def main(argv=None) -> int:
                    replay=None if rep is None else rep.as_dict(),
                    max_joint_torques=None if rep is None or rep.max_joint_torques is None
                    else np.asarray(rep.max_joint_torques).tolist())
+        if res.solver_success:
+            row["rotor_shaft_energy_J"] = rotor_shaft_energy(res, plant)
         row["ok"] = res.success if d.expect == "plan" else (not res.success and not res.solver_success)
         if res.success:
             png = out / f"demo_{d.name}.png"
@@ -111,14 +128,15 @@ def main(argv=None) -> int:
     print(f"\nmachine: {cpu_model()}, {platform.python_version()}; N = {args.N}; solve = median of "
           f"{args.repeat} (guess included); build = first use (compile included when compiled)\n")
     head = f"{'demonstration':28s} {'expect':10s} {'outcome':11s} {'solve [s]':>9s} {'iter':>5s} " \
-           f"{'build [s]':>9s} {'viol':>8s} {'|Δp| [m]':>9s} {'|ΔR| [rad]':>10s}  ok"
+           f"{'build [s]':>9s} {'viol':>8s} {'|Δp| [m]':>9s} {'|ΔR| [rad]':>10s} {'E_shaft [J]':>11s}  ok"
     print(head)
     for r in rows:
         rp = r.get("replay") or {}
         print(f"{r['demo']:28s} {r['expect']:10s} {r['outcome']:11s} {r.get('solve_s_median', float('nan')):9.3f} "
               f"{r.get('iterations', 0):5d} {r.get('build_s', float('nan')):9.1f} "
               f"{r.get('max_constraint_violation', float('nan')):8.1e} {rp.get('position_error_m', float('nan')):9.1e} "
-              f"{rp.get('rotation_error_rad', float('nan')):10.1e}  {r['ok']}")
+              f"{rp.get('rotation_error_rad', float('nan')):10.1e} {r.get('rotor_shaft_energy_J', float('nan')):11.2f}"
+              f"  {r['ok']}")
         if r["outcome"] == "refused":
             print(f"{'':28s} reason: {r['reason'][:150]}")
         elif not r["ok"] or r["expect"] == "infeasible":

@@ -94,6 +94,23 @@ def _transition(reverse: bool, speed: float = 12.0, duration: float = 8.0):
     return build
 
 
+TILT_WING_TRANSIT_M = 93.2
+"""Distance [m] the tilt-wing transition's optimum covers in its 8 s (final ``x`` free;
+benchmarks/results/tiltwing_research.md): the quadrotor of the comparison covers the same."""
+
+
+def _quad_x_same_transit(speed: float = 12.0, duration: float = 8.0):
+    """``quad_x`` from hover to level flight at ``speed`` over the tilt-wing transition's distance
+    in the same time, minimum rotor shaft energy (quad_x has no motor data, so its electrical
+    energy is not defined; the benchmark reports the shaft energy of both plans). Two integrator
+    steps per interval: at one, the open-loop replay (pitched at up to 17 m/s, open-loop unstable)
+    amplifies interval defects of 1.5e−4 m into a 6.9e−3 m miss at N = 50."""
+    plant = load_plant("quad_x")
+    end = targets.trimmed_flight(plant, speed, (TILT_WING_TRANSIT_M, 0.0, 0.0))
+    start = OCProblem.point_to_point(plant, (0.0, 0.0, 0.0), 0.0, duration=duration).initial
+    return plant, OCProblem.between(plant, start, end, duration=duration, objective="min_power")
+
+
 def _transit(drag: bool, distance: float = 200.0, duration: float = 20.0, stall: bool = False):
     def build():
         plant = load_plant("quad_fixed_wing", drag=drag)
@@ -131,6 +148,11 @@ DEMOS = (
          _transition(True), objective="min_energy", steps=3,
          command="mavpin plan quad_tilt_wing --from-speed 12 --to 48 0 0 --yaw 0 --duration 8 --stall-limits "
                  "--objective min_energy --steps 3"),
+    Demo("quad_x-same-transit", "quad_x", f"hover → level flight at 12 m/s over the tilt-wing transition's "
+         f"{TILT_WING_TRANSIT_M:g} m in 8 s, minimum rotor energy (the comparison of demonstration 2)",
+         _quad_x_same_transit, objective="min_power", steps=2,
+         command=f"mavpin plan quad_x --to {TILT_WING_TRANSIT_M:g} 0 0 --yaw 0 --to-speed 12 --fix-x --duration 8 "
+                 "--objective min_power --steps 2"),
     # solves at N = 100 (198 iterations, 639.6 J) but does not verify open loop: open-loop gain 6.3e8
     # (growth 1.0 /s) against interval defects of 7.8e-5 m (benchmarks/results/demos_research.md)
     Demo("fixed-wing-transit", "quad_fixed_wing", "200 m in 20 s, minimum rotor energy", _transit(True),

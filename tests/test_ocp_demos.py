@@ -16,7 +16,7 @@ from optimal_control.demos import demo
 SMALL = {"tiltrotor-sideways": 20, "tiltrotor-pitch": 20, "arm-reach": 20, "hexarotor-failed": 30,
          "octorotor-failed": 30, "fixed-wing-transit-no-wing": 40, "hextilt-arm-posture": 40,
          "fixed-wing-cruise": 20, "fixed-wing-cruise-no-wing": 20, "fixed-wing-dash": 40,
-         "fixed-wing-dash-no-wing": 50}
+         "fixed-wing-dash-no-wing": 50, "quad_x-same-transit": 50}
 
 
 @pytest.mark.parametrize("name", sorted(SMALL))
@@ -120,3 +120,25 @@ def test_tilt_wing_commands_state_the_demonstration(name):
     for a, b in ((problem.initial, expected.initial), (problem.final, expected.final)):
         assert np.allclose(a.pose, b.pose, atol=1e-9) and np.allclose(a.twist, b.twist, atol=1e-9)
         assert np.allclose(a.speeds, b.speeds, atol=1e-6) and np.allclose(a.joint_positions, b.joint_positions, atol=1e-9)
+
+
+def test_quad_x_comparison_command_states_the_demonstration():
+    """The comparison of demonstration 2: quad_x over the tilt-wing transition's distance, in
+    the same 8 s, from hover to level flight at 12 m/s; its command builds the same problem."""
+    import shlex
+
+    from mavpin.cli import build_parser
+    from optimal_control.cli.plan import _problem_from_args
+    from optimal_control.demos import TILT_WING_TRANSIT_M
+
+    d = demo("quad_x-same-transit")
+    _, expected = d.build()
+    assert expected.duration == demo("tilt-wing-transition").build()[1].duration == 8.0
+    assert np.allclose(expected.final.pose[:3, 3], (TILT_WING_TRANSIT_M, 0.0, 0.0))
+    args = build_parser().parse_args(shlex.split(d.command)[1:])
+    _, problem = _problem_from_args(args)
+    assert problem.objective.name == d.objective == "min_power" and problem.final_free == ()
+    assert args.steps == d.steps == 2
+    for a, b in ((problem.initial, expected.initial), (problem.final, expected.final)):
+        assert np.allclose(a.pose, b.pose, atol=1e-9) and np.allclose(a.twist, b.twist, atol=1e-9)
+        assert np.allclose(a.speeds, b.speeds, atol=1e-6)
