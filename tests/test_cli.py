@@ -16,7 +16,7 @@ BUNDLED = ["phantom2", "quad_x", "hexarotor", "octorotor", "tiltrotor", "quad_fi
            "quad_tilt_wing", "quad_arm", "iris", "hector", "hextilt_flying_arm_5"]
 
 
-COMMANDS = ["list", "info", "check", "simulate", "trim", "plan", "reproduce"]
+COMMANDS = ["list", "info", "check", "simulate", "trim", "fly", "view", "import", "plan", "reproduce"]
 SCRIPT = Path(sys.executable).with_name("mavpin")  # not whatever ``mavpin`` is on PATH
 
 

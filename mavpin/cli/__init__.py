@@ -35,7 +35,7 @@ from types import ModuleType
 from .common import FRAMES_EPILOG, refuse
 
 GROUP = "mavpin.commands"
-ORDER = ("list", "info", "check", "simulate", "trim", "plan", "reproduce")
+ORDER = ("list", "info", "check", "simulate", "trim", "fly", "view", "import", "plan", "reproduce")
 INTERFACE = ("NAME", "HELP", "add_arguments", "run")
 
 
