@@ -83,7 +83,7 @@ class Plant:
     gravity_world : (3,) gravity in ``{s}`` [m/s²].
     rotor_names : names, in the order of the columns of ``K``.
     joints : the actuated joints (``Vehicle.joints`` order): limits ``lower``/``upper`` [rad or
-        m], ``velocity`` [rad/s or m/s], ``effort`` [N·m or N], optional ``motor``.
+        m], ``velocity`` [rad/s or m/s], ``effort`` [N·m or N], optional ``motor`` and ``servo``.
     vehicle : the :class:`Vehicle` it came from (its Pinocchio model replays every plan), or
         ``None`` for the Table 4.1 constants.
     tree : its :class:`~mavpin.dynamics.recursive.TreeDynamics` (``None`` without a vehicle).
@@ -260,9 +260,10 @@ class Plant:
         if unknown:
             raise PlantError(f"vehicle {self.name!r} has no joint {unknown}; joints: {list(self.joint_names)}")
         for n, sv in table.items():
-            if not isinstance(sv, Servo) or not (np.isfinite(sv.time_constant) and sv.time_constant > 0):
-                raise PlantError(f"servo of joint {n!r} must be a Servo with a positive finite "
-                                 f"time_constant [s], got {sv!r}")
+            if not isinstance(sv, Servo) or not (np.isfinite(sv.time_constant) and sv.time_constant > 0
+                                                 and sv.rate_max > 0 and sv.command_lower < sv.command_upper):
+                raise PlantError(f"servo of joint {n!r} must be a Servo with a positive finite time_constant "
+                                 f"[s], a positive rate_max and command_lower < command_upper, got {sv!r}")
         return replace(self, joints=tuple(replace(j, servo=table.get(j.name, j.servo)) for j in self.joints))
 
     @property

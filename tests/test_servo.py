@@ -138,6 +138,11 @@ def test_servo_rate_max_bounds_the_joint_rates():
     assert np.all(problem.joint_rate_limits == 7.5)  # URDF velocity and servo rate_max agree
     slow = plant.with_servos(Servo(0.05, 2.0, -1.0, 1.0))
     assert np.all(OCProblem.point_to_point(slow, (0.0, 1.0, 0.0), duration=2.0).joint_rate_limits == 2.0)
+    for bad in (Servo(0.0), Servo(0.05, 0.0), Servo(0.05, 1.0, 0.5, 0.5)):
+        with pytest.raises(PlantError, match="positive finite time_constant"):
+            plant.with_servos(bad)
+    with pytest.raises(PlantError, match="no joint"):
+        plant.with_servos({"nope": Servo(0.05)})
     # the acceleration actuation ignores the servo data
     assert np.all(OCProblem.point_to_point(slow.with_actuation("acceleration"), (0.0, 1.0, 0.0),
                                            duration=2.0).joint_rate_limits == 7.5)
