@@ -56,6 +56,7 @@ from . import lie
 from .aero.hooks import aero_hooks
 from .dynamics.casadi_functions import quaternion_to_rotation
 from .dynamics.recursive import TreeDynamics
+from .spatial import motion_from_pin, motion_to_pin
 from .wind import as_wind
 
 __all__ = ["rk4_step_function", "CompiledStepper", "SpeedLoop", "lanes_source", "simd_isa", "cache_dir", "DEFAULT_CFLAGS"]
@@ -150,18 +151,19 @@ def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: Spe
 
     def accel(ts, u, vv):
         """``a`` (nv,) at ``integrate(q, u)``, velocity ``vv``, time ``ts``."""
-        r, s = u[3:6], u[0:3]
+        S = motion_from_pin(u[0:6])  # tangent coordinates of the free flyer, thesis order (r, s)
+        r, s = S[0:3], S[3:6]
         R = R0 @ lie.exp3(r)
         p = p0 + R0 @ (lie.P_matrix(r) @ s)
-        V_b = ca.vertcat(vv[3:6], vv[0:3])
+        V_b = motion_from_pin(vv[0:6])
         Vd, qdd = tree.forward(R, V_b, th0 + u[6:], vv[6:], joint_torques(vv), om if n_in else None,
                                aero_hooks(vehicle, w, ts), None, p)
-        return ca.vertcat(Vd[3:6], Vd[0:3], qdd)
+        return ca.vertcat(motion_to_pin(Vd), qdd)
 
     def dexp_inv(u, vv):
         """``J(u)⁻¹ vv``: the SE(3) ``dexp⁻¹`` on the free flyer, identity on the joints."""
-        x = lie.dexp_inv(ca.vertcat(u[3:6], u[0:3])) @ ca.vertcat(vv[3:6], vv[0:3])
-        return ca.vertcat(x[3:6], x[0:3], vv[6:])
+        x = lie.dexp_inv(motion_from_pin(u[0:6])) @ motion_from_pin(vv[0:6])
+        return ca.vertcat(motion_to_pin(x), vv[6:])
 
     k1u, k1w = v, accel(t, ca.SX.zeros(nv), v)
     u2, v2 = h / 2 * k1u, v + h / 2 * k1w
@@ -172,7 +174,8 @@ def rk4_step_function(vehicle, wind=None, name: str = _FUNCTION, speed_loop: Spe
     k4u, k4w = dexp_inv(u4, v4), accel(t + h, u4, v4)
     U = h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u)
     v_next = v + h / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
-    r, s = U[3:6], U[0:3]
+    S = motion_from_pin(U[0:6])
+    r, s = S[0:3], S[3:6]
     parts, i, k = [p0 + R0 @ (lie.P_matrix(r) @ s), _quaternion_product(quat0, _quaternion_exp(r))], 7, 6
     for n in layout:
         if n == 1:

@@ -282,8 +282,7 @@ def _kinematics(vehicle, q, v, joints, rotors: bool):
             for i, fid in enumerate(fids):
                 T_r[k, i] = pin.updateFramePlacement(m, data, fid).homogeneous
         for i, j in enumerate(joints):
-            x = data.v[j].vector  # Pinocchio (v, ω) → thesis (ω, v)
-            V[i, k, :3], V[i, k, 3:] = x[3:], x[:3]
+            V[i, k] = motion_from_pin(data.v[j])  # thesis order (ω, v)
             T[i, k] = data.oMi[j].homogeneous
     return T_sb, T_r, V, T
 
