@@ -92,11 +92,12 @@ _MAX_HEADER_LINE = 1 << 20  # the CSV's '# {json}' line [characters]
 HOLD_RULES = ("linear", "hold", "hermite")
 
 INPUT_UNITS = {"rotor_speeds": "rad/s", "joint_torques": "N·m or N",
-               "joint_accelerations": "rad/s² or m/s²", "voltages": "V"}
+               "joint_accelerations": "rad/s² or m/s²", "voltages": "V",
+               "servo_command": "rad or m"}
 """The input groups a trajectory may hold and their units (per joint: rotational or linear)."""
 
 _CSV_PREFIX = {"rotor_speeds": "omega_", "joint_torques": "tau_", "joint_accelerations": "qdd_",
-               "voltages": "u_"}
+               "voltages": "u_", "servo_command": "qcmd_"}
 _UNIT_QUATERNION_TOL = 1e-6
 QUATERNION_TOLERANCE = _UNIT_QUATERNION_TOL
 """Largest ``|‖quaternion‖ − 1|`` (and ``|cos² + sin² − 1|`` of a continuous joint) accepted."""
@@ -644,6 +645,8 @@ def _input_columns(group: str, names, kind: dict) -> list[str]:
             unit = "N" if kind.get(name) == "prismatic" else "N·m"
         elif group == "joint_accelerations":
             unit = _joint_unit(kind.get(name, "revolute"), 2)
+        elif group == "servo_command":
+            unit = _joint_unit(kind.get(name, "revolute"), 0)
         else:
             unit = INPUT_UNITS.get(group, "")
         out.append(f"{prefix}{name} [{unit}]" if unit else f"{prefix}{name}")

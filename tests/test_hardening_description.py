@@ -259,10 +259,19 @@ def test_the_reachability_walk_is_linear(monkeypatch):
     from mavpin.description.xml_extension import parse_xml
 
     monkeypatch.setattr(urdf_tree, "MAX_LINKS", 10**6, raising=False)
-    root = parse_xml(star_urdf(20000), None)
-    start = time.perf_counter()
-    tree = urdf_tree.read_urdf_tree(root, None)
-    assert time.perf_counter() - start < 2.0 and len(tree.links) == 20000
+
+    def best_time(n):  # the fastest of 3 reads: robust to a loaded machine
+        root = parse_xml(star_urdf(n), None)
+        times = []
+        for _ in range(3):
+            start = time.perf_counter()
+            tree = urdf_tree.read_urdf_tree(root, None)
+            times.append(time.perf_counter() - start)
+        assert len(tree.links) == n
+        return min(times)
+
+    # 4x the links: 4x the time for a linear walk, 16x for the quadratic one it replaced
+    assert best_time(16000) / best_time(4000) < 8.0
 
 
 def test_deep_xml_nesting_is_refused(tmp_path):

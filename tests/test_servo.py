@@ -229,6 +229,11 @@ def test_plan_trajectory_carries_the_command(plan):
     for t in np.linspace(0.0, plan.duration, 401):  # the documented bound of the Hermite cubic
         assert np.abs(f(t) - cmd(t)).max() <= 0.15 * h * cmd.time_constants.max() * jump + 1e-12
     assert "servo_command" in plan.as_dict()
+    cols = tr.csv_columns()[0]
+    assert [c for c in cols if c.startswith("qcmd_") and "_slope" not in c] == \
+        [f"qcmd_{j} [rad]" for j in plan.joint_names]
+    assert [c for c in cols if c.startswith("qcmd_") and "_slope" in c] == \
+        [f"qcmd_{j}_slope [rad/s]" for j in plan.joint_names]
 
 
 def test_replay_with_another_time_constant_misses(plan):
