@@ -16,6 +16,9 @@ Each file is named by the SHA-256 of its source and compiler flags (with ``-marc
 of the CPU model) and written atomically into the cache directory (``$MAVPIN_CACHE`` or
 ``~/.cache/mavpin/ocp``). The compiler is ``$CC`` or ``gcc``/``cc``; when none works,
 :class:`CompilerUnavailable` is raised and the caller falls back to interpreted functions.
+Code that takes minutes to compile (the stage code of vehicles with joints or wings) can be
+compiled by a detached background process instead (``compile_object(..., background=True)``,
+:class:`CompilePending`): the first plans run interpreted, the later ones load the cached code.
 
 A cache that cannot be written (read-only, or a path that cannot be created) is still read:
 files already in it are used. What must be compiled goes, instead, into a temporary directory
@@ -30,6 +33,7 @@ import functools
 import hashlib
 import os
 import platform
+import shlex
 import shutil
 import subprocess
 import sys
@@ -43,6 +47,21 @@ DEFAULT_FLAGS = ("-O1",)  # quick to compile (≈ 35 s for the default stage cod
 
 class CompilerUnavailable(RuntimeError):
     """No working C compiler (or compilation failed); the message says which and why."""
+
+
+class CompilePending(CompilerUnavailable):
+    """The code is being compiled by a background process (started now or by an earlier run);
+    the caller uses interpreted functions meanwhile. ``log`` is the compiler's log file."""
+
+    def __init__(self, message: str, log: Path | None = None):
+        super().__init__(message)
+        self.log = log
+
+
+def background_allowed() -> bool:
+    """Whether large stage code may be compiled by a background process
+    (``$MAVPIN_OCP_BACKGROUND``: ``0``/``no``/``false`` turns it off; on by default)."""
+    return os.environ.get("MAVPIN_OCP_BACKGROUND", "1").strip().lower() not in ("0", "no", "false", "off")
 
 
 def cache_dir() -> Path:
@@ -158,13 +177,58 @@ def _run(cmd: list[str], target: Path) -> None:
         raise CompilerUnavailable(f"cannot write {target}: {exc.strerror or exc}") from None
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _compile_in_background(cc: str, flags, src: Path, obj: Path, label: str) -> CompilePending:
+    """Start (unless one is running) a detached process that compiles ``src`` into ``obj`` and
+    its shared library, each written atomically; it outlives this process. A lock file beside
+    the object holds its process id, so concurrent planners start one compile, not several."""
+    lock, log = obj.with_suffix(".lock"), obj.with_suffix(".log")
+    try:
+        pid = int(lock.read_text().strip() or 0)
+    except (OSError, ValueError):
+        pid = 0
+    if pid and _alive(pid):
+        return CompilePending(f"the stage code {label} is being compiled in the background (process {pid}, "
+                              f"log {log}); this plan uses interpreted functions", log)
+    keep = obj.with_suffix(".c")
+    shutil.copyfile(src, keep)
+    part_o, part_so = obj.with_suffix(".o.part"), obj.with_suffix(".so.part")
+    q = " ".join
+    script = (f"{q(map(shlex.quote, [cc, *flags, '-fPIC', '-c', str(keep), '-o', str(part_o)]))} && "
+              f"mv {shlex.quote(str(part_o))} {shlex.quote(str(obj))} && "
+              f"{q(map(shlex.quote, [cc, '-shared', str(obj), '-o', str(part_so), '-lm']))} && "
+              f"mv {shlex.quote(str(part_so))} {shlex.quote(str(obj.with_suffix('.so')))}; "
+              f"rm -f {shlex.quote(str(keep))} {shlex.quote(str(lock))}")
+    with open(log, "w") as out:
+        proc = subprocess.Popen(["sh", "-c", script], stdout=out, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, start_new_session=True)
+    lock.write_text(str(proc.pid))
+    print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} in the background "
+          f"(process {proc.pid}, once; cached in {obj.parent}; log {log}); this plan uses "
+          "interpreted functions, later plans the compiled code", file=sys.stderr, flush=True)
+    return CompilePending(f"the stage code {label} is being compiled in the background (process "
+                          f"{proc.pid}, log {log}); this plan uses interpreted functions", log)
+
+
 def compile_object(functions: list[ca.Function], label: str,
-                   flags=None) -> tuple[Path, dict[str, ca.Function]]:
+                   flags=None, background: bool = False) -> tuple[Path, dict[str, ca.Function]]:
     """Object file of ``functions`` and the same functions loaded as ``casadi.external``.
 
     The object is what :func:`link_library` links into NLP libraries; the externals (from a
     shared library made of the same object) let the caller build MX expressions that *call* the
     compiled code instead of inlining it.
+
+    ``background``: if the object is not in the cache yet, compile it in a detached process
+    (:func:`_compile_in_background`) and raise :class:`CompilePending` instead of waiting.
     """
     flags = tuple(default_flags() if flags is None else flags)
     cc = _compiler()
@@ -172,6 +236,8 @@ def compile_object(functions: list[ca.Function], label: str,
         src = _generate(functions, label, tmp)
         digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode() + _cpu_tag(flags)).hexdigest()[:16]
         obj = _locate(f"{label}_{digest}.o")
+        if not obj.exists() and background:
+            raise _compile_in_background(cc, flags, src, obj, label)
         if not obj.exists():
             print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; cached in "
                   f"{obj.parent}) ...", file=sys.stderr, flush=True)

@@ -6,7 +6,10 @@ neither reads files left by an earlier run nor writes into the user's home:
 * ``MAVPIN_CACHE``: the compiled optimal-control stage code (:mod:`optimal_control.compiled`);
   compiled once per session and shared by the tests (and by the subprocesses they start,
   which inherit the environment);
-* ``MPLCONFIGDIR``: matplotlib's font cache; ``MPLBACKEND=Agg``: no display.
+* ``MPLCONFIGDIR``: matplotlib's font cache; ``MPLBACKEND=Agg``: no display;
+* ``MAVPIN_OCP_BACKGROUND=0``: planners of vehicles with joints or wings stay interpreted instead
+  of starting background compiles of their stage code (minutes of gcc each, which would compete
+  with the tests for the CPUs; tests/test_ocp_background.py tests that path on small code).
 
 The hypothesis fuzz tests run derandomized with no example database (their own settings).
 """
@@ -19,7 +22,8 @@ import pytest
 
 @pytest.fixture(scope="session", autouse=True)
 def hermetic_caches(tmp_path_factory):
-    saved = {k: os.environ.get(k) for k in ("MAVPIN_CACHE", "MPLCONFIGDIR", "MPLBACKEND")}
+    saved = {k: os.environ.get(k) for k in ("MAVPIN_CACHE", "MPLCONFIGDIR", "MPLBACKEND", "MAVPIN_OCP_BACKGROUND")}
+    os.environ["MAVPIN_OCP_BACKGROUND"] = "0"
     os.environ["MAVPIN_CACHE"] = str(tmp_path_factory.mktemp("mavpin-cache"))
     os.environ["MPLCONFIGDIR"] = str(tmp_path_factory.mktemp("matplotlib"))
     os.environ.setdefault("MPLBACKEND", "Agg")

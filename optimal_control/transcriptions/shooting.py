@@ -117,7 +117,9 @@ class MultipleShooting(Transcription):
         self.steps = DEFAULT_STEPS[integrator] if steps is None else int(steps)
         if self.steps < 1:
             raise ValueError(f"steps per interval must be at least 1, got {steps!r}")
-        self.compiled = bool(compiled)
+        # True, False, or "background": compiled if cached, else interpreted while a detached
+        # process compiles it for later plans (optimal_control.compiled.CompilePending)
+        self.compiled = compiled if compiled == "background" else bool(compiled)
         self.solver = solver
         self.compiler_flags = compiler_flags
         self.compile_status = "interpreted"
@@ -286,7 +288,7 @@ class MultipleShooting(Transcription):
         flags = self.compiler_flags
         if self.compiled:
             try:
-                obj, ext = compile_object(fns, label, flags)
+                obj, ext = compile_object(fns, label, flags, background=self.compiled == "background")
                 stage = {k: ext[f"{label}_{k}"] for k in _STAGE_KEYS}
                 a = oracle_functions(stage, self.N, nx, nu, _NP, self.objective_rate, self.solver,
                                      threads=self.threads)

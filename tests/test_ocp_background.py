@@ -1,0 +1,67 @@
+"""Background compilation of stage code (optimal_control.compiled, Planner's default for plants
+with joints or wings): the first planner runs interpreted while a detached process compiles, one
+compile at a time, and a later planner loads the cached code; the plans agree."""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from optimal_control import compiled as cc
+
+
+def _wait_for(path, timeout=120.0):
+    t0 = time.monotonic()
+    while not path.exists():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"{path} not written within {timeout} s")
+        time.sleep(0.2)
+
+
+def test_background_compile_then_cached(tmp_path, monkeypatch, capfd):
+    monkeypatch.setenv("MAVPIN_CACHE", str(tmp_path))
+    x = ca.SX.sym("x", 3)
+    f = ca.Function("bgtest_f", [x], [ca.sin(x) * ca.dot(x, x)])
+    with pytest.raises(cc.CompilePending) as first:
+        cc.compile_object([f], "bgtest", ("-O1",), background=True)
+    err = capfd.readouterr().err
+    assert "in the background" in err and str(tmp_path) in err and "log" in err
+    with pytest.raises(cc.CompilePending, match="being compiled in the background"):  # no second compile
+        cc.compile_object([f], "bgtest", ("-O1",), background=True)
+    assert "compiling" not in capfd.readouterr().err
+    objs = list(tmp_path.glob("bgtest_*.lock"))
+    assert len(objs) == 1
+    so = objs[0].with_suffix(".so")
+    _wait_for(so)
+    t0 = time.monotonic()
+    while objs[0].exists() and time.monotonic() - t0 < 30:  # the lock goes when the job is done
+        time.sleep(0.1)
+    obj, ext = cc.compile_object([f], "bgtest", ("-O1",), background=True)  # now cached: no raise
+    assert obj.exists() and not objs[0].exists() and not obj.with_suffix(".c").exists()
+    v = np.array([0.3, -1.2, 2.0])
+    assert np.allclose(np.array(ext["bgtest_f"](v)).ravel(), np.sin(v) * v.dot(v), rtol=1e-14)
+
+
+def test_planner_default_for_jointed_plants(monkeypatch):
+    """Default policy: ``"background"`` for a plant with joints, ``False`` with
+    MAVPIN_OCP_BACKGROUND=0 (the test session's setting), compiled for a rigid plant."""
+    from optimal_control.plant import load_plant
+    from optimal_control.solve import Planner
+
+    plant = load_plant("tiltrotor")
+    monkeypatch.setenv("MAVPIN_OCP_BACKGROUND", "0")
+    p = Planner(plant, 4)
+    assert p.transcription.compiled is False and p.transcription.compile_status == "interpreted"
+    assert cc.background_allowed() is False
+    from optimal_control.solve import default_compile_policy
+
+    assert default_compile_policy(plant) is False
+    monkeypatch.setenv("MAVPIN_OCP_BACKGROUND", "1")
+    assert cc.background_allowed() is True and default_compile_policy(plant) == "background"
+    assert default_compile_policy(load_plant("phantom2")) is True
+    monkeypatch.setenv("MAVPIN_OCP_COMPILE", "1")
+    assert default_compile_policy(plant) is True
+    monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")
+    assert default_compile_policy(plant) is False
