@@ -262,6 +262,13 @@ def _fixed_rotor_geometry(vehicle) -> bool:
     return True
 
 
+def _relative(T_a: np.ndarray, T_b: np.ndarray):
+    """``(R, p)`` of ``T_a⁻¹ T_b`` for stacks (…, 4, 4) of rigid transforms: ``R = R_aᵀ R_b``,
+    ``p = R_aᵀ (p_b − p_a)``."""
+    Rt = np.swapaxes(T_a[..., :3, :3], -1, -2)
+    return Rt @ T_b[..., :3, :3], np.einsum("...ij,...j->...i", Rt, T_b[..., :3, 3] - T_a[..., :3, 3])
+
+
 def _kinematics(vehicle, q, v, joints, rotors: bool):
     """One pass of Pinocchio's forward kinematics over all output times (one workspace):
     ``(T_sb (N, 4, 4), T_s,ri (N, n_rotors, 4, 4) or None, V (len(joints), N, 6), T_sj (len(joints),
@@ -310,16 +317,10 @@ def _aero_in_body(vehicle, t, q, v, wind, kin=None) -> np.ndarray | None:
         f = ca.Function("aero", [Vs, Rs, ps, ts], [F]).map(N)
         F_k = np.asarray(f(V[i].T, np.hstack(list(T[i, :, :3, :3])), T[i, :, :3, 3].T,
                            np.asarray(t, float)[None, :])).T
-        T_kb = np.linalg.solve(T[i], T_sb)  # F_b = [Ad_{T_kb}]ᵀ F_k, Ad = [[R, 0], [[p] R, R]]
-        R, pk = T_kb[:, :3, :3], T_kb[:, :3, 3]
-        Ad = np.zeros((N, 6, 6))
-        Ad[:, :3, :3] = R
-        Ad[:, 3:, 3:] = R
-        P = np.zeros((N, 3, 3))  # [p] of every sample
-        P[:, 0, 1], P[:, 0, 2], P[:, 1, 2] = -pk[:, 2], pk[:, 1], -pk[:, 0]
-        P[:, 1, 0], P[:, 2, 0], P[:, 2, 1] = pk[:, 2], -pk[:, 1], pk[:, 0]
-        Ad[:, 3:, :3] = np.einsum("nij,njk->nik", P, R)
-        out += np.einsum("nji,nj->ni", Ad, F_k)
+        # F_b = [Ad_{T_kb}]ᵀ F_k with T_kb = T_sk⁻¹ T_sb = (R, p): τ_b = Rᵀ(τ_k − p × f_k), f_b = Rᵀ f_k
+        R, pk = _relative(T[i], T_sb)
+        out[:, :3] += np.einsum("nji,nj->ni", R, F_k[:, :3] - np.cross(pk, F_k[:, 3:]))
+        out[:, 3:] += np.einsum("nji,nj->ni", R, F_k[:, 3:])
     return out
 
 
@@ -351,7 +352,9 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
         T = np.array([P.homogeneous for P in rotor_poses_in_body(vehicle)])[None]  # (1, n_rot, 4, 4)
     else:
         T_s = kin[1]
-        T = np.linalg.solve(np.broadcast_to(kin[0][:, None], T_s.shape), T_s)  # T_b,ri = T_sb⁻¹ T_s,ri
+        R_, p_ = _relative(np.broadcast_to(kin[0][:, None], T_s.shape), T_s)  # T_b,ri = T_sb⁻¹ T_s,ri
+        T = np.zeros(T_s.shape)
+        T[..., :3, :3], T[..., :3, 3], T[..., 3, 3] = R_, p_, 1.0
     if n_rot:
         C = np.array(coeff)  # (n_rot, 6) in {ri}, thesis order (τ, f)
         R, pos = T[..., :3, :3], T[..., :3, 3]
