@@ -31,6 +31,7 @@ from __future__ import annotations
 import atexit
 import functools
 import hashlib
+import inspect
 import os
 import platform
 import shlex
@@ -219,33 +220,62 @@ def _compile_in_background(cc: str, flags, src: Path, obj: Path, label: str) -> 
                           f"{proc.pid}, log {log}); this plan uses interpreted functions", log)
 
 
-def compile_object(functions: list[ca.Function], label: str,
-                   flags=None, background: bool = False) -> tuple[Path, dict[str, ca.Function]]:
+def code_key(parts, flags) -> str:
+    """A cache key (16 hex digits) of code that ``parts`` (strings or bytes: e.g. serialized
+    CasADi functions, the source of the function that derives the code) determine, compiled with
+    ``flags``: the key of :func:`compile_object` that lets a cached object be found without
+    deriving and generating its code first."""
+    h = hashlib.sha256()
+    for part in (*parts, ca.__version__, inspect.getsource(_generate), " ".join(flags)):
+        h.update(part if isinstance(part, bytes) else str(part).encode())
+        h.update(b"\0")
+    h.update(_cpu_tag(flags))
+    return h.hexdigest()[:16]
+
+
+def compile_object(functions, label: str, flags=None, background: bool | None = False,
+                   key: str | None = None, names=None) -> tuple[Path, dict[str, ca.Function]]:
     """Object file of ``functions`` and the same functions loaded as ``casadi.external``.
 
     The object is what :func:`link_library` links into NLP libraries; the externals (from a
     shared library made of the same object) let the caller build MX expressions that *call* the
     compiled code instead of inlining it.
 
+    ``functions``: a list of CasADi functions, or a callable that returns it (called only when the
+    code has to be generated). Files are named by ``key`` (:func:`code_key`, with ``names`` the
+    function names), else by the SHA-256 of the generated source.
+
     ``background``: if the object is not in the cache yet, compile it in a detached process
-    (:func:`_compile_in_background`) and raise :class:`CompilePending` instead of waiting.
+    (:func:`_compile_in_background`) and raise :class:`CompilePending` instead of waiting;
+    ``None``: use the cached object only (:class:`CompilerUnavailable` if there is none).
     """
     flags = tuple(default_flags() if flags is None else flags)
     cc = _compiler()
-    with tempfile.TemporaryDirectory() as tmp:
-        src = _generate(functions, label, tmp)
-        digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode() + _cpu_tag(flags)).hexdigest()[:16]
-        obj = _locate(f"{label}_{digest}.o")
-        if not obj.exists() and background:
-            raise _compile_in_background(cc, flags, src, obj, label)
-        if not obj.exists():
-            print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; cached in "
-                  f"{obj.parent}) ...", file=sys.stderr, flush=True)
-            _run([cc, *flags, "-fPIC", "-c", str(src)], obj)
+    obj = _locate(f"{label}_{key}.o") if key is not None else None
+    if obj is None or not obj.exists() or names is None:
+        if obj is not None and background is None:
+            raise CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
+                                      "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
+        fns = functions() if callable(functions) else functions
+        names = [f.name() for f in fns]
+        with tempfile.TemporaryDirectory() as tmp:
+            src = _generate(fns, label, tmp)
+            if obj is None:
+                digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode() + _cpu_tag(flags)).hexdigest()[:16]
+                obj = _locate(f"{label}_{digest}.o")
+            if not obj.exists() and background is None:
+                raise CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
+                                          "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
+            if not obj.exists() and background:
+                raise _compile_in_background(cc, flags, src, obj, label)
+            if not obj.exists():
+                print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; cached in "
+                      f"{obj.parent}) ...", file=sys.stderr, flush=True)
+                _run([cc, *flags, "-fPIC", "-c", str(src)], obj)
     lib = _locate(obj.with_suffix(".so").name)
     if not lib.exists():
         _run([cc, "-shared", str(obj), "-lm"], lib)
-    return obj, {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+    return obj, {name: ca.external(name, str(lib)) for name in names}
 
 
 def link_library(functions: list[ca.Function], label: str, objects: list[Path],

@@ -102,14 +102,15 @@ def solver_options(solver: str, nlp, tol: float, max_iter: int, jit: bool) -> di
 def default_compile_policy(plant: Plant):
     """``compiled`` of a :class:`Planner` left at its default (see there): ``False`` with
     ``MAVPIN_OCP_INTERPRETED=1``, ``True`` with ``MAVPIN_OCP_COMPILE=1`` or for a rigid plant,
-    else ``"background"`` (``False`` with ``MAVPIN_OCP_BACKGROUND=0``)."""
+    else ``"background"`` (``"cached"`` with ``MAVPIN_OCP_BACKGROUND=0``: compiled code only if it is
+    in the cache)."""
     if os.environ.get("MAVPIN_OCP_INTERPRETED", "") in ("1", "true", "yes"):
         return False
     if os.environ.get("MAVPIN_OCP_COMPILE", "") in ("1", "true", "yes") or plant.rigid:
         return True
     from .compiled import background_allowed
 
-    return "background" if background_allowed() else False
+    return "background" if background_allowed() else "cached"
 
 
 class Planner:
@@ -125,13 +126,13 @@ class Planner:
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
     jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
     compiled : compiled stage functions and NLP oracle library for the shooting transcription
-        (``True``, ``False`` or ``"background"``; default ``None``: compiled for a rigid plant, whose
+        (``True``, ``False``, ``"background"`` or ``"cached"``; default ``None``: compiled for a rigid plant, whose
         stage code compiles in about 35 s; for a plant with joints or wings, whose stage code is
         5–30× larger and takes many minutes to compile with ``-O1``, ``"background"``: the
         compiled code if it is in the cache, else interpreted functions for this planner while a
         detached process compiles the code for later planners (one note on stderr; runs about 13×
-        as fast as the interpreter on the tiltrotor) — ``MAVPIN_OCP_BACKGROUND=0`` keeps those
-        interpreted without a background compile, ``MAVPIN_OCP_COMPILE=1`` compiles every plant
+        as fast as the interpreter on the tiltrotor) — ``MAVPIN_OCP_BACKGROUND=0`` (``"cached"``)
+        uses compiled code only if it is already cached, and starts no compile, ``MAVPIN_OCP_COMPILE=1`` compiles every plant
         before planning, ``MAVPIN_OCP_INTERPRETED=1`` never compiles).
     compiler_flags : C compiler flags of the stage code (default ``$MAVPIN_OCP_CFLAGS`` or
         ``-O1``; ``("-O2", "-march=native")`` runs about 1.2× as fast and takes about 65 s instead

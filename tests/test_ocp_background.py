@@ -45,19 +45,21 @@ def test_background_compile_then_cached(tmp_path, monkeypatch, capfd):
 
 
 def test_planner_default_for_jointed_plants(monkeypatch):
-    """Default policy: ``"background"`` for a plant with joints, ``False`` with
-    MAVPIN_OCP_BACKGROUND=0 (the test session's setting), compiled for a rigid plant."""
+    """Default policy: ``"background"`` for a plant with joints, ``"cached"`` with
+    MAVPIN_OCP_BACKGROUND=0 (the test session's setting: interpreted unless the code is cached,
+    never a compile), compiled for a rigid plant."""
     from optimal_control.plant import load_plant
     from optimal_control.solve import Planner
 
     plant = load_plant("tiltrotor")
     monkeypatch.setenv("MAVPIN_OCP_BACKGROUND", "0")
     p = Planner(plant, 4)
-    assert p.transcription.compiled is False and p.transcription.compile_status == "interpreted"
+    assert p.transcription.compiled == "cached"
+    assert p.transcription.compile_status.startswith("interpreted (the stage code ms1cay5_tiltrotor is not in")
     assert cc.background_allowed() is False
     from optimal_control.solve import default_compile_policy
 
-    assert default_compile_policy(plant) is False
+    assert default_compile_policy(plant) == "cached"
     monkeypatch.setenv("MAVPIN_OCP_BACKGROUND", "1")
     assert cc.background_allowed() is True and default_compile_policy(plant) == "background"
     assert default_compile_policy(load_plant("phantom2")) is True

@@ -48,8 +48,8 @@ flight there; the final position is then free along x_s: a transition back to ho
 code to C (about 35 s, cached in ~/.cache/mavpin/ocp or $MAVPIN_CACHE); for vehicles with joints or
 wings the first plan runs interpreted while a background process compiles the stage code (many
 minutes, once; a note on stderr names the process and its log); later plans load it and run about
-13x faster. MAVPIN_OCP_COMPILE=1 compiles before planning, MAVPIN_OCP_BACKGROUND=0 stays
-interpreted, MAVPIN_OCP_INTERPRETED=1 never compiles.
+13x faster. MAVPIN_OCP_COMPILE=1 compiles before planning, MAVPIN_OCP_BACKGROUND=0 starts no compile
+(cached code is still used), MAVPIN_OCP_INTERPRETED=1 never compiles.
 MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code about 1.2x faster per solve. The fastest
 configuration is --solver fatrop (IPOPT, the default, is the more robust)."""
 

@@ -50,6 +50,7 @@ The running cost is integrated exactly for polynomial integrands up to degree 5 
 """
 from __future__ import annotations
 
+import inspect
 import re
 
 import casadi as ca
@@ -60,7 +61,7 @@ from mavpin.integrate import BUTCHER_RK5, RK4
 
 from ..guess import Guess
 from ..problem import TWIST_COMPONENTS, OCProblem
-from ..compiled import CompilerUnavailable, compile_object, default_flags, link_library
+from ..compiled import CompilerUnavailable, code_key, compile_object, default_flags, link_library
 from ..stagewise import default_threads, oracle_functions, stage_functions
 from .base import GL3_NODES, GL3_WEIGHTS, NLP, Transcription, Unpacked, _loose_components
 
@@ -117,9 +118,10 @@ class MultipleShooting(Transcription):
         self.steps = DEFAULT_STEPS[integrator] if steps is None else int(steps)
         if self.steps < 1:
             raise ValueError(f"steps per interval must be at least 1, got {steps!r}")
-        # True, False, or "background": compiled if cached, else interpreted while a detached
-        # process compiles it for later plans (optimal_control.compiled.CompilePending)
-        self.compiled = compiled if compiled == "background" else bool(compiled)
+        # True, False, "background" (compiled if cached, else interpreted while a detached process
+        # compiles it for later plans: optimal_control.compiled.CompilePending) or "cached"
+        # (compiled if cached, else interpreted)
+        self.compiled = compiled if compiled in ("background", "cached") else bool(compiled)
         self.solver = solver
         self.compiler_flags = compiler_flags
         self.compile_status = "interpreted"
@@ -282,13 +284,25 @@ class MultipleShooting(Transcription):
         tag = {"so3xr3-cayley-rk5": "cay5", "so3xr3-cayley-rk4": "cay4", "se3-exp-rk4": "se3"}[self.integrator]
         label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
         C, self.path_rows = self._path_function() if self.solver == "ipopt" else (None, [])
-        fns = stage_functions(F, nx, nu, label, C)
+        fns = []
+
+        def functions():  # the stage functions (exact AD on SX: seconds for a large plant), once
+            if not fns:
+                fns.extend(stage_functions(F, nx, nu, label, C))
+            return fns
+
         # -O1 whatever the size: on the tiltrotor's 0.7 M-instruction stage Hessian, code built with
         # -O0 runs only 1.4x as fast as CasADi's interpreter, with -O1 13x (measured side by side)
-        flags = self.compiler_flags
+        flags = tuple(default_flags() if self.compiler_flags is None else self.compiler_flags)
         if self.compiled:
             try:
-                obj, ext = compile_object(fns, label, flags, background=self.compiled == "background")
+                # the key of the code, from the step and path functions it is derived from: a cached
+                # object is found without deriving and generating ~1e6 instructions first
+                key = code_key([F.serialize(), "" if C is None else C.serialize(), nx, nu, label,
+                                inspect.getsource(stage_functions)], flags)
+                obj, ext = compile_object(functions, label, flags,
+                                          background={"background": True, "cached": None}.get(self.compiled, False),
+                                          key=key, names=[f"{label}_{k}" for k in _STAGE_KEYS])
                 stage = {k: ext[f"{label}_{k}"] for k in _STAGE_KEYS}
                 a = oracle_functions(stage, self.N, nx, nu, _NP, self.objective_rate, self.solver,
                                      threads=self.threads)
@@ -300,7 +314,7 @@ class MultipleShooting(Transcription):
                 self.compile_status = f"interpreted ({exc})"
         if self.solver == "fatrop":
             return self._build_sx(F)
-        a = oracle_functions(dict(zip(_STAGE_KEYS, fns)), self.N, nx, nu, _NP, self.objective_rate, "ipopt",
+        a = oracle_functions(dict(zip(_STAGE_KEYS, functions())), self.N, nx, nu, _NP, self.objective_rate, "ipopt",
                              threads=self.threads)
         return NLP(x=a.x, p=a.p, f=a.f, g=a.g, lbg=a.lbg, ubg=a.ubg, J=a.J, equality=a.equality,
                    stagewise=True, options=a.ipopt_options())
