@@ -63,7 +63,7 @@ import numpy as np
 import pinocchio as pin
 
 from .description.vehicle import Vehicle
-from .state import quaternion_to_rotation
+from .state import quaternion_to_rotation, rotation_to_quaternion
 
 __all__ = ["Flight", "page_html", "write_html", "flights_from", "MAX_FRAMES", "MAX_PAGE_BYTES",
            "MAX_MESH_TRIANGLES", "ViewerError"]
@@ -432,7 +432,7 @@ def _joint_paths(model) -> dict[int, str]:
 
 
 def _quat_xyzw(R: np.ndarray) -> np.ndarray:
-    return np.asarray(pin.Quaternion(R).coeffs(), float)  # (x, y, z, w): three.js order
+    return rotation_to_quaternion(R)  # (x, y, z, w): Pinocchio's order is three.js's
 
 
 def _add_flight(scene: _Scene, g, c, vehicle: Vehicle, parts: list, sizes: dict, fr: _Frames,
