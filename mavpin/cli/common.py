@@ -146,3 +146,36 @@ def output_path_error(option: str, path: str, suffixes=None) -> str | None:
     if not existed:
         p.unlink(missing_ok=True)
     return None
+
+
+def plan_vehicle(meta: dict) -> str | None:
+    """The vehicle a trajectory file names: its ``vehicle_file`` when that file exists, else its
+    bundled ``vehicle`` name (the Table 4.1 plant of the planner is ``phantom2``)."""
+    from ..description import list_vehicles
+
+    path = meta.get("vehicle_file")
+    if isinstance(path, str) and path and Path(path).is_file():
+        return path
+    name = meta.get("vehicle")
+    if isinstance(name, str) and name in list_vehicles():
+        return name
+    if isinstance(path, str) and "Table 4.1" in path:
+        return "phantom2"
+    return None
+
+
+def read_plan(command: str, path: str, vehicle: str | None):
+    """``(trajectory, vehicle)`` of ``--plan FILE`` (any format :meth:`Trajectory.from_file`
+    reads; ``vehicle`` the command's VEHICLE or the one the file names), or ``(None, exit code)``
+    after a one-line refusal."""
+    from ..trajectory import Trajectory, TrajectoryFileError
+
+    try:
+        traj = Trajectory.from_file(path)
+    except TrajectoryFileError as exc:
+        return None, refuse(command, f"--plan: {exc}")
+    name = vehicle or plan_vehicle(traj.meta)
+    if name is None:
+        return None, refuse(command, f"--plan {path}: the file names no vehicle that can be loaded "
+                                     f"(vehicle {traj.meta.get('vehicle')!r}); give VEHICLE")
+    return traj, name

@@ -14,7 +14,7 @@ import json
 import sys
 
 from .common import (ROTOR_MODES, VEHICLE_HELP, add_json_argument, finite_number, output_path_error,
-                     positive_number, refuse, warn)
+                     positive_number, read_plan, refuse, warn)
 
 NAME = "fly"
 HELP = "fly a plan or to a target in closed loop (SE(3) controller, disturbances)"
@@ -179,8 +179,6 @@ def _wind(args, vehicle):
 def _start_from_plan(vehicle, traj):
     """``(q0, v0)`` of ``vehicle`` at the plan's first sample: the free flyer from the plan, joints
     by name (else neutral), rotor bodies at the plan's rotor speeds (else the hover's)."""
-    import numpy as np
-
     from ..simulation import hover_initial_condition
 
     ic = hover_initial_condition(vehicle)
@@ -225,22 +223,15 @@ def run(args) -> int:
     from ..control.closed_loop import Disturbances, run_closed_loop
     from ..control.models import scaled_vehicle
     from ..simulation import hover_initial_condition
-    from ..trajectory import Trajectory, TrajectoryFileError
-    from .simulate import _plan_vehicle
 
     err = _argument_error(args)
     if err:
         return refuse(NAME, err)
     traj = None
     if args.plan is not None:
-        try:
-            traj = Trajectory.from_npz(args.plan)
-        except TrajectoryFileError as exc:
-            return refuse(NAME, f"--plan: {exc}")
-        name = args.vehicle or _plan_vehicle(traj.meta)
-        if name is None:
-            return refuse(NAME, f"--plan {args.plan}: the file names no vehicle that can be loaded "
-                                f"(vehicle {traj.meta.get('vehicle')!r}); give VEHICLE")
+        traj, name = read_plan(NAME, args.plan, args.vehicle)
+        if traj is None:
+            return name
     else:
         name = args.vehicle
     try:

@@ -16,7 +16,7 @@ import json
 import sys
 
 from .common import (ROTOR_MODES, VEHICLE_HELP, add_json_argument, airspeed, climb_angle,
-                     finite_number, output_path_error, positive_number, refuse, warn)
+                     finite_number, output_path_error, positive_number, read_plan, refuse, warn)
 
 NAME = "simulate"
 HELP = "integrate the forward dynamics on the Lie group"
@@ -195,24 +195,6 @@ def _check_plan_conflicts(args) -> None:
         args.rotors = "bodies"
 
 
-def _plan_vehicle(meta: dict) -> str | None:
-    """The vehicle a trajectory file names: its ``vehicle_file`` when that file exists, else its
-    bundled ``vehicle`` name (the Table 4.1 plant of the planner is ``phantom2``)."""
-    from pathlib import Path
-
-    from ..description import list_vehicles
-
-    path = meta.get("vehicle_file")
-    if isinstance(path, str) and path and Path(path).is_file():
-        return path
-    name = meta.get("vehicle")
-    if isinstance(name, str) and name in list_vehicles():
-        return name
-    if isinstance(path, str) and "Table 4.1" in path:
-        return "phantom2"
-    return None
-
-
 def plan_difference(trajectory, q, v) -> dict:
     """Difference between a replay's final state ``(q, v)`` (Pinocchio order) and the last sample
     of ``trajectory``: position [m, {s}], rotation angle of ``R_endᵀ R_last`` [rad], linear and
@@ -253,7 +235,6 @@ def run(args) -> int:
     from ..held_inputs import held_inputs
     from ..simulate_plot import plot_simulation
     from ..simulation import output_count, simulate
-    from ..trajectory import Trajectory, TrajectoryFileError
     from ..wind import wind_from_meta
 
     _check_plan_conflicts(args)
@@ -262,14 +243,9 @@ def run(args) -> int:
         return refuse(NAME, err)
     traj = None
     if args.plan is not None:
-        try:
-            traj = Trajectory.from_file(args.plan)
-        except TrajectoryFileError as exc:
-            return refuse(NAME, f"--plan: {exc}")
-        vehicle = args.vehicle or _plan_vehicle(traj.meta)
-        if vehicle is None:
-            return refuse(NAME, f"--plan {args.plan}: the file names no vehicle that can be loaded "
-                                f"(vehicle {traj.meta.get('vehicle')!r}); give VEHICLE")
+        traj, vehicle = read_plan(NAME, args.plan, args.vehicle)
+        if traj is None:
+            return vehicle
         rotors = args.rotors or str(traj.meta.get("rotor_model") or "bodies")
         if rotors not in ROTOR_MODES:
             return refuse(NAME, f"--plan {args.plan}: unknown rotor model {rotors!r}; give --rotors")
