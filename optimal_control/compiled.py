@@ -59,6 +59,14 @@ class CompilePending(CompilerUnavailable):
         self.log = log
 
 
+MAX_BACKGROUND_INSTRUCTIONS = 1_200_000
+"""Largest stage code (CasADi instructions of all its functions) compiled in the background:
+gcc ``-O1`` compiled the tiltrotor's 0.9 M instructions in 32 min (other work on the machine);
+on the tilt-wing's transition code (3 steps per interval) its ``cc1`` grew to 23 GB and was killed
+by the kernel's out-of-memory killer on this 24 GiB machine after 33 min. Larger code stays
+interpreted (say so) rather than start a compile that cannot finish."""
+
+
 def background_allowed() -> bool:
     """Whether large stage code may be compiled by a background process
     (``$MAVPIN_OCP_BACKGROUND``: ``0``/``no``/``false`` turns it off; on by default)."""
@@ -267,6 +275,13 @@ def compile_object(functions, label: str, flags=None, background: bool | None = 
                 raise CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
                                           "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
             if not obj.exists() and background:
+                size = sum(f.n_instructions() for f in fns)
+                if size > MAX_BACKGROUND_INSTRUCTIONS:
+                    raise CompilerUnavailable(
+                        f"the stage code {label} ({size / 1e6:.1f} M instructions) is too large to compile "
+                        f"in the background (above {MAX_BACKGROUND_INSTRUCTIONS / 1e6:.1f} M gcc -O1 needs more "
+                        "memory and time than a background job should take; MAVPIN_OCP_COMPILE=1 compiles it "
+                        "anyway)")
                 raise _compile_in_background(cc, flags, src, obj, label)
             if not obj.exists():
                 print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; cached in "

@@ -67,3 +67,15 @@ def test_planner_default_for_jointed_plants(monkeypatch):
     assert default_compile_policy(plant) is True
     monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")
     assert default_compile_policy(plant) is False
+
+
+def test_code_too_large_is_not_compiled_in_the_background(tmp_path, monkeypatch):
+    monkeypatch.setenv("MAVPIN_CACHE", str(tmp_path))
+    monkeypatch.setattr(cc, "MAX_BACKGROUND_INSTRUCTIONS", 10)
+    x = ca.SX.sym("x", 3)
+    f = ca.Function("bgbig_f", [x], [ca.sin(x) * ca.dot(x, x) + ca.cos(x)])
+    assert f.n_instructions() > 10
+    with pytest.raises(cc.CompilerUnavailable, match=r"too large to compile in the background") as exc:
+        cc.compile_object([f], "bgbig", ("-O1",), background=True)
+    assert not isinstance(exc.value, cc.CompilePending)
+    assert not list(tmp_path.glob("bgbig_*"))  # nothing started, nothing written

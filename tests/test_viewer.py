@@ -143,7 +143,7 @@ def test_missing_meshes_fall_back_to_generated_shapes(tmp_path):
 def test_browser_tests_fail_without_chromium_never_skip(tmp_path):
     """Without Chromium the browser tests fail and say how to install it (CI installs it)."""
     env = dict(os.environ, MAVPIN_CHROMIUM=str(tmp_path / "no-chromium"))
-    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "view_iris",
+    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider", "-k", "view_iris",
                         str(ROOT / "tests" / "test_viewer_browser.py")], cwd=tmp_path, env=env,
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 1, p.stdout[-2000:]
