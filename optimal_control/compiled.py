@@ -29,6 +29,7 @@ compiling, so no compile is lost. If not even a temporary directory can be writt
 from __future__ import annotations
 
 import atexit
+import contextlib
 import functools
 import hashlib
 import inspect
@@ -39,6 +40,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 import casadi as ca
@@ -174,7 +176,7 @@ def _generate(functions, name: str, tmp: str) -> Path:
 
 
 def _run(cmd: list[str], target: Path) -> None:
-    part = target.with_suffix(f".{os.getpid()}.tmp")
+    part = target.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")  # unique per writer
     proc = subprocess.run([*cmd, "-o", str(part)], capture_output=True, text=True)
     if proc.returncode != 0:
         part.unlink(missing_ok=True)
@@ -226,6 +228,25 @@ def _compile_in_background(cc: str, flags, src: Path, obj: Path, label: str) -> 
           "interpreted functions, later plans the compiled code", file=sys.stderr, flush=True)
     return CompilePending(f"the stage code {label} is being compiled in the background (process "
                           f"{proc.pid}, log {log}); this plan uses interpreted functions", log)
+
+
+@contextlib.contextmanager
+def _file_lock(target: Path):
+    """Exclusive lock (``flock``) on ``target`` + ``.flock`` while a process compiles ``target``:
+    planners started at the same time compile each file once, the others wait and load it.
+    Without ``fcntl`` (not POSIX) or a lockable file, no lock (writes stay atomic)."""
+    try:
+        import fcntl
+
+        fd = os.open(str(target) + ".flock", os.O_CREAT | os.O_RDWR, 0o644)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
 
 
 def code_key(parts, flags) -> str:
@@ -284,12 +305,16 @@ def compile_object(functions, label: str, flags=None, background: bool | None = 
                         "anyway)")
                 raise _compile_in_background(cc, flags, src, obj, label)
             if not obj.exists():
-                print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; cached in "
-                      f"{obj.parent}) ...", file=sys.stderr, flush=True)
-                _run([cc, *flags, "-fPIC", "-c", str(src)], obj)
+                with _file_lock(obj):  # a concurrent process compiling the same code: wait for it
+                    if not obj.exists():
+                        print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} (once; "
+                              f"cached in {obj.parent}) ...", file=sys.stderr, flush=True)
+                        _run([cc, *flags, "-fPIC", "-c", str(src)], obj)
     lib = _locate(obj.with_suffix(".so").name)
     if not lib.exists():
-        _run([cc, "-shared", str(obj), "-lm"], lib)
+        with _file_lock(lib):
+            if not lib.exists():
+                _run([cc, "-shared", str(obj), "-lm"], lib)
     return obj, {name: ca.external(name, str(lib)) for name in names}
 
 
@@ -304,5 +329,7 @@ def link_library(functions: list[ca.Function], label: str, objects: list[Path],
         key = src.read_bytes() + " ".join(flags).encode() + b"".join(o.name.encode() for o in objects)
         lib = _locate(f"{label}_{hashlib.sha256(key).hexdigest()[:16]}.so")
         if not lib.exists():
-            _run([cc, *flags, "-fPIC", "-shared", "-Wl,-Bsymbolic", str(src), *map(str, objects), "-lm"], lib)
+            with _file_lock(lib):
+                if not lib.exists():
+                    _run([cc, *flags, "-fPIC", "-shared", "-Wl,-Bsymbolic", str(src), *map(str, objects), "-lm"], lib)
     return lib

@@ -4,8 +4,9 @@ Every cache a test can write goes to a temporary folder made for this session, s
 neither reads files left by an earlier run nor writes into the user's home:
 
 * ``MAVPIN_CACHE``: the compiled optimal-control stage code (:mod:`optimal_control.compiled`);
-  compiled once per session and shared by the tests (and by the subprocesses they start,
-  which inherit the environment);
+  compiled once per test run and shared by the tests, the pytest-xdist worker processes (a
+  folder beside theirs, in the run's own temporary directory) and the subprocesses they start,
+  which inherit the environment;
 * ``MPLCONFIGDIR``: matplotlib's font cache; ``MPLBACKEND=Agg``: no display;
 * ``MAVPIN_OCP_BACKGROUND=0``: planners of vehicles with joints or wings stay interpreted instead
   of starting background compiles of their stage code (minutes of gcc each, which would compete
@@ -24,7 +25,13 @@ import pytest
 def hermetic_caches(tmp_path_factory):
     saved = {k: os.environ.get(k) for k in ("MAVPIN_CACHE", "MPLCONFIGDIR", "MPLBACKEND", "MAVPIN_OCP_BACKGROUND")}
     os.environ["MAVPIN_OCP_BACKGROUND"] = "0"
-    os.environ["MAVPIN_CACHE"] = str(tmp_path_factory.mktemp("mavpin-cache"))
+    # one compile cache for all test processes of this run (pytest-xdist workers share the base
+    # temporary folder's parent; compile_object locks each file, so none is compiled twice)
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    cache = shared / "mavpin-cache-shared"
+    cache.mkdir(exist_ok=True)
+    os.environ["MAVPIN_CACHE"] = str(cache)
     os.environ["MPLCONFIGDIR"] = str(tmp_path_factory.mktemp("matplotlib"))
     os.environ.setdefault("MPLBACKEND", "Agg")
     yield

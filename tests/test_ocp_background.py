@@ -79,3 +79,24 @@ def test_code_too_large_is_not_compiled_in_the_background(tmp_path, monkeypatch)
         cc.compile_object([f], "bgbig", ("-O1",), background=True)
     assert not isinstance(exc.value, cc.CompilePending)
     assert not list(tmp_path.glob("bgbig_*"))  # nothing started, nothing written
+
+
+def test_concurrent_compiles_of_the_same_code_compile_it_once(tmp_path, monkeypatch, capfd):
+    """Two planners (here threads) asking for the same uncached code at once: one compiles, the
+    other waits on the file lock and loads the result."""
+    import threading
+
+    monkeypatch.setenv("MAVPIN_CACHE", str(tmp_path))
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("lockt_f", [x], [ca.exp(x) * x[0]])
+    out = []
+    threads = [threading.Thread(target=lambda: out.append(cc.compile_object([f], "lockt", ("-O1",))))
+               for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(out) == 2 and out[0][0] == out[1][0] and out[0][0].exists()
+    assert capfd.readouterr().err.count("compiling the stage code lockt") == 1
+    v = np.array([0.5, -0.25])
+    assert np.allclose(np.array(out[1][1]["lockt_f"](v)).ravel(), np.exp(v) * v[0], rtol=1e-14)

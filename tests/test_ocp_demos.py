@@ -16,7 +16,7 @@ from optimal_control.demos import demo
 SMALL = {"tiltrotor-sideways": 20, "tiltrotor-pitch": 20, "arm-reach": 20, "hexarotor-failed": 30,
          "octorotor-failed": 30, "fixed-wing-transit-no-wing": 40, "hextilt-arm-posture": 40,
          "fixed-wing-cruise": 20, "fixed-wing-cruise-no-wing": 20, "fixed-wing-dash": 40,
-         "fixed-wing-dash-no-wing": 50, "quad_x-same-transit": 50}
+         "fixed-wing-dash-no-wing": 50}
 
 
 @pytest.mark.parametrize("name", sorted(SMALL))
@@ -124,7 +124,9 @@ def test_tilt_wing_commands_state_the_demonstration(name):
 
 def test_quad_x_comparison_command_states_the_demonstration():
     """The comparison of demonstration 2: quad_x over the tilt-wing transition's distance, in
-    the same 8 s, from hover to level flight at 12 m/s; its command builds the same problem."""
+    the same 8 s, from hover to level flight at 12 m/s; its command builds the same problem.
+    (Solved and verified at N = 50 by benchmarks/bench_demos.py; at N = 30 with one step its
+    open-loop replay misses by 2.5 cm, so it has no cheaper small-N solve here.)"""
     import shlex
 
     from mavpin.cli import build_parser
