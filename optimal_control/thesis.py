@@ -206,15 +206,16 @@ def rotor_bodies_comparison(case: Case | None = None, N: int = THESIS_N) -> dict
 
 
 def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"), ("splines", "ipopt")),
-              guesses: int = 10, progress=print, figures: bool = True) -> dict:
+              guesses: int = 10, progress=print, figures: bool = True, N: int = THESIS_N) -> dict:
     """Run the whole reproduction; write ``table.md``, ``table.json``, ``initial_guesses.json``
-    and the figures into ``out``. Returns the JSON payload."""
+    and the figures into ``out``. Returns the JSON payload. ``N`` intervals (the thesis's 50 by
+    default; fewer for a quick check — the thesis's numbers are for N = 50)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = solve_cases(configs, progress=progress)
+    results = solve_cases(configs, N=N, progress=progress)
     rows = table_rows(results)
     md = markdown_table(rows)
-    study = initial_guess_study(guesses, progress=progress)
+    study = initial_guess_study(guesses, N=N, progress=progress)
     md += (f"\n## Initial-guess study ({study['case']}, {study['guesses']} guesses, "
            f"{study['transcription']}/{study['solver']})\n\n"
            f"converged: {study['converged']}/{study['guesses']}; objective spread "
@@ -224,7 +225,7 @@ def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"),
         md += f"| {i + 1} | {o['objective_over_hover']:.6f} | {o['count']} ({'; '.join(o['guesses'])}) |\n"
     if progress:
         progress("full-fidelity comparison (rotor bodies) ...")
-    comp = rotor_bodies_comparison()
+    comp = rotor_bodies_comparison(N=N)
     md += (f"\n## Rotor bodies vs massless rotors ({comp['case']}, N={comp['N']})\n\n"
            f"| model | status | minimum ∫Στ² [N²m²s] | J/J_hover | time [ms] |\n|---|---|---|---|---|\n"
            f"| massless rotors (thesis) | {comp['rigid']['status']} | {comp['rigid']['objective']:.6e} | "

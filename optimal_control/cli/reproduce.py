@@ -26,6 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="thesis_reproduction", metavar="DIR", help="output directory")
     parser.add_argument("--guesses", type=int, default=10, help="initial guesses in the study (default 10)")
     parser.add_argument("--no-figures", action="store_true", help="tables only")
+    parser.add_argument("--intervals", type=int, default=50, metavar="N",
+                        help="intervals of every plan (default 50, the thesis's; fewer for a quick check: "
+                             "the thesis's numbers are for N = 50)")
     parser.add_argument("--html", metavar="FILE",
                         help="also write one 3-D replay page (offline .html, mavpin.viewer) with the 12 "
                              "shooting/IPOPT paths of Table 4.2, labelled by final yaw and position [m]")
@@ -51,6 +54,8 @@ def run(args) -> int:
 
     if args.guesses < 1:
         return refuse(NAME, f"--guesses must be ≥ 1, got {args.guesses}")
+    if args.intervals < 2:
+        return refuse(NAME, f"--intervals must be ≥ 2, got {args.intervals}")
     err = output_path_error("--html", args.html, {".html", ".htm"}) if args.html else None
     if err:
         return refuse(NAME, err)
@@ -59,7 +64,8 @@ def run(args) -> int:
         print(msg, file=sys.stderr, flush=True)
 
     started = time.time()
-    payload = reproduce(args.out, guesses=args.guesses, progress=progress, figures=not args.no_figures)
+    payload = reproduce(args.out, guesses=args.guesses, progress=progress, figures=not args.no_figures,
+                        N=args.intervals)
     ok = all(r["success"] for r in payload["rows"] if r["config"].startswith("shooting/ipopt"))
     for path in written_since(args.out, started):
         print(f"wrote {path}")
@@ -70,7 +76,7 @@ def run(args) -> int:
 
         progress("the 12 shooting/ipopt plans again for the 3-D page ...")
         try:
-            print(f"wrote {thesis_page(args.html, solve_cases([('shooting', 'ipopt')])['shooting/ipopt'])}")
+            print(f"wrote {thesis_page(args.html, solve_cases([('shooting', 'ipopt')], N=args.intervals)['shooting/ipopt'])}")
         except ViewerError as exc:
             return refuse(NAME, f"--html {args.html}: {exc}")
     return 0 if ok else 1
