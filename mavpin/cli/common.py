@@ -179,3 +179,14 @@ def read_plan(command: str, path: str, vehicle: str | None):
         return None, refuse(command, f"--plan {path}: the file names no vehicle that can be loaded "
                                      f"(vehicle {traj.meta.get('vehicle')!r}); give VEHICLE")
     return traj, name
+
+
+def plot_path_error(path: str) -> str | None:
+    """Why ``--plot PATH`` cannot be written (matplotlib missing, a type it cannot write, an
+    unwritable place), or ``None``: checked before any run."""
+    from ..simulate_plot import plot_file_types
+
+    suffixes = plot_file_types()
+    if suffixes is None:
+        return f"--plot {path}: plotting needs matplotlib, which is not installed (pip install 'mavpin[plot]')"
+    return output_path_error("--plot", path, suffixes)

@@ -14,7 +14,7 @@ import json
 import sys
 
 from .common import (ROTOR_MODES, VEHICLE_HELP, add_json_argument, finite_number, output_path_error,
-                     positive_number, read_plan, refuse, warn)
+                     plot_path_error, positive_number, read_plan, refuse, warn)
 
 NAME = "fly"
 HELP = "fly a plan or to a target in closed loop (SE(3) controller, disturbances)"
@@ -133,18 +133,14 @@ def _argument_error(args) -> str | None:
             output_count(args.duration, min(args.dt, 1.0 / args.rate))
         except ValueError as exc:
             return f"--duration/--dt: {exc}"
-    suffixes = None
     if args.plot:
-        from ..simulate_plot import plot_file_types
-
-        suffixes = plot_file_types()
-        if suffixes is None:
-            return f"--plot {args.plot}: plotting needs matplotlib, which is not installed (pip install 'mavpin[plot]')"
-    for option, path in (("--plot", args.plot), ("--npz", _npz_path(args.npz))):
-        if path:
-            err = output_path_error(option, path, suffixes if option == "--plot" else None)
-            if err:
-                return err
+        err = plot_path_error(args.plot)
+        if err:
+            return err
+    if args.npz:
+        err = output_path_error("--npz", _npz_path(args.npz))
+        if err:
+            return err
     return None
 
 

@@ -16,7 +16,8 @@ import json
 import sys
 
 from .common import (ROTOR_MODES, VEHICLE_HELP, add_json_argument, airspeed, climb_angle,
-                     finite_number, output_path_error, positive_number, read_plan, refuse, warn)
+                     finite_number, output_path_error, plot_path_error, positive_number, read_plan, refuse,
+                     warn)
 
 NAME = "simulate"
 HELP = "integrate the forward dynamics on the Lie group"
@@ -152,7 +153,6 @@ def _print_summary(s: dict) -> None:
 
 def _argument_error(args) -> str | None:
     """What is wrong with the arguments (before the vehicle is loaded), or ``None``."""
-    from ..simulate_plot import plot_file_types
     from ..simulation import output_count
 
     if args.climb != 0.0 and args.trim is None:
@@ -162,17 +162,13 @@ def _argument_error(args) -> str | None:
             output_count(args.duration, args.dt)
         except ValueError as exc:
             return f"--duration/--dt: {exc}"
-    suffixes = None
     if args.plot:
-        suffixes = plot_file_types()
-        if suffixes is None:
-            return (f"--plot {args.plot}: plotting needs matplotlib, which is not installed "
-                    "(pip install 'mavpin[plot]')")
-    for option, path in (("--csv", args.csv), ("--npz", _output_files(args).get("npz")),
-                         ("--plot", args.plot), ("--html", args.html)):
+        err = plot_path_error(args.plot)
+        if err:
+            return err
+    for option, path in (("--csv", args.csv), ("--npz", _output_files(args).get("npz")), ("--html", args.html)):
         if path:
-            err = output_path_error(option, path, suffixes if option == "--plot" else
-                                    {".html", ".htm"} if option == "--html" else None)
+            err = output_path_error(option, path, {".html", ".htm"} if option == "--html" else None)
             if err:
                 return err
     return None

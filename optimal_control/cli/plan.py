@@ -9,11 +9,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from mavpin.cli.common import add_json_argument, output_path_error, refuse
+from mavpin.cli.common import add_json_argument, output_path_error, plot_path_error, refuse
 
 NAME = "plan"
 HELP = "plan a minimum-torque (or -energy) trajectory with CasADi/IPOPT"
@@ -243,18 +242,11 @@ def _problem_from_args(args):
         raise ProblemError(f"--wind must be finite [m/s], got {args.wind}")
     if args.min_altitude is not None and not np.isfinite(args.min_altitude):
         raise ProblemError(f"--min-altitude must be finite [m], got {args.min_altitude}")
-    plot_types = None
-    if args.plot:
-        from mavpin.simulate_plot import plot_file_types
-
-        plot_types = plot_file_types()
-        if plot_types is None:
-            raise ProblemError(f"--plot {args.plot}: plotting needs matplotlib, which is not installed "
-                               "(pip install 'mavpin[plot]')")
-    for option, path in (("--csv", args.csv), ("--npz", _npz_path(args.npz)),
-                         ("--plot", args.plot), ("--html", args.html)):  # before any solve
-        err = output_path_error(option, path, plot_types if option == "--plot" else
-                                {".html", ".htm"} if option == "--html" else None) if path else None
+    err = plot_path_error(args.plot) if args.plot else None  # every output checked before any solve
+    if err:
+        raise ProblemError(err)
+    for option, path in (("--csv", args.csv), ("--npz", _npz_path(args.npz)), ("--html", args.html)):
+        err = output_path_error(option, path, {".html", ".htm"} if option == "--html" else None) if path else None
         if err:
             raise ProblemError(err)
     plant = load_plant(args.vehicle, speed_max=args.speed_max, wind=args.wind,
