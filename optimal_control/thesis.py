@@ -40,6 +40,10 @@ THESIS_TABLE_4_2 = {
 THESIS_DURATION = 5.0
 THESIS_N = 50
 STUDY_CASE = (90.0, POSITIONS[0])  # the thesis does not name its §4.3.2 case; we take the first
+# fatrop 1.1.8 can hang inside one iteration (its inertia-correction loop; seen at N = 20-30 on the
+# yaw 90° and 45° cases, never at the thesis's N = 50); every case solves in under 1.2 s, so a solve
+# still running after this many seconds is stopped and reported as ``fatrop_timeout``
+FATROP_TIMEOUT_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -61,43 +65,59 @@ class Case:
         return OCProblem.point_to_point(plant, self.position, self.yaw_deg, duration=duration)
 
 
-def cases() -> list[Case]:
-    """The 12 cases of Table 4.2, in the thesis's order."""
-    return [Case(y, p) for y in YAWS_DEG for p in POSITIONS]
+def cases(numbers=None) -> list[Case]:
+    """The 12 cases of Table 4.2, in the thesis's order; or those of ``numbers`` (1-based rows of
+    the table, in the order given)."""
+    every = [Case(y, p) for y in YAWS_DEG for p in POSITIONS]
+    if numbers is None:
+        return every
+    bad = [n for n in numbers if not (isinstance(n, (int, np.integer)) and 1 <= n <= len(every))]
+    if bad or not numbers:
+        raise ValueError(f"case numbers are rows 1..{len(every)} of Table 4.2, got {list(numbers)!r}")
+    return [every[n - 1] for n in numbers]
+
+
+def verdict(r: PlanResult) -> str:
+    """``"verified"`` or ``"NOT verified: <first reason>"`` (:attr:`PlanResult.failures`)."""
+    f = r.failures
+    return "verified" if not f else f"NOT verified: {f[0]}" + (f" (+{len(f) - 1} more)" if len(f) > 1 else "")
 
 
 def solve_cases(configs, N: int = THESIS_N, progress=None, replay_substeps: int = 10,
-                plant=None) -> dict[str, list[PlanResult]]:
-    """Solve the 12 cases for each ``(transcription, solver)`` in ``configs``; replay each plan."""
+                plant=None, numbers=None) -> dict[str, list[PlanResult]]:
+    """Solve the cases (all 12, or the rows ``numbers`` of Table 4.2) for each
+    ``(transcription, solver)`` in ``configs``; replay each plan."""
     plant = plant or load_plant("phantom2")
+    chosen = cases(numbers)
     out: dict[str, list[PlanResult]] = {}
     for transcription, solver in configs:
         key = f"{transcription}/{solver}"
-        planner = Planner(plant, N, transcription, solver, motor_limits=False)  # Table 4.1: no motors
+        planner = Planner(plant, N, transcription, solver, motor_limits=False,  # Table 4.1: no motors
+                          fatrop_timeout=FATROP_TIMEOUT_S)
         res = []
-        for i, case in enumerate(cases()):
+        for i, case in enumerate(chosen):
             r = planner.solve(case.problem(plant), verify=False)
             replay(r, replay_substeps)  # success needs it (PlanResult.success)
             res.append(r)
             if progress:
-                progress(f"[{key} {i + 1:2d}/12] {case.label}: {r.status}, {r.iterations} it, "
+                progress(f"[{key} {i + 1:2d}/{len(chosen)}] {case.label}: {r.status}, {r.iterations} it, "
                          f"{1e3 * r.plan_time:.1f} ms, J/J_hover={r.objective_ratio:.6f}, "
-                         f"replay |Δp|={r.replay.position_error:.1e} m")
+                         f"replay |Δp|={r.replay.position_error:.1e} m: {verdict(r)}")
         out[key] = res
     return out
 
 
-def table_rows(results: dict[str, list[PlanResult]]) -> list[dict]:
+def table_rows(results: dict[str, list[PlanResult]], numbers=None) -> list[dict]:
     rows = []
     for key, res in results.items():
-        for case, r in zip(cases(), res):
+        for case, r in zip(cases(numbers), res):
             change, t_thesis = case.thesis
             rows.append({
                 "case": case.label, "yaw_deg": case.yaw_deg, "position_m": list(case.position),
                 "config": key, "thesis_change_percent": change, "thesis_time_s": t_thesis,
                 "time_ms": 1e3 * r.plan_time, "solver_wall_ms": 1e3 * r.solver_wall_time,
                 "speedup_vs_thesis": t_thesis / r.plan_time if r.plan_time > 0 else None,
-                "status": r.status, "success": r.success, "iterations": r.iterations,
+                "status": r.status, "success": r.success, "failures": r.failures, "iterations": r.iterations,
                 "objective": r.objective, "objective_over_hover": r.objective_ratio,
                 "max_constraint_violation": r.max_constraint_violation,
                 "replay_position_error_m": r.replay.position_error if r.replay else None,
@@ -108,15 +128,22 @@ def table_rows(results: dict[str, list[PlanResult]]) -> list[dict]:
     return rows
 
 
+def _verified_cell(failures: list[str]) -> str:
+    if not failures:
+        return "yes"
+    return "NO: " + failures[0] + (f" (+{len(failures) - 1} more)" if len(failures) > 1 else "")
+
+
 def markdown_table(rows: list[dict]) -> str:
-    head = ("| case | transcription/solver | thesis time [s] | our time [ms] | speed-up | status | iter | "
-            "objective [N²m²s] | J/J_hover | max viol. | replay Δp [m] | replay ΔR [rad] | replay ΔV |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+    head = ("| case | transcription/solver | thesis time [s] | our time [ms] | speed-up | solver status | "
+            "verified plan | iter | objective [N²m²s] | J/J_hover | max viol. | replay Δp [m] | replay ΔR [rad] | "
+            "replay ΔV |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for r in rows:
         lines.append(
             f"| {r['case']} | {r['config']} | {r['thesis_time_s']:.1f} | {r['time_ms']:.1f} | "
-            f"{r['speedup_vs_thesis']:.0f}× | {r['status']} | {r['iterations']} | {r['objective']:.6e} | "
+            f"{r['speedup_vs_thesis']:.0f}× | {r['status']} | "
+            f"{_verified_cell(r['failures'])} | {r['iterations']} | {r['objective']:.6e} | "
             f"{r['objective_over_hover']:.6f} | {r['max_constraint_violation']:.1e} | "
             f"{r['replay_position_error_m']:.1e} | {r['replay_rotation_error_rad']:.1e} | "
             f"{r['replay_twist_error']:.1e} |")
@@ -125,7 +152,10 @@ def markdown_table(rows: list[dict]) -> str:
             "Intel Core i7 870 (Table 4.2). Our time: time.perf_counter() around the solver call, plus "
             "making the initial guess (NLP built once beforehand; one solve each, default stage code: "
             "benchmarks/bench_ocp.py gives medians and the tuned code). J_hover: cost of hovering "
-            "for 5 s.\n")
+            "for 5 s. Verified plan: solver success, constraint violation within tolerance, and the "
+            "Pinocchio replay reaching the final hover (1e-3 m, 1e-3 rad, 1e-3 m/s) within the limits; "
+            "the splines transcription (the thesis's method) checks its dynamics at collocation points "
+            "only, and its replay misses by metres at small N.\n")
     return head + "\n".join(lines) + "\n" + note
 
 
@@ -206,14 +236,17 @@ def rotor_bodies_comparison(case: Case | None = None, N: int = THESIS_N) -> dict
 
 
 def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"), ("splines", "ipopt")),
-              guesses: int = 10, progress=print, figures: bool = True, N: int = THESIS_N) -> dict:
+              guesses: int = 10, progress=print, figures: bool = True, N: int = THESIS_N,
+              numbers=None) -> dict:
     """Run the whole reproduction; write ``table.md``, ``table.json``, ``initial_guesses.json``
     and the figures into ``out``. Returns the JSON payload. ``N`` intervals (the thesis's 50 by
-    default; fewer for a quick check — the thesis's numbers are for N = 50)."""
+    default; fewer for a quick check — the thesis's numbers are for N = 50); ``numbers``: only
+    these rows (1-based) of Table 4.2 (default all 12)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = solve_cases(configs, N=N, progress=progress)
-    rows = table_rows(results)
+    chosen = cases(numbers)
+    results = solve_cases(configs, N=N, progress=progress, numbers=numbers)
+    rows = table_rows(results, numbers)
     md = markdown_table(rows)
     study = initial_guess_study(guesses, N=N, progress=progress)
     md += (f"\n## Initial-guess study ({study['case']}, {study['guesses']} guesses, "
@@ -247,7 +280,9 @@ def reproduce(out: Path, configs=(("shooting", "ipopt"), ("shooting", "fatrop"),
 
         key = next(iter(results))
         for yaw in YAWS_DEG:
-            sel = [r for c, r in zip(cases(), results[key]) if c.yaw_deg == yaw]
+            sel = [r for c, r in zip(chosen, results[key]) if c.yaw_deg == yaw]
+            if not sel:
+                continue
             tag = {90.0: "fig4_1_yaw90", 45.0: "fig4_2_yaw45", 0.0: "fig4_3_yaw0"}[yaw]
             plots.save(plots.paths_figure(sel, f"Optimal paths, final orientation {YAW_LABELS[yaw]} ({key})"),
                        out / tag)

@@ -7,6 +7,8 @@ whose NLP solves but whose open-loop replay diverges at about 1 /s
 at N = 50 with 3 steps (benchmarks/results/tiltwing_research.md) but take minutes to solve
 interpreted; fewer intervals need proportionally more steps (the wings' stiff damping), so a
 small-N solve is not cheaper. Their commands are tested to state the demonstrations' problems."""
+import functools
+
 import numpy as np
 import pytest
 
@@ -19,11 +21,23 @@ SMALL = {"tiltrotor-sideways": 20, "tiltrotor-pitch": 20, "arm-reach": 20, "hexa
          "fixed-wing-dash-no-wing": 50}
 
 
-@pytest.mark.parametrize("name", sorted(SMALL))
-def test_demonstration_plans_are_verified(name):
+# the plans that further tests read too: solved once per worker (they run in one xdist group)
+SHARED = {"hextilt-arm-posture", "hexarotor-failed", "fixed-wing-cruise", "fixed-wing-cruise-no-wing"}
+
+
+@functools.lru_cache(maxsize=None)
+def _solved(name):
+    """``(plant, problem, result)`` of demonstration ``name`` at its small N (interpreted)."""
     d = demo(name)
     plant, problem = d.build()
-    r = Planner(plant, SMALL[name], objective=d.objective, compiled=False, steps=d.steps).solve(problem)
+    return plant, problem, Planner(plant, SMALL[name], objective=d.objective, compiled=False,
+                                   steps=d.steps).solve(problem)
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xdist_group("demo-plans")) if n in SHARED
+                                  else n for n in sorted(SMALL)])
+def test_demonstration_plans_are_verified(name):
+    plant, problem, r = _solved(name)
     assert r.success, r.summary()
     assert r.max_constraint_violation <= 1e-8
     assert r.replay.position_error <= 1e-3 and r.replay.rotation_error <= 1e-3
@@ -46,9 +60,9 @@ def test_infeasible_requests_say_why(name):
     assert "Infeasible" in r.status or r.max_constraint_violation > 1e-6
 
 
+@pytest.mark.xdist_group("demo-plans")
 def test_failed_rotor_is_held_at_zero_along_the_plan():
-    plant, problem = demo("hexarotor-failed").build()
-    r = Planner(plant, 30, compiled=False).solve(problem)
+    plant, problem, r = _solved("hexarotor-failed")
     assert r.success and np.all(r.speeds[:, 0] == 0.0)
 
 
@@ -63,13 +77,12 @@ def test_winged_transit_is_not_claimed():
         assert r.failures
 
 
+@pytest.mark.xdist_group("demo-plans")
 def test_body_and_joint_rate_bounds_hold_at_the_nodes():
     """The hextilt plan keeps |ω| ≤ max_body_rate and |θ̇| ≤ max_joint_rate at every node, and the
     unbounded request differs (its joint rates pass the bound): the bounds are active."""
-    d = demo("hextilt-arm-posture")
-    plant, problem = d.build()
+    plant, problem, r = _solved("hextilt-arm-posture")
     assert problem.max_body_rate == 1.0 and np.all(problem.joint_rate_limits == 1.0)
-    r = Planner(plant, 40, objective=d.objective, compiled=False).solve(problem)
     assert r.success, r.summary()
     assert np.abs(r.twists[:, 0:3]).max() <= 1.0 + 1e-9
     assert np.abs(r.joint_rates).max() <= 1.0 + 1e-9
@@ -87,6 +100,7 @@ def test_rate_bounds_are_checked():
         OCProblem.point_to_point(plant, (1.0, 0.0, 0.0), 0.0, max_joint_rate=[1.0, 0.0, 1.0, 1.0, 1.0])
 
 
+@pytest.mark.xdist_group("demo-plans")
 def test_the_wing_makes_the_cruise_diverge_open_loop():
     """Along the trimmed 10 m/s cruise the winged vehicle's open-loop replay amplifies an initial
     error far more than the wingless one (an unstable real mode, about 0.43 /s in the linearisation);
@@ -95,9 +109,7 @@ def test_the_wing_makes_the_cruise_diverge_open_loop():
 
     gains = {}
     for name in ("fixed-wing-cruise", "fixed-wing-cruise-no-wing"):
-        d = demo(name)
-        plant, problem = d.build()
-        r = Planner(plant, 20, objective=d.objective, compiled=False, steps=d.steps).solve(problem)
+        plant, problem, r = _solved(name)
         assert r.success, r.summary()
         gains[name] = open_loop_gain(r)
     (g_w, rate_w), (g_n, _) = gains["fixed-wing-cruise"], gains["fixed-wing-cruise-no-wing"]

@@ -73,7 +73,7 @@ def _dense(a):
 @pytest.mark.parametrize("compiled", [False, True])
 def test_oracle_functions_equal_casadi_derivatives(plant, solver, compiled):
     """With IPOPT the NLP has path rows (phantom2's motor voltage limits); fatrop has none."""
-    tr = MultipleShooting(plant, N, make_objective("min_torque", plant), steps=2, compiled=compiled,
+    tr = MultipleShooting(plant, N, make_objective("min_torque", plant), compiled=compiled,
                           solver=solver)
     assert bool(tr.path_rows) == (solver == "ipopt")
     ref = _reference(tr)
@@ -146,7 +146,7 @@ def test_threaded_stage_evaluation_gives_the_same_oracle(plant, compiled):
     x = p = None
     outs = {}
     for threads in (1, 3):
-        tr = MultipleShooting(plant, N, make_objective("min_torque", plant), steps=2, compiled=compiled,
+        tr = MultipleShooting(plant, N, make_objective("min_torque", plant), compiled=compiled,
                               threads=threads)
         if x is None:
             x, p, lf, lg = _point(tr)

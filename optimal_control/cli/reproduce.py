@@ -29,14 +29,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--intervals", type=int, default=50, metavar="N",
                         help="intervals of every plan (default 50, the thesis's; fewer for a quick check: "
                              "the thesis's numbers are for N = 50)")
+    parser.add_argument("--cases", metavar="LIST", type=_case_list,
+                        help="only these rows of Table 4.2, comma-separated numbers 1-12 in the table's "
+                             "order (1-4: yaw +90° to the four positions, 5-8: +45°, 9-12: 0°; default: all 12)")
     parser.add_argument("--html", metavar="FILE",
-                        help="also write one 3-D replay page (offline .html, mavpin.viewer) with the 12 "
-                             "shooting/IPOPT paths of Table 4.2, labelled by final yaw and position [m]")
+                        help="also write one 3-D replay page (offline .html, mavpin.viewer) with the "
+                             "shooting/IPOPT paths of the cases of Table 4.2, labelled by final yaw and position [m]")
 
 
-def thesis_page(path, results) -> Path:
-    """The 3-D replay page of the 12 plans of Table 4.2 (``results`` in the order of
-    :func:`optimal_control.thesis.cases`) in one scene, on the Phantom 2 they were planned for."""
+def _case_list(text: str) -> list[int]:
+    parts = [t.strip() for t in text.split(",")]
+    try:
+        nums = [int(t) for t in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated case numbers 1-12, got {text[:40]!r}") from None
+    if not nums or any(not 1 <= n <= 12 for n in nums) or len(set(nums)) != len(nums):
+        raise argparse.ArgumentTypeError(f"case numbers are distinct rows 1-12 of Table 4.2, got {text[:40]!r}")
+    return nums
+
+
+def thesis_page(path, results, numbers=None) -> Path:
+    """The 3-D replay page of the plans of Table 4.2 (``results`` in the order of
+    :func:`optimal_control.thesis.cases` of ``numbers``) in one scene, on the Phantom 2 they were
+    planned for."""
     from mavpin import load_vehicle
     from mavpin.viewer import Flight, write_html
 
@@ -44,8 +59,10 @@ def thesis_page(path, results) -> Path:
 
     trajectories = [r.trajectory for r in results]
     vehicle = load_vehicle("phantom2", rotors=str(trajectories[0].meta.get("rotor_model") or "lumped"))
-    return write_html(path, vehicle, [Flight(t, c.label) for t, c in zip(trajectories, cases())],
-                      title="Table 4.2: the 12 minimum-torque plans (Phantom 2, 5 s)")
+    chosen = cases(numbers)
+    return write_html(path, vehicle, [Flight(t, c.label) for t, c in zip(trajectories, chosen)],
+                      title=f"Table 4.2: {'the 12' if numbers is None else len(chosen)} minimum-torque "
+                            "plans (Phantom 2, 5 s)")
 
 
 def run(args) -> int:
@@ -65,18 +82,23 @@ def run(args) -> int:
 
     started = time.time()
     payload = reproduce(args.out, guesses=args.guesses, progress=progress, figures=not args.no_figures,
-                        N=args.intervals)
+                        N=args.intervals, numbers=args.cases)
     ok = all(r["success"] for r in payload["rows"] if r["config"].startswith("shooting/ipopt"))
     for path in written_since(args.out, started):
         print(f"wrote {path}")
+    configs = list(dict.fromkeys(r["config"] for r in payload["rows"]))
+    print("verified plans (solver, constraints, limits and Pinocchio replay agree): " + ", ".join(
+        f"{c} {sum(r['success'] for r in payload['rows'] if r['config'] == c)}/"
+        f"{sum(r['config'] == c for r in payload['rows'])}" for c in configs))
     if args.html:
         from ..thesis import solve_cases
 
         from mavpin.viewer import ViewerError
 
-        progress("the 12 shooting/ipopt plans again for the 3-D page ...")
+        progress("the shooting/ipopt plans again for the 3-D page ...")
         try:
-            print(f"wrote {thesis_page(args.html, solve_cases([('shooting', 'ipopt')], N=args.intervals)['shooting/ipopt'])}")
+            plans = solve_cases([("shooting", "ipopt")], N=args.intervals, numbers=args.cases)["shooting/ipopt"]
+            print(f"wrote {thesis_page(args.html, plans, args.cases)}")
         except ViewerError as exc:
             return refuse(NAME, f"--html {args.html}: {exc}")
     return 0 if ok else 1
