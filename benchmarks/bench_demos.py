@@ -8,8 +8,8 @@ any C compile, is the first-use time), solve ``--repeat`` times from the default
 solve time including the guess), replay the last plan through Pinocchio, and report success,
 iterations, constraint violation, replay errors and limits. Infeasible requests are reported
 with their reason. Prints a table, writes ``bench_demos.json`` and one PNG per plan into
-``--out``. Compile policy is the planner's default (rigid vehicles compiled, vehicles with joints
-or wings interpreted); set MAVPIN_OCP_COMPILE=1 to compile every vehicle.
+``--out``. Compile policy is the planner's default (cached compiled code if present, else interpreted
+while a background process compiles it); set MAVPIN_OCP_COMPILE=1 to compile every vehicle first.
 """
 from __future__ import annotations
 

@@ -198,6 +198,13 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _lowest_priority() -> None:
+    try:
+        os.nice(19)
+    except OSError:
+        pass
+
+
 def _compile_in_background(cc: str, flags, src: Path, obj: Path, label: str) -> CompilePending:
     """Start (unless one is running) a detached process that compiles ``src`` into ``obj`` and
     its shared library, each written atomically; it outlives this process. A lock file beside
@@ -220,8 +227,9 @@ def _compile_in_background(cc: str, flags, src: Path, obj: Path, label: str) -> 
               f"mv {shlex.quote(str(part_so))} {shlex.quote(str(obj.with_suffix('.so')))}; "
               f"rm -f {shlex.quote(str(keep))} {shlex.quote(str(lock))}")
     with open(log, "w") as out:
+        # lowest CPU priority: the compile must not slow what the user runs meanwhile
         proc = subprocess.Popen(["sh", "-c", script], stdout=out, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True)
+                                stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_lowest_priority)
     lock.write_text(str(proc.pid))
     print(f"mavpin: compiling the stage code {label} with {' '.join(flags)} in the background "
           f"(process {proc.pid}, once; cached in {obj.parent}; log {log}); this plan uses "
@@ -295,6 +303,12 @@ def compile_object(functions, label: str, flags=None, background: bool | None = 
             if not obj.exists() and background is None:
                 raise CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
                                           "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
+            if not obj.exists() and background and obj.parent != cache_dir():
+                # the object would go to this process's temporary directory, removed at exit:
+                # a background compile there would be lost
+                raise CompilerUnavailable(f"the compile cache {cache_dir()} cannot be written, so the stage "
+                                          f"code {label} is not compiled in the background (set MAVPIN_CACHE "
+                                          "to a writable directory)")
             if not obj.exists() and background:
                 size = sum(f.n_instructions() for f in fns)
                 if size > MAX_BACKGROUND_INSTRUCTIONS:

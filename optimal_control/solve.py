@@ -101,12 +101,14 @@ def solver_options(solver: str, nlp, tol: float, max_iter: int, jit: bool) -> di
 
 def default_compile_policy(plant: Plant):
     """``compiled`` of a :class:`Planner` left at its default (see there): ``False`` with
-    ``MAVPIN_OCP_INTERPRETED=1``, ``True`` with ``MAVPIN_OCP_COMPILE=1`` or for a rigid plant,
-    else ``"background"`` (``"cached"`` with ``MAVPIN_OCP_BACKGROUND=0``: compiled code only if it is
-    in the cache)."""
+    ``MAVPIN_OCP_INTERPRETED=1``, ``True`` with ``MAVPIN_OCP_COMPILE=1``, else ``"background"``
+    (the cached code, or interpreted functions while a background process compiles it) for
+    every plant, rigid or not; ``"cached"`` with ``MAVPIN_OCP_BACKGROUND=0`` (compiled code only
+    if it is in the cache). A fresh install's first ``mavpin plan phantom2`` thus answers in
+    seconds instead of waiting for gcc (106 s at ``-O1`` on the 2-core VM)."""
     if os.environ.get("MAVPIN_OCP_INTERPRETED", "") in ("1", "true", "yes"):
         return False
-    if os.environ.get("MAVPIN_OCP_COMPILE", "") in ("1", "true", "yes") or plant.rigid:
+    if os.environ.get("MAVPIN_OCP_COMPILE", "") in ("1", "true", "yes"):
         return True
     from .compiled import background_allowed
 
@@ -126,12 +128,12 @@ class Planner:
     tol : optimality tolerance; the constraint-violation tolerance of success is ``tol`` too.
     jit : CasADi ``jit`` of the whole NLP (slow to build; for the interpreted transcriptions).
     compiled : compiled stage functions and NLP oracle library for the shooting transcription
-        (``True``, ``False``, ``"background"`` or ``"cached"``; default ``None``: compiled for a rigid plant, whose
-        stage code compiles in about 35 s; for a plant with joints or wings, whose stage code is
-        5–30× larger and takes many minutes to compile with ``-O1``, ``"background"``: the
-        compiled code if it is in the cache, else interpreted functions for this planner while a
-        detached process compiles the code for later planners (one note on stderr; runs about 13×
-        as fast as the interpreter on the tiltrotor) — ``MAVPIN_OCP_BACKGROUND=0`` (``"cached"``)
+        (``True``, ``False``, ``"background"`` or ``"cached"``; default ``None``:
+        :func:`default_compile_policy`, ``"background"``: the compiled code if it is in the cache,
+        else interpreted functions for this planner while a detached, low-priority process
+        compiles the code for later planners (one note on stderr; a rigid plant's code takes
+        35–110 s of gcc, a plant with joints or wings 5–30× more; the compiled code runs about
+        10× as fast as the interpreter on phantom2, 13× on the tiltrotor) — ``MAVPIN_OCP_BACKGROUND=0`` (``"cached"``)
         uses compiled code only if it is already cached, and starts no compile, ``MAVPIN_OCP_COMPILE=1`` compiles every plant
         before planning, ``MAVPIN_OCP_INTERPRETED=1`` never compiles).
     compiler_flags : C compiler flags of the stage code (default ``$MAVPIN_OCP_CFLAGS`` or
@@ -323,7 +325,34 @@ class SolverWorker:
         weakref.finalize(self, SolverWorker._stop_process, self.__dict__)
 
     @staticmethod
-    def _serve(nlpsol, conn):
+    def _die_with_parent(parent: int) -> None:
+        """The child must not outlive its parent: a hung fatrop child whose parent was killed
+        (e.g. by a timeout) would otherwise spin on a CPU for ever. Linux: ``PR_SET_PDEATHSIG``;
+        elsewhere a thread that exits when the parent is gone."""
+        try:
+            import ctypes
+            import signal
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0:  # PR_SET_PDEATHSIG = 1
+                if os.getppid() != parent:  # the parent died before the call
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):
+            pass
+        import threading
+
+        def watch():
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True).start()
+
+    @staticmethod
+    def _serve(nlpsol, conn, parent=None):
+        if parent is not None:
+            SolverWorker._die_with_parent(parent)
         while True:
             try:
                 args = conn.recv()
@@ -339,7 +368,7 @@ class SolverWorker:
     def _start(self) -> None:
         ctx = mp.get_context("fork")
         parent, child = ctx.Pipe(duplex=True)
-        proc = ctx.Process(target=SolverWorker._serve, args=(self.nlpsol, child), daemon=True)
+        proc = ctx.Process(target=SolverWorker._serve, args=(self.nlpsol, child, os.getpid()), daemon=True)
         proc.start()
         child.close()
         self._proc, self._conn = proc, parent

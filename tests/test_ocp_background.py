@@ -47,7 +47,7 @@ def test_background_compile_then_cached(tmp_path, monkeypatch, capfd):
 def test_planner_default_for_jointed_plants(monkeypatch):
     """Default policy: ``"background"`` for a plant with joints, ``"cached"`` with
     MAVPIN_OCP_BACKGROUND=0 (the test session's setting: interpreted unless the code is cached,
-    never a compile), compiled for a rigid plant."""
+    never a compile), the same for a rigid plant (a fresh install's first plan answers at once)."""
     from optimal_control.plant import load_plant
     from optimal_control.solve import Planner
 
@@ -62,7 +62,7 @@ def test_planner_default_for_jointed_plants(monkeypatch):
     assert default_compile_policy(plant) == "cached"
     monkeypatch.setenv("MAVPIN_OCP_BACKGROUND", "1")
     assert cc.background_allowed() is True and default_compile_policy(plant) == "background"
-    assert default_compile_policy(load_plant("phantom2")) is True
+    assert default_compile_policy(load_plant("phantom2")) == "background"
     monkeypatch.setenv("MAVPIN_OCP_COMPILE", "1")
     assert default_compile_policy(plant) is True
     monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")
@@ -100,3 +100,58 @@ def test_concurrent_compiles_of_the_same_code_compile_it_once(tmp_path, monkeypa
     assert capfd.readouterr().err.count("compiling the stage code lockt") == 1
     v = np.array([0.5, -0.25])
     assert np.allclose(np.array(out[1][1]["lockt_f"](v)).ravel(), np.exp(v) * v[0], rtol=1e-14)
+
+
+def _cli(args, env_extra, cwd):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, MPLBACKEND="Agg", **env_extra)
+    return subprocess.run([sys.executable, "-m", "mavpin.cli", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=600)
+
+
+def _stop_background_compiles(folder):
+    import os
+    import signal
+
+    for lock in folder.glob("*.lock"):
+        try:
+            os.killpg(int(lock.read_text().strip()), signal.SIGKILL)  # the job's own session
+        except (OSError, ValueError):
+            pass
+
+
+def test_a_fresh_install_plans_phantom2_at_once_and_compiles_in_the_background(tmp_path):
+    """Empty cache, the user's defaults (background compiles on): the first ``mavpin plan
+    phantom2`` returns a verified plan from interpreted functions and leaves one low-priority
+    compile running for later plans (its speed is benchmarks/bench_first_plan.py's)."""
+    import json
+
+    cache = tmp_path / "cache"
+    try:
+        p = _cli(["plan", "phantom2", "--intervals", "20", "--json"], {"MAVPIN_CACHE": str(cache),
+                                                                        "MAVPIN_OCP_BACKGROUND": "1"}, tmp_path)
+        assert p.returncode == 0, p.stderr
+        out = json.loads(p.stdout)
+        assert out["success"] and out["replay"]["position_error_m"] <= 1e-3
+        assert "in the background" in p.stderr and "this plan uses interpreted functions" in p.stderr
+        running, done = list(cache.glob("ms1cay5_phantom2_*.lock")), list(cache.glob("ms1cay5_phantom2_*.so"))
+        assert len(running) + len(done) == 1  # one compile, still running or done
+    finally:
+        _stop_background_compiles(cache)
+
+
+def test_an_unwritable_cache_still_plans_and_says_why(tmp_path):
+    import json
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    p = _cli(["plan", "phantom2", "--intervals", "20", "--json"], {"MAVPIN_CACHE": str(blocker / "cache"),
+                                                                    "MAVPIN_OCP_BACKGROUND": "1"}, tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["success"]
+    assert "cannot be written" in p.stderr and "MAVPIN_CACHE" in p.stderr
+    assert p.stderr.count("cannot be written") == 1  # said once
+    assert "Traceback" not in p.stderr

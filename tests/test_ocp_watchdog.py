@@ -93,3 +93,50 @@ def test_fatrop_on_a_small_problem_returns_a_truthful_result():
     else:
         assert r.status in ("fatrop_timeout",) or r.status.startswith("fatrop_failure")
         assert r.message
+
+
+def test_a_hung_solver_child_dies_with_its_parent(tmp_path):
+    """A planner killed while its fatrop child hangs (a test timeout, Ctrl-C then kill) must not
+    leave the child spinning on a CPU: the child dies with its parent."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import sys, time\n"
+        "from optimal_control.solve import SolverWorker\n"
+        "def hang(**args):\n"
+        "    while True:\n"
+        "        pass\n"
+        "w = SolverWorker(hang)\n"
+        "w._start()\n"
+        "w._conn.send({})\n"
+        "print(w._proc.pid, flush=True)\n"
+        "time.sleep(120)\n")
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        child = int(parent.stdout.readline())
+        os.kill(child, 0)  # alive and spinning
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(10)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 10:
+            try:
+                os.kill(child, 0)
+            except ProcessLookupError:
+                break
+            try:  # a zombie is gone too (reaped by init later)
+                with open(f"/proc/{child}/stat") as f:
+                    if f.read().split()[2] == "Z":
+                        break
+            except OSError:
+                break
+            time.sleep(0.1)
+        else:
+            os.kill(child, signal.SIGKILL)
+            raise AssertionError("the solver child outlived its parent")
+    finally:
+        parent.kill()

@@ -43,11 +43,11 @@ command range and the replay drives each servo with it).
 End states: --to with --yaw (and --pitch: a tilt-rotor's joints are then solved for a static
 hover at that attitude), --to-speed V (trimmed level flight, final position free), or --frame
 LINK (a link point at --to). Start state: hover at --from, or --from-speed V (trimmed level
-flight there; the final position is then free along x_s: a transition back to hover). The first plan of a rigid vehicle and objective compiles its stage
-code to C (about 35 s, cached in ~/.cache/mavpin/ocp or $MAVPIN_CACHE); for vehicles with joints or
-wings the first plan runs interpreted while a background process compiles the stage code (many
-minutes, once; a note on stderr names the process and its log); later plans load it and run about
-13x faster. MAVPIN_OCP_COMPILE=1 compiles before planning, MAVPIN_OCP_BACKGROUND=0 starts no compile
+flight there; the final position is then free along x_s: a transition back to hover). The first plan of a vehicle and objective runs interpreted
+(seconds) while a low-priority background process compiles its stage code to C, once (rigid
+vehicles 35-110 s of gcc, vehicles with joints or wings many minutes; cached in ~/.cache/mavpin/ocp
+or $MAVPIN_CACHE; a note on stderr names the process and its log); later plans load it and run
+about 10x faster. MAVPIN_OCP_COMPILE=1 compiles before planning, MAVPIN_OCP_BACKGROUND=0 starts no compile
 (cached code is still used), MAVPIN_OCP_INTERPRETED=1 never compiles.
 MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code about 1.2x faster per solve. The fastest
 configuration is --solver fatrop (IPOPT, the default, is the more robust)."""
