@@ -2,7 +2,7 @@
 
 The reference integrates the same rigid-body equations (``Ṙ = R[ω]``, ``ṗ = R v``,
 ``V̇ = f(R, V, θ̇²)``, ``ẇ = u``) with classical RK4 on the 12-dimensional embedding ``(R, p)``
-and 4000 steps: no Lie-group machinery, no chart. Each integrator's one-interval map, read back
+and 1000 steps (global error ~1e−14 at h = 0.1 s): no Lie-group machinery, no chart. Each integrator's one-interval map, read back
 through its chart, must match it, with the local error shrinking as its order says.
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ def _transcription(plant, integrator):
                             integrator=integrator)
 
 
-def _reference(plant, scale, R, p, V, w, u, h, n=4000):
+def _reference(plant, scale, R, p, V, w, u, h, n=1000):
     def rates(y):
         R, p, V, w = y[0:9].reshape(3, 3), y[9:12], y[12:18], y[18:]
         Vd = plant.body_acceleration(R, V, (scale * w) ** 2)

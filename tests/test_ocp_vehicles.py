@@ -123,7 +123,11 @@ BUNDLED = ["phantom2", "quad_x", "hexarotor", "octorotor", "tiltrotor", "quad_ar
 def test_no_bundled_vehicle_reports_success_while_its_replay_misses(name):
     """Every bundled vehicle plans on its whole dynamics; success ⇔ the replay reaches the target."""
     plant = load_plant(name)
-    problem = OCProblem.point_to_point(plant, (1.0, 0.5, 0.5), 20.0, duration=3.0)
+    # hextilt: its light body needs the body-rate bound of its demonstration to converge (unbounded:
+    # 80 iterations without converging, 48 s); bounded, IPOPT succeeds in ~15 iterations and the
+    # replay at N = 20 misses by 2.5 mm: a solver success that must not be reported as a success
+    options = {"max_body_rate": 1.0} if name == "hextilt_flying_arm_5" else {}
+    problem = OCProblem.point_to_point(plant, (1.0, 0.5, 0.5), 20.0, duration=3.0, **options)
     r = Planner(plant, 20, compiled=False, max_iter=80).solve(problem)  # success or an honest failure
     assert r.verified
     reached = (r.replay.position_error <= 1e-3 and r.replay.rotation_error <= 1e-3

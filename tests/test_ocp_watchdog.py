@@ -84,7 +84,7 @@ def test_fatrop_on_a_small_problem_returns_a_truthful_result():
     or a success whose plan really meets the target when replayed through Pinocchio.
     """
     plant = phantom2_table_4_1()
-    planner = Planner(plant, 20, "shooting", "fatrop", compiled=False, fatrop_timeout=10.0)
+    planner = Planner(plant, 20, "shooting", "fatrop", compiled=False, fatrop_timeout=5.0)  # solves take < 1 s
     problem = OCProblem.point_to_point(plant, (2.0, -1.0, 1.0), 45.0, duration=5.0)
     r = planner.solve(problem)
     if r.success:
