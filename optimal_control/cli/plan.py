@@ -335,5 +335,6 @@ def run(args) -> int:
     for option, path in files.items():
         print(f"wrote {path}", file=out)
     if args.json:
-        print(json.dumps(_jsonable({**result.as_dict(), "files": files}), indent=2))
+        stage_code = getattr(planner.transcription, "compile_status", "interpreted")
+        print(json.dumps(_jsonable({**result.as_dict(), "stage_code": stage_code, "files": files}), indent=2))
     return 0 if (result.success and result.verified) else 1
