@@ -129,6 +129,22 @@ def write_dir() -> Path:
     return _fallback_dir(cache_dir())
 
 
+@functools.cache
+def _said_unwritable(cache: Path) -> list:
+    return []
+
+
+def _unwritable_note(cache: Path, reason: str, label: str) -> str:
+    """Why the stage code ``label`` is not compiled in the background; said once on stderr."""
+    msg = (f"the compile cache {cache} cannot be written ({reason}), so the stage code {label} is not "
+           "compiled in the background: planning with interpreted functions (slower; set MAVPIN_CACHE to "
+           "a writable directory)")
+    if not _said_unwritable(cache):
+        _said_unwritable(cache).append(label)
+        print(f"mavpin: note: {msg}", file=sys.stderr, flush=True)
+    return msg
+
+
 def _locate(name: str) -> Path:
     """``name`` in the cache if it is there (a read-only cache is still read), else where it
     is to be written (:func:`write_dir`)."""
@@ -288,6 +304,10 @@ def compile_object(functions, label: str, flags=None, background: bool | None = 
     """
     flags = tuple(default_flags() if flags is None else flags)
     cc = _compiler()
+    if key is not None and background and not (cache_dir() / f"{label}_{key}.o").exists():
+        reason = _unwritable(cache_dir())
+        if reason is not None:  # a background compile into a temporary directory would be lost
+            raise CompilerUnavailable(_unwritable_note(cache_dir(), reason, label))
     obj = _locate(f"{label}_{key}.o") if key is not None else None
     if obj is None or not obj.exists() or names is None:
         if obj is not None and background is None:
@@ -304,11 +324,8 @@ def compile_object(functions, label: str, flags=None, background: bool | None = 
                 raise CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
                                           "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
             if not obj.exists() and background and obj.parent != cache_dir():
-                # the object would go to this process's temporary directory, removed at exit:
-                # a background compile there would be lost
-                raise CompilerUnavailable(f"the compile cache {cache_dir()} cannot be written, so the stage "
-                                          f"code {label} is not compiled in the background (set MAVPIN_CACHE "
-                                          "to a writable directory)")
+                # the object would go to this process's temporary directory, removed at exit
+                raise CompilerUnavailable(_unwritable_note(cache_dir(), "not writable", label))
             if not obj.exists() and background:
                 size = sum(f.n_instructions() for f in fns)
                 if size > MAX_BACKGROUND_INSTRUCTIONS:

@@ -132,8 +132,8 @@ class Planner:
         :func:`default_compile_policy`, ``"background"``: the compiled code if it is in the cache,
         else interpreted functions for this planner while a detached, low-priority process
         compiles the code for later planners (one note on stderr; a rigid plant's code takes
-        35–110 s of gcc, a plant with joints or wings 5–30× more; the compiled code runs about
-        10× as fast as the interpreter on phantom2, 13× on the tiltrotor) — ``MAVPIN_OCP_BACKGROUND=0`` (``"cached"``)
+        35–110 s of gcc, a plant with joints or wings 5–30× more; a phantom2 plan then
+        solves about 4× as fast, a tiltrotor plan 13×) — ``MAVPIN_OCP_BACKGROUND=0`` (``"cached"``)
         uses compiled code only if it is already cached, and starts no compile, ``MAVPIN_OCP_COMPILE=1`` compiles every plant
         before planning, ``MAVPIN_OCP_INTERPRETED=1`` never compiles).
     compiler_flags : C compiler flags of the stage code (default ``$MAVPIN_OCP_CFLAGS`` or

@@ -46,8 +46,8 @@ LINK (a link point at --to). Start state: hover at --from, or --from-speed V (tr
 flight there; the final position is then free along x_s: a transition back to hover). The first plan of a vehicle and objective runs interpreted
 (seconds) while a low-priority background process compiles its stage code to C, once (rigid
 vehicles 35-110 s of gcc, vehicles with joints or wings many minutes; cached in ~/.cache/mavpin/ocp
-or $MAVPIN_CACHE; a note on stderr names the process and its log); later plans load it and run
-about 10x faster. MAVPIN_OCP_COMPILE=1 compiles before planning, MAVPIN_OCP_BACKGROUND=0 starts no compile
+or $MAVPIN_CACHE; a note on stderr names the process and its log); later plans load it and solve
+about 4x faster (phantom2; 13x on the tiltrotor). MAVPIN_OCP_COMPILE=1 compiles before planning, MAVPIN_OCP_BACKGROUND=0 starts no compile
 (cached code is still used), MAVPIN_OCP_INTERPRETED=1 never compiles.
 MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code about 1.2x faster per solve. The fastest
 configuration is --solver fatrop (IPOPT, the default, is the more robust)."""
