@@ -24,7 +24,7 @@ def test_eq_3_1_12_is_exact_on_random_vehicles(seed):
     rng = np.random.default_rng(1000 + seed)
     for _ in range(3):
         state = random_state(rng, veh.params.n_rotors)
-        Vd, tau = cf.hybrid_dynamics(veh.params, *state)
+        Vd, tau = cf.wingless_hybrid_dynamics(veh.params, *state)
         Vd_ref, tau_ref = pin_hybrid(veh, *state)
         assert _rel(Vd, Vd_ref) < RTOL
         assert _rel(tau, tau_ref) < RTOL  # eq. 3.1.6 with B_i of eq. 3.1.4
@@ -53,7 +53,7 @@ def test_casadi_evaluates_to_the_numpy_result(seed):
     n = veh.params.n_rotors
     R, V = ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6)
     th, thd, thdd, D = (ca.SX.sym(s, k) for s, k in (("th", n), ("thd", n), ("thdd", n), ("D", 6)))
-    Vd, tau = cf.hybrid_dynamics(veh.params, R, V, th, thd, thdd, D_b=D)
+    Vd, tau = cf.wingless_hybrid_dynamics(veh.params, R, V, th, thd, thdd, D_b=D)
     assert isinstance(Vd, ca.SX) and Vd.shape == (6, 1) and tau.shape == (n, 1)
     f = ca.Function("hybrid", [R, V, th, thd, thdd, D], [Vd, tau])
     rng = np.random.default_rng(7 + seed)
@@ -61,7 +61,7 @@ def test_casadi_evaluates_to_the_numpy_result(seed):
         state = random_state(rng, n)
         D_b = rng.normal(size=6)
         a, b = (np.array(x).ravel() for x in f(*state, D_b))
-        Vd_np, tau_np = cf.hybrid_dynamics(veh.params, *state, D_b=D_b)
+        Vd_np, tau_np = cf.wingless_hybrid_dynamics(veh.params, *state, D_b=D_b)
         assert _rel(a, Vd_np) < 1e-12 and _rel(b, tau_np) < 1e-12
         Vd_ref, tau_ref = pin_hybrid(veh, *state, body_wrench=D_b)
         assert _rel(a, Vd_ref) < RTOL and _rel(b, tau_ref) < RTOL
@@ -98,13 +98,13 @@ def test_motor_voltages_eq_3_1_22():
               for i, r in enumerate(p.rotors)]
     p2 = cf.WinglessParams.make(p.G_b, rotors, p.gravity_world)
     state = random_state(np.random.default_rng(1), 2)
-    _, tau = cf.hybrid_dynamics(p2, *state)
+    _, tau = cf.wingless_hybrid_dynamics(p2, *state)
     _, tau_ref = pin_hybrid(veh, *state)
-    u = cf.motor_voltages(p2, tau, state[3])
+    u = cf.wingless_motor_voltages(p2, tau, state[3])
     expected = [(0.2 + i) / (0.01 * (i + 1)) * tau_ref[i] + 0.01 * (i + 1) * state[3][i] for i in range(2)]
     np.testing.assert_allclose(u, expected, rtol=1e-10)
     with pytest.raises(ValueError, match="has no motor"):
-        cf.motor_voltages(p, tau, state[3])
+        cf.wingless_motor_voltages(p, tau, state[3])
 
 
 def test_bad_inputs_are_named():
@@ -120,7 +120,7 @@ def test_bad_inputs_are_named():
 def test_casadi_mx_symbols_work_too():
     veh = random_vehicle(0, n=3)
     syms = [ca.MX.sym("R", 3, 3), ca.MX.sym("V", 6)] + [ca.MX.sym(s, 3) for s in ("th", "thd", "thdd")]
-    f = ca.Function("f", syms, list(cf.hybrid_dynamics(veh.params, *syms)))
+    f = ca.Function("f", syms, list(cf.wingless_hybrid_dynamics(veh.params, *syms)))
     state = random_state(np.random.default_rng(0), 3)
     Vd_ref, tau_ref = pin_hybrid(veh, *state)
     Vd, tau = (np.array(x).ravel() for x in f(*state))
@@ -151,7 +151,7 @@ def test_from_vehicle_on_the_shared_random_urdf_vehicles(tmp_path):
         a_pin, tau_j = hybrid_dynamics(veh, q, v, qdd, omega_inputs=w)
         R, V, th, thd = p.state_from_pin(q, v, omega_inputs=w)
         thdd = np.array([0.0 if r.idx_v is None else r.direction * qdd[r.idx_v - 6] for r in p.rotors])
-        Vd, tau = cf.hybrid_dynamics(p, R, V, th, thd, thdd)
+        Vd, tau = cf.wingless_hybrid_dynamics(p, R, V, th, thd, thdd)
         assert _rel(Vd, motion_from_pin(a_pin)) < RTOL
         body = [k for k, r in enumerate(p.rotors) if r.idx_v is not None]
         tau_ref = rotor_torques(veh, np.concatenate([np.zeros(6), tau_j]))
@@ -194,17 +194,17 @@ def test_forward_dynamics_from_torques_and_voltages(seed):
     R, V, th, thd, _ = random_state(rng, n)
     tau = rng.normal(size=n) * 0.05
     Vd_ref, thdd_ref = _pin_forward(veh, R, V, th, thd, tau)
-    Vd, thdd = cf.forward_dynamics(veh.params, R, V, th, thd, tau=tau)
+    Vd, thdd = cf.wingless_forward_dynamics(veh.params, R, V, th, thd, tau=tau)
     assert _rel(Vd, Vd_ref) < RTOL and _rel(thdd, thdd_ref) < RTOL
     # hybrid dynamics at the resulting θ̈ gives back the torques
-    assert _rel(cf.hybrid_dynamics(veh.params, R, V, th, thd, thdd)[1], tau) < RTOL
+    assert _rel(cf.wingless_hybrid_dynamics(veh.params, R, V, th, thd, thdd)[1], tau) < RTOL
     rotors = [cf.RotorParams(r.name, r.M, r.S, r.G, r.C, resistance=0.2, torque_constant=0.01) for r in veh.params.rotors]
     p = cf.WinglessParams.make(veh.params.G_b, rotors, veh.params.gravity_world)
-    u = cf.motor_voltages(p, tau, thd)
-    Vd_u, thdd_u = cf.forward_dynamics(p, R, V, th, thd, u=u)
+    u = cf.wingless_motor_voltages(p, tau, thd)
+    Vd_u, thdd_u = cf.wingless_forward_dynamics(p, R, V, th, thd, u=u)
     assert _rel(Vd_u, Vd_ref) < RTOL and _rel(thdd_u, thdd_ref) < RTOL
     syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6)] + [ca.SX.sym(s, n) for s in ("th", "thd", "u")]
-    f = ca.Function("f", syms, list(cf.forward_dynamics(p, *syms[:4], u=syms[4])))
+    f = ca.Function("f", syms, list(cf.wingless_forward_dynamics(p, *syms[:4], u=syms[4])))
     a, b = (np.array(x).ravel() for x in f(R, V, th, thd, u))
     assert _rel(a, Vd_ref) < RTOL and _rel(b, thdd_ref) < RTOL
 
@@ -213,8 +213,8 @@ def test_forward_dynamics_needs_rotor_inertia_and_one_input():
     veh = random_vehicle(1, n=2)
     R, V, th, thd, _ = random_state(np.random.default_rng(0), 2)
     with pytest.raises(ValueError, match="exactly one of tau"):
-        cf.forward_dynamics(veh.params, R, V, th, thd)
+        cf.wingless_forward_dynamics(veh.params, R, V, th, thd)
     r = veh.params.rotors[0]
     p = cf.WinglessParams.make(veh.params.G_b, [cf.RotorParams("m0", r.M, r.S, np.zeros((6, 6)), r.C)])
     with pytest.raises(ValueError, match=r"rotors \['m0'\] have no axial inertia"):
-        cf.forward_dynamics(p, R, V, th[:1], thd[:1], tau=[0.0])
+        cf.wingless_forward_dynamics(p, R, V, th[:1], thd[:1], tau=[0.0])

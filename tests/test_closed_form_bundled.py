@@ -40,7 +40,7 @@ def test_eq_3_1_12_on_bundled_vehicle_with_rotor_bodies(name):
         a_pin, tau_j = hybrid_dynamics(veh, q, v, qdd)
         R, V, th, thd = p.state_from_pin(q, v)
         thdd = np.array([r.direction * qdd[r.idx_v - 6] for r in p.rotors])
-        Vd, tau = cf.hybrid_dynamics(p, R, V, th, thd, thdd)
+        Vd, tau = cf.wingless_hybrid_dynamics(p, R, V, th, thd, thdd)
         ref = motion_from_pin(a_pin)
         assert np.linalg.norm(Vd - ref) < 1e-10 * np.linalg.norm(ref)
         tau_ref = rotor_torques(veh, np.concatenate([np.zeros(6), tau_j]))
@@ -71,7 +71,7 @@ def test_casadi_on_bundled_vehicle(name):
     p = cf.WinglessParams.from_vehicle(veh)
     n = p.n_rotors
     syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6)] + [ca.SX.sym(s, n) for s in ("th", "thd", "thdd")]
-    f = ca.Function("f", syms, list(cf.hybrid_dynamics(p, *syms)))
+    f = ca.Function("f", syms, list(cf.wingless_hybrid_dynamics(p, *syms)))
     rng = np.random.default_rng(0)
     q, v = random_pin_state(veh, rng)
     qdd = rng.normal(size=n) * 2000
@@ -108,12 +108,12 @@ def test_forward_dynamics_from_voltages_on_bundled_vehicle(name):
     tau = np.zeros(veh.model.nv)
     if name == "phantom2":
         u = np.array([r.torque_constant * w for r, w in zip(p.rotors, thd)]) + rng.uniform(0.5, 3.0, p.n_rotors)
-        Vd, thdd = cf.forward_dynamics(p, R, V, th, thd, u=u)
+        Vd, thdd = cf.wingless_forward_dynamics(p, R, V, th, thd, u=u)
         for r, ui, w in zip(p.rotors, u, thd):
             tau[r.idx_v] = r.direction * r.torque_constant / r.resistance * (ui - r.torque_constant * w)
     else:
         tau_r = rng.uniform(0.0, 0.05, p.n_rotors)
-        Vd, thdd = cf.forward_dynamics(p, R, V, th, thd, tau=tau_r)
+        Vd, thdd = cf.wingless_forward_dynamics(p, R, V, th, thd, tau=tau_r)
         for r, t in zip(p.rotors, tau_r):
             tau[r.idx_v] = r.direction * t
     a = forward_dynamics(veh, q, v, tau)

@@ -225,7 +225,7 @@ def test_3_3_29_and_3_3_31_on_the_bundled_phantom2():
     u_ref = Rm / km * rotor_torques(veh, np.concatenate([np.zeros(6), tau_j])) + km * thd
     u = tf.quadrotor_motor_voltages_3331(Rm, km, KD, I_rz, ref, thd, theta_ddot=thdd)
     np.testing.assert_allclose(u, u_ref, rtol=1e-10)
-    np.testing.assert_allclose(cf.motor_voltages(p, cf.rotor_torques(p, R, V, ref, th, thd, thdd), thd), u_ref, rtol=1e-10)
+    np.testing.assert_allclose(cf.wingless_motor_voltages(p, cf.wingless_rotor_torques(p, R, V, ref, th, thd, thdd), thd), u_ref, rtol=1e-10)
     # CasADi: same numbers
     syms = [ca.SX.sym("R", 3, 3), ca.SX.sym("V", 6), ca.SX.sym("thd", 4), ca.SX.sym("thdd", 4)]
     f = ca.Function("f", syms, [tf.quadrotor_3329(p, *syms, D, KL, KD, I_rz),

@@ -194,7 +194,7 @@ def test_hybrid_agrees_with_the_wingless_closed_form_eq_3_1_12():
             V, th, qdd = rng.normal(size=6), rng.uniform(-3, 3, tree.n), rng.normal(size=tree.n) * 50
             thd = np.array([r.direction * rng.uniform(300, 1000) for r in vehicle.rotors])
             Vd, tau = tree.hybrid(R, V, th, thd, qdd)
-            Vd2, tau2 = cfm.hybrid_dynamics(params, R, V, sign * th[idx], sign * thd[idx], sign * qdd[idx])
+            Vd2, tau2 = cfm.wingless_hybrid_dynamics(params, R, V, sign * th[idx], sign * thd[idx], sign * qdd[idx])
             np.testing.assert_allclose(Vd, np.asarray(Vd2).ravel(), rtol=0, atol=1e-10 * np.abs(Vd).max())
             np.testing.assert_allclose(sign * tau[idx], np.asarray(tau2).ravel(), rtol=0,
                                        atol=1e-10 * max(1.0, np.abs(tau).max()))

@@ -274,3 +274,23 @@ def test_dynamics_doc_names_existing_files_and_the_real_signatures():
     d = dynamics(mavpin.load_vehicle("quad_x"), "numpy")
     for m in METHODS:
         assert f"`{m}{inspect.signature(getattr(d, m))}`" in text, m
+
+
+def test_one_function_per_dynamics_name():
+    """Issue 10: two different ``forward_dynamics`` once shared a name and not a signature. Each
+    public top-level function name of the dynamics layer is defined once (the closed form's
+    thesis forms on ``WinglessParams`` are ``wingless_*``)."""
+    import ast
+    from collections import defaultdict
+    from pathlib import Path
+
+    import mavpin
+
+    where = defaultdict(list)
+    for path in sorted((Path(mavpin.__file__).parent / "dynamics").glob("*.py")):
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+                where[node.name].append(path.name)
+    clashes = {name: files for name, files in where.items() if len(files) > 1}
+    assert not clashes, clashes
+    assert where["forward_dynamics"] == ["pinocchio_dynamics.py"]

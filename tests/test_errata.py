@@ -455,6 +455,6 @@ def test_rotor_drag_enters_3_1_12_as_the_sum_of_its_body_frame_wrenches():
                 for i, r in enumerate(veh.params.rotors))
     Vd = cf.body_acceleration(veh.params, R, V, th, thd, thdd, D_b=D_sum)
     assert accel_error(Vd, ref, veh.arm) < 1e-10
-    tau = cf.rotor_torques(veh.params, R, V, Vd, th, thd, thdd, D=D_i)
+    tau = cf.wingless_rotor_torques(veh.params, R, V, Vd, th, thd, thdd, D=D_i)
     np.testing.assert_allclose(tau, [tau_ref[f"j{i}"] for i in range(3)], rtol=1e-10)
     assert accel_error(cf.body_acceleration(veh.params, R, V, th, thd, thdd), ref, veh.arm) > FAILS

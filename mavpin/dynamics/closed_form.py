@@ -14,9 +14,9 @@ result has the type of the state.
 * :func:`body_acceleration` — the hybrid dynamics (thesis eq. 3.1.12): rotor angles, speeds and
   accelerations given, body acceleration ``V̇_b`` returned; with Table 3.1 simplifications
   selectable down to eq. 3.1.21 (see :data:`ASSUMPTIONS`);
-* :func:`rotor_torques` — motor torques ``τ_i = S_iᵀ B_i`` (thesis eqs. 3.1.4, 3.1.6);
-* :func:`motor_voltages` — DC motor voltages (thesis eq. 3.1.22);
-* :func:`forward_dynamics` — the state-space form of §3.1.5: ``(V̇_b, θ̈)`` from torques or voltages.
+* :func:`wingless_rotor_torques` — motor torques ``τ_i = S_iᵀ B_i`` (thesis eqs. 3.1.4, 3.1.6);
+* :func:`wingless_motor_voltages` — DC motor voltages (thesis eq. 3.1.22);
+* :func:`wingless_forward_dynamics` — the state-space form of §3.1.5: ``(V̇_b, θ̈)`` from torques or voltages.
 
 Which simplification is exact under which physical condition is established in
 ``docs/errata.md`` (tests in ``tests/test_errata.py``).
@@ -250,7 +250,7 @@ def body_acceleration(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta
     return o.to_vector(o.solve(t.G_T, rhs))
 
 
-def rotor_torques(params: WinglessParams, R_sb, V_b, V_b_dot, theta, theta_dot, theta_ddot, D=None):
+def wingless_rotor_torques(params: WinglessParams, R_sb, V_b, V_b_dot, theta, theta_dot, theta_ddot, D=None):
     """Motor torques ``τ_i = S_iᵀ B_i`` (thesis eq. 3.1.6) with ``B_i`` from eq. 3.1.4.
 
     ``B_i = G_i V̇_i − [ad_{V_i}]ᵀ G_i V_i − E_i`` in ``{ri}``, ``E_i = G_i (0, R_siᵀ g_s) + C_i θ̇_i² + D_i``,
@@ -275,11 +275,11 @@ def rotor_torques(params: WinglessParams, R_sb, V_b, V_b_dot, theta, theta_dot, 
     return o.vec(*out)
 
 
-def motor_voltages(params: WinglessParams, tau, theta_dot):
+def wingless_motor_voltages(params: WinglessParams, tau, theta_dot):
     """DC motor voltages ``u_i = (R_i/k_i) τ_i + k_i θ̇_i`` [V] (thesis eq. 3.1.22, inductance neglected;
     :func:`mavpin.motor.motor_voltage`).
 
-    tau : (n,) motor torques of :func:`rotor_torques` [N·m]; theta_dot : (n,) [rad/s].
+    tau : (n,) motor torques of :func:`wingless_rotor_torques` [N·m]; theta_dot : (n,) [rad/s].
     """
     o = ops(tau, theta_dot)
     out = []
@@ -290,7 +290,7 @@ def motor_voltages(params: WinglessParams, tau, theta_dot):
     return o.vec(*out)
 
 
-def forward_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, tau=None, u=None, D_b=None):
+def wingless_forward_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, tau=None, u=None, D_b=None):
     """The state-space form of thesis §3.1.5: ``(V̇_b, θ̈)`` from motor torques or voltages.
 
     Eq. 3.1.12 and the rotor equations ``τ_i = S_iᵀ B_i`` (3.1.4, 3.1.6) are linear in ``(V̇_b, θ̈)``:
@@ -303,7 +303,7 @@ def forward_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, tau=No
     o = ops(R_sb, V_b, theta, theta_dot, tau, u, D_b)
     n = params.n_rotors
     if (tau is None) == (u is None):
-        raise ValueError("forward_dynamics: give exactly one of tau (motor torques) or u (motor voltages)")
+        raise ValueError("wingless_forward_dynamics: give exactly one of tau (motor torques) or u (motor voltages)")
     if u is not None:
         for i, rot in enumerate(params.rotors):
             if rot.resistance is None or rot.torque_constant is None:
@@ -312,29 +312,29 @@ def forward_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, tau=No
     m_ax = [float(r.S @ r.G @ r.S) for r in params.rotors]
     if any(m <= 0 for m in m_ax):
         bad = [r.name for r, m in zip(params.rotors, m_ax) if m <= 0]
-        raise ValueError(f"forward_dynamics: rotors {bad} have no axial inertia S_iᵀ G_i S_i > 0")
+        raise ValueError(f"wingless_forward_dynamics: rotors {bad} have no axial inertia S_iᵀ G_i S_i > 0")
     t = wingless_terms(params, theta, V_b)
     rhs = gravity_wrench(t.G_T, R_sb, params.gravity_world) + lie.ad(V_b).T @ (t.G_T @ V_b)
     if D_b is not None:
         rhs = rhs + D_b
     for i in range(n):
         rhs = rhs + t.Y[i] * theta_dot[i] ** 2 + t.Z[i] * theta_dot[i]
-    bias = rotor_torques(params, R_sb, V_b, o.zeros(6), theta, theta_dot, o.zeros(n))
+    bias = wingless_rotor_torques(params, R_sb, V_b, o.zeros(6), theta, theta_dot, o.zeros(n))
     X = o.hcat(t.X)
     A = o.block([[t.G_T, -X], [-X.T, o.diag(o.vec(*m_ax))]])
     x = o.to_vector(o.solve(A, o.vcat([o.to_vector(rhs), o.to_vector(tau - bias)])))
     return x[0:6], x[6:6 + n]
 
 
-def hybrid_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta_ddot, D_b=None, assume=()):
-    """``(V̇_b, τ)``: :func:`body_acceleration` then :func:`rotor_torques` at that acceleration."""
+def wingless_hybrid_dynamics(params: WinglessParams, R_sb, V_b, theta, theta_dot, theta_ddot, D_b=None, assume=()):
+    """``(V̇_b, τ)``: :func:`body_acceleration` then :func:`wingless_rotor_torques` at that acceleration."""
     Vd = body_acceleration(params, R_sb, V_b, theta, theta_dot, theta_ddot, D_b, assume)
-    return Vd, rotor_torques(params, R_sb, V_b, Vd, theta, theta_dot, theta_ddot)
+    return Vd, wingless_rotor_torques(params, R_sb, V_b, Vd, theta, theta_dot, theta_ddot)
 
 
 __all__ = [
     "ASSUMPTIONS", "TABLE_3_1", "IGNORE_DRAG", "PARALLEL_AXES", "SYMMETRY_XY", "MASSLESS_ROTORS",
     "RotorParams", "BodyParams", "WinglessParams", "WinglessTerms", "rotor_pose", "rotor_in_body", "gravity_wrench",
-    "wingless_terms", "body_acceleration", "rotor_torques", "motor_voltages", "hybrid_dynamics",
-    "forward_dynamics",
+    "wingless_terms", "body_acceleration", "wingless_rotor_torques", "wingless_motor_voltages", "wingless_hybrid_dynamics",
+    "wingless_forward_dynamics",
 ]
