@@ -11,7 +11,9 @@ neither reads files left by an earlier run nor writes into the user's home:
 * ``MAVPIN_OCP_CFLAGS=-O0``: the tests compile the stage code with ``-O0``, about
   9x faster to build than the default ``-O1`` (phantom2: 12 s against 106 s on the 2-core VM) and
   the same C source, so every compiled code path is exercised; ``.ci/run``'s own
-  ``mavpin plan phantom2`` builds the default ``-O1`` code;
+  ``mavpin plan phantom2`` builds the default ``-O1`` code; ``MAVPIN_SIM_CFLAGS=-O0`` likewise for
+  the compiled simulation step (:mod:`mavpin.compiled_step`, ``mavpin simulate``'s default engine
+  where it applies);
 * ``MAVPIN_OCP_BACKGROUND=0``: planners of vehicles with joints or wings stay interpreted instead
   of starting background compiles of their stage code (minutes of gcc each, which would compete
   with the tests for the CPUs; tests/test_ocp_background.py tests that path on small code).
@@ -28,9 +30,10 @@ import pytest
 @pytest.fixture(scope="session", autouse=True)
 def hermetic_caches(tmp_path_factory):
     saved = {k: os.environ.get(k) for k in ("MAVPIN_CACHE", "MPLCONFIGDIR", "MPLBACKEND", "MAVPIN_OCP_BACKGROUND",
-                                            "MAVPIN_OCP_CFLAGS")}
+                                            "MAVPIN_OCP_CFLAGS", "MAVPIN_SIM_CFLAGS")}
     os.environ["MAVPIN_OCP_BACKGROUND"] = "0"
     os.environ["MAVPIN_OCP_CFLAGS"] = "-O0"
+    os.environ["MAVPIN_SIM_CFLAGS"] = "-O0"
     # one compile cache for all test processes of this run (pytest-xdist workers share the base
     # temporary folder's parent; compile_object locks each file, so none is compiled twice)
     base = tmp_path_factory.getbasetemp()

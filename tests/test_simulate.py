@@ -323,3 +323,21 @@ def test_zero_order_hold_inputs_with_jumps_on_the_step_grid(phantom2_lumped):
     tight = simulate(veh, 1.0, **kw, dt=0.5, method="adaptive", rtol=1e-9, atol=1e-9)
     assert _state_error(veh, ref, tight) < 1e-2 * _state_error(veh, ref, loose)
     assert tight.rejected > 0
+
+
+def test_cli_simulate_engines_agree(tmp_path):
+    """``mavpin simulate --engine compiled`` (issue 13): the compiled RK4 step gives the Pinocchio
+    engine's trajectory to rounding; an option it cannot serve is refused in one line."""
+    env = dict(os.environ, MPLBACKEND="Agg")
+    ends = {}
+    for engine in ("pinocchio", "compiled"):
+        out = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "quad_tilt_wing", "--trim", "8",
+                              "--duration", "0.3", "--dt", "0.002", "--engine", engine, "--csv",
+                              str(tmp_path / f"{engine}.csv"), "--json"],
+                             capture_output=True, text=True, env=env, check=True)
+        assert json.loads(out.stdout)["success"]
+        ends[engine] = np.loadtxt(tmp_path / f"{engine}.csv", delimiter=",", skiprows=2)[-1]  # meta, header
+    assert np.abs(ends["pinocchio"] - ends["compiled"]).max() <= 1e-9 * max(1.0, np.abs(ends["pinocchio"]).max())
+    bad = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "phantom2", "--duration", "0.1",
+                          "--engine", "compiled", "--method", "adaptive"], capture_output=True, text=True, env=env)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1

@@ -53,6 +53,30 @@ Exit code 0 for success, 1 for a failed or limit-breaking run, 2 for bad argumen
 At most 1,000,000 output times (duration/dt) per run."""
 
 
+def _simulate(args, vehicle, *a, **kw):
+    """:func:`mavpin.simulate` with ``--engine``; ``auto``: the compiled engine where it applies
+    (RK4, held inputs) and a compiler runs, else the Pinocchio engine with a note saying why."""
+    from ..simulation import simulate
+
+    if args.engine != "auto":
+        return simulate(vehicle, *a, engine=args.engine, **kw)
+    if args.method != "rk4":
+        return simulate(vehicle, *a, engine="pinocchio", **kw)
+    from ..compiled_step import CompilerMissing
+
+    try:
+        return simulate(vehicle, *a, engine="compiled", **kw)
+    except (ValueError, CompilerMissing) as exc:
+        try:
+            res = simulate(vehicle, *a, engine="pinocchio", **kw)
+        except ValueError:
+            raise  # the request itself is wrong: the Pinocchio engine's message
+        if not args.quiet:
+            print(f"mavpin simulate: note: the Pinocchio engine ran (the compiled one does not apply: {exc})",
+                  file=sys.stderr)
+        return res
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = DESCRIPTION
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -71,6 +95,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--atol", type=positive_number("SI unit of each component"), default=1e-10,
                         help="adaptive: absolute tolerance per step, in the SI unit of each tangent "
                              "component: m, rad, m/s, rad/s (default 1e-10)")
+    parser.add_argument("--engine", choices=["auto", "pinocchio", "compiled"], default="auto",
+                        help="pinocchio (ABA with the rotor and aerodynamic wrenches), compiled (the same RK4 "
+                             "step of the closed form compiled to C once per vehicle and cached, equal to "
+                             "rounding; --method rk4 and held inputs only; quad_tilt_wing 10 s at --dt 0.001: "
+                             "5.6 s against 76 s), or auto (default: compiled where it applies and a C compiler "
+                             "runs, else pinocchio, with a note saying why)")
     parser.add_argument("--rotors", choices=ROTOR_MODES, default=None,
                         help="rotor model (thesis Table 3.1): rotor bodies, locked and lumped into "
                              "their parent, or ignored (default: bodies; with --plan the file's)")
@@ -257,8 +287,8 @@ def run(args) -> int:
         veh = load_vehicle(vehicle, rotors=rotors, drag=drag)
         n_out = int(traj.duration / args.dt)
         try:
-            res = simulate(veh, traj, dt=args.dt, method=args.method, rtol=args.rtol, atol=args.atol, wind=wind,
-                           progress=_progress_printer(args.quiet or args.json, n_out))
+            res = _simulate(args, veh, traj, dt=args.dt, method=args.method, rtol=args.rtol, atol=args.atol,
+                            wind=wind, progress=_progress_printer(args.quiet or args.json, n_out))
         except ValueError as exc:  # a trajectory of another vehicle, a bad argument
             return refuse(NAME, f"--plan {args.plan}: {exc}")
     else:
@@ -272,9 +302,9 @@ def run(args) -> int:
             warn(NAME, w)
         n_out = int(args.duration / args.dt)
         try:
-            res = simulate(veh, args.duration, q0=held.q0, v0=held.v0, speeds=held.speeds,
-                           torques=held.torques, dt=args.dt, method=args.method, rtol=args.rtol,
-                           atol=args.atol, progress=_progress_printer(args.quiet or args.json, n_out))
+            res = _simulate(args, veh, args.duration, q0=held.q0, v0=held.v0, speeds=held.speeds,
+                            torques=held.torques, dt=args.dt, method=args.method, rtol=args.rtol,
+                            atol=args.atol, progress=_progress_printer(args.quiet or args.json, n_out))
         except ValueError as exc:  # the library's own argument checks
             return refuse(NAME, str(exc))
         res = res.with_violations(held.violations)
