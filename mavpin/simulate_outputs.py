@@ -136,6 +136,8 @@ class SimulationResult:
             "electrical_energy": (trap(p_el) if np.isfinite(self.electrical_power).any()
                                   else None),
             "steps": self.steps, "rejected": self.rejected, "evaluations": self.evaluations,
+            "engine": self.settings.get("engine", "pinocchio"),
+            **({"engine_note": self.settings["engine_note"]} if "engine_note" in self.settings else {}),
         }
 
     # -- export ----------------------------------------------------------------------------

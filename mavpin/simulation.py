@@ -59,7 +59,7 @@ from .simulate_outputs import SimulationResult, record_outputs
 from .trajectory import Trajectory
 
 METHODS = ("rk4", "adaptive")
-ENGINES = ("pinocchio", "compiled")
+ENGINES = ("pinocchio", "compiled", "auto")
 MAX_OUTPUT_SAMPLES = 1_000_000
 """Most output times (``duration / dt + 1``) one run may record. Every output time stores the
 state, inputs, rotor wrenches and powers (about 1 kB for an octorotor), so this bounds a run's
@@ -207,7 +207,9 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
         step of the closed form compiled to C, :mod:`mavpin.compiled_step`; ``method="rk4"``,
         inputs held over each step — constants, or samples with ``interpolation="hold"`` on the
         step grid — no voltages or joint accelerations, and a constant wind or one written with
-        CasADi-aware operations; the result agrees with the Pinocchio engine to rounding).
+        CasADi-aware operations; the result agrees with the Pinocchio engine to rounding), or
+        ``"auto"``: the compiled engine where it applies, else the Pinocchio engine, the reason in
+        the result's ``settings["engine_note"]``.
     controller : a feedback controller ``controller(t, q, v)`` (:mod:`mavpin.control`): the run is
         closed loop (:func:`mavpin.control.closed_loop.run_closed_loop`, with ``control_rate`` [Hz],
         ``disturbances`` and ``motor_time_constant`` [s]) and returns a
@@ -221,7 +223,7 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
                                 ("joint_accelerations", joint_accelerations), ("t_grid", t_grid),
                                 ("trajectory", trajectory if trajectory is not None else
                                  (duration if isinstance(duration, Trajectory) else None))) if x is not None]
-        if given or method != "rk4" or engine != "pinocchio":
+        if given or method != "rk4" or engine not in ("pinocchio", "auto"):
             raise ValueError(f"simulate: a controller drives the rotors; {', '.join(given) or 'method/engine'} "
                              "cannot be given with it (closed loop: RK4 on the Pinocchio model)")
         from .control.closed_loop import run_closed_loop
@@ -308,6 +310,15 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
     ts, qs, vs = [0.0], [q.copy()], [v.copy()]
     stats = {"steps": 0, "rejected": 0, "evaluations": 0}
     success, message = True, "integration reached the final time"
+    engine_note = None
+    if engine == "auto":  # the compiled step where it applies, else Pinocchio (and why)
+        engine_note = _compiled_refusal(controls, method)
+        if engine_note is None:
+            try:
+                compiled_stepper(vehicle, wind)
+            except ValueError as exc:  # e.g. a wind field the generated code cannot express
+                engine_note = str(exc)
+        engine = "pinocchio" if engine_note else "compiled"
     try:
         if engine == "compiled":
             _run_compiled(vehicle, controls, wind, q, v, t_out, ts, qs, vs, stats, method, progress, duration)
@@ -325,6 +336,8 @@ def simulate(vehicle: Vehicle, duration: "float | Trajectory | None" = None, *, 
         settings["replayed"] = {k: trajectory.meta.get(k) for k in ("source", "vehicle", "vehicle_file")}
     if engine == "compiled":
         settings["engine"] = "compiled"
+    if engine_note:
+        settings["engine_note"] = f"the Pinocchio engine ran (the compiled one does not apply: {engine_note})"
     return record_outputs(vehicle, np.array(ts), np.array(qs), np.array(vs), controls, wind,
                           method=method, success=success, message=message, stats=stats,
                           settings=settings)
@@ -354,18 +367,26 @@ def _held(signal) -> bool:
     return signal is None or signal.constant is not None or signal.hold
 
 
+def _compiled_refusal(controls, method) -> str | None:
+    """Why the compiled engine cannot take this run (``None``: it can)."""
+    if method != "rk4":
+        return "engine='compiled' integrates with RK4 (method='rk4')"
+    if controls.voltages is not None or controls.accelerations is not None:
+        return ("engine='compiled' takes rotor speeds and joint torques (no voltages or "
+                "joint_accelerations); use engine='pinocchio'")
+    if not (_held(controls.speeds) and _held(controls.torques)):
+        return ("engine='compiled' holds the inputs over each step: give constants, or samples "
+                "with interpolation='hold' (a callable or linear samples vary within a step; "
+                "use engine='pinocchio')")
+    return None
+
+
 def _run_compiled(vehicle, controls, wind, q, v, t_out, ts, qs, vs, stats, method, progress, duration):
     """RK4 steps between the output times by the compiled step, the inputs taken at each step's
     start (held over it); chunks of up to 1000 steps per call."""
-    if method != "rk4":
-        raise ValueError("engine='compiled' integrates with RK4 (method='rk4')")
-    if controls.voltages is not None or controls.accelerations is not None:
-        raise ValueError("engine='compiled' takes rotor speeds and joint torques (no voltages or "
-                         "joint_accelerations); use engine='pinocchio'")
-    if not (_held(controls.speeds) and _held(controls.torques)):
-        raise ValueError("engine='compiled' holds the inputs over each step: give constants, or samples "
-                         "with interpolation='hold' (a callable or linear samples vary within a step; "
-                         "use engine='pinocchio')")
+    refusal = _compiled_refusal(controls, method)
+    if refusal:
+        raise ValueError(refusal)
     stepper = compiled_stepper(vehicle, wind)
     t_out = np.asarray(t_out, dtype=float)
     h = np.diff(t_out)

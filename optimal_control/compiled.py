@@ -129,20 +129,23 @@ def write_dir() -> Path:
     return _fallback_dir(cache_dir())
 
 
-@functools.cache
-def _said_unwritable(cache: Path) -> list:
-    return []
+_SAID_UNWRITABLE: set[Path] = set()
 
 
 def _unwritable_note(cache: Path, reason: str, label: str) -> str:
-    """Why the stage code ``label`` is not compiled in the background; said once on stderr."""
+    """Why the stage code ``label`` is not compiled in the background; said once per cache on stderr."""
     msg = (f"the compile cache {cache} cannot be written ({reason}), so the stage code {label} is not "
            "compiled in the background: planning with interpreted functions (slower; set MAVPIN_CACHE to "
            "a writable directory)")
-    if not _said_unwritable(cache):
-        _said_unwritable(cache).append(label)
+    if cache not in _SAID_UNWRITABLE:
+        _SAID_UNWRITABLE.add(cache)
         print(f"mavpin: note: {msg}", file=sys.stderr, flush=True)
     return msg
+
+
+def _not_cached(label: str) -> CompilerUnavailable:
+    return CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
+                               "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
 
 
 def _locate(name: str) -> Path:
@@ -311,8 +314,7 @@ def compile_object(functions, label: str, flags=None, background: bool | None = 
     obj = _locate(f"{label}_{key}.o") if key is not None else None
     if obj is None or not obj.exists() or names is None:
         if obj is not None and background is None:
-            raise CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
-                                      "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
+            raise _not_cached(label)
         fns = functions() if callable(functions) else functions
         names = [f.name() for f in fns]
         with tempfile.TemporaryDirectory() as tmp:
@@ -321,8 +323,7 @@ def compile_object(functions, label: str, flags=None, background: bool | None = 
                 digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode() + _cpu_tag(flags)).hexdigest()[:16]
                 obj = _locate(f"{label}_{digest}.o")
             if not obj.exists() and background is None:
-                raise CompilerUnavailable(f"the stage code {label} is not in the compile cache {cache_dir()} "
-                                          "(MAVPIN_OCP_BACKGROUND=0: not compiled in the background)")
+                raise _not_cached(label)
             if not obj.exists() and background and obj.parent != cache_dir():
                 # the object would go to this process's temporary directory, removed at exit
                 raise CompilerUnavailable(_unwritable_note(cache_dir(), "not writable", label))

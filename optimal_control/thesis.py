@@ -72,15 +72,19 @@ def cases(numbers=None) -> list[Case]:
     if numbers is None:
         return every
     bad = [n for n in numbers if not (isinstance(n, (int, np.integer)) and 1 <= n <= len(every))]
-    if bad or not numbers:
-        raise ValueError(f"case numbers are rows 1..{len(every)} of Table 4.2, got {list(numbers)!r}")
+    if bad or not numbers or len(set(numbers)) != len(numbers):
+        raise ValueError(f"case numbers are distinct rows 1-{len(every)} of Table 4.2, got {list(numbers)!r}")
     return [every[n - 1] for n in numbers]
 
 
+def first_failure(failures: list[str]) -> str:
+    """The first reason of :attr:`PlanResult.failures` and how many more there are."""
+    return failures[0] + (f" (+{len(failures) - 1} more)" if len(failures) > 1 else "")
+
+
 def verdict(r: PlanResult) -> str:
-    """``"verified"`` or ``"NOT verified: <first reason>"`` (:attr:`PlanResult.failures`)."""
-    f = r.failures
-    return "verified" if not f else f"NOT verified: {f[0]}" + (f" (+{len(f) - 1} more)" if len(f) > 1 else "")
+    """``"verified"`` or ``"NOT verified: <first reason>"``."""
+    return "verified" if r.success else f"NOT verified: {first_failure(r.failures)}"
 
 
 def solve_cases(configs, N: int = THESIS_N, progress=None, replay_substeps: int = 10,
@@ -128,12 +132,6 @@ def table_rows(results: dict[str, list[PlanResult]], numbers=None) -> list[dict]
     return rows
 
 
-def _verified_cell(failures: list[str]) -> str:
-    if not failures:
-        return "yes"
-    return "NO: " + failures[0] + (f" (+{len(failures) - 1} more)" if len(failures) > 1 else "")
-
-
 def markdown_table(rows: list[dict]) -> str:
     head = ("| case | transcription/solver | thesis time [s] | our time [ms] | speed-up | solver status | "
             "verified plan | iter | objective [N²m²s] | J/J_hover | max viol. | replay Δp [m] | replay ΔR [rad] | "
@@ -143,7 +141,7 @@ def markdown_table(rows: list[dict]) -> str:
         lines.append(
             f"| {r['case']} | {r['config']} | {r['thesis_time_s']:.1f} | {r['time_ms']:.1f} | "
             f"{r['speedup_vs_thesis']:.0f}× | {r['status']} | "
-            f"{_verified_cell(r['failures'])} | {r['iterations']} | {r['objective']:.6e} | "
+            f"{'NO: ' + first_failure(r['failures']) if r['failures'] else 'yes'} | {r['iterations']} | {r['objective']:.6e} | "
             f"{r['objective_over_hover']:.6f} | {r['max_constraint_violation']:.1e} | "
             f"{r['replay_position_error_m']:.1e} | {r['replay_rotation_error_rad']:.1e} | "
             f"{r['replay_twist_error']:.1e} |")

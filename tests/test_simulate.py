@@ -335,9 +335,18 @@ def test_cli_simulate_engines_agree(tmp_path):
                               "--duration", "0.3", "--dt", "0.002", "--engine", engine, "--csv",
                               str(tmp_path / f"{engine}.csv"), "--json"],
                              capture_output=True, text=True, env=env, check=True)
-        assert json.loads(out.stdout)["success"]
+        s = json.loads(out.stdout)
+        assert s["success"] and s["engine"] == engine
         ends[engine] = np.loadtxt(tmp_path / f"{engine}.csv", delimiter=",", skiprows=2)[-1]  # meta, header
     assert np.abs(ends["pinocchio"] - ends["compiled"]).max() <= 1e-9 * max(1.0, np.abs(ends["pinocchio"]).max())
     bad = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "phantom2", "--duration", "0.1",
                           "--engine", "compiled", "--method", "adaptive"], capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    # the default (auto) takes the compiled step where it applies, else says why it did not
+    auto = json.loads(subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "phantom2", "--duration", "0.1",
+                                      "--json"], capture_output=True, text=True, env=env, check=True).stdout)
+    assert auto["engine"] == "compiled" and "engine_note" not in auto
+    adaptive = subprocess.run([sys.executable, "-m", "mavpin.cli", "simulate", "phantom2", "--duration", "0.1",
+                               "--method", "adaptive", "--json"], capture_output=True, text=True, env=env, check=True)
+    s = json.loads(adaptive.stdout)
+    assert s["engine"] == "pinocchio" and "RK4" in s["engine_note"] and "RK4" in adaptive.stderr

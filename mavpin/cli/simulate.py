@@ -54,27 +54,15 @@ At most 1,000,000 output times (duration/dt) per run."""
 
 
 def _simulate(args, vehicle, *a, **kw):
-    """:func:`mavpin.simulate` with ``--engine``; ``auto``: the compiled engine where it applies
-    (RK4, held inputs) and a compiler runs, else the Pinocchio engine with a note saying why."""
+    """:func:`mavpin.simulate` with ``--engine`` (``auto``: the library chooses); the note of an
+    ``auto`` run that fell back to the Pinocchio engine goes to stderr."""
     from ..simulation import simulate
 
-    if args.engine != "auto":
-        return simulate(vehicle, *a, engine=args.engine, **kw)
-    if args.method != "rk4":
-        return simulate(vehicle, *a, engine="pinocchio", **kw)
-    from ..compiled_step import CompilerMissing
-
-    try:
-        return simulate(vehicle, *a, engine="compiled", **kw)
-    except (ValueError, CompilerMissing) as exc:
-        try:
-            res = simulate(vehicle, *a, engine="pinocchio", **kw)
-        except ValueError:
-            raise  # the request itself is wrong: the Pinocchio engine's message
-        if not args.quiet:
-            print(f"mavpin simulate: note: the Pinocchio engine ran (the compiled one does not apply: {exc})",
-                  file=sys.stderr)
-        return res
+    res = simulate(vehicle, *a, engine=args.engine, **kw)
+    note = res.settings.get("engine_note")
+    if note and not args.quiet:
+        print(f"mavpin simulate: note: {note}", file=sys.stderr)
+    return res
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -99,8 +87,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="pinocchio (ABA with the rotor and aerodynamic wrenches), compiled (the same RK4 "
                              "step of the closed form compiled to C once per vehicle and cached, equal to "
                              "rounding; --method rk4 and held inputs only; quad_tilt_wing 10 s at --dt 0.001: "
-                             "5.6 s against 76 s), or auto (default: compiled where it applies and a C compiler "
-                             "runs, else pinocchio, with a note saying why)")
+                             "5.6 s against 76 s), or auto (default: compiled where it applies, else pinocchio; "
+                             "the summary names the engine and a note says why)")
     parser.add_argument("--rotors", choices=ROTOR_MODES, default=None,
                         help="rotor model (thesis Table 3.1): rotor bodies, locked and lumped into "
                              "their parent, or ignored (default: bodies; with --plan the file's)")
@@ -260,7 +248,7 @@ def run(args) -> int:
     from .. import load_vehicle
     from ..held_inputs import held_inputs
     from ..simulate_plot import plot_simulation
-    from ..simulation import output_count, simulate
+    from ..simulation import output_count
     from ..wind import wind_from_meta
 
     _check_plan_conflicts(args)

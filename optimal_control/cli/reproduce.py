@@ -38,13 +38,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _case_list(text: str) -> list[int]:
-    parts = [t.strip() for t in text.split(",")]
+    from ..thesis import cases
+
     try:
-        nums = [int(t) for t in parts]
+        nums = [int(t) for t in text.split(",")]
+        cases(nums)  # the one rule: distinct rows 1-12
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated case numbers 1-12, got {text[:40]!r}") from None
-    if not nums or any(not 1 <= n <= 12 for n in nums) or len(set(nums)) != len(nums):
-        raise argparse.ArgumentTypeError(f"case numbers are distinct rows 1-12 of Table 4.2, got {text[:40]!r}")
+        raise argparse.ArgumentTypeError(f"expected distinct comma-separated rows 1-12 of Table 4.2, "
+                                         f"got {text[:40]!r}") from None
     return nums
 
 
