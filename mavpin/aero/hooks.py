@@ -4,7 +4,8 @@ The recursive closed form (``mavpin.dynamics.recursive``) works body by body: bo
 child of Pinocchio joint ``jid`` and its frame ``{k}`` is that joint's frame. Every wing and every
 body-drag link of the vehicle is carried by one such joint (``Wing.parent_joint_id``,
 ``BodyDrag.parent_joint_id``) at a constant placement ``T_{k,f}`` (``{f}`` = ``{wα'}`` or the link
-frame). For body ``k`` with twist ``V_k`` (in ``{k}``, thesis order), orientation ``R_sk`` and
+frame); so is every rotor whose wrench depends on the air (``Rotor.parent_joint_id``,
+``{f}`` = ``{ri}``; what the flow adds to ``C_i θ̇²``, :mod:`mavpin.aero.rotor`). For body ``k`` with twist ``V_k`` (in ``{k}``, thesis order), orientation ``R_sk`` and
 position ``p_sk`` in ``{s}``:
 
 * frame twist ``V_f = [Ad_{T_fk}] V_k`` (eq. 2.2.10), pose ``R_sf = R_sk R_kf``,
@@ -28,6 +29,7 @@ from ..backend import lift, ops
 from ..description.types import BodyDrag, Wing
 from ..wind import as_wind
 from .drag import body_drag_wrench, validate_body_drag
+from .rotor import flow_rotors, rotor_wrench_correction
 from .wing import AIRSPEED_EPS, validate_wing, wing_wrench
 
 
@@ -72,14 +74,32 @@ def body_drag_closed_form(drag: BodyDrag, V_k, R_sk, p_sk=None, *, wind=None, t=
     return wrench_to_body(body_drag_wrench(drag, V_f, wind_f), drag.placement)
 
 
+def rotor_flow_closed_form(rotor, speed, V_k, R_sk, p_sk=None, *, air_density: float, wind=None,
+                           t=0.0):
+    """What the airflow adds to the wrench ``C_i θ̇²`` of ``rotor`` (carried by body ``{k}``, joint
+    ``rotor.parent_joint_id``), in ``{k}``, thesis order (:func:`mavpin.aero.rotor.rotor_wrench_correction`)."""
+    V_r, wind_r = frame_motion(V_k, R_sk, p_sk, rotor.placement, wind, t)
+    return wrench_to_body(rotor_wrench_correction(rotor, speed, V_r, wind_r, air_density=air_density),
+                          rotor.placement)
+
+
 def aero_wrench_on_joint(vehicle, joint_id: int, V_k, R_sk, p_sk=None, *, wind=None, t=0.0,
-                         eps: float = AIRSPEED_EPS):
-    """Sum of the wing and body-drag wrenches carried by Pinocchio joint ``joint_id``, in its frame,
-    thesis order (zero if ``vehicle.drag`` is ``False``)."""
+                         eps: float = AIRSPEED_EPS, speeds=None):
+    """Sum of the wing, body-drag and rotor-airflow wrenches carried by Pinocchio joint
+    ``joint_id``, in its frame, thesis order (zero if ``vehicle.drag`` is ``False``). ``speeds``:
+    all rotor speeds [rad/s] (``vehicle.rotors`` order), needed when the joint carries an
+    airflow-dependent rotor (:func:`mavpin.aero.rotor.flow_rotors`)."""
     o = ops(V_k, R_sk, p_sk, t)
     F = o.zeros(6)
     if not vehicle.drag:
         return F
+    for i, rotor in enumerate(vehicle.rotors):
+        if rotor.parent_joint_id == joint_id and rotor.flow.depends_on_air:
+            if speeds is None:
+                raise ValueError(f"rotor {rotor.name!r} depends on the airflow (model "
+                                 f"{rotor.flow.model!r}): pass the rotor speeds")
+            F = F + rotor_flow_closed_form(rotor, speeds[i], V_k, R_sk, p_sk,
+                                           air_density=vehicle.air_density, wind=wind, t=t)
     for wing in vehicle.wings:
         if wing.parent_joint_id == joint_id:
             F = F + wing_wrench_closed_form(wing, V_k, R_sk, p_sk, air_density=vehicle.air_density,
@@ -93,7 +113,8 @@ def aero_wrench_on_joint(vehicle, joint_id: int, V_k, R_sk, p_sk=None, *, wind=N
 def aero_hooks(vehicle, wind=None, t=0.0, eps: float = AIRSPEED_EPS) -> dict:
     """``{joint_id: hook}`` for ``TreeDynamics`` (``hook(BodyMotion) -> F`` in ``{k}``, thesis order).
 
-    One hook per joint that carries a wing or a drag link; empty when ``vehicle.drag`` is
+    One hook per joint that carries a wing, a drag link or an airflow-dependent rotor (the hook
+    reads the rotor speeds from ``BodyMotion.speeds``); empty when ``vehicle.drag`` is
     ``False``. ``wind`` as in :func:`mavpin.wind.as_wind`; ``t`` [s] may be symbolic.
     """
     if not vehicle.drag:
@@ -103,15 +124,16 @@ def aero_hooks(vehicle, wind=None, t=0.0, eps: float = AIRSPEED_EPS) -> dict:
         validate_wing(wing)
     for drag in vehicle.body_drag:
         validate_body_drag(drag)
-    joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)})
+    joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag, *flow_rotors(vehicle))})
 
     def make(jid):
         def hook(m):
-            return aero_wrench_on_joint(vehicle, jid, m.V, m.R_s, m.p_s, wind=w, t=t, eps=eps)
+            return aero_wrench_on_joint(vehicle, jid, m.V, m.R_s, m.p_s, wind=w, t=t, eps=eps,
+                                        speeds=m.speeds)
         return hook
 
     return {jid: make(jid) for jid in joints}
 
 
 __all__ = ["frame_motion", "wrench_to_body", "wing_wrench_closed_form", "body_drag_closed_form",
-           "aero_wrench_on_joint", "aero_hooks"]
+           "rotor_flow_closed_form", "aero_wrench_on_joint", "aero_hooks"]

@@ -17,6 +17,7 @@ import pinocchio as pin
 from ..spatial import force_to_pin, motion_from_pin
 from ..wind import as_wind
 from .drag import body_drag_wrench, validate_body_drag
+from .rotor import flow_rotors, rotor_wrench_correction
 from .wing import AIRSPEED_EPS, validate_wing, wing_wrench
 
 
@@ -34,19 +35,26 @@ def _add(fext, model, fid, F_f):
     fext[frame.parentJoint] = fext[frame.parentJoint] + frame.placement.act(pin.Force(force_to_pin(F_f)))
 
 
-def aero_wrenches(vehicle, q, v, wind=None, t: float = 0.0, eps: float = AIRSPEED_EPS) -> pin.StdVec_Force:
-    """Aerodynamic (thesis §3.2.1) and body-drag (eq. 3.1.7) forces, one ``pin.Force`` per joint.
+def aero_wrenches(vehicle, q, v, wind=None, t: float = 0.0, eps: float = AIRSPEED_EPS,
+                  speeds=None) -> pin.StdVec_Force:
+    """Aerodynamic (thesis §3.2.1), body-drag (eq. 3.1.7) and rotor-airflow forces, one
+    ``pin.Force`` per joint.
 
     q, v : Pinocchio configuration and velocity (``docs/conventions.md``); wind : ``None``, a
     constant (3,) [m/s] in ``{s}``, a callable ``(p_world, t) -> (3,)`` or a
-    :class:`mavpin.wind.Wind`; t [s]. Each force is in the LOCAL frame of its joint, Pinocchio
-    order (linear first). All zero when ``vehicle.drag`` is ``False``.
+    :class:`mavpin.wind.Wind`; t [s]; speeds : the speeds [rad/s] of all rotors
+    (``vehicle.rotors`` order, :func:`mavpin.wrenches.rotor_speeds`), needed when a rotor's wrench
+    depends on the air — its force here is what the flow adds to ``C_i θ̇²``
+    (:func:`mavpin.aero.rotor.rotor_wrench_correction`; the thesis part is
+    :func:`mavpin.wrenches.rotor_external_forces`). Each force is in the LOCAL frame of its
+    joint, Pinocchio order (linear first). All zero when ``vehicle.drag`` is ``False``.
     """
     model = vehicle.model
     fext = pin.StdVec_Force()
     for _ in range(model.njoints):
         fext.append(pin.Force.Zero())
-    if not vehicle.drag or not (vehicle.wings or vehicle.body_drag):
+    flow = flow_rotors(vehicle)
+    if not vehicle.drag or not (vehicle.wings or vehicle.body_drag or flow):
         return fext
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -66,6 +74,15 @@ def aero_wrenches(vehicle, q, v, wind=None, t: float = 0.0, eps: float = AIRSPEE
         validate_body_drag(drag)
         V_f, wind_f = _frame_state(model, data, drag.frame_id, w, t)
         _add(fext, model, drag.frame_id, body_drag_wrench(drag, V_f, wind_f))
+    if flow:
+        if speeds is None:
+            raise ValueError(f"vehicle {vehicle.name!r}: rotors {[r.name for r in flow]} depend on the "
+                             "airflow; pass speeds= (rad/s, all rotors)")
+        index = {r.name: i for i, r in enumerate(vehicle.rotors)}
+        for r in flow:
+            V_r, wind_r = _frame_state(model, data, r.frame_id, w, t)
+            _add(fext, model, r.frame_id, rotor_wrench_correction(
+                r, float(speeds[index[r.name]]), V_r, wind_r, air_density=vehicle.air_density))
     return fext
 
 

@@ -9,15 +9,16 @@ missing, out of range or referring to an unknown joint/link is an error.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path, PureWindowsPath
 
 import numpy as np
 
 from .aero_table import read_table
+from .rotor_table import read_rotor_table
 from .attributes import check_keys, number, sign, string, vector
 from .grammar import MAX_LENGTH, MAX_SPEED
-from .types import AnalyticAero, Motor, RotorCoefficients, Servo, TableAero
+from .types import STATIC_FLOW, AnalyticAero, Motor, RotorCoefficients, RotorFlow, Servo, TableAero
 from .urdf_tree import UrdfTree, origin_matrix
 from .xml_extension import RawElement
 
@@ -48,6 +49,7 @@ class RotorSpec(RotorCoefficients):
     link: str
     T_link_r: np.ndarray
     element: RawElement
+    flow: RotorFlow = STATIC_FLOW
 
 
 @dataclass(frozen=True)
@@ -92,9 +94,14 @@ def _vehicle(el: RawElement):
             number(el, "gravity", "m/s²", default=DEFAULT_GRAVITY, nonnegative=True))
 
 
-def _rotor(el: RawElement, tree: UrdfTree) -> RotorSpec:
+ROTOR_FLOW_KEYS = ("model", "radius", "pitch", "profile_factor", "rotor_drag", "table", "table_outside")
+ROTOR_FLOW_APPLIES = {"radius": ("momentum", "table"), "pitch": ("momentum",),
+                      "profile_factor": ("momentum",), "table": ("table",), "table_outside": ("table",)}
+
+
+def _rotor(el: RawElement, tree: UrdfTree, air_density: float = DEFAULT_AIR_DENSITY) -> RotorSpec:
     check_keys(el, ("name", "joint", "link", "xyz", "rpy", "axis", "direction", "spin",
-                    "k_thrust", "k_drag", "speed_min", "speed_max"))
+                    "k_thrust", "k_drag", "speed_min", "speed_max", *ROTOR_FLOW_KEYS))
     name = string(el, "name")
     if ("joint" in el.attrs) == ("link" in el.attrs):
         raise el.error('give exactly one of joint="..." (rotor body on a joint) or link="..." '
@@ -139,9 +146,53 @@ def _rotor(el: RawElement, tree: UrdfTree) -> RotorSpec:
     if not speed_max > speed_min:
         raise el.error(f"{el.describe('speed_max')} must be greater than speed_min = {speed_min:g} "
                        "(rad/s)", el.attrs["speed_max"])
-    return RotorSpec(axis=axis, direction=direction, spin=spin, k_thrust=k_thrust, k_drag=k_drag,
+    spec = RotorSpec(axis=axis, direction=direction, spin=spin, k_thrust=k_thrust, k_drag=k_drag,
                      speed_min=speed_min, speed_max=speed_max, name=name, joint=jname, link=link,
                      T_link_r=T, element=el)
+    flow = _rotor_flow(el, spec, air_density)
+    return spec if flow is STATIC_FLOW else replace(spec, flow=flow)
+
+
+def _rotor_flow(el: RawElement, spec: RotorSpec, air_density: float) -> RotorFlow:
+    """The airflow model of a rotor (``model``, ``radius``, ``pitch``, ``profile_factor``,
+    ``rotor_drag``, ``table``, ``table_outside``; ``docs/vehicle-format.md``)."""
+    from ..aero.rotor import momentum_constants, rotor_table, thrust_and_torque_axes
+
+    model = string(el, "model", default="static", choices=("static", "momentum", "table"))
+    rotor_drag = number(el, "rotor_drag", "N·s²/(m·rad)", default=0.0, nonnegative=True)
+    for key, models in ROTOR_FLOW_APPLIES.items():
+        if key in el.attrs and model not in models:
+            of = " or ".join(f'model="{m}"' for m in models)
+            raise el.error(f'{el.describe(key)} does not apply to model="{model}"; it belongs to {of}',
+                           el.attrs[key])
+    for key in {"momentum": ("radius",), "table": ("radius", "table")}.get(model, ()):
+        if key not in el.attrs:
+            what = "the rotor radius in m" if key == "radius" else "a CSV file of J, CT, CP"
+            raise el.error(f'model="{model}" needs the attribute {key} ({what})')
+    if model == "static":
+        return STATIC_FLOW if rotor_drag == 0.0 else RotorFlow(rotor_drag=rotor_drag)
+    radius = number(el, "radius", "m", positive=True, bound=MAX_LENGTH)
+    _, kT, _, kQ = thrust_and_torque_axes(spec)
+    if not (kT > 0 and kQ > 0):
+        raise el.error(f'model="{model}" needs k_thrust and k_drag > 0 along the rotor axis (its '
+                       "still-air thrust and torque)", el.attrs.get("k_thrust"))
+    if model == "momentum":
+        pitch = number(el, "pitch", "m", default=radius, positive=True, bound=MAX_LENGTH)
+        K = number(el, "profile_factor", "", default=4.65, nonnegative=True, bound=100.0)
+        try:
+            momentum_constants(kT, kQ, radius, pitch, air_density)
+        except ValueError as e:
+            key = "pitch" if "pitch" in str(e).split(":")[0] else "radius"
+            raise el.error(f"rotor {spec.name!r}: {e}", el.attrs.get(key, radius)) from None
+        return RotorFlow("momentum", radius, pitch, K, rotor_drag)
+    fname = string(el, "table")
+    outside = string(el, "table_outside", default="clamp", choices=("clamp", "extrapolate"))
+    table = read_rotor_table(_table_path(el, fname, "table"), outside, el.label, el.line, el.file)
+    try:
+        rotor_table(table)
+    except ValueError as e:
+        raise el.error(str(e), fname) from None
+    return RotorFlow("table", radius, None, 4.65, rotor_drag, table)
 
 
 def _motor(el: RawElement, tree: UrdfTree, rotors: dict) -> tuple[str, str, Motor]:
@@ -251,7 +302,7 @@ def _wing(el: RawElement, tree: UrdfTree) -> WingSpec:
     return WingSpec(name, link, R, area, chord, span, aero, el)
 
 
-def _table_path(el: RawElement, fname: str) -> Path:
+def _table_path(el: RawElement, fname: str, key: str = "file") -> Path:
     """The table file ``fname`` of ``el``: relative to the vehicle file, and inside its folder
     (no absolute path, no ``..``, no symbolic link out of it), so that a vehicle file cannot
     make mavpin read, and quote in a message, an arbitrary file."""
@@ -260,16 +311,16 @@ def _table_path(el: RawElement, fname: str) -> Path:
             "(docs/vehicle-format.md)")
     win = PureWindowsPath(fname)
     if "\0" in fname or Path(fname).is_absolute() or fname.startswith("~") or win.drive or win.root:
-        raise el.error(f"{el.describe('file')} is an absolute path; {rule}", fname)
+        raise el.error(f"{el.describe(key)} is an absolute path; {rule}", fname)
     if ".." in Path(fname).parts or ".." in win.parts:
-        raise el.error(f"{el.describe('file')} leaves the folder of the vehicle file; {rule}", fname)
+        raise el.error(f"{el.describe(key)} leaves the folder of the vehicle file; {rule}", fname)
     path = base / fname
     try:
         inside = path.resolve().is_relative_to(base.resolve())
     except (OSError, RuntimeError):  # a symbolic-link loop
         inside = False
     if not inside:
-        raise el.error(f"{el.describe('file')} resolves (through a symbolic link) outside the folder "
+        raise el.error(f"{el.describe(key)} resolves (through a symbolic link) outside the folder "
                        f"of the vehicle file; {rule}", fname)
     return path
 
@@ -313,7 +364,7 @@ def read_extension(elements: list[RawElement], tree: UrdfTree) -> ExtensionSpec:
     rotors: dict[str, RotorSpec] = {}
     rotor_joints: dict[str, str] = {}
     for el in by_tag.get("rotor", []):
-        r = _rotor(el, tree)
+        r = _rotor(el, tree, rho)
         if r.name in rotors:
             raise el.error(f'rotor name "{r.name}" is declared twice; rotor names must be unique', r.name)
         if r.joint is not None and r.joint in rotor_joints:

@@ -170,7 +170,7 @@ def resolve_rotors(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec, mode: s
             placement=frozen_array(T), axis=frozen_array(r.axis), direction=r.direction,
             spin=r.spin, k_thrust=frozen_array(r.k_thrust), k_drag=frozen_array(r.k_drag),
             speed_min=r.speed_min, speed_max=r.speed_max, motor=ext.rotor_motors.get(r.name),
-            frame_id=int(fid)))
+            frame_id=int(fid), flow=r.flow))
     return tuple(out)
 
 

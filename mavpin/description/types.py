@@ -51,6 +51,55 @@ class Servo:
 
 
 @dataclass(frozen=True, slots=True)
+class RotorTable:
+    """A propeller's measured coefficients against advance ratio (``<mavpin:rotor table="...">``).
+
+    ``J`` (strictly increasing) the advance ratio ``V/(n D)``; ``CT``, ``CP`` the thrust and power
+    coefficients ``T/(ρ n² D⁴)``, ``P/(ρ n³ D⁵)`` (``n`` rev/s, ``D`` diameter [m]); ``outside``
+    what happens beyond the table (``"clamp"`` or ``"extrapolate"``, as for wing tables).
+    """
+
+    file: str
+    J: np.ndarray
+    CT: np.ndarray
+    CP: np.ndarray
+    outside: Literal["clamp", "extrapolate"] = "clamp"
+
+
+@dataclass(frozen=True, slots=True)
+class RotorFlow:
+    """How a rotor's thrust and torque depend on the air it turns in (:mod:`mavpin.aero.rotor`).
+
+    model : ``"static"`` (thesis eq. 3.1.5, ``k θ̇²`` whatever the flow), ``"momentum"``
+        (momentum theory with Glauert's inflow and a linear blade element) or ``"table"``
+        (``C_T(J)``, ``C_P(J)`` of a :class:`RotorTable`).
+    radius : rotor radius [m] (``momentum`` and ``table``; disc area ``π R²``).
+    pitch : geometric pitch [m] of a ``momentum`` rotor (its zero-thrust advance per turn).
+    profile_factor : ``K`` of the profile power ``P₀ = P₀,h (1 + K μ²)`` (``μ`` the advance ratio
+        in the disc plane), dimensionless.
+    rotor_drag : in-plane "rotor drag" coefficient ``c`` [N·s²/(m·rad)]: force ``−c θ̇ v_∥`` at the
+        hub against the in-plane airspeed ``v_∥`` (any model; 0 = none).
+    table : the coefficient table of a ``table`` rotor.
+    """
+
+    model: Literal["static", "momentum", "table"] = "static"
+    radius: float | None = None
+    pitch: float | None = None
+    profile_factor: float = 4.65
+    rotor_drag: float = 0.0
+    table: RotorTable | None = None
+
+    @property
+    def depends_on_air(self) -> bool:
+        """True when the wrench depends on the airflow (any model but plain ``static``)."""
+        return self.model != "static" or self.rotor_drag > 0.0
+
+
+STATIC_FLOW = RotorFlow()
+"""The thesis's rotor (eq. 3.1.5): thrust and torque ``∝ θ̇²`` in any airflow."""
+
+
+@dataclass(frozen=True, slots=True)
 class RotorCoefficients:
     """What a vehicle file states of a rotor's axis, thrust, drag and speed range, shared by the
     validated :class:`~mavpin.description.extension.RotorSpec` and the resolved :class:`Rotor`
@@ -93,6 +142,7 @@ class Rotor(RotorCoefficients):
     speed_min, speed_max : bounds of the rotor speed ``θ̇_i`` [rad/s].
     motor : its DC motor, if declared.
     frame_id : Pinocchio frame id of ``{ri}`` (an added operational frame).
+    flow : its airflow model (:class:`RotorFlow`; default the thesis's static rotor).
     """
 
     name: str
@@ -104,6 +154,7 @@ class Rotor(RotorCoefficients):
     placement: np.ndarray
     motor: Motor | None
     frame_id: int
+    flow: RotorFlow = STATIC_FLOW
 
 
 @dataclass(frozen=True, slots=True)
@@ -205,6 +256,6 @@ class JointInfo:
 
 
 __all__ = [
-    "frozen_array", "Motor", "Servo", "Rotor", "AnalyticAero", "TableAero", "Wing", "BodyDrag",
+    "frozen_array", "Motor", "Servo", "Rotor", "RotorFlow", "RotorTable", "STATIC_FLOW", "AnalyticAero", "TableAero", "Wing", "BodyDrag",
     "RotorMode", "JointInfo", "field",
 ]

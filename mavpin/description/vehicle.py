@@ -29,7 +29,8 @@ class Vehicle:
     joints : every non-root joint of ``model`` in Pinocchio order (rotor joints only in
         ``"bodies"`` mode).
     rotor_mode : Table 3.1 option the model was built with.
-    drag : whether body drag and wing aerodynamics are applied.
+    drag : whether the aerodynamics are applied: body drag, wings and the airflow dependence of
+        rotors (:mod:`mavpin.aero.rotor`); ``False`` leaves every rotor the thesis's static one.
     air_density [kg/m³]; gravity_world (3,) [m/s²] in ``{s}``.
     """
 
@@ -97,6 +98,18 @@ class Vehicle:
     def body_rotors(self) -> tuple[Rotor, ...]:
         """Rotors that are joints of the model (their speed is a joint velocity)."""
         return tuple(r for r in self.rotors if r.joint_id is not None)
+
+    @property
+    def flow_rotors(self) -> tuple[Rotor, ...]:
+        """Rotors whose wrench depends on the airflow (model ``momentum`` or ``table``, or rotor
+        drag), when the aerodynamics are on (``drag``); empty otherwise."""
+        return tuple(r for r in self.rotors if r.flow.depends_on_air) if self.drag else ()
+
+    @property
+    def has_aero(self) -> bool:
+        """Whether any airflow-dependent wrench applies: ``drag`` and wings, body drag or
+        :attr:`flow_rotors`."""
+        return bool(self.drag and (self.wings or self.body_drag or self.flow_rotors))
 
     @property
     def input_rotors(self) -> tuple[Rotor, ...]:

@@ -25,13 +25,15 @@ def external_forces(vehicle: Vehicle, q, v, omega_inputs=None, fext_extra=None, 
     """All external forces on the vehicle at state ``(q, v)``: rotors, aerodynamics, extras.
 
     ``wind`` is a constant world-frame wind vector [m/s] or a callable ``(p_world, t) -> (3,)``
-    (see :mod:`mavpin.wind`); it only matters for vehicles with wings or body drag.
+    (see :mod:`mavpin.wind`); it only matters for vehicles with wings, body drag or rotors whose
+    model depends on the airflow (:mod:`mavpin.aero.rotor`).
     """
-    fext = rotor_external_forces(vehicle, rotor_speeds(vehicle, v, omega_inputs))
-    if vehicle.drag and (vehicle.wings or vehicle.body_drag):
-        from ..aero.pinocchio_path import aero_wrenches  # wings and body drag
+    speeds = rotor_speeds(vehicle, v, omega_inputs)
+    fext = rotor_external_forces(vehicle, speeds)
+    if vehicle.has_aero:
+        from ..aero.pinocchio_path import aero_wrenches  # wings, body drag, rotors in moving air
 
-        fext = add_forces(fext, aero_wrenches(vehicle, q, v, wind=wind, t=t))
+        fext = add_forces(fext, aero_wrenches(vehicle, q, v, wind=wind, t=t, speeds=speeds))
     return add_forces(fext, fext_extra)
 
 
@@ -114,7 +116,7 @@ class ForwardDynamics:
         self._body_v = np.array([m.joints[vehicle.rotors[i].joint_id].idx_v for i in self._body], dtype=int)
         self._body_dir = np.array([float(vehicle.rotors[i].direction) for i in self._body])
         self._input = np.array([i for i, r in enumerate(vehicle.rotors) if r.joint_id is None], dtype=int)
-        self._aero = bool(vehicle.drag and (vehicle.wings or vehicle.body_drag))
+        self._aero = vehicle.has_aero
 
     def speeds(self, v, omega_inputs=None) -> np.ndarray:
         """Speeds of all rotors [rad/s] (``vehicle.rotors`` order): rotor bodies from ``v``, the
@@ -135,7 +137,7 @@ class ForwardDynamics:
         if self._aero:
             from ..aero.pinocchio_path import aero_wrenches
 
-            fa = aero_wrenches(self.vehicle, q, v, wind=self.wind, t=t)
+            fa = aero_wrenches(self.vehicle, q, v, wind=self.wind, t=t, speeds=w)
             rotor_joints = set(self._joints)
             for j in range(1, self.model.njoints):
                 fext[j].vector = (fa[j].vector + fext[j].vector) if j in rotor_joints else fa[j].vector

@@ -29,7 +29,8 @@ Inward: ``B_c = G_c V̇_c − [ad_{V_c}]ᵀ G_c V_c − E_c − Σ_k R_k`` (eqs.
 the reaction of child ``k`` ``R_k = −[Ad_{T_kc}]ᵀ B_k`` (Algorithm 1 lines 4, 7, 11, eq. 3.1.8),
 and the joint torque ``τ_c = S_cᵀ B_c`` (eq. 3.1.6, Algorithm 1 lines 3, 6, 10).
 External wrenches ``E_c``: rotor thrust and drag ``C_i θ̇_i²`` (eq. 3.1.5) of every rotor carried
-by body ``c``, wrenches from hooks (aerodynamics), and constant extra wrenches.
+by body ``c``, wrenches from hooks (aerodynamics of wings and body drag, and what the airflow adds
+to a rotor's wrench, :mod:`mavpin.aero.rotor`), and constant extra wrenches.
 """
 from __future__ import annotations
 
@@ -82,7 +83,8 @@ class RotorLoad:
 @dataclass(frozen=True, slots=True)
 class BodyMotion:
     """What a wrench hook sees of body ``k``: twist ``V`` in ``{k}``, orientation ``R_s`` of ``{k}``
-    in ``{s}``, pose ``T_b`` in ``{b}``, position ``p_s`` in ``{s}`` [m] (``None`` if not given)."""
+    in ``{s}``, pose ``T_b`` in ``{b}``, position ``p_s`` in ``{s}`` [m] (``None`` if not given), and
+    the speeds [rad/s] of all rotors (``vehicle.rotors`` order; for airflow-dependent rotors)."""
 
     body: int
     joint_id: int
@@ -90,6 +92,7 @@ class BodyMotion:
     R_s: Any
     T_b: Any
     p_s: Any = None
+    speeds: Any = None
 
 
 WrenchHook = Callable[[BodyMotion], Any]
@@ -216,7 +219,8 @@ class TreeDynamics:
         """``E_c`` of every body (index 0 = ``{b}``), gravity excluded: rotor wrenches ``C_i θ̇_i²``
         (eq. 3.1.5) plus ``hooks[joint_id](BodyMotion)`` plus constant ``fext[joint_id]``."""
         E = [o.zeros(6) for _ in range(self.n + 1)]
-        for r, w in zip(self.rotors, self.rotor_speeds(theta_dot, omega_inputs)):
+        speeds = self.rotor_speeds(theta_dot, omega_inputs)
+        for r, w in zip(self.rotors, speeds):
             E[r.body] = E[r.body] + lift(o, r.column) * (w * w)
         for jid, F in (fext or {}).items():
             E[jid - 1] = E[jid - 1] + lift(o, F)
@@ -227,7 +231,7 @@ class TreeDynamics:
                 c = jid - 1
                 R_s = R_sb @ T_b[c][0:3, 0:3]
                 p_s = None if p_sb is None else p_sb + R_sb @ T_b[c][0:3, 3]
-                F = hook(BodyMotion(c, jid, V[c], R_s, T_b[c], p_s))
+                F = hook(BodyMotion(c, jid, V[c], R_s, T_b[c], p_s, speeds))
                 E[c] = E[c] + F
         return E
 
