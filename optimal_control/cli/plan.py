@@ -219,7 +219,10 @@ def _bounds_from_args(args) -> tuple[dict, dict]:
     return ends["start"], ends["end"]
 
 
-def _problem_from_args(args):
+def _problem_from_args(args, plant=None):
+    """``(plant, problem)`` of the plan arguments ``args``; ``plant``: one already loaded with
+    these arguments' vehicle and plant options (a planner cache of ``mavpin sweep`` and
+    ``--starts`` reuses it), else it is loaded here."""
     from .. import targets
     from ..plant import load_plant
     from ..problem import OCProblem, ProblemError
@@ -249,8 +252,9 @@ def _problem_from_args(args):
         err = output_path_error(option, path, {".html", ".htm"} if option == "--html" else None) if path else None
         if err:
             raise ProblemError(err)
-    plant = load_plant(args.vehicle, speed_max=args.speed_max, wind=args.wind,
-                       failed_rotors=args.fail_rotor, actuation=args.actuation)
+    if plant is None:
+        plant = load_plant(args.vehicle, speed_max=args.speed_max, wind=args.wind,
+                           failed_rotors=args.fail_rotor, actuation=args.actuation)
     for option, vals in (("--joints-start", args.joints_start), ("--joints-target", args.joints_target)):
         if vals is not None and len(vals) != plant.n_joints:
             raise ProblemError(f"{option} has {len(vals)} values; vehicle {plant.name!r} has "
