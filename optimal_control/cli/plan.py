@@ -190,6 +190,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                               "then goes to stderr)")
     parser.add_argument("--no-replay", action="store_true",
                         help="skip the Pinocchio replay (the plan is then reported as not verified, exit 1)")
+    parser.add_argument("--starts", type=int, default=1, metavar="K",
+                        help="multi-start: solve from K initial guesses in parallel on Dask (the default "
+                             "guess and K-1 seeded perturbed ones: via points within ±5 m, extra attitude "
+                             "turns) and return the best verified plan, with a table of the starts and the "
+                             "spread of their objectives [%%] (default: 1, no Dask)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="seed of the perturbed guesses of --starts (default: 0)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="with --starts: use this running Dask scheduler (default: an embedded "
+                             "LocalCluster, one worker process per core)")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="with --starts: worker processes of the embedded cluster (default: one per core)")
 
 
 def _npz_path(path: str | None) -> str | None:
@@ -302,6 +314,8 @@ def run(args) -> int:
     from ..result import _jsonable
     from ..solve import Planner
 
+    if args.starts != 1 or args.scheduler or args.workers:
+        return _run_starts(args)
     try:
         plant, problem = _problem_from_args(args)
         print(f"building {args.transcription}/{args.solver} NLP for {plant.name} (N={args.intervals}, "
@@ -342,3 +356,82 @@ def run(args) -> int:
         stage_code = getattr(planner.transcription, "compile_status", "interpreted")
         print(json.dumps(_jsonable({**result.as_dict(), "stage_code": stage_code, "files": files}), indent=2))
     return 0 if (result.success and result.verified) else 1
+
+
+def _run_starts(args) -> int:
+    """``--starts K``: :func:`optimal_control.sweep.multistart.multi_start`; prints the starts'
+    table and the spread; the outputs (--csv, --npz, --html, --plot, --json) are the best plan's."""
+    from ..result import _jsonable
+    from ..sweep.multistart import MAX_STARTS, multi_start
+
+    if not 1 <= args.starts <= MAX_STARTS:
+        return refuse(NAME, f"--starts must be between 1 and {MAX_STARTS}, got {args.starts}")
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        return refuse(NAME, f"--workers must be between 1 and 1024, got {args.workers}")
+    if args.scheduler and args.workers:
+        return refuse(NAME, "--scheduler uses that cluster's workers: give no --workers with it")
+    if not 0 <= args.seed < 2**32:
+        return refuse(NAME, f"--seed must be between 0 and 2^32-1, got {args.seed}")
+    try:
+        plant, problem = _problem_from_args(args)  # every input checked before the cluster starts
+    except ValueError as exc:
+        return refuse(NAME, str(exc))
+    from ..sweep import ClusterError
+
+    out = sys.stderr if args.json else sys.stdout
+    print(f"{args.starts} starts of {args.transcription}/{args.solver} N={args.intervals} for {plant.name} on Dask ...",
+          file=sys.stderr, flush=True)
+    try:
+        ms = multi_start(args, args.starts, seed=args.seed, scheduler=args.scheduler, workers=args.workers,
+                         verify=not args.no_replay)
+    except ClusterError as exc:
+        return refuse(NAME, str(exc))
+    except KeyboardInterrupt:
+        print(f"mavpin {NAME}: interrupted", file=sys.stderr)
+        return 1
+    print(ms.table(), file=out)
+    print(ms.spread_line(), file=out)
+    best = ms.best_run
+    if best is None:
+        first = next((r for r in ms.runs if r.get("failures")), {"failures": "no start succeeded"})
+        print(f"NOT SOLVED: no start gave a verified plan (start {first.get('index', 0)}: {first['failures']})", file=out)
+        return 1
+    print(f"best (start {best['index']}, {best['guess']}): {best['summary']}", file=out)
+    files = {}
+    from mavpin.trajectory import Trajectory
+
+    traj = Trajectory.from_dict(best["trajectory"])
+    if args.csv:
+        files["csv"] = str(traj.to_csv(args.csv))
+    if args.npz:
+        files["npz"] = str(traj.to_npz(_npz_path(args.npz)))
+    if args.html:
+        from mavpin.viewer import Flight, ViewerError, write_html
+
+        try:
+            files["html"] = str(write_html(args.html, plant.vehicle, [Flight(traj, "plan")],
+                                           title=f"{plant.name}: best of {args.starts} starts"))
+        except ViewerError as exc:
+            return refuse(NAME, f"--html {args.html}: {exc}")
+    if args.plot:  # the figure needs the whole result: the best start solved once more here
+        from mavpin.plotting import save_figure
+
+        from .. import plots
+        from ..solve import Planner
+        from ..sweep.multistart import guess_for
+
+        planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
+                          integrator=args.integrator, steps=args.steps)
+        guess, _ = guess_for(problem, planner.N, best["index"], args.starts, args.seed)
+        files["plot"] = str(save_figure(plots.plan_figure(planner.solve(problem, guess)), args.plot))
+    for option, path in files.items():
+        print(f"wrote {path}", file=out)
+    if args.json:
+        starts = [{k: v for k, v in r.items() if k not in ("positions", "trajectory", "as_dict", "summary")}
+                  for r in ms.runs]
+        doc = {**best["as_dict"], "starts": starts, "best_start": best["index"],
+               "spread_percent": ms.spread_percent, "optima": [{"objective_over_hover": o, "starts": ix}
+                                                               for o, ix in ms.optima],
+               "compute": ms.compute, "wall_s": ms.wall_s, "files": files}
+        print(json.dumps(_jsonable(doc), indent=2))
+    return 0

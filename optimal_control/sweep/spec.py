@@ -58,7 +58,7 @@ MAX_PLANS = 32
 MAX_TRIMS = 32
 DESIGNS = ("grid", "random", "lhs")
 TOP_KEYS = ("vehicle", "out", "design", "parameter", "tasks", "figure")
-PLAN_FORBIDDEN = ("plot", "html", "csv", "npz", "json", "starts", "scheduler", "workers", "vehicle")
+PLAN_FORBIDDEN = ("plot", "html", "csv", "npz", "json", "starts", "seed", "scheduler", "workers", "vehicle")
 
 
 class SpecError(ValueError):
