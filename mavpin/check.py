@@ -186,20 +186,24 @@ def check_vehicle(vehicle, samples: int = 100, seed: int = 0, *, rtol: float = R
     ``perturb``: a relative error put into the closed form's body inertia (:func:`perturbed`),
     or a callable ``tree -> tree``, to show that the check fails when the closed form is wrong.
     ``hooks``: closed-form wrench hooks matching the vehicle's aerodynamics; by default
-    :func:`mavpin.aero.aero_hooks` (still air) when the vehicle has wings or body drag and was
-    loaded with ``drag=True`` — the Pinocchio side then uses :func:`mavpin.aero.aero_wrenches`.
+    :func:`mavpin.aero.aero_hooks` (still air) when the vehicle has wings, body drag or rotors
+    whose model depends on the airflow and was loaded with ``drag=True`` — the Pinocchio side then uses :func:`mavpin.aero.aero_wrenches`.
     """
     from .dynamics.recursive import TreeDynamics
 
     if samples < 1:
         raise ValueError(f"samples must be at least 1, got {samples}")
     notes = []
-    if vehicle.drag and (vehicle.wings or vehicle.body_drag) and hooks is None:
-        from .aero import aero_hooks  # wings and body drag, still air
+    if vehicle.has_aero and hooks is None:
+        from .aero import aero_hooks  # wings, body drag, rotors in moving air; still air
 
         hooks = aero_hooks(vehicle)
+        flow = vehicle.flow_rotors
         notes.append(f"aerodynamics included ({len(vehicle.wings)} wing(s), "
-                     f"{len(vehicle.body_drag)} body-drag link(s), still air)")
+                     f"{len(vehicle.body_drag)} body-drag link(s), {len(flow)} rotor(s) whose model "
+                     f"depends on the airflow"
+                     + (f": {', '.join(sorted({r.flow.model for r in flow}))}" if flow else "")
+                     + "; still air, the vehicle's own motion makes the airflow)")
     tree = TreeDynamics.from_vehicle(vehicle)
     if perturb is not None:
         tree = perturb(tree) if callable(perturb) else perturbed(tree, float(perturb))

@@ -215,7 +215,7 @@ def body_wrench(vehicle, q, fext) -> np.ndarray:
 def _aero_wrench_b(vehicle, q, v, wind, t) -> np.ndarray:
     from .aero.pinocchio_path import aero_wrenches
 
-    return body_wrench(vehicle, q, aero_wrenches(vehicle, q, v, wind=wind, t=t))
+    return body_wrench(vehicle, q, aero_wrenches(vehicle, q, v, wind=wind, t=t, rotors=False))
 
 
 def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
@@ -297,7 +297,8 @@ def _kinematics(vehicle, q, v, joints, rotors: bool):
 
 
 def _aero_in_body(vehicle, t, q, v, wind, kin=None) -> np.ndarray | None:
-    """Wing and body-drag wrench in ``{b}`` (N, 6), thesis order, at every output time: the joint
+    """Wing and body-drag wrench in ``{b}`` (N, 6), thesis order, at every output time (what the
+    airflow adds to the rotors' wrenches is in the rotor wrenches, :func:`_rotor_flow`): the joint
     kinematics from Pinocchio (one workspace), the wrenches from the closed-form hooks mapped over
     all times in one CasADi call. ``None`` when the wind is not CasADi-aware (caller falls back)."""
     import casadi as ca
@@ -313,7 +314,7 @@ def _aero_in_body(vehicle, t, q, v, wind, kin=None) -> np.ndarray | None:
     for i, j in enumerate(joints):
         Vs, Rs, ps, ts = ca.SX.sym("V", 6), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("t")
         try:
-            F = aero_wrench_on_joint(vehicle, j, Vs, Rs, ps, wind=w, t=ts)
+            F = aero_wrench_on_joint(vehicle, j, Vs, Rs, ps, wind=w, t=ts, rotors=False)
         except (TypeError, ValueError, NotImplementedError, RuntimeError):
             return None
         f = ca.Function("aero", [Vs, Rs, ps, ts], [F]).map(N)
@@ -323,6 +324,54 @@ def _aero_in_body(vehicle, t, q, v, wind, kin=None) -> np.ndarray | None:
         R, pk = _relative(T[i], T_sb)
         out[:, :3] += np.einsum("nji,nj->ni", R, F_k[:, :3] - np.cross(pk, F_k[:, 3:]))
         out[:, 3:] += np.einsum("nji,nj->ni", R, F_k[:, 3:])
+    return out
+
+
+def _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr) -> dict:
+    """Add what the airflow adds to each airflow-dependent rotor's wrench (:mod:`mavpin.aero.rotor`)
+    to ``wr`` (N, n_rotors, 6) in ``{b}``, thesis order, and return ``{rotor index: torque Q (N,)}``
+    [N·m] of those rotors (the load a massless rotor's motor balances). Evaluated with one CasADi
+    function per rotor mapped over all output times; per row in numpy when the wind is not
+    CasADi-aware."""
+    import casadi as ca
+
+    from .aero.hooks import frame_motion, rotor_flow_closed_form
+    from .aero.rotor import rotor_loads
+    from .wind import as_wind
+
+    flow = vehicle.flow_rotors
+    if not flow:
+        return {}
+    w = as_wind(wind)
+    index = {r.name: i for i, r in enumerate(vehicle.rotors)}
+    joints = sorted({r.parent_joint_id for r in flow})
+    T_sb, _, V, T = _kinematics(vehicle, q, v, joints, False)
+    N = len(t)
+    rho = vehicle.air_density
+    out = {}
+    for r in flow:
+        i, j = index[r.name], joints.index(r.parent_joint_id)
+        args = [ca.SX.sym("w"), ca.SX.sym("V", 6), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("t")]
+
+        def loads(ws, Vs, Rs, ps, ts, o_wind=w):
+            F = rotor_flow_closed_form(r, ws, Vs, Rs, ps, air_density=rho, wind=o_wind, t=ts)
+            V_r, wind_r = frame_motion(Vs, Rs, ps, r.placement, o_wind, ts)
+            return F, rotor_loads(r, ws, V_r, wind_r, air_density=rho)["torque"]
+
+        try:
+            f = ca.Function("flow", args, list(loads(*args))).map(N)
+            F_k, Q = f(speeds_all[:, i][None, :], V[j].T, np.hstack(list(T[j, :, :3, :3])), T[j, :, :3, 3].T,
+                       np.asarray(t, float)[None, :])
+            F_k, Q = np.asarray(F_k).T, np.asarray(Q).ravel()
+        except (TypeError, ValueError, NotImplementedError, RuntimeError):
+            F_k, Q = np.zeros((N, 6)), np.zeros(N)
+            for k in range(N):
+                Fk, Qk = loads(float(speeds_all[k, i]), V[j, k], T[j, k, :3, :3], T[j, k, :3, 3].copy(), float(t[k]))
+                F_k[k], Q[k] = np.asarray(Fk, float).ravel(), float(Qk)
+        R, pk = _relative(T[j], T_sb)
+        wr[:, i, :3] += np.einsum("nji,nj->ni", R, F_k[:, :3] - np.cross(pk, F_k[:, 3:]))
+        wr[:, i, 3:] += np.einsum("nji,nj->ni", R, F_k[:, 3:])
+        out[i] = Q
     return out
 
 
@@ -371,10 +420,13 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
                 aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k])
         else:
             aero[:] = a
+    flow_torque = _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr)
     for i, r in enumerate(vehicle.rotors):
         w = speeds_all[:, i]
         if r.joint_id is not None:
             torque = r.direction * tau_full[:, m.joints[r.joint_id].idx_v]
+        elif i in flow_torque:
+            torque = flow_torque[i]
         else:
             torque = float(r.axis @ (r.k_drag * r.axis)) * w ** 2
         p_mech[:, i] = torque * w
@@ -429,7 +481,7 @@ def record_outputs(vehicle, t, q, v, controls, wind, *, method, success, message
     volts = np.full((N, len(actuators)), np.nan)
     p_el = np.full((N, len(actuators)), np.nan)
     amps = np.full((N, len(actuators)), np.nan)
-    has_aero = vehicle.drag and (vehicle.wings or vehicle.body_drag)
+    has_aero = bool(vehicle.drag and (vehicle.wings or vehicle.body_drag))
     coeff = [r.thrust_wrench_coefficient() for r in vehicle.rotors]
     with np.errstate(over="ignore", invalid="ignore"):  # a diverged run records inf
         if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):

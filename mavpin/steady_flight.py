@@ -14,8 +14,10 @@ with zero angular velocity and every joint at rest except the spinning rotors:
   :func:`mavpin.aero.hooks.aero_hooks`) is zero, ``V̇_b = 0``, with all joint accelerations zero
   and ``V_b = (0, R_sbᵀ v_s)``. Bounds: rotor speed limits (and the URDF velocity limit of a
   rotor's joint, :func:`mavpin.wrenches.rotor_speed_bounds`), joint limits, motor voltage and
-  current limits (eq. 3.1.22), joint efforts (rotor joints too). Objective: rotor mechanical power
-  ``Σ (r_iᵀ K_d r_i) θ̇_i³`` [W] (the drag torque times the speed, eq. 3.1.5).
+  current limits (eq. 3.1.22), joint efforts (rotor joints too). Objective: the rotors' shaft
+  power ``Σ Q_i θ̇_i`` [W] — the drag torque times the speed, ``Σ (r_iᵀ K_d r_i) θ̇_i³`` for the
+  thesis's static rotors (eq. 3.1.5), the airflow-dependent torque of a ``momentum`` or ``table``
+  rotor (:mod:`mavpin.aero.rotor`: at least thrust × axial speed plus the induced power).
 
 A result never claims more than it got: ``success`` needs IPOPT's ``Solve_Succeeded`` (hover:
 the hover solution's own feasibility) **and** the residual acceleration ``‖a‖∞`` of the
@@ -50,8 +52,13 @@ class TrimResult:
     ``vehicle.input_rotors`` (``None`` if none); joint_torques (nv − 6,) that hold it (rotor
     bodies: ``direction ·`` motor torque); rotor_speeds in ``vehicle.rotors`` order; joint_angles
     of the non-rotor joints by name; angle_of_attack of ``{b}``: ``atan2(−v_z, v_x)`` of the body
-    velocity (air from below is positive); power ``Σ k_d θ̇³`` and hover_power the same at hover
-    (``power_saved = 1 − power/hover_power``); residual: Pinocchio ``‖a‖∞``; voltages of the
+    velocity (air from below is positive); power: the rotors' shaft power ``Σ Q_i θ̇_i`` [W]
+    (:func:`shaft_power`) and hover_power the same at hover (``power_saved = 1 − power/hover_power``;
+    in still air every rotor model is the static one, so hover_power is ``Σ k_d θ̇³``);
+    power_breakdown: that power split into ``axial`` (thrust × axial speed), ``induced`` and
+    ``profile`` (momentum rotors) and ``static`` (rotors whose model does not split it: static and
+    table rotors, or any rotor with ``drag=False``) [W]; electrical_power ``Σ u i`` [W] of the rotor
+    motors (``None`` unless every rotor has a motor); residual: Pinocchio ``‖a‖∞``; voltages of the
     motors by name (eq. 3.1.22); violations: the limits broken (empty if none).
     """
 
@@ -77,6 +84,8 @@ class TrimResult:
     violations: tuple[str, ...]
     solver_status: str
     iterations: int
+    power_breakdown: dict | None = None
+    electrical_power: float | None = None
 
     @property
     def power_saved(self) -> float:
@@ -108,13 +117,34 @@ class TrimResult:
                 "joint_torques": self.joint_torques.tolist() if ok else None,
                 "power": self.power if ok else None, "hover_power": self.hover_power,
                 "power_saved": self.power_saved if ok else None,
+                "power_breakdown": self.power_breakdown if ok else None,
+                "electrical_power": self.electrical_power if ok else None,
                 "residual": self.residual if ok else None, "voltages": self.voltages if ok else None,
                 "violations": list(self.violations), "solver_status": self.solver_status,
                 "iterations": self.iterations}
 
 
+def shaft_power_terms(vehicle: Vehicle, tree, R_sb, V_b, theta, theta_dot, omega_inputs=None) -> dict:
+    """The rotors' shaft power ``Σ Q_i θ̇_i`` [W] at a closed-form state in calm air, and its split:
+    ``{"total", "axial", "induced", "profile", "static"}`` (module docstring; numpy or CasADi)."""
+    from .aero.hooks import rotor_loads_on_tree
+
+    loads = rotor_loads_on_tree(vehicle, tree, R_sb, V_b, theta, theta_dot, omega_inputs)
+    out = {"total": 0.0, "axial": 0.0, "induced": 0.0, "profile": 0.0, "static": 0.0}
+    for L in loads:
+        out["total"] = out["total"] + L["shaft_power"]
+        if "power_induced" in L:
+            out["axial"] = out["axial"] + L["power_axial"]
+            out["induced"] = out["induced"] + L["power_induced"]
+            out["profile"] = out["profile"] + L["power_profile"]
+        else:
+            out["static"] = out["static"] + L["shaft_power"]
+    return out
+
+
 def rotor_power(vehicle: Vehicle, speeds):
-    """``Σ (r_iᵀ K_d r_i) θ̇_i³`` [W]: the rotors' drag torque times speed (numpy or CasADi)."""
+    """``Σ (r_iᵀ K_d r_i) θ̇_i³`` [W]: the static rotors' drag torque times speed (numpy or CasADi);
+    the shaft power of any rotor in still air (hover)."""
     out = 0
     for r, w in zip(vehicle.rotors, [speeds[i] for i in range(vehicle.n_rotors)]):
         out = out + float(r.axis @ (r.k_drag * r.axis)) * w * w * w
@@ -195,6 +225,7 @@ def _nlp(vehicle: Vehicle, layout: _Layout, v_s: np.ndarray, hover_power: float)
     theta, theta_dot, om = layout.joint_vectors(speeds, angles)
     theta, theta_dot = ca.vertcat(*theta, ca.SX(0, 1)), ca.vertcat(*theta_dot, ca.SX(0, 1))
     om = ca.vertcat(*om) if om else None
+    power = shaft_power_terms(vehicle, tree, R, V_b, theta, theta_dot, om)["total"]
     Vd, tau = tree.hybrid(R, V_b, theta, theta_dot, ca.DM.zeros(tree.n), om,
                           aero_hooks(vehicle), None, ca.DM.zeros(3))
     limits, labels = [], []
@@ -213,7 +244,7 @@ def _nlp(vehicle: Vehicle, layout: _Layout, v_s: np.ndarray, hover_power: float)
             limits += [tau[k] - j.effort, -tau[k] - j.effort]
             labels += [f"{j.name}: effort limit"] * 2
     g_lim = ca.vertcat(*limits) if limits else ca.SX(0, 1)
-    J = rotor_power(vehicle, speeds) / hover_power
+    J = power / hover_power
     return z, Vd, tau, g_lim, labels, J
 
 
@@ -346,13 +377,26 @@ def _finish(vehicle, layout, z, v_s, speed, climb, solver_ok, msg, status, iters
     feasible = success and not violations
     if success and violations:
         msg += "; breaks " + "; ".join(violations)
-    vb = VehicleState.from_pin(vehicle, q, v).V_b[3:6]  # linear velocity in {b}
+    state = VehicleState.from_pin(vehicle, q, v)
+    vb = state.V_b[3:6]  # linear velocity in {b}
+    from .dynamics.recursive import TreeDynamics
+
+    tree = TreeDynamics.from_vehicle(vehicle)
+    terms = {k: float(x) for k, x in shaft_power_terms(vehicle, tree, state.R_sb, state.V_b, state.theta,
+                                                        state.theta_dot, om).items()}
+    motors = [r.motor for r in vehicle.rotors if r.motor is not None]
+    electrical = None
+    if vehicle.rotors and len(motors) == vehicle.n_rotors:
+        from .motor import current_from_voltage as _current
+
+        electrical = float(sum(voltages[r.name] * _current(r.motor, voltages[r.name], w)
+                               for r, w in zip(vehicle.rotors, speeds)))
     return TrimResult(
         vehicle.name, float(speed), float(climb), success, feasible, msg, float(roll), float(pitch),
         float(np.arctan2(-vb[2], vb[0])) if speed > 0 else 0.0, np.asarray(speeds, float).copy(),
         {j.name: float(a_) for j, a_ in zip(layout.others, angles)}, tau[6:].copy(), q, v, om,
-        float(rotor_power(vehicle, speeds)), hover_power, residual, voltages, violations, status,
-        int(iters))
+        terms["total"], hover_power, residual, voltages, violations, status,
+        int(iters), {k: x for k, x in terms.items() if k != "total"}, electrical)
 
 
 def _limit_violations(vehicle, layout, speeds, angles, tau, voltages, v, tol=1e-9) -> list[str]:
@@ -398,4 +442,4 @@ def _limit_violations(vehicle, layout, speeds, angles, tau, voltages, v, tol=1e-
 
 
 
-__all__ = ["trim", "TrimResult", "rotor_power", "attitude", "RESIDUAL_TOL"]
+__all__ = ["trim", "TrimResult", "rotor_power", "shaft_power_terms", "attitude", "RESIDUAL_TOL"]

@@ -13,6 +13,24 @@ import numpy as np
 from .description.vehicle import Vehicle
 
 
+def _flow_row(r, vehicle) -> dict:
+    """The rotor's airflow model (``RotorFlow``) as a JSON-ready dict; ``applied`` is false when the
+    vehicle was loaded with ``drag=False`` (every rotor is then the static one)."""
+    f = r.flow
+    row = {"name": f.model, "applied": bool(vehicle.drag) or not f.depends_on_air,
+           "rotor_drag": f.rotor_drag}
+    if f.model == "momentum":
+        from .aero.rotor import momentum_constants, thrust_and_torque_axes
+
+        _, kT, _, kQ = thrust_and_torque_axes(r)
+        c = momentum_constants(kT, kQ, f.radius, f.pitch, vehicle.air_density)
+        row.update(radius=f.radius, pitch=f.pitch, profile_factor=f.profile_factor,
+                   figure_of_merit=c["figure_of_merit"])
+    elif f.model == "table":
+        row.update(radius=f.radius, table=f.table.file, table_outside=f.table.outside)
+    return row
+
+
 def _rotor_rows(vehicle: Vehicle, hover_speeds) -> list[dict]:
     from .wrenches import rotor_poses_in_body
 
@@ -26,6 +44,7 @@ def _rotor_rows(vehicle: Vehicle, hover_speeds) -> list[dict]:
             "speed_min": r.speed_min, "speed_max": r.speed_max,
             "hover_speed": float(w), "motor": None if r.motor is None else {
                 "resistance": r.motor.resistance, "torque_constant": r.motor.torque_constant},
+            "model": _flow_row(r, vehicle),
         })
     return rows
 

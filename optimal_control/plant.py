@@ -374,7 +374,7 @@ class Plant:
         G_T = np.asarray(composite_inertia(vehicle), dtype=float)  # neutral joints, thesis order
         mass = float(G_T[3, 3])
         rotors = vehicle.rotors
-        aero = bool(vehicle.drag and (vehicle.wings or vehicle.body_drag))
+        aero = vehicle.has_aero
         G_b = _denoise(G_T)
         K = _denoise(allocation_matrix(vehicle))
         com = _denoise(np.asarray(lie.unskew(G_T[0:3, 3:6]), dtype=float).ravel() / mass, scale=1.0)  # m [c]

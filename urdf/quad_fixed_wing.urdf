@@ -157,10 +157,13 @@
   </joint>
 
   <!-- Rotor coefficients: thesis Table 4.1; spin eps_i = (-1)^i. -->
-  <mavpin:rotor name="rotor1" joint="rotor1_joint" spin="-1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197"/>
-  <mavpin:rotor name="rotor2" joint="rotor2_joint" spin="1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197"/>
-  <mavpin:rotor name="rotor3" joint="rotor3_joint" spin="-1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197"/>
-  <mavpin:rotor name="rotor4" joint="rotor4_joint" spin="1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197"/>
+  <!-- Rotors in moving air: model="momentum" (docs/aerodynamics.md) with a 10 x 4.7 in propeller
+       (radius 0.127 m, pitch 0.119 m; chosen), so that forward flight and climb cost the power they
+       do (thrust x axial speed + induced + profile) instead of the static k_d w^3. -->
+  <mavpin:rotor name="rotor1" joint="rotor1_joint" spin="-1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197" model="momentum" radius="0.127" pitch="0.119"/>
+  <mavpin:rotor name="rotor2" joint="rotor2_joint" spin="1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197" model="momentum" radius="0.127" pitch="0.119"/>
+  <mavpin:rotor name="rotor3" joint="rotor3_joint" spin="-1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197" model="momentum" radius="0.127" pitch="0.119"/>
+  <mavpin:rotor name="rotor4" joint="rotor4_joint" spin="1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" speed_max="1047.197" model="momentum" radius="0.127" pitch="0.119"/>
 
   <!--
     Wing coefficients (Beard & McLain, Small Unmanned Aircraft, 2012, ch. 4 model; mavpin:analytic):

@@ -22,14 +22,16 @@ kinematics. When ``vehicle.drag`` is ``False`` no wrench is applied (empty hooks
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from .. import lie
 from ..backend import lift, ops
-from ..description.types import BodyDrag, Wing
+from ..description.types import STATIC_FLOW, BodyDrag, Wing
 from ..wind import as_wind
 from .drag import body_drag_wrench, validate_body_drag
-from .rotor import flow_rotors, rotor_wrench_correction
+from .rotor import flow_rotors, rotor_loads, rotor_wrench_correction
 from .wing import AIRSPEED_EPS, validate_wing, wing_wrench
 
 
@@ -83,17 +85,41 @@ def rotor_flow_closed_form(rotor, speed, V_k, R_sk, p_sk=None, *, air_density: f
                           rotor.placement)
 
 
+def rotor_loads_on_tree(vehicle, tree, R_sb, V_b, theta, theta_dot, omega_inputs=None, p_sb=None, *,
+                       wind=None, t=0.0) -> list[dict]:
+    """:func:`mavpin.aero.rotor.rotor_loads` of every rotor (``vehicle.rotors`` order) at a state of
+    the closed form ``tree`` (:class:`~mavpin.dynamics.recursive.TreeDynamics`): thrust, torque,
+    shaft power and its split, from the hub's motion (eq. 3.1.10 and the rotor placement) in the
+    wind. A rotor that is not airflow-dependent on this vehicle (``static``, or ``vehicle.drag``
+    off) gets the static loads ``k_T θ̇²``, ``k_Q θ̇²``."""
+    o = ops(R_sb, V_b, theta, theta_dot, p_sb, t)
+    T_b, V = tree.kinematics(theta, theta_dot, V_b)
+    speeds = tree.rotor_speeds(theta_dot, omega_inputs)
+    flow = {r.name for r in flow_rotors(vehicle)}
+    R_sb = lift(o, R_sb)
+    out = []
+    for r, w in zip(vehicle.rotors, speeds):
+        c = r.parent_joint_id - 1
+        R_s = R_sb @ T_b[c][0:3, 0:3]
+        p_s = None if p_sb is None else lift(o, p_sb) + R_sb @ T_b[c][0:3, 3]
+        V_r, wind_r = frame_motion(V[c], R_s, p_s, r.placement, wind, t)
+        rotor = r if r.name in flow else replace(r, flow=STATIC_FLOW)
+        out.append(rotor_loads(rotor, w, V_r, wind_r, air_density=vehicle.air_density))
+    return out
+
+
 def aero_wrench_on_joint(vehicle, joint_id: int, V_k, R_sk, p_sk=None, *, wind=None, t=0.0,
-                         eps: float = AIRSPEED_EPS, speeds=None):
+                         eps: float = AIRSPEED_EPS, speeds=None, rotors: bool = True):
     """Sum of the wing, body-drag and rotor-airflow wrenches carried by Pinocchio joint
     ``joint_id``, in its frame, thesis order (zero if ``vehicle.drag`` is ``False``). ``speeds``:
     all rotor speeds [rad/s] (``vehicle.rotors`` order), needed when the joint carries an
-    airflow-dependent rotor (:func:`mavpin.aero.rotor.flow_rotors`)."""
+    airflow-dependent rotor (:func:`mavpin.aero.rotor.flow_rotors`); ``rotors=False`` leaves the
+    rotors out (wings and body drag only)."""
     o = ops(V_k, R_sk, p_sk, t)
     F = o.zeros(6)
     if not vehicle.drag:
         return F
-    for i, rotor in enumerate(vehicle.rotors):
+    for i, rotor in enumerate(vehicle.rotors if rotors else ()):
         if rotor.parent_joint_id == joint_id and rotor.flow.depends_on_air:
             if speeds is None:
                 raise ValueError(f"rotor {rotor.name!r} depends on the airflow (model "
@@ -136,4 +162,4 @@ def aero_hooks(vehicle, wind=None, t=0.0, eps: float = AIRSPEED_EPS) -> dict:
 
 
 __all__ = ["frame_motion", "wrench_to_body", "wing_wrench_closed_form", "body_drag_closed_form",
-           "rotor_flow_closed_form", "aero_wrench_on_joint", "aero_hooks"]
+           "rotor_flow_closed_form", "rotor_loads_on_tree", "aero_wrench_on_joint", "aero_hooks"]

@@ -36,7 +36,7 @@ def _add(fext, model, fid, F_f):
 
 
 def aero_wrenches(vehicle, q, v, wind=None, t: float = 0.0, eps: float = AIRSPEED_EPS,
-                  speeds=None) -> pin.StdVec_Force:
+                  speeds=None, rotors: bool = True) -> pin.StdVec_Force:
     """Aerodynamic (thesis §3.2.1), body-drag (eq. 3.1.7) and rotor-airflow forces, one
     ``pin.Force`` per joint.
 
@@ -47,13 +47,14 @@ def aero_wrenches(vehicle, q, v, wind=None, t: float = 0.0, eps: float = AIRSPEE
     depends on the air — its force here is what the flow adds to ``C_i θ̇²``
     (:func:`mavpin.aero.rotor.rotor_wrench_correction`; the thesis part is
     :func:`mavpin.wrenches.rotor_external_forces`). Each force is in the LOCAL frame of its
-    joint, Pinocchio order (linear first). All zero when ``vehicle.drag`` is ``False``.
+    joint, Pinocchio order (linear first). All zero when ``vehicle.drag`` is ``False``;
+    ``rotors=False``: wings and body drag only.
     """
     model = vehicle.model
     fext = pin.StdVec_Force()
     for _ in range(model.njoints):
         fext.append(pin.Force.Zero())
-    flow = flow_rotors(vehicle)
+    flow = flow_rotors(vehicle) if rotors else ()
     if not vehicle.drag or not (vehicle.wings or vehicle.body_drag or flow):
         return fext
     q = np.asarray(q, dtype=float)

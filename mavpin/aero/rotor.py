@@ -77,7 +77,7 @@ from .table import _mv, _pchip_slopes, hermite_weights
 
 NEWTON_STEPS = 8
 """Newton steps on the momentum equation (6 reach rounding on ``2·10⁵`` random states)."""
-INFLOW_EPS = 1e-6
+INFLOW_EPS = 1e-9
 """Regularisation ``ε`` [m/s] of the inflow speed ``U`` (relative effect ``≲ ε²/v_h²``)."""
 SPEED_EPS = 1e-3
 """Regularisation ``Ω_ε`` [rad/s] of the advance ratio of a table rotor at ``Ω → 0``."""
@@ -107,14 +107,14 @@ def momentum_constants(k_thrust: float, k_torque: float, radius: float, pitch: f
     fm = k_thrust * beta / k_torque if k_torque > 0 else math.inf
     if not k_thrust > 0:
         raise ValueError("a momentum rotor needs k_thrust > 0 along its axis")
-    if not advance > beta:
-        raise ValueError(f"pitch = {pitch:g} m is too small for this rotor: its zero-thrust advance "
-                         f"pitch/2π = {advance:.4g} m/rad must exceed the hover inflow per radian "
-                         f"β = sqrt(k_thrust/(2 ρ π R²)) = {beta:.4g} m/rad (a larger pitch or radius)")
     if fm > 1.0 + 1e-12:
         raise ValueError(f"k_thrust, k_drag and radius = {radius:g} m give a hover figure of merit "
                          f"k_thrust·β/k_drag = {fm:.4g} > 1: the rotor would hover on less power than "
                          "momentum theory's ideal induced power; check the radius (m) or k_drag")
+    if not advance > beta:
+        raise ValueError(f"pitch = {pitch:g} m is too small for this rotor: its zero-thrust advance "
+                         f"pitch/2π = {advance:.4g} m/rad must exceed the hover inflow per radian "
+                         f"β = sqrt(k_thrust/(2 ρ π R²)) = {beta:.4g} m/rad (a larger pitch or radius)")
     a2 = k_thrust / (advance - beta)
     return {"a1": k_thrust + a2 * beta, "a2": a2, "beta": beta, "c0": max(k_torque - k_thrust * beta, 0.0),
             "area": area, "figure_of_merit": fm}

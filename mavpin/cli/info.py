@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -18,6 +19,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_json_argument(parser, "the summary (mavpin.summary.vehicle_summary) instead of tables")
 
 
+def _model_text(m: dict) -> str:
+    """``momentum R 0.127 m, pitch 0.119 m, FM 0.94`` and the like (docs/aerodynamics.md)."""
+    text = m["name"]
+    if m["name"] == "momentum":
+        text += f" R {m['radius']:g} m, pitch {m['pitch']:g} m, FM {m['figure_of_merit']:.2f}"
+    elif m["name"] == "table":
+        text += f" R {m['radius']:g} m, {Path(m['table']).name}"
+    if m["rotor_drag"]:
+        text += f", rotor drag {m['rotor_drag']:g}"
+    if not m["applied"]:
+        text += " (off: drag=False)"
+    return text
+
+
 def _print(s: dict) -> None:
     print(f"vehicle   {s['name']}  ({s['source']})")
     print(f"rotors    {len(s['rotors'])} ({s['rotor_mode']} mode);  nq = {s['nq']}, nv = {s['nv']}")
@@ -29,7 +44,7 @@ def _print(s: dict) -> None:
         print("joints    " + ", ".join(f"{j['name']} ({j['role']})" for j in s["joints"]))
     print()
     hdr = f"{'rotor':<14}{'kind':<6}{'position in {b} [m]':<28}{'axis in {b}':<24}{'spin':>5}" \
-          f"{'k_thrust':>11}{'k_drag':>11}{'max [rad/s]':>12}{'hover [rad/s]':>14}"
+          f"{'k_thrust':>11}{'k_drag':>11}{'max [rad/s]':>12}{'hover [rad/s]':>14}  model"
     print(hdr)
     print("-" * len(hdr))
     for r in s["rotors"]:
@@ -37,7 +52,7 @@ def _print(s: dict) -> None:
         ax = "(" + ", ".join(f"{x:+.3f}" for x in r["axis_b"]) + ")"
         print(f"{r['name']:<14}{r['kind']:<6}{pos:<28}{ax:<24}{r['spin']:>+5d}"
               f"{max(r['k_thrust']):>11.3e}{max(r['k_drag']):>11.3e}"
-              f"{r['speed_max']:>12.1f}{r['hover_speed']:>14.2f}")
+              f"{r['speed_max']:>12.1f}{r['hover_speed']:>14.2f}  {_model_text(r['model'])}")
     if s["wings"]:
         print()
         for w in s["wings"]:

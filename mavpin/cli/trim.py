@@ -19,7 +19,9 @@ air), zero angular velocity, rotors at constant speed, tilt/wing joints at rest.
 hover (mavpin.wrenches.hover). For V > 0 CasADi/IPOPT finds roll, pitch (R_sb = Rot(y, pitch)
 Rot(x, roll); a positive pitch lowers the nose), rotor speeds [rad/s] and joint angles [rad]
 with zero body acceleration (closed-form dynamics with wing aerodynamics), within rotor, joint
-and motor limits, minimising the rotor power sum(k_d w^3) [W]. The trim is re-checked with the
+and motor limits, minimising the rotors' shaft power sum(Q w) [W] (Q the rotor torque: k_d w^2
+for a static rotor, from the airflow for a momentum or table rotor, docs/aerodynamics.md; the
+power is printed with its split into axial, induced and profile parts). The trim is re-checked with the
 Pinocchio dynamics: success needs IPOPT to converge and a residual acceleration <= 1e-8.
 The body angle of attack is atan2(-v_z, v_x) of the velocity in {b} (x forward, z up).
 Rotor joints: a rotor's speed is bounded by its joint's <limit velocity> as well as by its
@@ -53,7 +55,7 @@ def _print(r) -> None:
           f"{'' if not r.success else (', within limits' if r.feasible else ', OUTSIDE LIMITS')}")
     print(f"                 {r.message}")
     if not r.success:
-        print(f"hover power      {r.hover_power:.4f} W (sum k_d w^3)")
+        print(f"hover power      {r.hover_power:.4f} W (rotor shaft power, sum k_d w^3 in still air)")
         return
     print(f"attitude         roll {r.roll:+.6f} rad ({np.degrees(r.roll):+.4f} deg), "
           f"pitch {r.pitch:+.6f} rad ({np.degrees(r.pitch):+.4f} deg)")
@@ -61,8 +63,15 @@ def _print(r) -> None:
     for name, a in r.joint_angles.items():
         print(f"joint            {name}: {a:+.6f} rad ({np.degrees(a):+.4f} deg)")
     print("rotor speeds     " + "  ".join(f"{w:.3f}" for w in r.rotor_speeds) + " rad/s")
-    print(f"rotor power      {r.power:.4f} W (sum k_d w^3); hover {r.hover_power:.4f} W; "
-          f"saved {100 * r.power_saved:+.2f} %")
+    print(f"rotor power      {r.power:.4f} W (shaft power, sum of rotor torque x speed); hover "
+          f"{r.hover_power:.4f} W; saved {100 * r.power_saved:+.2f} %")
+    b = r.power_breakdown or {}
+    parts = [f"{k} {b[k]:.4f}" for k in ("axial", "induced", "profile", "static") if abs(b.get(k, 0.0)) > 0]
+    if parts:
+        print("  breakdown      " + ", ".join(parts) + " W (axial = thrust x axial speed; induced, "
+              "profile: momentum rotors; static: k_d w^3 of rotors without an airflow model)")
+    if r.electrical_power is not None:
+        print(f"electrical power {r.electrical_power:.4f} W (sum u i of the rotor motors, eq. 3.1.22)")
     if r.voltages:
         print("motor voltages   " + "  ".join(f"{k} {u:.4f}" for k, u in r.voltages.items()) + " V")
     print(f"residual         {r.residual:.3e} (max |a| of the Pinocchio dynamics, m/s^2 | rad/s^2)")

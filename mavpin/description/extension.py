@@ -183,7 +183,7 @@ def _rotor_flow(el: RawElement, spec: RotorSpec, air_density: float) -> RotorFlo
             momentum_constants(kT, kQ, radius, pitch, air_density)
         except ValueError as e:
             key = "pitch" if "pitch" in str(e).split(":")[0] else "radius"
-            raise el.error(f"rotor {spec.name!r}: {e}", el.attrs.get(key, radius)) from None
+            raise el.error(str(e), el.attrs.get(key, radius)) from None
         return RotorFlow("momentum", radius, pitch, K, rotor_drag)
     fname = string(el, "table")
     outside = string(el, "table_outside", default="clamp", choices=("clamp", "extrapolate"))

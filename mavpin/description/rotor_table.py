@@ -83,7 +83,7 @@ def write_rotor_table_csv(path, J, CT, CP, comment: str = "") -> None:
     lines = [f"# {c}" for c in comment.splitlines()] if comment else []
     lines.append("J,CT,CP")
     for row in zip(J, CT, CP):
-        lines.append(",".join(f"{float(x):.17g}" for x in row))
+        lines.append(",".join(repr(float(x)) for x in row))  # shortest text that reads back exactly
     Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
