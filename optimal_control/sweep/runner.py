@@ -16,6 +16,10 @@ which gives them to other workers; a task that was running on ``allowed_failures
 that died is given up (``distributed.KilledWorker``) and reported to the callback as killed —
 it is not retried forever. With an embedded cluster ``allowed_failures`` sets
 ``distributed.scheduler.allowed-failures``; an existing scheduler uses its own setting (default 3).
+The embedded scheduler also sets ``distributed.scheduler.worker-saturation = 1.0``: a worker holds
+only the tasks it runs (one per thread), so a worker's death counts against those tasks alone,
+not against tasks queued behind them (start an existing scheduler with
+``DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0`` for the same).
 """
 from __future__ import annotations
 
@@ -105,6 +109,7 @@ class Cluster:
             else:
                 n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
                 self._config = dask.config.set({"distributed.scheduler.allowed-failures": int(self.allowed_failures),
+                                                "distributed.scheduler.worker-saturation": 1.0,
                                                 "distributed.worker.daemon": False})
                 self._config.__enter__()
                 self.cluster = LocalCluster(n_workers=int(self.workers or n), threads_per_worker=1, processes=True,
