@@ -1,12 +1,13 @@
 """mavpin sweep and mavpin plan --starts on a real Dask cluster: a ``dask scheduler`` and two
-``dask worker`` processes started here on 127.0.0.1 (free ports; killed in a finalizer), and the
-embedded LocalCluster of the documentation's commands (tests/test_sweep_docs.py).
+``dask worker`` processes started here on 127.0.0.1 — the commands of docs/sweep.md, on a free
+port, stopped in a finalizer — and the embedded LocalCluster of the documentation's commands.
 
 * a sweep against the cluster;
 * one worker killed by its process id mid-sweep: every Parquet row exactly once, none lost;
 * a task that kills every worker it runs on: recorded as ``killed``, the sweep completes;
 * the CLI interrupted by SIGINT mid-sweep, then resumed: every row exactly once;
-* ``mavpin plan --starts 2`` on the cluster (the one tiny plan of these tests).
+* every command of docs/sweep.md (``mavpin plan --starts`` at a small size on the cluster: the one
+  tiny plan of these tests) and its Python example.
 
 The scheduler gives a task up after it was running on 2 workers that died
 (``allowed-failures = 1``), so that the crashing task costs two worker restarts, not four, and
@@ -15,6 +16,8 @@ that a death counts against that task alone.
 """
 import json
 import os
+import re
+import shlex
 import signal
 import socket
 import subprocess
@@ -28,6 +31,17 @@ from optimal_control.sweep import Progress, read_rows, run_sweep
 
 pytestmark = pytest.mark.xdist_group("dask")
 TESTS = Path(__file__).resolve().parent
+DOC = TESTS.parent / "docs" / "sweep.md"
+DOC_ADDRESS = "tcp://127.0.0.1:8786"
+
+
+def doc_blocks(lang):
+    return re.findall(rf"```{lang}\n(.*?)```", DOC.read_text(encoding="utf-8"), flags=re.S)
+
+
+def doc_commands(prefix):
+    return [line.split("  #")[0].strip() for b in doc_blocks("bash") for line in b.splitlines()
+            if line.startswith(prefix)]
 
 
 def free_port() -> int:
@@ -52,8 +66,10 @@ def cluster(request):
                PYTHONPATH=os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep))
     port = free_port()
     address = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                               "--port", str(port), "--no-dashboard"], env=env,
+    (scheduler,) = doc_commands("dask scheduler")  # the documentation's commands, on a free port
+    args = shlex.split(scheduler)[2:]
+    args[args.index("--port") + 1] = str(port)
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", *args], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
 
     def stop():  # the scheduler closes itself and its workers; whatever is left is killed
@@ -71,9 +87,11 @@ def cluster(request):
                 p.kill()
                 p.wait(5)
     request.addfinalizer(stop)
-    for i in range(2):
-        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
-                                       "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard", "--name", f"w{i}"],
+    workers = doc_commands("dask worker")
+    assert len(workers) == 2
+    for line in workers:
+        args = [address if a == DOC_ADDRESS else a for a in shlex.split(line)[2:]]
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", *args],
                                       env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
     wait_for_workers(address, 2)
     return address
@@ -179,15 +197,52 @@ def test_cli_interrupted_then_resumed(cluster, tmp_path):
     assert all(x["trim@8.status"] == "ok" for x in rows)
 
 
-def test_plan_starts_on_the_cluster(cluster, tmp_path):
-    p = subprocess.run([sys.executable, "-m", "mavpin.cli", "plan", "phantom2", "--to", "2", "1", "1", "--duration", "3",
-                        "--intervals", "20", "--starts", "2", "--scheduler", cluster, "--json",
-                        "--csv", str(tmp_path / "best.csv")], capture_output=True, text=True, timeout=300,
-                       env=dict(os.environ, MAVPIN_OCP_INTERPRETED="1"))
-    assert p.returncode == 0, p.stderr
-    doc = json.loads(p.stdout)
+# mavpin plan --starts at a small size (the thesis case takes a minute: benchmarks/bench_sweep.py)
+SMALL = {"mavpin plan": ["--to", "2", "1", "1", "--duration", "3", "--intervals", "20", "--starts", "2", "--json",
+                         "--csv", "best.csv"]}
+
+
+def test_doc_commands_and_example_run(cluster, tmp_path):
+    from optimal_control.sweep import load_spec
+
+    files = [b for b in doc_blocks("toml") if b.startswith("# file: ")]
+    assert len(files) >= 2
+    for block in files:
+        name = block.splitlines()[0].split(":", 1)[1].strip()
+        (tmp_path / name).write_text(block, encoding="utf-8")
+        load_spec(tmp_path / name)  # every spec of the page is valid
+    commands = doc_commands("mavpin ")
+    assert len(commands) >= 4
+    outputs = []
+    for cmd in commands:
+        args = [cluster if a == DOC_ADDRESS else a for a in shlex.split(cmd)[1:]]
+        args += next((extra for prefix, extra in SMALL.items() if cmd.startswith(prefix)), [])
+        if cmd.startswith("mavpin plan"):
+            args += ["--scheduler", cluster]
+        p = subprocess.run([sys.executable, "-m", "mavpin.cli", *args], cwd=tmp_path, capture_output=True, text=True,
+                           timeout=300, env=dict(os.environ, MPLBACKEND="Agg", MAVPIN_OCP_INTERPRETED="1"))
+        assert p.returncode == 0, f"{cmd}\n{p.stderr}"
+        assert p.stdout.strip(), cmd
+        outputs.append((cmd, p))
+    (first, p1), (_, p2) = outputs[:2]
+    assert "9 new: 9 ok" in p1.stdout and "local cluster, 2 workers" in p1.stdout and "done" in p1.stderr
+    assert "(9 already there, 0 new" in p2.stdout
+    assert (tmp_path / "hexa_arm_tilt.sweep" / "summary.png").stat().st_size > 10_000
+    on_cluster = next(p for c, p in outputs if "--scheduler" in c)
+    assert "9 new: 9 ok" in on_cluster.stdout and "scheduler tcp://" in on_cluster.stdout
+    # the multi-start plan: every start in the document, the best verified one written
+    plan = next(p for c, p in outputs if c.startswith("mavpin plan"))
+    doc = json.loads(plan.stdout)
     assert [s["index"] for s in doc["starts"]] == [0, 1] and doc["success"]
     assert doc["best_start"] in (0, 1) and doc["spread_percent"] >= 0
     ok = [s for s in doc["starts"] if s["success"]]
     assert doc["objective"] == pytest.approx(min(s["objective"] for s in ok), rel=1e-9)
-    assert "spread of the verified objectives" in p.stderr and (tmp_path / "best.csv").is_file()
+    assert "spread of the verified objectives" in plan.stderr and (tmp_path / "best.csv").is_file()
+    # the Python example, in the same folder
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        (code,) = doc_blocks("python")
+        exec(compile(code, str(DOC), "exec"), {})
+    finally:
+        os.chdir(cwd)
