@@ -116,9 +116,12 @@ def group_optima(runs: list, tol: float = 1e-6) -> list:
 
 def multi_start(args, starts: int, *, seed: int = 0, scheduler: str | None = None, workers: int | None = None,
                 serial: bool = False, compiled=None, verify: bool = True, progress=True,
-                allowed_failures: int = 2) -> MultiStartResult:
+                allowed_failures: int = 2, cluster=None) -> MultiStartResult:
     """Solve the plan of ``args`` (a ``mavpin plan`` namespace) from ``starts`` guesses on Dask
-    (:class:`~optimal_control.sweep.runner.Cluster`: embedded ``LocalCluster`` by default)."""
+    (:class:`~optimal_control.sweep.runner.Cluster`: embedded ``LocalCluster`` by default, or the
+    open ``cluster``)."""
+    import contextlib
+
     from .runner import KILLED, Cluster, Progress
 
     if not 1 <= starts <= MAX_STARTS:
@@ -138,7 +141,8 @@ def multi_start(args, starts: int, *, seed: int = 0, scheduler: str | None = Non
              for i in range(starts))
     bar = Progress(starts, label="starts") if progress is True else (
         Progress(starts, label="starts", stream=progress) if progress else None)
-    with Cluster(scheduler, workers, serial=serial, allowed_failures=allowed_failures) as cluster:
+    with (contextlib.nullcontext(cluster) if cluster is not None else
+          Cluster(scheduler, workers, serial=serial, allowed_failures=allowed_failures)) as cluster:
         compute = cluster.describe()
         cluster.run(solve_start, items, on_result, progress=bar, ok=lambda r: bool(r and r.get("success")))
     optima = group_optima(runs)

@@ -14,6 +14,7 @@ retried task (its worker died) returns one result; so no row is written twice.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import time
@@ -91,7 +92,7 @@ def _killed_row(spec: Spec, custom, base: dict, error: str, allowed: int | None)
 
 def run_sweep(spec, *, out=None, scheduler: str | None = None, workers: int | None = None, serial: bool = False,
               fresh: bool = False, progress=True, custom=(), allowed_failures: int = 2, figure: bool = True,
-              limit: int | None = None) -> SweepResult:
+              limit: int | None = None, cluster: Cluster | None = None) -> SweepResult:
     """Run a sweep; returns :class:`SweepResult` (raises :class:`SweepInterrupted` on Ctrl-C,
     :class:`~optimal_control.sweep.spec.SpecError` for a bad spec,
     :class:`~optimal_control.sweep.store.StoreError` for an unusable results folder and
@@ -105,7 +106,9 @@ def run_sweep(spec, *, out=None, scheduler: str | None = None, workers: int | No
     ``[(name, function(vehicle, path) -> number or dict)]`` extra tasks (Python API only; the
     function must be importable on the workers); ``allowed_failures``: worker deaths a task may
     cause before it is recorded as ``killed`` (embedded cluster); ``figure``: write
-    ``OUT/summary.png``; ``limit``: run at most this many of the missing variants (a quick look).
+    ``OUT/summary.png``; ``limit``: run at most this many of the missing variants (a quick look);
+    ``cluster``: an open :class:`~optimal_control.sweep.runner.Cluster` to run on (kept open: several
+    sweeps on one cluster; ``scheduler``, ``workers``, ``serial`` are then ignored).
     """
     t0 = time.perf_counter()
     if not isinstance(spec, Spec):
@@ -118,12 +121,13 @@ def run_sweep(spec, *, out=None, scheduler: str | None = None, workers: int | No
             raise ValueError(f"custom task name {name!r} must be an identifier and differ from the spec's tasks")
     store = RowStore(spec.out, spec, [n for n, _ in custom], fresh=fresh)
     try:
-        return _run(spec, store, scheduler, workers, serial, progress, custom, allowed_failures, figure, limit, t0)
+        return _run(spec, store, scheduler, workers, serial, progress, custom, allowed_failures, figure, limit, t0,
+                    cluster)
     finally:
         store.release()
 
 
-def _run(spec, store, scheduler, workers, serial, progress, custom, allowed_failures, figure, limit, t0):
+def _run(spec, store, scheduler, workers, serial, progress, custom, allowed_failures, figure, limit, t0, open_cluster):
     points = spec.points()
     ids = [variant_id(spec, i, p) for i, p in enumerate(points)]
     finished = store.finished() & set(ids)
@@ -196,7 +200,8 @@ def _run(spec, store, scheduler, workers, serial, progress, custom, allowed_fail
                                                                         skipped=len(finished))
     try:
         if todo:
-            with Cluster(scheduler, workers, serial=serial, allowed_failures=allowed_failures) as cluster:
+            with (contextlib.nullcontext(open_cluster) if open_cluster is not None else
+                  Cluster(scheduler, workers, serial=serial, allowed_failures=allowed_failures)) as cluster:
                 result.compute = cluster.describe()
                 cluster.run(run_variant, items(), on_result, progress=bar,
                             ok=lambda r: r is not None and r.get("status") == "ok")

@@ -113,7 +113,7 @@ class Cluster:
                                                 "distributed.worker.daemon": False})
                 self._config.__enter__()
                 self.cluster = LocalCluster(n_workers=int(self.workers or n), threads_per_worker=1, processes=True,
-                                            host="127.0.0.1", dashboard_address=None,
+                                            host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                             silence_logs=logging.CRITICAL if self.quiet else logging.WARNING)
                 self.client = Client(self.cluster)
         except (OSError, TimeoutError) as exc:

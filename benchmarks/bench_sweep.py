@@ -1,0 +1,175 @@
+"""Benchmark: ``mavpin sweep`` and ``mavpin plan --starts`` on Dask (issue 16's acceptance).
+
+Rows, all measured in one run on this machine:
+
+1. **64-variant sweep**: the bundled hexarotor, arm length (8 values, 0.18-0.32 m) × alternating
+   rotor tilt about the arms (8 values, 0-0.35 rad); tasks per variant: load, hover, allocation and
+   one plan (hover to (2, 1, 1) m, yaw 90°, 3 s, N = 20, interpreted stage code, replayed through
+   Pinocchio) — once as the **serial loop** (``run_sweep(serial=True)``: the same tasks in this
+   process, one after the other), once on the **default LocalCluster** (one worker process per
+   core). Throughput = variants / wall time; the cluster's wall time is given without and with
+   starting the cluster. Target: ratio ≥ 1.7 on 2 cores.
+2. **Per-task overhead on short tasks**: 128 variants with load + hover + allocation only (tens of
+   ms each), on the same warm cluster: overhead = (wall × worker slots − Σ task times) / tasks
+   [ms], i.e. the time a slot spends per task on anything but the task (submission, scheduling,
+   transfer, the client writing the rows). Target ≤ 50 ms.
+3. **Multi-start**: ``mavpin plan``'s thesis case Rot(z, π/2) to (7, 6, 5) m (phantom2, 5 s,
+   N = 50, default stage-code policy) from 8 starts on the LocalCluster: the best verified
+   J/J_hover against the best-known optimum 1.237289 (docs/thesis-reproduction/table.md), the
+   spread and the distinct optima.
+
+Writes ``benchmarks/results/bench_sweep.txt`` and ``.json``. Run on a quiet machine:
+``python benchmarks/bench_sweep.py``. Numbers are never asserted in tests.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parent / "results"
+BEST_KNOWN = 1.237289  # J/J_hover of Rot(z, pi/2) (7, 6, 5), shooting/ipopt N = 50 (thesis reproduction)
+
+
+def machine() -> dict:
+    out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+    info = dict(line.split(":", 1) for line in out.splitlines() if ":" in line)
+    info = {k.strip(): v.strip() for k, v in info.items()}
+    return {"cpu": info.get("Model name", platform.processor()), "cpus": info.get("CPU(s)"),
+            "threads_per_core": info.get("Thread(s) per core"), "cores_available": len(os.sched_getaffinity(0)),
+            "load_average_1_5_15_at_start": [round(x, 2) for x in os.getloadavg()],
+            "python": platform.python_version()}
+
+
+def hexa_spec(folder: Path, arms, tilts, plan: bool) -> Path:
+    lines = ['vehicle = "hexarotor"', "[[parameter]]", 'name = "arm"', 'unit = "m"', f"values = {list(arms)}", "set = ["]
+    for i in range(6):
+        a = 30 + 60 * i
+        lines += [f'  {{ path = "rotor.rotor{i + 1}.xyz[0]", value = "arm * cos(radians({a}))" }},',
+                  f'  {{ path = "rotor.rotor{i + 1}.xyz[1]", value = "arm * sin(radians({a}))" }},']
+    lines += ["]", "[[parameter]]", 'name = "tilt"', 'unit = "rad"', f"values = {list(tilts)}", "set = ["]
+    for i in range(6):
+        a = 30 + 60 * i
+        lines += [f'  {{ path = "rotor.rotor{i + 1}.rpy[0]", value = "{"" if i % 2 == 0 else "-"}tilt" }},',
+                  f'  {{ path = "rotor.rotor{i + 1}.rpy[2]", value = "radians({a})" }},']
+    lines += ["]", "[tasks]", "hover = true", "allocation = true"]
+    if plan:
+        lines += ["[[tasks.plan]]", 'name = "hop"', "to = [2.0, 1.0, 1.0]", "yaw = 90", "duration = 3",
+                  "intervals = 20", "compiled = false"]
+    path = folder / ("hexa64.toml" if plan else "short.toml")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def task_seconds(result) -> float:
+    return float(sum(result.rows().column("time_s").to_pylist()))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--short", type=int, default=128, help="short tasks for the overhead row (default 128)")
+    ap.add_argument("--starts", type=int, default=8, help="starts of the multi-start row (default 8)")
+    args = ap.parse_args()
+    from optimal_control.sweep import Cluster, run_sweep
+    from optimal_control.sweep.multistart import multi_start
+    from optimal_control.sweep.spec import plan_parser
+
+    m = machine()
+    tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
+    arms = [round(0.18 + 0.02 * i, 3) for i in range(8)]
+    tilts = [round(0.05 * i, 3) for i in range(8)]
+    spec64 = hexa_spec(tmp, arms, tilts, plan=True)
+    quiet = open(os.devnull, "w")
+    print(f"machine: {m['cpu']}, {m['cores_available']} cores; load {m['load_average_1_5_15_at_start']}", flush=True)
+
+    print("64-variant sweep, serial loop ...", flush=True)
+    t0 = time.perf_counter()
+    serial = run_sweep(spec64, out=tmp / "serial", serial=True, progress=quiet, figure=False)
+    serial_wall = time.perf_counter() - t0
+
+    print("64-variant sweep, default LocalCluster ...", flush=True)
+    t0 = time.perf_counter()
+    with Cluster() as cluster:
+        startup = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        dask64 = run_sweep(spec64, out=tmp / "dask", cluster=cluster, progress=quiet, figure=False)
+        dask_wall = time.perf_counter() - t1
+        workers = cluster.threads
+        compute = cluster.describe()
+        print("short tasks on the same (warm) cluster ...", flush=True)
+        short_spec = hexa_spec(tmp, [round(0.18 + 0.001 * i, 4) for i in range(args.short)], [0.2], plan=False)
+        t2 = time.perf_counter()
+        short = run_sweep(short_spec, out=tmp / "short", cluster=cluster, progress=quiet, figure=False)
+        short_wall = time.perf_counter() - t2
+    t3 = time.perf_counter()
+    short_serial = run_sweep(short_spec, out=tmp / "short-serial", serial=True, progress=quiet, figure=False)
+    short_serial_wall = time.perf_counter() - t3
+
+    ok64 = (serial.counts.get("ok", 0), dask64.counts.get("ok", 0))
+    plans_ok = sum(bool(x) for x in dask64.rows().column("hop.success").to_pylist())
+    thr_serial, thr_dask = 64 / serial_wall, 64 / dask_wall
+    thr_dask_cold = 64 / (dask_wall + startup)
+    short_task_ms = 1e3 * task_seconds(short) / args.short
+    overhead_ms = 1e3 * (short_wall * workers - task_seconds(short)) / args.short
+    serial_overhead_ms = 1e3 * (short_serial_wall - task_seconds(short_serial)) / args.short
+
+    print(f"multi-start --starts {args.starts}, thesis case ...", flush=True)
+    plan_args = plan_parser().parse_args(["phantom2"])  # mavpin plan's defaults: the thesis case
+    ms = multi_start(plan_args, args.starts, progress=quiet)
+    best = ms.best_run
+    best_ratio = best["objective_over_hover"] if best else float("nan")
+
+    load_end = [round(x, 2) for x in os.getloadavg()]
+    rows = [
+        ("64 variants (hover+allocation+plan), serial loop", f"{serial_wall:.1f} s", f"{thr_serial:.3f} variants/s",
+         f"{ok64[0]} ok"),
+        ("64 variants, default LocalCluster (warm)", f"{dask_wall:.1f} s", f"{thr_dask:.3f} variants/s",
+         f"{ok64[1]} ok, {plans_ok} plans verified"),
+        ("  throughput ratio LocalCluster / serial", "", f"{thr_dask / thr_serial:.2f}x (target >= 1.7x)", ""),
+        ("  with the cluster's start-up", f"{dask_wall + startup:.1f} s", f"{thr_dask / thr_serial * 0 + thr_dask_cold / thr_serial:.2f}x",
+         f"start-up {startup:.1f} s"),
+        (f"{args.short} short tasks (load+hover+allocation), cluster", f"{short_wall:.2f} s",
+         f"{args.short / short_wall:.1f} tasks/s", f"task {short_task_ms:.1f} ms"),
+        ("  per-task overhead (wall x slots - task time) / tasks", "", f"{overhead_ms:.1f} ms (target <= 50 ms)",
+         f"serial loop: {serial_overhead_ms:.1f} ms"),
+        (f"--starts {args.starts}, Rot(z, pi/2) (7, 6, 5), phantom2 N=50", f"{ms.wall_s:.1f} s",
+         f"best J/J_hover {best_ratio:.6f}", f"best known {BEST_KNOWN:.6f}: "
+                                             f"{'reached' if abs(best_ratio - BEST_KNOWN) < 5e-7 * 2 else 'NOT reached'}"),
+        ("  spread of the verified starts", "", f"{ms.spread_percent:.3g} %",
+         f"{len(ms.verified)}/{len(ms.runs)} verified; optima " + ", ".join(f"{o:.6f} x{len(ix)}" for o, ix in ms.optima)),
+    ]
+    w = [max(len(r[i]) for r in rows) for i in range(4)]
+    lines = [f"bench_sweep: {m['cpu']}, {m['cores_available']} cores ({compute}); load average at start "
+             f"{m['load_average_1_5_15_at_start']}, at end {load_end}; Python {m['python']}", ""]
+    lines += [" | ".join(c.ljust(w[i]) for i, c in enumerate(r)) for r in rows]
+    lines += ["", "starts:", ms.table()]
+    text = "\n".join(lines)
+    print("\n" + text)
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "bench_sweep.txt").write_text(text + "\n", encoding="utf-8")
+    doc = {"machine": {**m, "load_average_1_5_15_at_end": load_end}, "compute": compute,
+           "sweep64": {"serial_wall_s": serial_wall, "dask_wall_s": dask_wall, "cluster_startup_s": startup,
+                       "throughput_serial": thr_serial, "throughput_dask": thr_dask,
+                       "ratio": thr_dask / thr_serial, "ratio_with_startup": thr_dask_cold / thr_serial,
+                       "ok_serial": ok64[0], "ok_dask": ok64[1], "plans_verified": plans_ok},
+           "short_tasks": {"count": args.short, "wall_s": short_wall, "mean_task_ms": short_task_ms,
+                           "overhead_ms": overhead_ms, "serial_overhead_ms": serial_overhead_ms, "slots": workers},
+           "multistart": {"starts": args.starts, "wall_s": ms.wall_s, "best_start": ms.best,
+                          "best_objective_over_hover": best_ratio, "best_known": BEST_KNOWN,
+                          "spread_percent": ms.spread_percent,
+                          "optima": [{"objective_over_hover": o, "starts": ix} for o, ix in ms.optima],
+                          "runs": [{k: v for k, v in r.items() if k not in ("positions", "trajectory", "as_dict", "summary")}
+                                   for r in ms.runs]}}
+    (RESULTS / "bench_sweep.json").write_text(json.dumps(doc, indent=2, default=float) + "\n", encoding="utf-8")
+    print(f"\nwrote {RESULTS / 'bench_sweep.txt'} and .json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
