@@ -212,10 +212,10 @@ def body_wrench(vehicle, q, fext) -> np.ndarray:
     return force_from_pin(F.vector)
 
 
-def _aero_wrench_b(vehicle, q, v, wind, t) -> np.ndarray:
+def _aero_wrench_b(vehicle, q, v, wind, t, speeds=None) -> np.ndarray:
     from .aero.pinocchio_path import aero_wrenches
 
-    return body_wrench(vehicle, q, aero_wrenches(vehicle, q, v, wind=wind, t=t, rotors=False))
+    return body_wrench(vehicle, q, aero_wrenches(vehicle, q, v, wind=wind, t=t, speeds=speeds, rotors=False))
 
 
 def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
@@ -231,7 +231,7 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
     for i, (C, bMri) in enumerate(zip(coeff, rotor_poses_in_body(vehicle, q[k]))):
         wr[k, i] = force_from_pin(bMri.act(pin.Force(force_to_pin(C * w[i] ** 2))).vector)
     if has_aero:
-        aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k])
+        aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k], w)
     u = motor_voltages(vehicle, q[k], v[k], tau, om)
     for i, r in enumerate(vehicle.rotors):
         if r.joint_id is not None:
@@ -296,7 +296,7 @@ def _kinematics(vehicle, q, v, joints, rotors: bool):
     return T_sb, T_r, V, T
 
 
-def _aero_in_body(vehicle, t, q, v, wind, kin=None) -> np.ndarray | None:
+def _aero_in_body(vehicle, t, q, v, wind, kin=None, speeds_all=None) -> np.ndarray | None:
     """Wing and body-drag wrench in ``{b}`` (N, 6), thesis order, at every output time (what the
     airflow adds to the rotors' wrenches is in the rotor wrenches, :func:`_rotor_flow`): the joint
     kinematics from Pinocchio (one workspace), the wrenches from the closed-form hooks mapped over
@@ -313,13 +313,16 @@ def _aero_in_body(vehicle, t, q, v, wind, kin=None) -> np.ndarray | None:
     out = np.zeros((N, 6))
     for i, j in enumerate(joints):
         Vs, Rs, ps, ts = ca.SX.sym("V", 6), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("t")
+        ws = ca.SX.sym("w", vehicle.n_rotors)
         try:
-            F = aero_wrench_on_joint(vehicle, j, Vs, Rs, ps, wind=w, t=ts, rotors=False)
+            F = aero_wrench_on_joint(vehicle, j, Vs, Rs, ps, wind=w, t=ts, rotors=False,
+                                     speeds=[ws[k] for k in range(vehicle.n_rotors)])
         except (TypeError, ValueError, NotImplementedError, RuntimeError):
             return None
-        f = ca.Function("aero", [Vs, Rs, ps, ts], [F]).map(N)
+        f = ca.Function("aero", [Vs, Rs, ps, ts, ws], [F]).map(N)
+        W = (np.zeros((N, vehicle.n_rotors)) if speeds_all is None else speeds_all).T
         F_k = np.asarray(f(V[i].T, np.hstack(list(T[i, :, :3, :3])), T[i, :, :3, 3].T,
-                           np.asarray(t, float)[None, :])).T
+                           np.asarray(t, float)[None, :], W)).T
         # F_b = [Ad_{T_kb}]ᵀ F_k with T_kb = T_sk⁻¹ T_sb = (R, p): τ_b = Rᵀ(τ_k − p × f_k), f_b = Rᵀ f_k
         R, pk = _relative(T[i], T_sb)
         out[:, :3] += np.einsum("nji,nj->ni", R, F_k[:, :3] - np.cross(pk, F_k[:, 3:]))
@@ -417,7 +420,7 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
         a = _aero_in_body(vehicle, t, q, v, wind, kin)
         if a is None:
             for k in range(N):
-                aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k])
+                aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k], w)
         else:
             aero[:] = a
     flow_torque = _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr)

@@ -217,6 +217,27 @@ class Plant:
         hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
         return self.tree.hybrid(R_sb, V_b, theta, theta_dot, theta_ddot, speeds, hooks=hooks, p_sb=p_sb)
 
+    @property
+    def airflow_rotors(self) -> bool:
+        """Whether some rotor's torque depends on the air (``momentum``/``table`` rotors of a plant
+        with aerodynamics, :mod:`mavpin.aero.rotor`)."""
+        return bool(self.aero and self.vehicle is not None and self.vehicle.flow_rotors)
+
+    def rotor_torques_at(self, R_sb, p_sb, V_b, theta, theta_dot, speeds, t=0.0):
+        """Drag torques ``Q_i`` [N·m] of the (massless) rotors at a state, in steady rotation — what
+        their motors deliver: the airflow-dependent torque of a ``momentum`` or ``table`` rotor
+        (:func:`mavpin.aero.hooks.rotor_loads_on_tree`), ``κ_i θ̇_i²`` otherwise (:meth:`rotor_torques`).
+        Arguments as :meth:`accelerations`; a list, numpy floats or CasADi scalars."""
+        if not self.airflow_rotors:
+            o = ops(speeds)
+            tau = self.rotor_torques(speeds)
+            return [tau[i] for i in range(self.n_rotors)] if o.name != "numpy" else list(tau)
+        from mavpin.aero.hooks import rotor_loads_on_tree
+
+        loads = rotor_loads_on_tree(self.vehicle, self.tree, R_sb, V_b, theta, theta_dot, speeds, p_sb,
+                                    wind=self.wind, t=t)
+        return [L["torque"] for L in loads]
+
     def wing_airflow(self, R_sb, p_sb, V_b, theta, theta_dot, t=0.0) -> list:
         """Air velocity relative to each wing, in its aerodynamic frame ``{wα'}`` [m/s]
         (``vehicle.wings`` order; backend of the inputs): ``v_a = v_f − R_sfᵀ w_s(p_f, t)``

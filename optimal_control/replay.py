@@ -309,16 +309,26 @@ def _limit_violations(plant, t, q, v, tol: float = 1e-6, rate_tol: float = 1e-6,
     return out
 
 
-def _motor_violations(plant, speeds, t: float) -> list[str]:
-    """Rotor motors beyond their voltage or current limit at rotor speeds ``speeds`` (steady
-    drag torque ``κ θ̇²``, thesis eq. 3.1.22)."""
+def _motor_violations(plant, speeds, t: float, q=None, v=None) -> list[str]:
+    """Rotor motors beyond their voltage or current limit at rotor speeds ``speeds`` (thesis
+    eq. 3.1.22) with their steady drag torque: ``κ θ̇²``, or for airflow-dependent rotors the
+    torque at the replayed state ``(q, v)`` (:meth:`Plant.rotor_torques_at`)."""
     from mavpin.motor import motor_current, motor_voltage
 
     out = []
-    for name, mot, kappa, w in zip(plant.rotor_names, plant.motors, plant.drag_torque, speeds):
+    if not any(m is not None for m in plant.motors):
+        return out
+    if q is not None and getattr(plant, "airflow_rotors", False):
+        from mavpin.state import VehicleState
+
+        s = VehicleState.from_pin(plant.vehicle, q, v)
+        torques = [float(x) for x in plant.rotor_torques_at(s.R_sb, s.p_sb, s.V_b, s.theta, s.theta_dot,
+                                                              np.asarray(speeds, float), t)]
+    else:
+        torques = [kappa * w * w for kappa, w in zip(plant.drag_torque, speeds)]
+    for name, mot, torque, w in zip(plant.rotor_names, plant.motors, torques, speeds):
         if mot is None:
             continue
-        torque = kappa * w * w
         u, i = motor_voltage(mot, torque, w), motor_current(mot, torque)
         if mot.voltage_max is not None and abs(u) > mot.voltage_max * (1 + 1e-6):
             out.append(f"rotor {name!r} motor needs {u:.4g} V, beyond {mot.voltage_max:g} V at t={t:.3f} s")
@@ -372,7 +382,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
         for xg, wg in zip(gl_x, gl_w):
             J += h * wg * float(objective(result.speed_function(t0 + xg * h), plant))
         if len(violations) < 20:
-            violations += _motor_violations(plant, result.speed_function(t0), t0)
+            violations += _motor_violations(plant, result.speed_function(t0), t0, q, v)
         nxt = _safe_step(model, t0, q, v, h, accel)
         if nxt is None:
             diverged = t0

@@ -99,6 +99,11 @@ def solver_options(solver: str, nlp, tol: float, max_iter: int, jit: bool) -> di
     return opts
 
 
+COST_ON_STILL_AIR_TORQUE = ("min_torque", "min_power", "min_energy")
+"""Objectives that read the rotor torque: on a plant with airflow-dependent rotors (issue 12) they
+use its still-air value ``κ θ̇²``; a plan says so in its message."""
+
+
 def default_compile_policy(plant: Plant):
     """``compiled`` of a :class:`Planner` left at its default (see there): ``False`` with
     ``MAVPIN_OCP_INTERPRETED=1``, ``True`` with ``MAVPIN_OCP_COMPILE=1``, else ``"background"``
@@ -262,9 +267,14 @@ class Planner:
             ok = bool(st.get("success", False))
             status = f"fatrop_{'success' if ok else 'failure'} (return_status {status})"
         wall = float(st.get("t_wall_total", np.nan))
+        message = "" if ok else f"solver did not succeed ({status})"
+        if getattr(problem.plant, "airflow_rotors", False) and problem.objective.name in COST_ON_STILL_AIR_TORQUE:
+            note = (f"objective {problem.objective.name!r} uses the still-air rotor torque k_d w^2 "
+                    "(the rotors' airflow model acts in the dynamics and the motor limits, not in the cost)")
+            message = f"{message}; {note}" if message else note
         res = self._result(problem, guess, x, p, lbx, ubx, lbg, ubg, guess_time, status=status, solver_success=ok,
                            iterations=int(st.get("iter_count", -1)), solve_time=dt, wall=wall,
-                           message="" if ok else f"solver did not succeed ({status})")
+                           message=message)
         if final_tolerance is not None:
             res.final_tolerance = final_tolerance
         if verify and np.all(np.isfinite(x)):

@@ -101,10 +101,13 @@ def test_rate_bounds_are_checked():
 
 
 @pytest.mark.xdist_group("demo-plans")
-def test_the_wing_makes_the_cruise_diverge_open_loop():
-    """Along the trimmed 10 m/s cruise the winged vehicle's open-loop replay amplifies an initial
-    error far more than the wingless one (an unstable real mode, about 0.43 /s in the linearisation);
-    the cruise still verifies because its interval defects are ~1e−13 m."""
+def test_the_cruise_diverges_open_loop_yet_verifies():
+    """Along the trimmed 10 m/s cruise both plans amplify an initial error open loop (a multirotor is
+    open-loop unstable; rates 0.38 /s winged, 0.47 /s without aerodynamics at N = 20) and still
+    verify, their interval defects being ~1e−13 m. With the momentum rotors (issue 12) the winged
+    cruise diverges *more slowly* than the wingless one: a rotor's thrust falls as the air flows in
+    through it, which damps the motion that the wing's unstable mode drives (with the thesis's
+    static rotors the winged gain was more than 5 times the wingless one)."""
     from optimal_control.replay import open_loop_gain
 
     gains = {}
@@ -112,8 +115,8 @@ def test_the_wing_makes_the_cruise_diverge_open_loop():
         plant, problem, r = _solved(name)
         assert r.success, r.summary()
         gains[name] = open_loop_gain(r)
-    (g_w, rate_w), (g_n, _) = gains["fixed-wing-cruise"], gains["fixed-wing-cruise-no-wing"]
-    assert g_w > 5 * g_n and rate_w > 0.3
+    (g_w, rate_w), (g_n, rate_n) = gains["fixed-wing-cruise"], gains["fixed-wing-cruise-no-wing"]
+    assert 0.3 < rate_w < rate_n and g_w > 100, gains
 @pytest.mark.parametrize("name", ["tilt-wing-transition", "tilt-wing-back"])
 def test_tilt_wing_commands_state_the_demonstration(name):
     """The documented ``mavpin plan`` command of each tilt-wing transition builds the problem of

@@ -146,8 +146,8 @@ def test_closed_form_equals_pinocchio_with_rotor_models_and_wind(tmp_path):
     shutil.copy(TABLE, tmp_path / "prop.csv")
     from test_aero_conformance import winged
 
-    models, worst, effects = set(), 0.0, []
-    for k in range(6):
+    models, worst, effects, slipstreams = set(), 0.0, [], 0
+    for k in range(8):
         text = winged(random_vehicle(rng, f"flow_{k}"), rng)
 
         def flow_attrs(m):
@@ -160,6 +160,8 @@ def test_closed_form_equals_pinocchio_with_rotor_models_and_wind(tmp_path):
             return m.group(0)[:-2] + extra + f' rotor_drag="{rng.uniform(0, 0.002):.4g}"/>'
 
         text = re.sub(r"<mavpin:rotor [^>]*/>", flow_attrs, text)
+        text, slip = _slipstream_on_body_wing(text)
+        slipstreams += slip
         path = tmp_path / f"flow_{k}.urdf"
         path.write_text(text)
         shutil.copy(Path(mavpin.aero.__file__).parent / "data" / "example_wing.csv", tmp_path / "example_wing.csv")
@@ -169,7 +171,56 @@ def test_closed_form_equals_pinocchio_with_rotor_models_and_wind(tmp_path):
         worst = max(worst, err)
         effects.append(effect)
     assert models == {"momentum", "table", "static"}
+    assert slipstreams >= 2  # wings in a rotor's slipstream among them
     assert worst <= RTOL, worst
+
+
+def _slipstream_on_body_wing(text: str) -> tuple[str, int]:
+    """Put the body wing ``body_table`` of a random vehicle in the slipstream of its first
+    ``momentum`` rotor carried by the base (a massless rotor on ``base_link`` or a rotor body on a
+    joint of it), over 70 % of its span; ``(text, 1)`` if there was one, else ``(text, 0)``."""
+    for m in re.finditer(r'<mavpin:rotor name="(\w+)" (link="base_link"|joint="(\w+)")[^>]*model="momentum"', text):
+        joint = m.group(3)
+        if joint is None or re.search(rf'<joint name="{joint}" type="\w+"><parent link="base_link"/>', text):
+            return text.replace('<mavpin:wing name="body_table" link="base_link"',
+                                f'<mavpin:wing name="body_table" link="base_link" slipstream_rotor="{m.group(1)}" '
+                                'slipstream_fraction="0.7"', 1), 1
+    return text, 0
+
+
+def _tilt_wing_in_slipstream(tmp_path, fraction=0.6) -> Path:
+    """quad_tilt_wing with each wing in its own rotor's slipstream (rotor i rides on wing i)."""
+    text = (URDF / "quad_tilt_wing.urdf").read_text()
+    for i, w in enumerate(["front_left", "front_right", "rear_right", "rear_left"], start=1):
+        text = text.replace(f'<mavpin:wing name="{w}" link="wing{i}"',
+                            f'<mavpin:wing name="{w}" link="wing{i}" slipstream_rotor="rotor{i}" '
+                            f'slipstream_fraction="{fraction}"')
+    path = tmp_path / "tilt_wing_slipstream.urdf"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("mode", ["bodies", "lumped"])
+def test_slipstream_closed_form_equals_pinocchio_and_acts(tmp_path, mode):
+    """Wings in their rotors' slipstream: both paths agree in a gusting wind; the slipstream changes
+    the wing wrench when the rotor turns and nothing when it stands still."""
+    from mavpin.aero import frame_wrenches
+
+    v = mavpin.load_vehicle(_tilt_wing_in_slipstream(tmp_path), rotors=mode)
+    assert all(w.slipstream_rotor for w in v.wings)
+    err, _, _, _ = _compare(v, 4, 9, gust)
+    assert err <= RTOL, err
+    plain = mavpin.load_vehicle("quad_tilt_wing", rotors=mode)
+    q, vel = v.neutral(), np.zeros(v.model.nv)
+    vel[0] = 3.0
+    for w_rot, differs in ((600.0, True), (0.0, False)):
+        speeds = np.full(v.n_rotors, w_rot)
+        if mode == "bodies":
+            for r in v.body_rotors:
+                vel[v.model.joints[r.joint_id].idx_v] = r.direction * w_rot
+        a = frame_wrenches(v, q, vel, speeds=speeds)["wing:front_left"]
+        b = frame_wrenches(plain, q, vel, speeds=speeds)["wing:front_left"]
+        assert (np.abs(a - b).max() > 1e-3) == differs, (w_rot, a, b)
 
 
 @pytest.mark.parametrize("name", ["quad_tilt_wing", "quad_fixed_wing"])
@@ -311,3 +362,90 @@ def test_drag_false_turns_the_airflow_off():
     L = rotor_loads(r, 600.0, _axial(r, 10.0), air_density=RHO)
     assert L["thrust"] < 0.5 * r.k_thrust.max() * 600.0 ** 2  # the model does act when on
     assert disc_flow(r, _axial(r, 10.0))[0] == pytest.approx(10.0)
+
+
+def test_aerodynamics_doc_commands_run_and_its_table_is_true():
+    """Each command of docs/aerodynamics.md's rotor section runs, and the momentum figures of its
+    table are what the command prints (to the digits quoted)."""
+    from mavpin.cli import main
+
+    doc = (URDF.parent / "docs" / "aerodynamics.md").read_text(encoding="utf-8")
+    section = doc[doc.index("## Rotors in moving air"):]
+    commands = [c for b in re.findall(r"```bash\n(.*?)```", section, re.S) for c in b.strip().splitlines()]
+    assert len(commands) == 2
+    rows = {m.group(1): m.group(2) for m in re.finditer(r"\| `(\w+)`, [^|]*\|[^|]*\| ([^|]*) \|", section)}
+    for cmd in commands:
+        args = cmd.split()[1:] + ["--json"]
+        out = subprocess.run([sys.executable, "-m", "mavpin.cli", *args], capture_output=True, text=True,
+                             timeout=120)
+        assert out.returncode == 0, out.stderr
+        d = json.loads(out.stdout)
+        quoted = rows[args[1]]
+        nums = [float(x) for x in re.findall(r"\d+\.\d+", quoted)]
+        b = d["power_breakdown"]
+        assert nums == [round(d["power"], 2), round(100 * d["power_saved"], 1), round(b["axial"], 2),
+                        round(b["induced"], 2), round(b["profile"], 2)], (quoted, d)
+
+
+@pytest.mark.parametrize("wing_attrs, words", [
+    ('slipstream_rotor="rotor9"', ["unknown rotor"]),
+    ('slipstream_rotor="rotor2"', ["not carried by the wing"]),
+    ('slipstream_rotor="rotor1" slipstream_fraction="1.5"', ["(0, 1]"]),
+    ('slipstream_fraction="0.5"', ["needs slipstream_rotor"]),
+])
+def test_bad_slipstreams_are_refused_clearly(tmp_path, wing_attrs, words):
+    text = (URDF / "quad_tilt_wing.urdf").read_text().replace(
+        '<mavpin:wing name="front_left" link="wing1"', f'<mavpin:wing name="front_left" link="wing1" {wing_attrs}')
+    path = tmp_path / "bad_slip.urdf"
+    path.write_text(text)
+    with pytest.raises(VehicleFormatError) as e:
+        mavpin.load_vehicle(path)
+    msg = str(e.value)
+    assert "bad_slip.urdf" in msg and "front_left" in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_a_slipstream_needs_a_momentum_rotor(tmp_path):
+    text = (URDF / "quad_tilt_wing.urdf").read_text().replace(
+        '<mavpin:wing name="front_left" link="wing1"', '<mavpin:wing name="front_left" link="wing1" slipstream_rotor="rotor1"')
+    text = text.replace('joint="rotor1_joint" spin="-1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" '
+                        'speed_max="1047.197" model="momentum" radius="0.127" pitch="0.119"',
+                        'joint="rotor1_joint" spin="-1" k_thrust="3.8305e-06" k_drag="2.2518e-08" speed_min="0" '
+                        'speed_max="1047.197"')
+    path = tmp_path / "static_slip.urdf"
+    path.write_text(text)
+    with pytest.raises(VehicleFormatError, match='needs the induced velocity of a model="momentum" rotor'):
+        mavpin.load_vehicle(path)
+
+
+def test_planner_motor_limits_use_the_airflow_torque():
+    """A plant with momentum rotors: its rotor torques equal κθ̇² in still air and follow the
+    airflow in a climb, and the replay's motor check uses them: a current limit between the
+    still-air and the climbing torque's current is broken only by the climbing state."""
+    from optimal_control import load_plant
+    from optimal_control.replay import _motor_violations
+
+    plant = load_plant("quad_tilt_wing")
+    assert plant.airflow_rotors
+    v = plant.vehicle
+    w = np.full(plant.n_rotors, 600.0)
+    q = v.neutral()
+    still, climb = np.zeros(v.model.nv), np.zeros(v.model.nv)
+    climb[2] = 5.0  # 5 m/s up: axial inflow through the (vertical) rotors
+    from mavpin.state import VehicleState
+
+    torques = {}
+    for name, vel in (("still", still), ("climb", climb)):
+        s = VehicleState.from_pin(v, q, vel)
+        torques[name] = np.array([float(x) for x in plant.rotor_torques_at(s.R_sb, s.p_sb, s.V_b, s.theta,
+                                                                             s.theta_dot, w)])
+    assert np.allclose(torques["still"], plant.rotor_torques(w), rtol=1e-12)
+    assert np.all(torques["climb"] > 1.1 * torques["still"])
+    k = plant.motors[0].torque_constant
+    i_max = 0.5 * (torques["still"][0] + torques["climb"][0]) / k
+    motors = tuple(replace(m, current_max=i_max, voltage_max=None) for m in plant.motors)
+    limited = replace(plant, motors=motors)
+    assert _motor_violations(limited, w, 0.0, q, still) == []
+    broken = _motor_violations(limited, w, 0.0, q, climb)
+    assert len(broken) == plant.n_rotors and "beyond" in broken[0]

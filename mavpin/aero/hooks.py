@@ -31,8 +31,8 @@ from ..backend import lift, ops
 from ..description.types import STATIC_FLOW, BodyDrag, Wing
 from ..wind import as_wind
 from .drag import body_drag_wrench, validate_body_drag
-from .rotor import flow_rotors, rotor_loads, rotor_wrench_correction
-from .wing import AIRSPEED_EPS, validate_wing, wing_wrench
+from .rotor import flow_rotors, rotor_loads, rotor_wrench_correction, slipstream_velocity
+from .wing import AIRSPEED_EPS, validate_wing, wing_wrench_in_slipstream
 
 
 def frame_motion(V_k, R_sk, p_sk, T_kf, wind=None, t=0.0):
@@ -61,11 +61,20 @@ def wrench_to_body(F_f, T_kf):
 
 
 def wing_wrench_closed_form(wing: Wing, V_k, R_sk, p_sk=None, *, air_density: float, wind=None,
-                            t=0.0, eps: float = AIRSPEED_EPS):
+                            t=0.0, eps: float = AIRSPEED_EPS, slipstream=None):
     """Aerodynamic wrench of ``wing`` on its carrying body ``{k}`` (joint ``wing.parent_joint_id``),
-    in ``{k}``, thesis order ``(τ, f)`` [N·m, N] (thesis §3.2.1, Algorithm 1's ``A_α``)."""
+    in ``{k}``, thesis order ``(τ, f)`` [N·m, N] (thesis §3.2.1, Algorithm 1's ``A_α``).
+    ``slipstream``: ``(rotor, speed)`` of the wing's slipstream rotor (``wing.slipstream_rotor``),
+    whose hub moves with ``{k}`` at ``wing.slipstream_placement``."""
     V_f, wind_f = frame_motion(V_k, R_sk, p_sk, wing.placement, wind, t)
-    return wrench_to_body(wing_wrench(wing, V_f, wind_f, air_density=air_density, eps=eps),
+    u_f = None
+    if slipstream is not None and wing.slipstream_rotor is not None:
+        rotor, speed = slipstream
+        V_r, wind_r = frame_motion(V_k, R_sk, p_sk, wing.slipstream_placement, wind, t)
+        u_r = slipstream_velocity(rotor, speed, V_r, wind_r, air_density=air_density)
+        R_fr = wing.placement[:3, :3].T @ np.asarray(wing.slipstream_placement, float)[:3, :3]
+        u_f = lift(ops(u_r), R_fr) @ u_r
+    return wrench_to_body(wing_wrench_in_slipstream(wing, V_f, wind_f, u_f, air_density=air_density, eps=eps),
                           wing.placement)
 
 
@@ -128,8 +137,15 @@ def aero_wrench_on_joint(vehicle, joint_id: int, V_k, R_sk, p_sk=None, *, wind=N
                                            air_density=vehicle.air_density, wind=wind, t=t)
     for wing in vehicle.wings:
         if wing.parent_joint_id == joint_id:
+            slip = None
+            if wing.slipstream_rotor is not None:
+                if speeds is None:
+                    raise ValueError(f"wing {wing.name!r} sits in the slipstream of rotor "
+                                     f"{wing.slipstream_rotor!r}: pass the rotor speeds")
+                i = next(k for k, r in enumerate(vehicle.rotors) if r.name == wing.slipstream_rotor)
+                slip = (vehicle.rotors[i], speeds[i])
             F = F + wing_wrench_closed_form(wing, V_k, R_sk, p_sk, air_density=vehicle.air_density,
-                                            wind=wind, t=t, eps=eps)
+                                            wind=wind, t=t, eps=eps, slipstream=slip)
     for drag in vehicle.body_drag:
         if drag.parent_joint_id == joint_id:
             F = F + body_drag_closed_form(drag, V_k, R_sk, p_sk, wind=wind, t=t)

@@ -15,6 +15,8 @@ of three models (``RotorFlow.model``, ``docs/aerodynamics.md``):
     values at ``J = 0`` so that in still air it is the static rotor exactly.
 
 Any model may add the in-plane *rotor drag* ``f = −c θ̇ v_∥`` at the hub (``RotorFlow.rotor_drag``).
+A wing may sit in a ``momentum`` rotor's slipstream (:func:`slipstream_velocity`, the far-wake
+``−2 v_i n``, over a fraction of its span: :func:`mavpin.aero.wing.wing_wrench_in_slipstream`).
 
 Frames and symbols
 ------------------
@@ -262,6 +264,15 @@ def rotor_wrench_correction(rotor, speed, V_r, wind_r=None, *, air_density: floa
     return rotor_wrench(rotor, speed, V_r, wind_r, air_density=air_density) - C * (speed * speed)
 
 
+def slipstream_velocity(rotor, speed, V_r, wind_r=None, *, air_density: float):
+    """Air velocity (3,) [m/s] of a ``momentum`` rotor's developed slipstream relative to the air
+    around it, in ``{ri}`` axes: ``−2 v_i n`` (momentum theory's far wake, against the thrust);
+    zero when the rotor is off (``v_i = 0`` at ``Ω = 0``)."""
+    o = ops(speed, V_r, wind_r)
+    v_i = rotor_loads(rotor, speed, V_r, wind_r, air_density=air_density)["induced_velocity"]
+    return lift(o, -2.0 * thrust_and_torque_axes(rotor)[0]) * v_i
+
+
 def flow_rotors(vehicle) -> tuple:
     """The rotors of ``vehicle`` whose wrench depends on the air, when its aerodynamics are on
     (``vehicle.drag``); empty otherwise."""
@@ -270,4 +281,4 @@ def flow_rotors(vehicle) -> tuple:
 
 __all__ = ["NEWTON_STEPS", "INFLOW_EPS", "SPEED_EPS", "VRS_KAPPA", "MODELS", "thrust_and_torque_axes",
            "momentum_constants", "RotorCoefficientTable", "rotor_table", "disc_flow", "rotor_loads",
-           "rotor_wrench", "rotor_wrench_correction", "flow_rotors"]
+           "rotor_wrench", "rotor_wrench_correction", "slipstream_velocity", "flow_rotors"]

@@ -155,5 +155,20 @@ def wing_wrench(wing: Wing, V, wind=None, *, air_density: float, eps: float = AI
     return o.vec(moment, force)
 
 
+def wing_wrench_in_slipstream(wing: Wing, V, wind=None, slipstream=None, *, air_density: float,
+                              eps: float = AIRSPEED_EPS):
+    """:func:`wing_wrench` of a wing whose span fraction ``f = wing.slipstream_fraction`` lies in a
+    rotor's slipstream: ``(1 − f) A(V, w) + f A(V, w + u_s)``, with ``u_s`` (3,) [m/s] the
+    slipstream's air velocity at ``{wα'}`` in its axes (``None``: no slipstream, the plain wrench).
+    The slipstream part is evaluated at the wing frame like the rest (strip theory with one strip
+    per part); ``u_s`` comes from :func:`mavpin.aero.rotor.slipstream_velocity`."""
+    if slipstream is None or not wing.slipstream_fraction:
+        return wing_wrench(wing, V, wind, air_density=air_density, eps=eps)
+    f = wing.slipstream_fraction
+    washed = slipstream if wind is None else wind + slipstream
+    return ((1.0 - f) * wing_wrench(wing, V, wind, air_density=air_density, eps=eps)
+            + f * wing_wrench(wing, V, washed, air_density=air_density, eps=eps))
+
+
 __all__ = ["AIRSPEED_EPS", "validate_wing", "air_data", "wind_to_wing_rotation", "wing_coefficients",
-           "wing_wrench"]
+           "wing_wrench", "wing_wrench_in_slipstream"]

@@ -62,6 +62,8 @@ class WingSpec:
     span: float
     aero: AnalyticAero | TableAero
     element: RawElement
+    slipstream_rotor: str | None = None
+    slipstream_fraction: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -274,7 +276,8 @@ def _analytic(el: RawElement, aspect_ratio: float) -> AnalyticAero:
 
 
 def _wing(el: RawElement, tree: UrdfTree) -> WingSpec:
-    check_keys(el, ("name", "link", "rpy", "area", "chord", "span"), children_allowed=True)
+    check_keys(el, ("name", "link", "rpy", "area", "chord", "span", "slipstream_rotor",
+                    "slipstream_fraction"), children_allowed=True)
     name = string(el, "name")
     link = string(el, "link")
     if link not in tree.links:
@@ -299,7 +302,15 @@ def _wing(el: RawElement, tree: UrdfTree) -> WingSpec:
         fname = string(child, "file")
         outside = string(child, "outside", default="clamp", choices=("clamp", "extrapolate"))
         aero = read_table(_table_path(child, fname), outside, child.label, child.line, child.file)
-    return WingSpec(name, link, R, area, chord, span, aero, el)
+    slip = string(el, "slipstream_rotor", default=None)
+    fraction = number(el, "slipstream_fraction", "", default=1.0 if slip else 0.0, positive=slip is not None)
+    if slip is None and "slipstream_fraction" in el.attrs:
+        raise el.error(f"{el.describe('slipstream_fraction')} needs slipstream_rotor (the rotor whose "
+                       "slipstream washes the wing)", el.attrs["slipstream_fraction"])
+    if slip is not None and not 0.0 < fraction <= 1.0:
+        raise el.error(f"{el.describe('slipstream_fraction')} must be in (0, 1]: the part of the span in "
+                       "the slipstream", el.attrs["slipstream_fraction"])
+    return WingSpec(name, link, R, area, chord, span, aero, el, slip, float(fraction))
 
 
 def _table_path(el: RawElement, fname: str, key: str = "file") -> Path:
@@ -336,6 +347,17 @@ def _drag(el: RawElement, tree: UrdfTree) -> DragSpec:
     vals = [vector(el, k, u, default=(0, 0, 0), nonnegative=True, allow_scalar=True)
             for k, u in zip(keys, units)]
     return DragSpec(link, *vals, el)
+
+
+def _same_body(tree: UrdfTree, a: str, b: str) -> bool:
+    """Whether links ``a`` and ``b`` are joined by fixed joints only (one rigid body)."""
+    def root(link):
+        while True:
+            j = next((j for j in tree.joints.values() if j.child == link), None)
+            if j is None or j.type != "fixed":
+                return link
+            link = j.parent
+    return root(a) == root(b)
 
 
 def _one_per_key(elements, build, key, repeated: str) -> dict:
@@ -392,6 +414,22 @@ def read_extension(elements: list[RawElement], tree: UrdfTree) -> ExtensionSpec:
             if w.link in below:
                 raise w.element.error(f'wing "{w.name}" sits on link "{w.link}", which spins with '
                                       f'rotor "{rname}"; attach it to a non-rotating link', w.link)
+    for w in wings.values():
+        if w.slipstream_rotor is None:
+            continue
+        r = rotors.get(w.slipstream_rotor)
+        el = w.element
+        if r is None:
+            raise el.error(f"{el.describe('slipstream_rotor')} refers to an unknown rotor; rotors: "
+                           f"{', '.join(rotors) or 'none'}", w.slipstream_rotor)
+        if r.flow.model != "momentum":
+            raise el.error(f'rotor "{r.name}" has model="{r.flow.model}"; a slipstream needs the induced '
+                           'velocity of a model="momentum" rotor', w.slipstream_rotor)
+        carrier = tree.joints[r.joint].parent if r.joint is not None else r.link
+        if not _same_body(tree, carrier, w.link):
+            raise el.error(f'rotor "{r.name}" is not carried by the wing\'s link "{w.link}" (or a link fixed '
+                           "to it): a slipstream rotor must move with its wing (on it, or as a rotor body "
+                           "on a joint of it)", w.slipstream_rotor)
     rotor_motors: dict[str, Motor] = {}
     joint_motors: dict[str, Motor] = {}
     for el in by_tag.get("motor", []):

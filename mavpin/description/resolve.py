@@ -185,9 +185,19 @@ def resolve_wings(model: pin.Model, tree: UrdfTree, ext: ExtensionSpec) -> tuple
             T_lw[:3, 3] = link.T_com[:3, 3]
         T = f.placement.homogeneous @ T_lw
         fid = _add_frame(model, wing_frame_name(w.name), fid_link, T, w.element)
+        slip = None
+        if w.slipstream_rotor is not None:
+            fr = model.frames[model.getFrameId(rotor_frame_name(w.slipstream_rotor))]
+            jr = fr.parentJoint
+            slip = fr.placement.homogeneous
+            if jr != f.parentJoint:  # a rotor body on a joint of the wing's body (at angle 0)
+                slip = model.jointPlacements[jr].homogeneous @ slip
+            slip = frozen_array(slip)
         out.append(Wing(name=w.name, link_name=w.link, parent_joint_id=int(f.parentJoint),
                         placement=frozen_array(T), area=w.area,
-                        chord=w.chord, span=w.span, aero=w.aero, frame_id=int(fid)))
+                        chord=w.chord, span=w.span, aero=w.aero, frame_id=int(fid),
+                        slipstream_rotor=w.slipstream_rotor, slipstream_fraction=w.slipstream_fraction,
+                        slipstream_placement=slip))
     return tuple(out)
 
 

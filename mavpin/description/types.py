@@ -188,6 +188,9 @@ class Wing:
 
     parent_joint_id / placement : ``T_{parent joint, wα'}`` (4x4) of the aerodynamic frame.
     area [m²], chord [m], span [m]; ``aero`` is the coefficient model.
+    slipstream_rotor / slipstream_fraction : the ``momentum`` rotor whose slipstream washes the
+    fraction ``(0, 1]`` of the span (``None`` / 0: none; :func:`mavpin.aero.wing.wing_wrench_in_slipstream`);
+    slipstream_placement : ``T_{parent joint, ri}`` (4x4) of that rotor's frame at rotor angle 0.
     """
 
     name: str
@@ -199,6 +202,9 @@ class Wing:
     span: float
     aero: AnalyticAero | TableAero
     frame_id: int
+    slipstream_rotor: str | None = None
+    slipstream_fraction: float = 0.0
+    slipstream_placement: np.ndarray | None = None
 
     @property
     def aspect_ratio(self) -> float:

@@ -341,8 +341,10 @@ class MultipleShooting(Transcription):
         * first-order servos (``plant.actuation == "servo"``, kind ``"command"``): the command
           ``θ_c = θ + T_s θ̇`` within ``[command_lower, command_upper]`` at the start, the fractions
           :data:`JOINT_LIMIT_FRACTIONS` and the end of the interval (rows linear in ``x`` and ``u``);
-        * motors with ``voltage_max`` / ``current_max`` (rotors: drag torque ``κ θ̇²``; joints:
-          their torque): ``|u| ≤ u_max``, ``|i| ≤ i_max`` (thesis eq. 3.1.22);
+        * motors with ``voltage_max`` / ``current_max`` (rotors: their drag torque at the node,
+          ``κ θ̇²`` or the airflow-dependent one of a momentum/table rotor,
+          :meth:`Plant.rotor_torques_at`; joints: their torque): ``|u| ≤ u_max``, ``|i| ≤ i_max``
+          (thesis eq. 3.1.22);
         * wings (kind ``"stall"``, active when the problem asks, else unbounded): with the air
           velocity ``(u, v, w)`` in ``{wα'}`` and ``α = atan2(−w, u)``,
           ``−w − tan(α_s) u ≤ v_free`` and ``w − tan(α_s) u ≤ v_free`` [m/s] (``α ∈ [−α_s, α_s]``
@@ -388,7 +390,9 @@ class MultipleShooting(Transcription):
                                          sv.command_lower, sv.command_upper, "command"))
             else:
                 tau = uj
-        motors = [(f"rotor {n!r}", m, plant.drag_torque[i] * speeds[i] ** 2, speeds[i])
+        rotor_torque = (plant.rotor_torques_at(R, p, V, theta, theta_dot, speeds, pk[21])
+                        if any(m is not None for m in plant.motors) and self.motor_limits else None)
+        motors = [(f"rotor {n!r}", m, rotor_torque[i], speeds[i])
                   for i, (n, m) in enumerate(zip(plant.rotor_names, plant.motors)) if m is not None]
         motors += [(f"joint {j.name!r}", j.motor, tau[k], theta_dot[k])
                    for k, j in enumerate(plant.joints) if j.motor is not None]
