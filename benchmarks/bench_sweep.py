@@ -75,6 +75,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--short", type=int, default=128, help="short tasks for the overhead row (default 128)")
     ap.add_argument("--starts", type=int, default=8, help="starts of the multi-start row (default 8)")
+    ap.add_argument("--grid", type=int, default=8, help="values per parameter of the sweep (default 8: 64 variants)")
     args = ap.parse_args()
     from optimal_control.sweep import Cluster, run_sweep
     from optimal_control.sweep.multistart import multi_start
@@ -82,18 +83,19 @@ def main() -> int:
 
     m = machine()
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
-    arms = [round(0.18 + 0.02 * i, 3) for i in range(8)]
-    tilts = [round(0.05 * i, 3) for i in range(8)]
+    arms = [round(0.18 + 0.14 * i / max(args.grid - 1, 1), 4) for i in range(args.grid)]
+    tilts = [round(0.35 * i / max(args.grid - 1, 1), 4) for i in range(args.grid)]
+    n = args.grid ** 2
     spec64 = hexa_spec(tmp, arms, tilts, plan=True)
     quiet = open(os.devnull, "w")
     print(f"machine: {m['cpu']}, {m['cores_available']} cores; load {m['load_average_1_5_15_at_start']}", flush=True)
 
-    print("64-variant sweep, serial loop ...", flush=True)
+    print(f"{n}-variant sweep, serial loop ...", flush=True)
     t0 = time.perf_counter()
     serial = run_sweep(spec64, out=tmp / "serial", serial=True, progress=quiet, figure=False)
     serial_wall = time.perf_counter() - t0
 
-    print("64-variant sweep, default LocalCluster ...", flush=True)
+    print(f"{n}-variant sweep, default LocalCluster ...", flush=True)
     t0 = time.perf_counter()
     with Cluster() as cluster:
         startup = time.perf_counter() - t0
@@ -113,8 +115,8 @@ def main() -> int:
 
     ok64 = (serial.counts.get("ok", 0), dask64.counts.get("ok", 0))
     plans_ok = sum(bool(x) for x in dask64.rows().column("hop.success").to_pylist())
-    thr_serial, thr_dask = 64 / serial_wall, 64 / dask_wall
-    thr_dask_cold = 64 / (dask_wall + startup)
+    thr_serial, thr_dask = n / serial_wall, n / dask_wall
+    thr_dask_cold = n / (dask_wall + startup)
     short_task_ms = 1e3 * task_seconds(short) / args.short
     overhead_ms = 1e3 * (short_wall * workers - task_seconds(short)) / args.short
     serial_overhead_ms = 1e3 * (short_serial_wall - task_seconds(short_serial)) / args.short
@@ -127,12 +129,12 @@ def main() -> int:
 
     load_end = [round(x, 2) for x in os.getloadavg()]
     rows = [
-        ("64 variants (hover+allocation+plan), serial loop", f"{serial_wall:.1f} s", f"{thr_serial:.3f} variants/s",
+        (f"{n} variants (hover+allocation+plan), serial loop", f"{serial_wall:.1f} s", f"{thr_serial:.3f} variants/s",
          f"{ok64[0]} ok"),
-        ("64 variants, default LocalCluster (warm)", f"{dask_wall:.1f} s", f"{thr_dask:.3f} variants/s",
+        (f"{n} variants, default LocalCluster (warm)", f"{dask_wall:.1f} s", f"{thr_dask:.3f} variants/s",
          f"{ok64[1]} ok, {plans_ok} plans verified"),
         ("  throughput ratio LocalCluster / serial", "", f"{thr_dask / thr_serial:.2f}x (target >= 1.7x)", ""),
-        ("  with the cluster's start-up", f"{dask_wall + startup:.1f} s", f"{thr_dask / thr_serial * 0 + thr_dask_cold / thr_serial:.2f}x",
+        ("  with the cluster's start-up", f"{dask_wall + startup:.1f} s", f"{thr_dask_cold / thr_serial:.2f}x",
          f"start-up {startup:.1f} s"),
         (f"{args.short} short tasks (load+hover+allocation), cluster", f"{short_wall:.2f} s",
          f"{args.short / short_wall:.1f} tasks/s", f"task {short_task_ms:.1f} ms"),
@@ -140,7 +142,7 @@ def main() -> int:
          f"serial loop: {serial_overhead_ms:.1f} ms"),
         (f"--starts {args.starts}, Rot(z, pi/2) (7, 6, 5), phantom2 N=50", f"{ms.wall_s:.1f} s",
          f"best J/J_hover {best_ratio:.6f}", f"best known {BEST_KNOWN:.6f}: "
-                                             f"{'reached' if abs(best_ratio - BEST_KNOWN) < 5e-7 * 2 else 'NOT reached'}"),
+                                             f"{'reached' if abs(best_ratio - BEST_KNOWN) < 1e-6 else 'NOT reached'}"),
         ("  spread of the verified starts", "", f"{ms.spread_percent:.3g} %",
          f"{len(ms.verified)}/{len(ms.runs)} verified; optima " + ", ".join(f"{o:.6f} x{len(ix)}" for o, ix in ms.optima)),
     ]
@@ -154,7 +156,7 @@ def main() -> int:
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "bench_sweep.txt").write_text(text + "\n", encoding="utf-8")
     doc = {"machine": {**m, "load_average_1_5_15_at_end": load_end}, "compute": compute,
-           "sweep64": {"serial_wall_s": serial_wall, "dask_wall_s": dask_wall, "cluster_startup_s": startup,
+           "sweep": {"variants": n, "serial_wall_s": serial_wall, "dask_wall_s": dask_wall, "cluster_startup_s": startup,
                        "throughput_serial": thr_serial, "throughput_dask": thr_dask,
                        "ratio": thr_dask / thr_serial, "ratio_with_startup": thr_dask_cold / thr_serial,
                        "ok_serial": ok64[0], "ok_dask": ok64[1], "plans_verified": plans_ok},

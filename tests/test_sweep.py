@@ -40,7 +40,7 @@ def write(tmp_path, text, name="s.toml"):
 
 def test_serial_sweep_rows_bad_variant_and_resume(tmp_path):
     spec = write(tmp_path, HEXA)
-    r = run_sweep(spec, serial=True, progress=False)
+    r = run_sweep(spec, serial=True, progress=False, figure=False)
     assert (r.total, r.written, r.skipped) == (6, 6, 0)
     t = read_rows(tmp_path / "s.sweep").to_pylist()
     assert sorted(x["index"] for x in t) == list(range(6))
@@ -62,7 +62,7 @@ def test_serial_sweep_rows_bad_variant_and_resume(tmp_path):
     md = pq.read_schema(next((tmp_path / "s.sweep" / "rows").glob("part-*.parquet"))).metadata
     assert md[b"mavpin.sweep.spec"].decode() == HEXA
     # rerun: nothing to do; a changed spec is refused for this folder
-    r2 = run_sweep(spec, serial=True, progress=False)
+    r2 = run_sweep(spec, serial=True, progress=False, figure=False)
     assert (r2.skipped, r2.written) == (6, 0)
     write(tmp_path, HEXA.replace("1.2, 1.5", "1.3, 1.5"))
     with pytest.raises(StoreError, match="another spec"):
@@ -186,19 +186,36 @@ def test_bad_specs_one_clear_error(tmp_path, text, message):
     assert str(e.value).startswith("s.toml") and message in str(e.value) and "\n" not in str(e.value)
 
 
+def run_cli(args, keep=None):
+    """``mavpin ARGS`` in this process: exit code, stdout, stderr (``keep`` receives stdout first)."""
+    import contextlib
+    import io
+
+    from mavpin.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(args)
+    finally:
+        if keep is not None:
+            keep.append(out.getvalue())
+    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
+
+
 def test_spec_size_bound_and_cli_errors(tmp_path):
     big = write(tmp_path, "vehicle = \"phantom2\"\n#" + "x" * 300_000, "big.toml")
     with pytest.raises(SpecError, match="at most 262144 bytes"):
         load_spec(big)
     secret = "SECRET-CONTENT-123"
     p = write(tmp_path, f'vehicle = "phantom2"\n[design]\nkind = "nope{secret}"\n')
-    cp = subprocess.run([sys.executable, "-m", "mavpin.cli", "sweep", str(p)], capture_output=True, text=True,
-                        timeout=120)
+    cp = run_cli(["sweep", str(p)])
     assert cp.returncode == 2 and cp.stdout == ""
     assert cp.stderr.count("\n") == 1 and "Traceback" not in cp.stderr
     assert cp.stderr.startswith("mavpin sweep: error: s.toml: design.kind = 'nope") and "choose one of" in cp.stderr
-    help_ = subprocess.run([sys.executable, "-m", "mavpin.cli", "sweep", "--help"], capture_output=True, text=True,
-                           timeout=120).stdout
+    with pytest.raises(SystemExit):
+        run_cli(["sweep", "--help"], out := [])
+    help_ = out[0]
     assert "[W]" in help_ and "[m/s]" in help_ and "[rad]" in help_
 
 
@@ -220,3 +237,20 @@ compiled = "cached"
     assert p.argv == ("--to", "2.0", "1", "1", "--yaw", "45", "--intervals", "20", "--duration", "3",
                       "--bound", "end", "z", "0.5", "none")
     assert spec.tasks.names() == ["load", "hover", "allocation", "hop"]
+
+
+def test_a_value_the_expression_cannot_give_is_a_row(tmp_path):
+    spec = write(tmp_path, """vehicle = "phantom2"
+[[parameter]]
+name = "m"
+values = [1.0, 1.5]
+set = [ { path = "link.base_link.inertial.mass", value = "m + 0 / (m - 1.5)" } ]
+[tasks]
+hover = false
+allocation = false
+""")
+    r = run_sweep(spec, serial=True, progress=False, figure=False)
+    rows = {x["param.m"]: x for x in read_rows(tmp_path / "s.sweep").to_pylist()}
+    assert r.written == 2 and rows[1.0]["status"] == "ok"
+    assert rows[1.5]["status"] == "error" and "cannot be evaluated" in rows[1.5]["error"]
+    assert rows[1.5]["load.status"] == "error"

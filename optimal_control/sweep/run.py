@@ -157,6 +157,8 @@ def _run(spec, store, scheduler, workers, serial, progress, custom, allowed_fail
                 files = spec.base.texts(ids[i], assignments)
             except ExpressionError as exc:  # a value the expressions cannot give: a row, not a dead sweep
                 on_result(i, None, f"the variant cannot be made: {exc}")
+                if bar is not None:
+                    bar.add(False)
                 continue
             variants.mkdir(parents=True, exist_ok=True)
             for name, text in files.items():
