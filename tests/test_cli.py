@@ -16,7 +16,7 @@ BUNDLED = ["phantom2", "quad_x", "hexarotor", "octorotor", "tiltrotor", "quad_fi
            "quad_tilt_wing", "quad_arm", "iris", "hector", "hextilt_flying_arm_5"]
 
 
-COMMANDS = ["list", "info", "check", "simulate", "trim", "fly", "view", "import", "plan", "reproduce"]
+COMMANDS = ["list", "info", "check", "simulate", "trim", "fly", "view", "import", "plan", "reproduce", "sweep"]
 SCRIPT = Path(sys.executable).with_name("mavpin")  # not whatever ``mavpin`` is on PATH
 
 
@@ -50,8 +50,9 @@ def test_every_registered_command_is_one_module_with_the_interface():
     for m in modules:
         assert isinstance(m.HELP, str) and m.HELP and callable(m.add_arguments) and callable(m.run)
     # the optimal-control commands are registered the same way, from their own package
-    assert [m.__name__ for m in modules][-2:] == ["optimal_control.cli.plan", "optimal_control.cli.reproduce"]
-    assert not any(m.__name__.startswith("optimal_control") for m in modules[:-2])
+    assert [m.__name__ for m in modules][-3:] == ["optimal_control.cli.plan", "optimal_control.cli.reproduce",
+                                                  "optimal_control.cli.sweep"]
+    assert not any(m.__name__.startswith("optimal_control") for m in modules[:-3])
 
 
 @pytest.mark.parametrize("command", COMMANDS)

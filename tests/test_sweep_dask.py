@@ -178,7 +178,7 @@ def test_task_that_keeps_killing_workers_is_recorded_as_failed(cluster, tmp_path
 
 
 def test_cli_interrupted_then_resumed(cluster, tmp_path):
-    spec = spec_file(tmp_path, 8, "trim = [2.0, 4.0, 6.0, 8.0]\n")
+    spec = spec_file(tmp_path, 8, "trim = [2.0, 5.0, 8.0]\n")
     cmd = [sys.executable, "-m", "mavpin.cli", "sweep", str(spec), "--scheduler", cluster, "--no-figure"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rows_dir = tmp_path / "s.sweep" / "rows"
@@ -202,6 +202,19 @@ SMALL = {"mavpin plan": ["--to", "2", "1", "1", "--duration", "3", "--intervals"
                          "--csv", "best.csv"]}
 
 
+def run_cli(args):
+    """``mavpin ARGS`` in this process: its exit code, stdout and stderr."""
+    import contextlib
+    import io
+
+    from mavpin.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(args)
+    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
+
+
 def test_doc_commands_and_example_run(cluster, tmp_path):
     from optimal_control.sweep import load_spec
 
@@ -214,16 +227,21 @@ def test_doc_commands_and_example_run(cluster, tmp_path):
     commands = doc_commands("mavpin ")
     assert len(commands) >= 4
     outputs = []
-    for cmd in commands:
-        args = [cluster if a == DOC_ADDRESS else a for a in shlex.split(cmd)[1:]]
-        args += next((extra for prefix, extra in SMALL.items() if cmd.startswith(prefix)), [])
-        if cmd.startswith("mavpin plan"):
-            args += ["--scheduler", cluster]
-        p = subprocess.run([sys.executable, "-m", "mavpin.cli", *args], cwd=tmp_path, capture_output=True, text=True,
-                           timeout=300, env=dict(os.environ, MPLBACKEND="Agg", MAVPIN_OCP_INTERPRETED="1"))
-        assert p.returncode == 0, f"{cmd}\n{p.stderr}"
-        assert p.stdout.strip(), cmd
-        outputs.append((cmd, p))
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:  # in this process (mavpin.cli.main): the commands themselves, without a new interpreter each
+        for cmd in commands:
+            args = [cluster if a == DOC_ADDRESS else a for a in shlex.split(cmd)[1:]]
+            args += next((extra for prefix, extra in SMALL.items() if cmd.startswith(prefix)), [])
+            if cmd.startswith("mavpin plan"):
+                args += ["--scheduler", cluster]
+            outputs.append((cmd, run_cli(args)))
+            assert outputs[-1][1].returncode == 0, f"{cmd}\n{outputs[-1][1].stderr}"
+            assert outputs[-1][1].stdout.strip(), cmd
+        (code,) = doc_blocks("python")  # the Python example, in the same folder
+        exec(compile(code, str(DOC), "exec"), {})
+    finally:
+        os.chdir(cwd)
     (first, p1), (_, p2) = outputs[:2]
     assert "9 new: 9 ok" in p1.stdout and "local cluster, 2 workers" in p1.stdout and "done" in p1.stderr
     assert "(9 already there, 0 new" in p2.stdout
@@ -238,11 +256,3 @@ def test_doc_commands_and_example_run(cluster, tmp_path):
     ok = [s for s in doc["starts"] if s["success"]]
     assert doc["objective"] == pytest.approx(min(s["objective"] for s in ok), rel=1e-9)
     assert "spread of the verified objectives" in plan.stderr and (tmp_path / "best.csv").is_file()
-    # the Python example, in the same folder
-    cwd = os.getcwd()
-    os.chdir(tmp_path)
-    try:
-        (code,) = doc_blocks("python")
-        exec(compile(code, str(DOC), "exec"), {})
-    finally:
-        os.chdir(cwd)

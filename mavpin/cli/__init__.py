@@ -1,7 +1,8 @@
 """The ``mavpin`` command line: one module per sub-command, all found through one registry.
 
 Commands, in this (fixed, documented) order in ``mavpin --help``: ``list``, ``info``, ``check``,
-``simulate``, ``trim`` (this package) and ``plan``, ``reproduce`` (:mod:`optimal_control.cli`);
+``simulate``, ``trim``, ``fly``, ``view``, ``import`` (this package) and ``plan``, ``reproduce``,
+``sweep`` (:mod:`optimal_control.cli`);
 any other registered command follows, alphabetically. Units are SI throughout (m, kg, s, rad,
 N, N·m, V); spatial quantities are stated in the body frame {b} of the vehicle (the URDF root
 link) unless a help text says otherwise (:data:`mavpin.cli.common.FRAMES_EPILOG`).
@@ -35,7 +36,7 @@ from types import ModuleType
 from .common import FRAMES_EPILOG, refuse
 
 GROUP = "mavpin.commands"
-ORDER = ("list", "info", "check", "simulate", "trim", "fly", "view", "import", "plan", "reproduce")
+ORDER = ("list", "info", "check", "simulate", "trim", "fly", "view", "import", "plan", "reproduce", "sweep")
 INTERFACE = ("NAME", "HELP", "add_arguments", "run")
 
 
