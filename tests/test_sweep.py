@@ -254,3 +254,10 @@ allocation = false
     assert r.written == 2 and rows[1.0]["status"] == "ok"
     assert rows[1.5]["status"] == "error" and "cannot be evaluated" in rows[1.5]["error"]
     assert rows[1.5]["load.status"] == "error"
+
+
+def test_bad_scheduler_address_is_one_line(tmp_path):
+    spec = write(tmp_path, 'vehicle = "phantom2"\n')
+    for cmd in (["sweep", str(spec), "--scheduler", "nonsense"], ["plan", "--starts", "2", "--scheduler", "tcp://x"]):
+        cp = run_cli(cmd)
+        assert cp.returncode == 2 and cp.stderr.count("\n") == 1 and "give tcp://HOST:PORT" in cp.stderr, cp.stderr

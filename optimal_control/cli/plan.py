@@ -372,6 +372,11 @@ def _run_starts(args) -> int:
         return refuse(NAME, "--scheduler uses that cluster's workers: give no --workers with it")
     if not 0 <= args.seed < 2**32:
         return refuse(NAME, f"--seed must be between 0 and 2^32-1, got {args.seed}")
+    from ..sweep.runner import SCHEDULER_RE
+
+    if args.scheduler and not SCHEDULER_RE.match(args.scheduler):
+        return refuse(NAME, f"--scheduler {args.scheduler!r} is not a scheduler address; give tcp://HOST:PORT "
+                            "(or tls://HOST:PORT), e.g. tcp://127.0.0.1:8786")
     try:
         plant, problem = _problem_from_args(args)  # every input checked before the cluster starts
     except ValueError as exc:

@@ -25,11 +25,13 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import sys
 import time
 from typing import Callable, Iterable
 
 KILLED = "killed"
+SCHEDULER_RE = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(\d{1,5})$")
 
 
 class ClusterError(RuntimeError):
@@ -93,6 +95,11 @@ class Cluster:
     def __enter__(self) -> "Cluster":
         if self.serial:
             return self
+        if self.scheduler is not None and not SCHEDULER_RE.match(str(self.scheduler)):
+            from mavpin.description.errors import printable
+
+            raise ClusterError(f"--scheduler {printable(str(self.scheduler))[:200]!r} is not a scheduler address; "
+                               "give tcp://HOST:PORT (or tls://HOST:PORT), e.g. tcp://127.0.0.1:8786")
         try:
             import dask
             from distributed import Client, LocalCluster
@@ -116,7 +123,7 @@ class Cluster:
                                             host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                             silence_logs=logging.CRITICAL if self.quiet else logging.WARNING)
                 self.client = Client(self.cluster)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             self.__exit__(None, None, None)
             where = f"the scheduler {self.scheduler}" if self.scheduler else "a local Dask cluster"
             raise ClusterError(f"cannot reach {where}: {' '.join(str(exc).split()) or type(exc).__name__}") from None
