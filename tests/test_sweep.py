@@ -75,6 +75,29 @@ def test_figure_is_written(tmp_path):
     spec = write(tmp_path, HEXA.replace(", -1.0", ""))
     r = run_sweep(spec, serial=True, progress=False)
     assert r.figure is not None and r.figure.stat().st_size > 10_000
+    lhs = write(tmp_path, """vehicle = "hexarotor"
+[design]
+kind = "lhs"
+samples = 5
+[[parameter]]
+name = "mass"
+low = 1.0
+high = 2.0
+path = "link.base_link.inertial.mass"
+[[parameter]]
+name = "g"
+low = 9.0
+high = 10.0
+path = "vehicle.gravity"
+[tasks]
+allocation = false
+""", "lhs.toml")
+    r = run_sweep(lhs, serial=True, progress=False)
+    assert r.figure == tmp_path / "lhs.sweep" / "summary.png" and r.figure.stat().st_size > 10_000
+    out = tmp_path / "a_file"
+    out.write_text("x")
+    cp = run_cli(["sweep", str(lhs), "--out", str(out), "--serial"])
+    assert cp.returncode == 2 and cp.stderr.count("\n") == 1 and "a_file" in cp.stderr
 
 
 def test_sidecar_variant_and_trim(tmp_path):

@@ -68,8 +68,10 @@ def run(args) -> int:
         result = run_sweep(args.spec, out=args.out, scheduler=args.scheduler, workers=args.workers,
                            serial=args.serial, fresh=args.fresh, progress=not args.quiet, limit=args.limit,
                            allowed_failures=args.allowed_failures, figure=not args.no_figure)
-    except (SpecError, StoreError, ClusterError, VehicleFormatError, FileNotFoundError) as exc:
+    except (SpecError, StoreError, ClusterError, VehicleFormatError) as exc:
         return refuse(NAME, str(exc))
+    except OSError as exc:  # e.g. --out names a file, a disk that is full
+        return refuse(NAME, f"{type(exc).__name__}: {exc}")
     except SweepInterrupted as exc:
         print(f"mavpin {NAME}: {exc}", file=sys.stderr)
         return 1
