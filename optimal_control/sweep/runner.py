@@ -123,7 +123,7 @@ class Cluster:
                                             host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                             silence_logs=logging.CRITICAL if self.quiet else logging.WARNING)
                 self.client = Client(self.cluster)
-        except (OSError, TimeoutError, ValueError) as exc:
+        except (OSError, TimeoutError, ValueError, RuntimeError) as exc:  # RuntimeError: a worker that did not start
             self.__exit__(None, None, None)
             where = f"the scheduler {self.scheduler}" if self.scheduler else "a local Dask cluster"
             raise ClusterError(f"cannot reach {where}: {' '.join(str(exc).split()) or type(exc).__name__}") from None
