@@ -18,7 +18,9 @@ Rows, all measured in one run on this machine:
    J/J_hover against the best-known optimum 1.237289 (docs/thesis-reproduction/table.md), the
    spread and the distinct optima.
 
-Writes ``benchmarks/results/bench_sweep.txt`` and ``.json``. Run on a quiet machine:
+Each row also gives the tasks' Σ CPU time / Σ wall time (``cpu_s``/``time_s`` of the rows): 1.0
+when every task had a core to itself, lower when other processes shared the CPUs (the load
+average at start and end is printed too). Writes ``benchmarks/results/bench_sweep.txt`` and ``.json``. Run on a quiet machine:
 ``python benchmarks/bench_sweep.py``. Numbers are never asserted in tests.
 """
 from __future__ import annotations
@@ -67,8 +69,13 @@ def hexa_spec(folder: Path, arms, tilts, plan: bool) -> Path:
     return path
 
 
-def task_seconds(result) -> float:
-    return float(sum(result.rows().column("time_s").to_pylist()))
+def task_seconds(result, column: str = "time_s") -> float:
+    return float(sum(result.rows().column(column).to_pylist()))
+
+
+def cpu_share(result) -> float:
+    """Σ CPU time / Σ wall time of the tasks: 1.0 when each task had its core to itself."""
+    return task_seconds(result, "cpu_s") / task_seconds(result)
 
 
 def main() -> int:
@@ -130,9 +137,9 @@ def main() -> int:
     load_end = [round(x, 2) for x in os.getloadavg()]
     rows = [
         (f"{n} variants (hover+allocation+plan), serial loop", f"{serial_wall:.1f} s", f"{thr_serial:.3f} variants/s",
-         f"{ok64[0]} ok"),
+         f"{ok64[0]} ok; tasks' CPU/wall {cpu_share(serial):.2f}"),
         (f"{n} variants, default LocalCluster (warm)", f"{dask_wall:.1f} s", f"{thr_dask:.3f} variants/s",
-         f"{ok64[1]} ok, {plans_ok} plans verified"),
+         f"{ok64[1]} ok, {plans_ok} plans verified; tasks' CPU/wall {cpu_share(dask64):.2f}"),
         ("  throughput ratio LocalCluster / serial", "", f"{thr_dask / thr_serial:.2f}x (target >= 1.7x)", ""),
         ("  with the cluster's start-up", f"{dask_wall + startup:.1f} s", f"{thr_dask_cold / thr_serial:.2f}x",
          f"start-up {startup:.1f} s"),
@@ -159,7 +166,8 @@ def main() -> int:
            "sweep": {"variants": n, "serial_wall_s": serial_wall, "dask_wall_s": dask_wall, "cluster_startup_s": startup,
                        "throughput_serial": thr_serial, "throughput_dask": thr_dask,
                        "ratio": thr_dask / thr_serial, "ratio_with_startup": thr_dask_cold / thr_serial,
-                       "ok_serial": ok64[0], "ok_dask": ok64[1], "plans_verified": plans_ok},
+                       "ok_serial": ok64[0], "ok_dask": ok64[1], "plans_verified": plans_ok,
+                       "task_cpu_over_wall_serial": cpu_share(serial), "task_cpu_over_wall_dask": cpu_share(dask64)},
            "short_tasks": {"count": args.short, "wall_s": short_wall, "mean_task_ms": short_task_ms,
                            "overhead_ms": overhead_ms, "serial_overhead_ms": serial_overhead_ms, "slots": workers},
            "multistart": {"starts": args.starts, "wall_s": ms.wall_s, "best_start": ms.best,

@@ -56,7 +56,7 @@ def schema(spec: Spec, custom=()) -> pa.Schema:
               ("vehicle_file", pa.string())]
     fields += [(f"param.{p.name}", pa.float64()) for p in spec.parameters]
     fields += [("status", pa.string()), ("error", pa.string()), ("worker", pa.string()), ("pid", pa.int64()),
-               ("time_s", pa.float64()), ("finished_unix_s", pa.float64())]
+               ("time_s", pa.float64()), ("cpu_s", pa.float64()), ("finished_unix_s", pa.float64())]
     tasks = [("load", LOAD_COLUMNS)]
     if spec.tasks.hover:
         tasks.append(("hover", HOVER_COLUMNS))

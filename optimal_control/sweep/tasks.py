@@ -158,7 +158,7 @@ def run_variant(payload: dict) -> dict:
     """One row: ``payload`` has ``variant``, ``index``, ``files`` ({name: text}), ``load`` (the
     file to load), ``tasks`` (:class:`~optimal_control.sweep.spec.Tasks`) and ``custom``
     (``[(name, callable(vehicle, path))]``, the Python API's own tasks)."""
-    t_start = time.perf_counter()
+    t_start, cpu_start = time.perf_counter(), time.thread_time()
     row: dict = {"variant": payload["variant"], "index": payload["index"], "worker": worker_name(),
                  "pid": os.getpid()}
     trajectories: dict = {}
@@ -224,6 +224,7 @@ def run_variant(payload: dict) -> dict:
     row["error"] = next((e for n, e in ((n, row.get(f"{n}.error")) for n in names)
                          if row.get(f"{n}.status") == "error"), None) or (errors[0] if errors else None)
     row["time_s"] = time.perf_counter() - t_start
+    row["cpu_s"] = time.thread_time() - cpu_start  # CPU time of this thread: below time_s when the CPU was shared
     shutil.rmtree(folder, ignore_errors=True)
     row["_trajectories"] = trajectories
     return row
