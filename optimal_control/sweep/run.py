@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .address import AddressError
 from .expressions import ExpressionError
 from .runner import KILLED, Cluster, Progress
 from .spec import Spec, load_spec
@@ -155,7 +156,7 @@ def _run(spec, store, scheduler, workers, serial, progress, custom, allowed_fail
             try:
                 assignments = spec.assignments(points[i])
                 files = spec.base.texts(ids[i], assignments)
-            except ExpressionError as exc:  # a value the expressions cannot give: a row, not a dead sweep
+            except (ExpressionError, AddressError) as exc:  # a value it cannot give: a row, not a dead sweep
                 on_result(i, None, f"the variant cannot be made: {exc}")
                 if bar is not None:
                     bar.add(False)
