@@ -49,6 +49,17 @@ def machine() -> dict:
             "python": platform.python_version()}
 
 
+def wait_quiet(limit: float, timeout: float, label: str) -> float:
+    """Wait (polling every 10 s, at most ``timeout`` s) until the 1-minute load average is below
+    ``limit``; returns the load the phase starts at."""
+    t0 = time.time()
+    while os.getloadavg()[0] >= limit and time.time() - t0 < timeout:
+        time.sleep(10)
+    load = round(os.getloadavg()[0], 2)
+    print(f"{label}: starts at load {load}", flush=True)
+    return load
+
+
 def hexa_spec(folder: Path, arms, tilts, plan: bool) -> Path:
     lines = ['vehicle = "hexarotor"', "[[parameter]]", 'name = "arm"', 'unit = "m"', f"values = {list(arms)}", "set = ["]
     for i in range(6):
@@ -83,6 +94,9 @@ def main() -> int:
     ap.add_argument("--short", type=int, default=128, help="short tasks for the overhead row (default 128)")
     ap.add_argument("--starts", type=int, default=8, help="starts of the multi-start row (default 8)")
     ap.add_argument("--grid", type=int, default=8, help="values per parameter of the sweep (default 8: 64 variants)")
+    ap.add_argument("--quiet-load", type=float, default=0.7,
+                    help="wait before each phase until the 1-minute load is below this (default 0.7; 99: never wait)")
+    ap.add_argument("--quiet-timeout", type=float, default=900, help="longest wait per phase [s] (default 900)")
     args = ap.parse_args()
     from optimal_control.sweep import Cluster, run_sweep
     from optimal_control.sweep.multistart import multi_start
@@ -97,12 +111,8 @@ def main() -> int:
     quiet = open(os.devnull, "w")
     print(f"machine: {m['cpu']}, {m['cores_available']} cores; load {m['load_average_1_5_15_at_start']}", flush=True)
 
-    print(f"{n}-variant sweep, serial loop ...", flush=True)
-    t0 = time.perf_counter()
-    serial = run_sweep(spec64, out=tmp / "serial", serial=True, progress=quiet, figure=False)
-    serial_wall = time.perf_counter() - t0
-
-    print(f"{n}-variant sweep, default LocalCluster ...", flush=True)
+    loads = {}
+    loads["sweep, LocalCluster"] = wait_quiet(args.quiet_load, args.quiet_timeout, f"{n}-variant sweep, default LocalCluster")
     t0 = time.perf_counter()
     with Cluster() as cluster:
         startup = time.perf_counter() - t0
@@ -111,11 +121,16 @@ def main() -> int:
         dask_wall = time.perf_counter() - t1
         workers = cluster.threads
         compute = cluster.describe()
-        print("short tasks on the same (warm) cluster ...", flush=True)
         short_spec = hexa_spec(tmp, [round(0.18 + 0.001 * i, 4) for i in range(args.short)], [0.2], plan=False)
+        loads["short tasks, LocalCluster"] = wait_quiet(args.quiet_load, args.quiet_timeout,
+                                                        "short tasks on the same (warm) cluster")
         t2 = time.perf_counter()
         short = run_sweep(short_spec, out=tmp / "short", cluster=cluster, progress=quiet, figure=False)
         short_wall = time.perf_counter() - t2
+    loads["sweep, serial"] = wait_quiet(args.quiet_load, args.quiet_timeout, f"{n}-variant sweep, serial loop")
+    t0 = time.perf_counter()
+    serial = run_sweep(spec64, out=tmp / "serial", serial=True, progress=quiet, figure=False)
+    serial_wall = time.perf_counter() - t0
     t3 = time.perf_counter()
     short_serial = run_sweep(short_spec, out=tmp / "short-serial", serial=True, progress=quiet, figure=False)
     short_serial_wall = time.perf_counter() - t3
@@ -128,7 +143,7 @@ def main() -> int:
     overhead_ms = 1e3 * (short_wall * workers - task_seconds(short)) / args.short
     serial_overhead_ms = 1e3 * (short_serial_wall - task_seconds(short_serial)) / args.short
 
-    print(f"multi-start --starts {args.starts}, thesis case ...", flush=True)
+    loads["multi-start"] = wait_quiet(args.quiet_load, args.quiet_timeout, f"multi-start --starts {args.starts}")
     plan_args = plan_parser().parse_args(["phantom2"])  # mavpin plan's defaults: the thesis case
     ms = multi_start(plan_args, args.starts, progress=quiet)
     best = ms.best_run
@@ -154,15 +169,16 @@ def main() -> int:
          f"{len(ms.verified)}/{len(ms.runs)} verified; optima " + ", ".join(f"{o:.6f} x{len(ix)}" for o, ix in ms.optima)),
     ]
     w = [max(len(r[i]) for r in rows) for i in range(4)]
-    lines = [f"bench_sweep: {m['cpu']}, {m['cores_available']} cores ({compute}); load average at start "
-             f"{m['load_average_1_5_15_at_start']}, at end {load_end}; Python {m['python']}", ""]
+    lines = [f"bench_sweep: {m['cpu']}, {m['cores_available']} cores ({compute}); Python {m['python']}",
+             "1-minute load at the start of each phase: " + ", ".join(f"{k} {v}" for k, v in loads.items())
+             + f"; load average at the end {load_end}", ""]
     lines += [" | ".join(c.ljust(w[i]) for i, c in enumerate(r)) for r in rows]
     lines += ["", "starts:", ms.table()]
     text = "\n".join(lines)
     print("\n" + text)
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "bench_sweep.txt").write_text(text + "\n", encoding="utf-8")
-    doc = {"machine": {**m, "load_average_1_5_15_at_end": load_end}, "compute": compute,
+    doc = {"machine": {**m, "load_average_1_5_15_at_end": load_end}, "load_at_phase_start": loads, "compute": compute,
            "sweep": {"variants": n, "serial_wall_s": serial_wall, "dask_wall_s": dask_wall, "cluster_startup_s": startup,
                        "throughput_serial": thr_serial, "throughput_dask": thr_dask,
                        "ratio": thr_dask / thr_serial, "ratio_with_startup": thr_dask_cold / thr_serial,
