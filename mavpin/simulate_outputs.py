@@ -228,14 +228,18 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
         om_all[k] = om
     w = rotor_speeds(vehicle, v[k], om)
     speeds_all[k] = w
+    flow = _rotor_flow_row(vehicle, q[k], v[k], w, wind, t[k])
     for i, (C, bMri) in enumerate(zip(coeff, rotor_poses_in_body(vehicle, q[k]))):
-        wr[k, i] = force_from_pin(bMri.act(pin.Force(force_to_pin(C * w[i] ** 2))).vector)
+        F_ri = C * w[i] ** 2 + (flow[i][0] if i in flow else 0.0)
+        wr[k, i] = force_from_pin(bMri.act(pin.Force(force_to_pin(F_ri))).vector)
     if has_aero:
         aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k], w)
     u = motor_voltages(vehicle, q[k], v[k], tau, om)
     for i, r in enumerate(vehicle.rotors):
         if r.joint_id is not None:
             torque = r.direction * tau[vehicle.model.joints[r.joint_id].idx_v]
+        elif i in flow:
+            torque = flow[i][1]
         else:
             torque = float(r.axis @ (r.k_drag * r.axis)) * w[i] ** 2
         p_mech[k, i] = torque * w[i]
@@ -249,6 +253,33 @@ def _record_one(vehicle, k, t, q, v, controls, wind, coeff, others, has_aero, om
             volts[k, i] = u[j.name]
             amps[k, i] = tau[j.idx_v] / j.motor.torque_constant
             p_el[k, i] = u[j.name] * amps[k, i]
+
+
+def _rotor_flow_row(vehicle, q, v, speeds, wind, t) -> dict:
+    """``{rotor index: (F, Q)}`` at one state for the airflow-dependent rotors: what the flow adds
+    to the rotor's wrench at ``{ri}`` (thesis order) and its torque ``Q`` [N·m], from the rotor
+    frame's Pinocchio state (the row-by-row twin of :func:`_rotor_flow`)."""
+    flow = vehicle.flow_rotors
+    if not flow or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        return {}
+    from .aero.rotor import rotor_loads, rotor_wrench_correction
+    from .wind import as_wind
+
+    w = as_wind(wind)
+    m = vehicle.model
+    data = m.createData()
+    pin.forwardKinematics(m, data, q, v)
+    out = {}
+    index = {r.name: i for i, r in enumerate(vehicle.rotors)}
+    for r in flow:
+        i = index[r.name]
+        oMf = pin.updateFramePlacement(m, data, r.frame_id)
+        V_r = motion_from_pin(pin.getFrameVelocity(m, data, r.frame_id, pin.LOCAL).vector)
+        wind_r = oMf.rotation.T @ np.asarray(w.at(oMf.translation.copy(), t), float)
+        rho = vehicle.air_density
+        out[i] = (np.asarray(rotor_wrench_correction(r, float(speeds[i]), V_r, wind_r, air_density=rho), float),
+                  rotor_loads(r, float(speeds[i]), V_r, wind_r, air_density=rho)["torque"])
+    return out
 
 
 def _fixed_rotor_geometry(vehicle) -> bool:

@@ -80,6 +80,21 @@ def test_pinocchio_forces_are_local_joint_forces():
         hook = aero_wrench_on_joint(vehicle, j, Vj, data.oMi[j].rotation, data.oMi[j].translation, wind=wind)
         np.testing.assert_allclose(hook, tot, atol=1e-12)
         assert np.abs(tot).max() > 1e-3
+    # the rotor joints carry what the airflow adds to the (momentum) rotors' wrenches; nothing else
+    from mavpin.aero.rotor import rotor_wrench_correction
+    from mavpin.wrenches import rotor_speeds
+
+    speeds = rotor_speeds(vehicle, v)
+    for i, r in enumerate(vehicle.rotors):
+        j = r.parent_joint_id
+        used.add(j)
+        Vr = pin.getFrameVelocity(model, data, r.frame_id, pin.LOCAL)
+        w_r = data.oMf[r.frame_id].rotation.T @ np.asarray(wind)
+        F = rotor_wrench_correction(r, speeds[i], np.concatenate([Vr.angular, Vr.linear]), w_r,
+                                    air_density=vehicle.air_density)
+        np.testing.assert_allclose(np.concatenate([fext[j].angular, fext[j].linear]),
+                                   lie.transform_wrench(F, lie.inverse(r.placement)), atol=1e-12)
+        assert np.abs(F).max() > 1e-5  # the 4 m/s random motion: ~1e-4 N·m, N here
     for j in set(range(model.njoints)) - used:
         assert np.all(fext[j].vector == 0)
 

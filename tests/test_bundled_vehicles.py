@@ -42,10 +42,11 @@ EXPECTED_SIDECARS = ["hector", "hextilt_flying_arm_5", "iris"]
 ALLOWED = {  # docs/vehicle-format.md: element -> allowed attributes
     "vehicle": {"air_density", "gravity"},
     "rotor": {"name", "joint", "link", "xyz", "rpy", "axis", "direction", "spin", "k_thrust",
-              "k_drag", "speed_min", "speed_max"},
+              "k_drag", "speed_min", "speed_max", "model", "radius", "pitch", "profile_factor",
+              "rotor_drag", "table", "table_outside"},
     "motor": {"rotor", "joint", "resistance", "torque_constant", "voltage_max", "current_max"},
     "servo": {"joint", "time_constant", "rate_max", "command_lower", "command_upper"},
-    "wing": {"name", "link", "rpy", "area", "chord", "span"},
+    "wing": {"name", "link", "rpy", "area", "chord", "span", "slipstream_rotor", "slipstream_fraction"},
     "analytic": {"CL0", "CL_alpha", "CL_q", "CD0", "oswald", "CD_q", "alpha_stall", "blend_rate",
                  "CD_plate", "Cm0", "Cm_alpha", "Cm_q", "CY_beta", "CY_p", "CY_r", "Cl_beta",
                  "Cl_p", "Cl_r", "Cn_beta", "Cn_p", "Cn_r"},

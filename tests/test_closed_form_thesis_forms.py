@@ -175,7 +175,13 @@ def test_3_3_37_on_the_bundled_quad_fixed_wing_with_its_wing_aerodynamics():
     from mavpin.dynamics.pinocchio_dynamics import hybrid_dynamics
     from mavpin.spatial import motion_from_pin
 
+    from dataclasses import replace
+
+    from mavpin.description.types import STATIC_FLOW
+
     veh = mavpin.load_vehicle("quad_fixed_wing", drag=True)
+    # the printed forms have the thesis's static rotors: the bundled momentum rotors set static
+    veh = replace(veh, rotors=tuple(replace(r, flow=STATIC_FLOW) for r in veh.rotors))
     p = cf.WinglessParams.from_vehicle(veh)
     q, v = pin.neutral(veh.model), np.zeros(veh.model.nv)
     q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(0.1, 0.15, -0.2)).coeffs()

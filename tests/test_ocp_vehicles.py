@@ -291,7 +291,16 @@ def test_trim_sequence_guess_is_a_chain_of_accelerated_trims(stall):
     from optimal_control.guess import trim_sequence_guess
     from optimal_control.targets import static_hover, trimmed_flight
 
-    plant = load_plant("quad_tilt_wing")
+    # the thesis's static rotors: with the bundled momentum rotors the minimum-power trims stop a
+    # pair of rotors towards cruise (a stopped rotor saves its profile power and makes no force in
+    # the model, docs/aerodynamics.md), so that the chain switches branch where they stop
+    from dataclasses import replace
+
+    from mavpin.description.types import STATIC_FLOW
+    from optimal_control.plant import Plant
+
+    tw = load_plant("quad_tilt_wing").vehicle
+    plant = Plant.from_vehicle(replace(tw, rotors=tuple(replace(r, flow=STATIC_FLOW) for r in tw.rotors)))
     problem = OCProblem.between(plant, static_hover(plant), trimmed_flight(plant, 12.0, (48.0, 0, 0)),
                                 duration=8.0, final_free=("x",), wing_stall_limits=stall)
     N = 20

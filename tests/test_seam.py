@@ -158,7 +158,7 @@ def _cases(n_states: int = 4):
         aero = None
         if veh.drag and (veh.wings or veh.body_drag):
             aero = {"drag": True, "wings": veh.wings, "body_drag": veh.body_drag,
-                    "air_density": veh.air_density}
+                    "air_density": veh.air_density, "rotors": veh.rotors}  # rotors: momentum models
         s = random_states(veh, tree, n_states, np.random.default_rng(sum(map(ord, name))))
         states = []
         for i in range(n_states):

@@ -31,6 +31,17 @@ def qfw_trim(qfw):
     return trim(qfw, LEVEL_SPEED)
 
 
+@pytest.fixture(scope="module")
+def qfw_static():
+    """quad_fixed_wing with the thesis's static rotors (its bundled rotors are momentum rotors)."""
+    from dataclasses import replace
+
+    from mavpin.description.types import STATIC_FLOW
+
+    v = mavpin.load_vehicle("quad_fixed_wing")
+    return replace(v, rotors=tuple(replace(r, flow=STATIC_FLOW) for r in v.rotors))
+
+
 def test_quad_fixed_wing_level_flight_trim(qfw, qfw_trim):
     r = qfw_trim
     assert r.success and r.feasible, r.message
@@ -56,10 +67,12 @@ def test_trim_is_an_equilibrium_of_the_pinocchio_dynamics(qfw, qfw_trim):
     assert np.abs(a).max() <= RESIDUAL_TOL
 
 
-def test_level_trim_matches_an_independent_force_balance(qfw, qfw_trim):
+def test_level_trim_matches_an_independent_force_balance(qfw_static):
     """With body-fixed rotor axes along z_b, the rotors make no x_b force: the pitch is the root
     of the x_b balance of aerodynamics and gravity alone, and the speeds then solve the linear
-    allocation A θ̇² = −(aero + gravity)."""
+    allocation A θ̇² = −(aero + gravity) (static rotors: their thrust is A θ̇² in any flow)."""
+    qfw = qfw_static
+    qfw_trim = trim(qfw, LEVEL_SPEED)
     def body_wrenches(pitch):
         q = qfw.neutral()
         q[3:7] = pin.Quaternion(attitude(0.0, pitch)).coeffs()
@@ -154,7 +167,8 @@ def test_cli_trim():
     env = dict(os.environ, MPLBACKEND="Agg")
     cmd = [sys.executable, "-m", "mavpin.cli", "trim", "quad_fixed_wing", "--speed", str(LEVEL_SPEED)]
     out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True).stdout
-    assert "trim found, within limits" in out and "saved +9." in out
+    assert "trim found, within limits" in out and "saved +46." in out  # momentum rotors (docs/aerodynamics.md)
+    assert "breakdown      axial" in out
     js = json.loads(subprocess.run(cmd + ["--json"], capture_output=True, text=True, env=env,
                                    check=True).stdout)
     assert js["feasible"] and js["residual"] <= RESIDUAL_TOL and js["power_saved"] > 0.05

@@ -41,7 +41,10 @@ the file: the zero-thrust advance per radian is ``a₁/a₂ = pitch / 2π`` and 
 ``a₂ = k_T / (pitch/2π − β)``, ``a₁ = k_T + a₂ β`` — then ``T = k_T Ω²`` in still air exactly. The
 shaft power is ``P = Q Ω = T (V_c + v_i) + P₀`` — axial ``T V_c``, induced ``T v_i`` and profile
 ``P₀ = c₀ Ω (Ω² + K V_p²/R²)`` (``K`` = ``profile_factor``, the classical ``1 + K μ²`` growth with
-the in-plane advance ratio ``μ = V_p / (ΩR)``), with ``c₀ = k_Q − k_T β`` so that ``Q = k_Q Ω²`` in
+the in-plane advance ratio ``μ = V_p / (ΩR)``; its torque ``c₀ K V_p²/R²`` does not vanish for a
+stopped rotor in edgewise flow, a small artefact — 4·10⁻⁵ N·m at 10 m/s for the bundled rotors —
+kept because fading it out near ``Ω = 0`` makes the minimum-power trims that stop rotors stiff),
+with ``c₀ = k_Q − k_T β`` so that ``Q = k_Q Ω²`` in
 still air. ``c₀ ≥ 0`` (figure of merit ``k_T β / k_Q ≤ 1``) and ``pitch/2π > β`` are checked when
 the file is loaded.
 
@@ -276,7 +279,12 @@ def slipstream_velocity(rotor, speed, V_r, wind_r=None, *, air_density: float):
 def flow_rotors(vehicle) -> tuple:
     """The rotors of ``vehicle`` whose wrench depends on the air, when its aerodynamics are on
     (``vehicle.drag``); empty otherwise."""
-    return vehicle.flow_rotors
+    own = getattr(vehicle, "flow_rotors", None)  # a Vehicle; else any object with drag and rotors
+    if own is not None:
+        return own
+    if not getattr(vehicle, "drag", False):
+        return ()
+    return tuple(r for r in getattr(vehicle, "rotors", ()) if r.flow.depends_on_air)
 
 
 __all__ = ["NEWTON_STEPS", "INFLOW_EPS", "SPEED_EPS", "VRS_KAPPA", "MODELS", "thrust_and_torque_axes",

@@ -85,8 +85,21 @@ def tree_from_vehicle(vehicle) -> TreeDynamics:
 
 
 # -- the wingless MAV (mavpin.dynamics.closed_form) -------------------------------------------
+def _refuse_airflow_rotors(vehicle, form: str) -> None:
+    """The printed thesis forms have the static rotor of eq. 3.1.5: refuse a vehicle whose rotors
+    depend on the airflow instead of dropping that dependence."""
+    flow = getattr(vehicle, "flow_rotors", ())
+    if flow:
+        raise ValueError(
+            f"vehicle {vehicle.name!r}: rotors {[r.name for r in flow]} use the airflow model "
+            f"{sorted({r.flow.model for r in flow})} (docs/aerodynamics.md); the {form} has the thesis's "
+            "static rotor (eq. 3.1.5). Load the vehicle with drag=False for the printed form, or use "
+            "the recursive closed form mavpin.dynamics.recursive.TreeDynamics.from_vehicle(vehicle)")
+
+
 def wingless_from_vehicle(vehicle) -> WinglessParams:
     """:meth:`WinglessParams.from_vehicle` (see there)."""
+    _refuse_airflow_rotors(vehicle, "wingless closed form (thesis §3.1)")
     model = vehicle.model
     G_b = inertia_from_pin(model.inertias[1])
     rotors = []
@@ -136,6 +149,7 @@ def wingless_from_vehicle(vehicle) -> WinglessParams:
 # -- the printed tilt-rotor forms (mavpin.dynamics.thesis_forms) ------------------------------
 def tiltrotor_from_vehicle(vehicle) -> TiltRotorParams:
     """:meth:`TiltRotorParams.from_vehicle` (see there)."""
+    _refuse_airflow_rotors(vehicle, "tilt-rotor form (thesis §3.3.2)")
     model = vehicle.model
     asm = []
     for rot in vehicle.rotors:

@@ -390,10 +390,11 @@ class MultipleShooting(Transcription):
                                          sv.command_lower, sv.command_upper, "command"))
             else:
                 tau = uj
-        rotor_torque = (plant.rotor_torques_at(R, p, V, theta, theta_dot, speeds, pk[21])
-                        if any(m is not None for m in plant.motors) and self.motor_limits else None)
-        motors = [(f"rotor {n!r}", m, rotor_torque[i], speeds[i])
-                  for i, (n, m) in enumerate(zip(plant.rotor_names, plant.motors)) if m is not None]
+        motors = []
+        if self.motor_limits and any(m is not None for m in plant.motors):
+            rotor_torque = plant.rotor_torques_at(R, p, V, theta, theta_dot, speeds, pk[21])
+            motors = [(f"rotor {n!r}", m, rotor_torque[i], speeds[i])
+                      for i, (n, m) in enumerate(zip(plant.rotor_names, plant.motors)) if m is not None]
         motors += [(f"joint {j.name!r}", j.motor, tau[k], theta_dot[k])
                    for k, j in enumerate(plant.joints) if j.motor is not None]
         for label, mot, torque, speed in (motors if self.motor_limits else []):
