@@ -284,3 +284,17 @@ def test_bad_scheduler_address_is_one_line(tmp_path):
     for cmd in (["sweep", str(spec), "--scheduler", "nonsense"], ["plan", "--starts", "2", "--scheduler", "tcp://x"]):
         cp = run_cli(cmd)
         assert cp.returncode == 2 and cp.stderr.count("\n") == 1 and "give tcp://HOST:PORT" in cp.stderr, cp.stderr
+
+
+def test_bundled_example_is_the_documented_spec(tmp_path, monkeypatch):
+    import re
+
+    from optimal_control.sweep.spec import EXAMPLES, examples
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "sweep.md").read_text(encoding="utf-8")
+    block = next(b for b in re.findall(r"```toml\n(.*?)```", doc, flags=re.S) if b.startswith("# file: hexa_arm_tilt.toml"))
+    assert (EXAMPLES / "hexa_arm_tilt.toml").read_text(encoding="utf-8") == block
+    assert "hexa_arm_tilt" in examples()
+    monkeypatch.chdir(tmp_path)
+    spec = load_spec("hexa_arm_tilt")  # a bundled name: its results go to the current folder
+    assert spec.out == tmp_path / "hexa_arm_tilt.sweep" and len(spec.points()) == 9

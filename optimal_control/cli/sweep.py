@@ -31,7 +31,10 @@ status), 1 when interrupted (rerun to resume), 2 for a refused spec. See docs/sw
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = DESCRIPTION
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (docs/sweep.md)")
+    parser.add_argument("spec", metavar="SPEC.toml",
+                        help="the sweep spec (docs/sweep.md), or the name of a bundled example "
+                             "(hexa_arm_tilt: the hexarotor's arm length [m] x rotor tilt [rad]; results in "
+                             "./NAME.sweep)")
     parser.add_argument("--out", metavar="DIR",
                         help="results folder (default: the spec's out key, else SPEC-STEM.sweep beside the spec)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",

@@ -171,6 +171,25 @@ def _unknown(file, table: dict, allowed, where: str):
                                                        f"are {', '.join(allowed)}")
 
 
+EXAMPLES = Path(__file__).resolve().parent / "examples"
+"""Bundled example specs (``mavpin sweep hexa_arm_tilt`` runs ``examples/hexa_arm_tilt.toml``)."""
+
+
+def examples() -> list[str]:
+    """Names of the bundled example specs."""
+    return sorted(p.stem for p in EXAMPLES.glob("*.toml"))
+
+
+def find_spec(path) -> tuple[Path, bool]:
+    """``(file, bundled)``: ``path`` itself, or the bundled example of that name (a name without
+    a suffix or a slash that is not a file here)."""
+    file = Path(path)
+    name = str(path)
+    if not file.exists() and "/" not in name and not file.suffix and name in examples():
+        return EXAMPLES / f"{name}.toml", True
+    return file, False
+
+
 def load_spec(path, *, out=None) -> Spec:
     """Read and check the spec file ``path`` (its base vehicle is loaded and every path resolved
     on it). ``out`` overrides the spec's results folder. Raises :class:`SpecError` (or the
@@ -180,9 +199,10 @@ def load_spec(path, *, out=None) -> Spec:
     except ModuleNotFoundError:  # Python < 3.11
         import tomli as tomllib  # type: ignore[no-redef]
 
-    file = Path(path)
+    file, bundled = find_spec(path)
     if not file.is_file():
-        raise SpecError(file, None, None, f"no such spec file ({file}); give the path of a .toml sweep spec")
+        raise SpecError(file, None, None, f"no such spec file ({file}); give the path of a .toml sweep spec "
+                                          f"or a bundled example ({', '.join(examples())})")
     size = file.stat().st_size
     if size > MAX_SPEC_BYTES:
         raise SpecError(file, None, None, f"the spec is {size} bytes; a sweep spec is at most {MAX_SPEC_BYTES} bytes")
@@ -249,8 +269,9 @@ def load_spec(path, *, out=None) -> Spec:
     for k in ("x", "y"):
         if k in figure and figure[k] not in names:
             raise SpecError(file, f"figure.{k}", figure[k], f"name a parameter ({', '.join(map(str, names)) or 'none'})")
+    home = Path.cwd() if bundled else file.parent  # a bundled example writes into the current folder
     out_dir = Path(out) if out is not None else (
-        file.parent / doc["out"] if isinstance(doc.get("out"), str) and doc["out"] else file.parent / f"{file.stem}.sweep")
+        home / doc["out"] if isinstance(doc.get("out"), str) and doc["out"] else home / f"{file.stem}.sweep")
     if "out" in doc and not (isinstance(doc["out"], str) and doc["out"]):
         raise SpecError(file, "out", doc["out"], "must be a folder name (relative to the spec)")
     spec = Spec(file, text, vehicle, base, kind, samples, int(seed), tuple(parameters), tasks, out_dir, figure)
