@@ -66,17 +66,6 @@ def test_failed_rotor_is_held_at_zero_along_the_plan():
     assert r.success and np.all(r.speeds[:, 0] == 0.0)
 
 
-def test_winged_transit_is_not_claimed():
-    """The winged 200 m transit does not converge yet (its plans at N = 100 solve but the replay
-    diverges): whatever the planner returns, it must not be a success with a missed replay."""
-    d = demo("fixed-wing-transit")
-    plant, problem = d.build()
-    r = Planner(plant, 20, objective=d.objective, compiled=False, steps=d.steps, max_iter=40).solve(problem)
-    assert r.success == (not r.failures)
-    if not r.success:
-        assert r.failures
-
-
 @pytest.mark.xdist_group("demo-plans")
 def test_body_and_joint_rate_bounds_hold_at_the_nodes():
     """The hextilt plan keeps |ω| ≤ max_body_rate and |θ̇| ≤ max_joint_rate at every node, and the

@@ -80,8 +80,8 @@ from ..backend import NUMPY, lift, ops
 from ..description.types import RotorTable
 from .table import _mv, _pchip_slopes, hermite_weights
 
-NEWTON_STEPS = 8
-"""Newton steps on the momentum equation (6 reach rounding on ``2·10⁵`` random states)."""
+NEWTON_STEPS = 6
+"""Newton steps on the momentum equation (they reach rounding on ``2·10⁵`` random states; 4 leave 3e-12)."""
 INFLOW_EPS = 1e-9
 """Regularisation ``ε`` [m/s] of the inflow speed ``U`` (relative effect ``≲ ε²/v_h²``)."""
 SPEED_EPS = 1e-3
