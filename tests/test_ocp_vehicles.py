@@ -150,7 +150,7 @@ def test_the_commands_that_used_to_claim_success_are_honest(argv, capsys, monkey
     from mavpin.cli import main
 
     monkeypatch.setenv("MAVPIN_OCP_INTERPRETED", "1")
-    code = main(["plan", *argv, "--intervals", "20", "--json"])
+    code = main(["plan", *argv, "--intervals", "20", "--max-iter", "150", "--json"])
     out = json.loads(capsys.readouterr().out)
     rep = out["replay"]
     if code == 0:

@@ -169,6 +169,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "interval; default, fastest), so3xr3-cayley-rk4 or se3-exp-rk4 (SE(3) with "
                              "the exponential, the thesis's group; two RK4 steps per interval)")
     parser.add_argument("--steps", type=int, metavar="K", help="integrator steps per interval (default: the integrator's)")
+    parser.add_argument("--max-iter", type=int, default=500, metavar="K",
+                        help="iteration limit of the NLP solver (default 500; 1..10000); a plan that "
+                             "reaches it is reported as not solved")
     parser.add_argument("--speed-max", type=float, default=None, metavar="RAD_S",
                         help="override every rotor's maximum speed [rad/s]")
     parser.add_argument("--plot", metavar="FILE",
@@ -251,6 +254,8 @@ def _problem_from_args(args, plant=None):
         raise ProblemError(f"--duration must be in (0, 3600] s, got {args.duration:g}")
     if args.steps is not None and not 1 <= args.steps <= 50:
         raise ProblemError(f"--steps must be between 1 and 50, got {args.steps}")
+    if not 1 <= getattr(args, "max_iter", 500) <= 10000:
+        raise ProblemError(f"--max-iter must be between 1 and 10000, got {args.max_iter}")
     if args.speed_max is not None and not (np.isfinite(args.speed_max) and args.speed_max > 0):
         raise ProblemError(f"--speed-max must be a positive number of rad/s, got {args.speed_max:g}")
     if args.wind is not None and not np.all(np.isfinite(args.wind)):
@@ -322,7 +327,7 @@ def run(args) -> int:
               f"{plant.n_joints} joints, {'with' if plant.aero else 'no'} aerodynamics) ...",
               file=sys.stderr, flush=True)
         planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
-                          integrator=args.integrator, steps=args.steps)
+                          integrator=args.integrator, steps=args.steps, max_iter=args.max_iter)
         planner.transcription.check(problem)  # e.g. bounded or free ends it cannot honour
     except ValueError as exc:
         return refuse(NAME, str(exc))
@@ -426,7 +431,7 @@ def _run_starts(args) -> int:
         from ..sweep.multistart import guess_for
 
         planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
-                          integrator=args.integrator, steps=args.steps)
+                          integrator=args.integrator, steps=args.steps, max_iter=args.max_iter)
         guess, _ = guess_for(problem, planner.N, best["index"], args.starts, args.seed)
         files["plot"] = str(save_figure(plots.plan_figure(planner.solve(problem, guess)), args.plot))
     for option, path in files.items():

@@ -66,7 +66,7 @@ def planner_for(args, vehicle_key: str, compiled):
 
     key = (vehicle_key, args.speed_max, tuple(args.wind or ()), tuple(args.fail_rotor), args.actuation,
            args.intervals, args.transcription, args.solver, json.dumps(args.objective, sort_keys=True),
-           args.integrator, args.steps, compiled)
+           args.integrator, args.steps, getattr(args, "max_iter", 500), compiled)
     if key in _PLANNERS:
         _PLANNERS.move_to_end(key)
         return _PLANNERS[key]
@@ -75,7 +75,8 @@ def planner_for(args, vehicle_key: str, compiled):
     from ..problem import make_objective  # noqa: F401  (objective names are checked by the planner)
 
     planner = Planner(plant, args.intervals, args.transcription, args.solver, args.objective,
-                      integrator=args.integrator, steps=args.steps, compiled=compiled, threads=1)
+                      integrator=args.integrator, steps=args.steps, compiled=compiled, threads=1,
+                      max_iter=getattr(args, "max_iter", 500))
     _PLANNERS[key] = (plant, planner)
     while len(_PLANNERS) > PLANNER_CACHE:
         _PLANNERS.popitem(last=False)
