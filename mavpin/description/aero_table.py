@@ -26,6 +26,35 @@ def _cells(positions) -> str:
     return ("cell " if len(positions) == 1 else "cells ") + ", ".join(str(k + 1) for k in positions)
 
 
+def read_csv_rows(path: Path, what: str, layout: str, element: str, line: int | None,
+                  vehicle_file: Path | None) -> list[list[str]]:
+    """The non-comment rows (header first) of the CSV table ``path`` that a vehicle file names:
+    it must exist, be at most :data:`~.limits.MAX_TABLE_BYTES` of UTF-8 (a byte-order mark
+    allowed) and parse as CSV with at least one row; ``what`` (e.g. "rotor table") and ``layout``
+    (its header) word the errors, which never quote the file's contents."""
+    if not path.is_file():
+        raise VehicleFormatError(vehicle_file, element, str(path),
+                                 f'{what} file "{path}" does not exist (the path is relative to the '
+                                 "vehicle file)", line)
+    data = read_bounded(path, MAX_TABLE_BYTES, what, vehicle_file, element, line)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise VehicleFormatError(path, None, None,
+                                 f"the {what} is not UTF-8 text (byte 0x{e.object[e.start]:02x} "
+                                 f"at offset {e.start}); save it as UTF-8 CSV") from None
+    try:
+        rows = [r for r in csv.reader(io.StringIO(text, newline=""))
+                if r and not r[0].lstrip().startswith("#")]
+    except csv.Error as e:
+        raise VehicleFormatError(path, None, None, f"not a readable CSV file ({e}); write a header "
+                                 f"row {layout} and rows of numbers") from None
+    if not rows:
+        raise VehicleFormatError(path, None, None, f"empty {what}; a header row {layout} and data "
+                                 "rows are needed")
+    return rows
+
+
 def read_table(path: Path, outside: str, element: str, line: int | None, vehicle_file: Path | None) -> TableAero:
     """Load ``path`` into a :class:`~mavpin.description.types.TableAero` (arrays read-only).
 
@@ -33,26 +62,8 @@ def read_table(path: Path, outside: str, element: str, line: int | None, vehicle
     never quote the file's contents (only column names mavpin defines, row and cell numbers):
     the file might not be a table at all.
     """
-    if not path.is_file():
-        raise VehicleFormatError(vehicle_file, element, str(path),
-                                 f'coefficient table file "{path}" does not exist (the path is '
-                                 "relative to the vehicle file)", line)
-    data = read_bounded(path, MAX_TABLE_BYTES, "coefficient table", vehicle_file, element, line)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise VehicleFormatError(path, None, None,
-                                 f"the coefficient table is not UTF-8 text (byte 0x{e.object[e.start]:02x} "
-                                 f"at offset {e.start}); save it as UTF-8 CSV") from None
-    try:
-        rows = [r for r in csv.reader(io.StringIO(text, newline=""))
-                if r and not r[0].lstrip().startswith("#")]
-    except csv.Error as e:
-        raise VehicleFormatError(path, None, None, f"not a readable CSV file ({e}); write a header "
-                                 "row alpha,[beta,]CL,CD,CY,Cl,Cm,Cn and rows of numbers") from None
-    if not rows:
-        raise VehicleFormatError(path, None, None, "empty coefficient table; a header row "
-                                 "alpha,[beta,]CL,CD,CY,Cl,Cm,Cn and data rows are needed")
+    rows = read_csv_rows(path, "coefficient table", "alpha,[beta,]CL,CD,CY,Cl,Cm,Cn", element, line,
+                         vehicle_file)
     header = [h.strip() for h in rows[0]]
     needed = ["alpha", *COEFFICIENTS]
     missing = [c for c in needed if c not in header]
@@ -110,4 +121,4 @@ def read_table(path: Path, outside: str, element: str, line: int | None, vehicle
     return TableAero(str(path), frozen_array(ua), frozen_array(ub), frozen_array(grid), outside)
 
 
-__all__ = ["COEFFICIENTS", "read_table"]
+__all__ = ["COEFFICIENTS", "read_csv_rows", "read_table"]

@@ -8,15 +8,13 @@ contents (only column names, row and cell numbers): the file might not be a tabl
 """
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
 
 import numpy as np
 
+from .aero_table import read_csv_rows
 from .errors import VehicleFormatError
 from .grammar import NUMBER_RULE, parse_number
-from .limits import MAX_TABLE_BYTES, read_bounded
 from .types import RotorTable, frozen_array
 
 COLUMNS = ("J", "CT", "CP")
@@ -25,26 +23,7 @@ COLUMNS = ("J", "CT", "CP")
 def read_rotor_table(path: Path, outside: str, element: str, line: int | None,
                      vehicle_file: Path | None) -> RotorTable:
     """Load ``path`` (UTF-8, at most :data:`~.limits.MAX_TABLE_BYTES`) into a :class:`RotorTable`."""
-    if not path.is_file():
-        raise VehicleFormatError(vehicle_file, element, str(path),
-                                 f'rotor table file "{path}" does not exist (the path is relative '
-                                 "to the vehicle file)", line)
-    data = read_bounded(path, MAX_TABLE_BYTES, "rotor table", vehicle_file, element, line)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise VehicleFormatError(path, None, None,
-                                 f"the rotor table is not UTF-8 text (byte 0x{e.object[e.start]:02x} "
-                                 f"at offset {e.start}); save it as UTF-8 CSV") from None
-    try:
-        rows = [r for r in csv.reader(io.StringIO(text, newline=""))
-                if r and not r[0].lstrip().startswith("#")]
-    except csv.Error as e:
-        raise VehicleFormatError(path, None, None, f"not a readable CSV file ({e}); write a header "
-                                 "row J,CT,CP and rows of numbers") from None
-    if not rows:
-        raise VehicleFormatError(path, None, None, "empty rotor table; a header row J,CT,CP and "
-                                 "data rows are needed")
+    rows = read_csv_rows(path, "rotor table", "J,CT,CP", element, line, vehicle_file)
     header = [h.strip() for h in rows[0]]
     if sorted(header) != sorted(COLUMNS):
         raise VehicleFormatError(path, "header", None,
