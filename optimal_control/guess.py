@@ -99,7 +99,7 @@ def perturbed_guesses(problem: OCProblem, N: int, count: int, seed: int = 0) -> 
     return out
 
 
-def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
+def flat_guess(problem: OCProblem, N: int, label: str = "flat", positions=None) -> Guess:
     """Dynamically consistent guess from differential flatness (multirotor thrusting along ``z_b``).
 
     Position ``p(t) = p_0 + σ(t)(p_f − p_0)`` and yaw ``ψ(t) = ψ_0 + σ(t)(ψ_f − ψ_0)`` as in
@@ -108,6 +108,9 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
     ``Rᵀ ṗ`` and the attitude rates, and the rotor speeds from ``K θ̇² = (I ω̇ + ω × I ω, 0, 0, ‖f‖)``
     (least squares, clipped at zero). Falls back to :func:`reference_guess` when the allocation
     matrix produces force along ``x_b`` or ``y_b`` or the thrust would point down.
+
+    ``positions``: ``(p, ṗ, p̈)`` at the nodes, each (N+1, 3) in ``{s}`` [m, m/s, m/s²], instead of
+    the smoothstep line (the scene-aware guess, :mod:`optimal_control.scene_guess`).
     """
     plant = problem.plant
     K = plant.K
@@ -128,7 +131,13 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
     dpsi = r[2]
     g = plant.gravity_world
     # vectorised over the nodes (a planner calls this before every solve: ~1 ms at N = 50)
-    f = plant.mass * (ddsig[:, None] * (pf - p0)[None, :] - g[None, :])  # thrust vectors in {s}
+    if positions is None:
+        ps = p0[None, :] + sig[:, None] * (pf - p0)[None, :]
+        pdot = dsig[:, None] * (pf - p0)[None, :]
+        pddot = ddsig[:, None] * (pf - p0)[None, :]
+    else:
+        ps, pdot, pddot = (np.array(a, dtype=float) for a in positions)
+    f = plant.mass * (pddot - g[None, :])  # thrust vectors in {s}
     if np.any(f[:, 2] <= 0):
         return reference_guess(problem, N)
     thrust = np.linalg.norm(f, axis=1)
@@ -140,11 +149,9 @@ def flat_guess(problem: OCProblem, N: int, label: str = "flat") -> Guess:
     xb = np.cross(yb, zb)
     Rs = np.stack([xb, yb, zb], axis=2)  # columns x_b, y_b, z_b
     Rs[0], Rs[N] = T0[:3, :3], Tf[:3, :3]
-    ps = p0[None, :] + sig[:, None] * (pf - p0)[None, :]
     ps[0], ps[N] = p0, pf
     poses = np.zeros((N + 1, 4, 4))
     poses[:, :3, :3], poses[:, :3, 3], poses[:, 3, 3] = Rs, ps, 1.0
-    pdot = dsig[:, None] * (pf - p0)[None, :]
     h = tf / N
     omega = np.zeros((N + 1, 3))  # central differences of the attitude: ω ≈ log(R_{k-1}ᵀ R_{k+1}) / 2h
     omega[1:N] = lie.log3_batch(np.einsum("kji,kjl->kil", Rs[:N - 1], Rs[2:])) / (2 * h)

@@ -1,6 +1,7 @@
 """Figures of plans (matplotlib, Agg backend): one figure of a plan (:func:`plan_figure`), the 3-D
 paths of several plans as in thesis Fig. 4.1–4.4 (:func:`paths_figure`) and their rotor speeds
-(:func:`speeds_figure`).
+(:func:`speeds_figure`). A plan with a scene draws its obstacles and gates in the 3-D path
+(:func:`optimal_control.scene_plot.draw_scene`).
 
 Positions are the body-frame origin in the world frame ``{s}`` (``z`` up) [m]; rotor speeds
 [rad/s], by rotor name, over time [s]; the dotted line is the plan's replay through Pinocchio's
@@ -62,8 +63,16 @@ def plan_figure(result, title: str | None = None):
         replay = (result.replay.times, result.replay.positions)
     wind = getattr(plant, "wind", None)
     bodies = result.extra.get("vehicle_bodies") if isinstance(result.extra, dict) else None
-    return plotting.flight_figure(fine, title=title, vehicle=bodies or vehicle, replay=replay, path3d=True,
-                                  wind=wind, node_times=result.times)
+    fig = plotting.flight_figure(fine, title=title, vehicle=bodies or vehicle, replay=replay, path3d=True,
+                                 wind=wind, node_times=result.times)
+    scene = result.extra.get("scene") if isinstance(result.extra, dict) else None
+    if scene is not None:  # obstacles and gates in the 3-D path (optimal_control.scene_plot)
+        from .scene_plot import draw_scene
+
+        for ax in fig.axes:
+            if getattr(ax, "name", "") == "3d":
+                draw_scene(ax, scene)
+    return fig
 
 
 def _target_label(r) -> str:

@@ -252,6 +252,12 @@ class OCProblem:
     integration resolves (a light body yawing at tens of rad/s is integrated coarsely and its
     integration error can be mistaken for thrust) and within a servo's rate.
 
+    ``scene`` (:class:`~optimal_control.scene.Scene`): obstacles the vehicle's bounding sphere
+    keeps the scene's margin from at every node, gates passed in order; ``waypoints``
+    (:class:`~optimal_control.scene.Waypoint`): positions of ``{b}`` in ``{s}`` [m] held at the
+    node nearest their times; ``gate_times`` [s]: when each gate is passed (``None``: the gates'
+    own times, else the planner's from the scene-aware guess). See ``docs/scenes.md``.
+
     Boundary values (``initial``/``final``) are fixed by default. ``initial_bounds`` and
     ``final_bounds`` map component names (:func:`boundary_components`) to ``(lo, hi)``: the
     component at that end then lies in ``[lo, hi]`` instead of at its :class:`BoundaryState`
@@ -283,9 +289,13 @@ class OCProblem:
     final_bounds: dict = field(default_factory=dict)
     max_body_rate: float | None = None
     max_joint_rate: object = None
+    scene: object = None
+    waypoints: tuple = ()
+    gate_times: tuple | None = None
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints
+        self._check_scene()
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ProblemError(f"duration must be a positive finite number of seconds, got {self.duration!r}")
         for label, b in (("initial", self.initial), ("final", self.final)):
@@ -337,6 +347,30 @@ class OCProblem:
         if np.any(lo < 0) or np.any(hi < lo) or np.any((hi == lo) & (hi != 0)):
             raise ProblemError(f"rotor-speed bounds need 0 ≤ speed_min < speed_max (or both 0 for a "
                                f"failed rotor), got {lo} and {hi}")
+
+    def _check_scene(self) -> None:
+        """``scene`` (:class:`~optimal_control.scene.Scene` or ``None``), ``waypoints`` (a sequence
+        of :class:`~optimal_control.scene.Waypoint`, times within the horizon) and ``gate_times``
+        (one time [s] per gate of the scene, or ``None``: each gate's own time, else the planner's
+        from the scene-aware guess)."""
+        from .scene import Scene, Waypoint
+
+        if self.scene is not None and not isinstance(self.scene, Scene):
+            raise ProblemError(f"scene must be an optimal_control.scene.Scene, got {type(self.scene).__name__}")
+        wps = tuple(self.waypoints)
+        for w in wps:
+            if not isinstance(w, Waypoint):
+                raise ProblemError(f"waypoints must be optimal_control.scene.Waypoint objects, got {type(w).__name__}")
+            if w.time is not None and not w.time < self.duration:
+                raise ProblemError(f"waypoint time {w.time:g} s is not within the horizon (0, {self.duration:g}) s")
+        object.__setattr__(self, "waypoints", wps)
+        if self.gate_times is not None:
+            gates = () if self.scene is None else self.scene.gates
+            t = tuple(float(x) for x in self.gate_times)
+            if len(t) != len(gates) or not all(0 < x < self.duration for x in t) or list(t) != sorted(t):
+                raise ProblemError(f"gate_times must give one increasing time in (0, {self.duration:g}) s per "
+                                   f"gate ({len(gates)}), got {list(t)}")
+            object.__setattr__(self, "gate_times", t)
 
     def boundary_bounds(self, end: str) -> dict:
         """The components of the ``"initial"`` or ``"final"`` state that are not fixed:
@@ -434,13 +468,15 @@ class OCProblem:
                        target_joints=None, min_altitude: float | None = None,
                        hold_level: bool = False, wing_stall_limits: bool = False,
                        initial_bounds=None, final_bounds=None, final_free=(),
-                       max_body_rate: float | None = None, max_joint_rate=None) -> "OCProblem":
+                       max_body_rate: float | None = None, max_joint_rate=None, scene=None,
+                       waypoints=()) -> "OCProblem":
         """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in
         ``{s}`` with yaw ``yaw_deg`` [deg] and pitch ``pitch_deg`` [deg] (``Rot(z, ψ) Rot(y, θ)``):
         zero twist, joints at rest at ``start_joints``/``target_joints`` (m,) [rad or m] (default:
         zero, the URDF's neutral configuration), and at both ends the hover rotor speeds of that
         pose and configuration (thesis §4.3). ``initial_bounds``, ``final_bounds``, ``final_free``:
-        components of the ends that are bounded or free (see :class:`OCProblem`).
+        components of the ends that are bounded or free (see :class:`OCProblem`); ``scene`` and
+        ``waypoints``: obstacles, gates and positions to pass (``docs/scenes.md``).
 
         Raises :class:`ProblemError` (naming the reason: allocation rank, an unbalanced moment) when
         no rotor speeds within the bounds hold the vehicle at an end.
@@ -478,7 +514,8 @@ class OCProblem:
                    objective=obj, min_altitude=min_altitude, hold_level=bool(hold_level),
                    wing_stall_limits=bool(wing_stall_limits), final_free=final_free,
                    initial_bounds=dict(initial_bounds or {}), final_bounds=dict(final_bounds or {}),
-                   max_body_rate=max_body_rate, max_joint_rate=max_joint_rate)
+                   max_body_rate=max_body_rate, max_joint_rate=max_joint_rate, scene=scene,
+                   waypoints=tuple(waypoints))
 
 
 def boundary_components(plant: Plant) -> tuple[str, ...]:

@@ -445,8 +445,25 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
         rep.max_body_rate = max_body_rate_seen
     if rep.misses(result.final_tolerance):  # explain a miss: interval by interval, or unstable?
         rep.interval_defects = interval_defects(result, substeps)
+    scene_check(result, rep)
     result.replay = rep
     return rep
+
+
+def scene_check(result: PlanResult, rep: ReplayReport) -> None:
+    """A plan with a scene or waypoints (``result.extra["scene"]``, ``["waypoints"]``): the
+    closest approach of the vehicle's bounding sphere to every obstacle, the gates' passages and
+    the waypoints' misses along the replay's steps
+    (:func:`optimal_control.scene.scene_report`) into ``rep.scene``, and every violation into
+    ``rep.limit_violations`` (so the plan fails)."""
+    scene, wps = result.extra.get("scene"), result.extra.get("waypoints") or ()
+    if scene is None and not wps:
+        return
+    from .scene import Scene, scene_report
+
+    rep.scene = scene_report(scene or Scene(name="waypoints"), float(result.extra.get("vehicle_radius", 0.0)),
+                             rep.times, rep.positions, wps)
+    rep.limit_violations = list(rep.limit_violations) + rep.scene["violations"]
 
 
 def final_errors(result: PlanResult, T_end, V_end, theta, theta_dot) -> dict:

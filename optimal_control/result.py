@@ -71,6 +71,7 @@ class ReplayReport:
     interval_defects: tuple | None = None  # (max m, max rad, summed m) replaying each interval alone, on a miss
     final_conditions: str = ""  # the final components that are bounded or free (replay.final_errors)
     max_body_rate: float | None = None  # largest |ω_i| in {b} along the replay [rad/s] (when bounded)
+    scene: dict | None = None  # closest approaches, gate passages, waypoint misses (scene.scene_report)
 
     def misses(self, tol: FinalTolerance) -> list[str]:
         """What of the final condition the replay missed by more than ``tol`` (empty: reached)."""
@@ -104,6 +105,7 @@ class ReplayReport:
                 "limit_violations": list(self.limit_violations),
                 "interval_defects_max_m_max_rad_sum_m": None if self.interval_defects is None else list(self.interval_defects),
                 "final_conditions": self.final_conditions, "max_body_rate_rad_s": self.max_body_rate,
+                "scene": self.scene,
                 "objective": self.objective, "steps": self.steps, "integrator": self.integrator,
                 "final_position_m": None if len(self.positions) == 0 else np.asarray(self.positions[-1]).tolist()}
 
@@ -329,6 +331,15 @@ class PlanResult:
             "boundary_bounds": {end: {k: list(v) for k, v in (self.extra.get(f"{end}_bounds") or {}).items()}
                                 for end in ("initial", "final")},
         }
+        if self.extra.get("scene") is not None or self.extra.get("waypoints"):
+            sc = self.extra.get("scene")
+            d["scene"] = {"scene": None if sc is None else sc.as_dict(),
+                          "vehicle_radius_m": self.extra.get("vehicle_radius"),
+                          "gate_times_s": self.extra.get("gate_times"),
+                          "waypoints": [{"position_m": w.position.tolist(), "time_s": w.time}
+                                        for w in self.extra.get("waypoints") or ()],
+                          "guess": self.extra.get("scene_guess"),
+                          "replay": None if self.replay is None else self.replay.scene}
         if trajectories:
             d["frames"] = "poses T_sb ({b} in {s}, z up); twists V_b=(omega, v) in {b}; speeds rad/s"
             d["times_s"] = self.times.tolist()

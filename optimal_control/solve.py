@@ -44,18 +44,23 @@ SOLVERS = ("ipopt", "fatrop")
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
                        steps: int | None = None, solver: str = "ipopt", compiler_flags=None,
                        integrator: str | None = None, motor_limits: bool = True,
-                       threads: int | None = None) -> Transcription:
+                       threads: int | None = None, scene=None) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
     vehicle, motor torques as controls); the last two plan rigid vehicles only. ``integrator``
     selects the Runge–Kutta–Munthe-Kaas scheme of the shooting transcriptions
-    (:data:`optimal_control.transcriptions.shooting.INTEGRATORS`)."""
+    (:data:`optimal_control.transcriptions.shooting.INTEGRATORS`). ``scene``
+    (:class:`~optimal_control.scene.Scene`): its rows are built into the shooting transcription's
+    path constraints (IPOPT only)."""
+    if scene is not None and name != "shooting":
+        raise ValueError(f"a scene needs transcription 'shooting' (its obstacle rows are path constraints); "
+                         f"{name!r} has none")
     if name == "shooting":
         from .transcriptions.shooting import MultipleShooting
 
         return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled, solver=solver,
                                 compiler_flags=compiler_flags, integrator=integrator,
-                                motor_limits=motor_limits, threads=threads)
+                                motor_limits=motor_limits, threads=threads, scene=scene)
     if name in ("rotor-bodies", "splines") and not plant.rigid:
         from .plant import PlantError
 
@@ -158,13 +163,19 @@ class Planner:
         transcription (default ``$MAVPIN_OCP_THREADS``, else the CPUs available, at most 4).
     fatrop_timeout : seconds after which a fatrop solve (run in a forked child process) is
         stopped and reported as failed (``status="fatrop_timeout"``) instead of hanging.
+    scene : a :class:`~optimal_control.scene.Scene` whose obstacle and gate rows are built into
+        the NLP (shooting, IPOPT; ``docs/scenes.md``): a planner solves the problems of that scene
+        only (``problem.scene``), and their default guess is the scene-aware one
+        (:func:`optimal_control.scene_guess.scene_guess`). The compiled stage code is cached per
+        scene (its rows are part of it).
     """
 
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
                  solver: str = "ipopt", objective="min_torque", *, tol: float = 1e-8,
                  max_iter: int = 500, jit: bool = False, compiled: bool | None = None,
                  steps: int | None = None, fatrop_timeout: float = 60.0, compiler_flags=None,
-                 integrator: str | None = None, motor_limits: bool = True, threads: int | None = None):
+                 integrator: str | None = None, motor_limits: bool = True, threads: int | None = None,
+                 scene=None):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -175,7 +186,8 @@ class Planner:
         self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
                                                 solver=solver, compiler_flags=compiler_flags,
                                                 integrator=integrator, motor_limits=motor_limits,
-                                                threads=threads)
+                                                threads=threads, scene=scene)
+        self.scene = scene
         self.solver_name = solver
         self.fatrop_timeout = float(fatrop_timeout)
         self.tol = float(tol)
@@ -219,6 +231,11 @@ class Planner:
         tr = self.transcription
         tr.check(problem)
         guess_time = 0.0
+        scene_info = None
+        if problem.scene is not None or problem.waypoints:
+            t0 = time.perf_counter()
+            problem, guess, scene_info = self._resolve_scene(problem, guess if start is None else start.extra["guess"])
+            guess_time = time.perf_counter() - t0
         if start is not None:
             if start.N != tr.N or start.transcription != tr.name or "guess" not in start.extra:
                 raise ValueError(f"start: a {start.transcription} result at N={start.N} cannot start a "
@@ -277,11 +294,56 @@ class Planner:
                            message=message)
         if final_tolerance is not None:
             res.final_tolerance = final_tolerance
+        if scene_info is not None:
+            res.extra.update(scene_info)
         if verify and np.all(np.isfinite(x)):
             from .replay import replay
 
             replay(res)
         return res
+
+    def _resolve_scene(self, problem: OCProblem, guess: Guess | None):
+        """``(problem, guess, info)`` for a problem with a scene or waypoints: end points checked
+        against the obstacles (:func:`~optimal_control.scene.check_end_points`), the waypoints'
+        and gates' times resolved (given, else when the scene-aware path reaches them), the guess
+        (given, else :func:`~optimal_control.scene_guess.scene_guess`); ``info`` for the result
+        (``result.extra``): ``scene``, ``vehicle_radius``, ``waypoints``, ``gate_times``,
+        ``scene_guess`` (method, path length)."""
+        import dataclasses
+
+        from .scene import Scene, Waypoint, check_end_points
+        from .scene_guess import scene_guess
+
+        tr = self.transcription
+        scene = problem.scene or Scene(name="waypoints")
+        radius = getattr(tr, "vehicle_radius", 0.0)
+        clearance = getattr(tr, "clearance", 0.0)
+        check_end_points(scene, clearance, {"start": problem.initial.pose[:3, 3],
+                                            "target": problem.final.pose[:3, 3]})
+        need_times = (any(w.time is None for w in problem.waypoints) or
+                      (problem.gate_times is None and any(g.time is None for g in scene.gates)))
+        info = {"scene": problem.scene, "vehicle_radius": radius}
+        if guess is None or need_times:
+            g, gi = scene_guess(problem, tr.N, clearance)
+            info["scene_guess"] = {"method": gi["method"], "length_m": gi["length_m"]}
+            vt = gi["via_times"]
+            guess = g if guess is None else guess
+        wps = tuple(w if w.time is not None else Waypoint(w.position, vt[f"waypoint {i}"])
+                    for i, w in enumerate(problem.waypoints))
+        gate_times = problem.gate_times
+        if gate_times is None and scene.gates:
+            gate_times = tuple(g.time if g.time is not None else vt[f"gate {j}"] for j, g in enumerate(scene.gates))
+        h = problem.duration / tr.N
+        snap = lambda t: tr.event_node(problem, t) * h  # noqa: E731 - the node a time falls on
+        wps = tuple(Waypoint(w.position, snap(w.time)) for w in wps)
+        if gate_times is not None:
+            gate_times = tuple(snap(t) for t in gate_times)
+            if len(set(gate_times)) < len(gate_times):
+                raise ValueError(f"two gates fall on the same node (times {list(gate_times)} s): use more "
+                                 "intervals or give the gates' times")
+        problem = dataclasses.replace(problem, waypoints=wps, gate_times=gate_times)
+        info.update({"waypoints": wps, "gate_times": gate_times})
+        return problem, guess, info
 
     def _result(self, problem, guess, x, p, lbx, ubx, lbg, ubg, guess_time, *, status,
                 solver_success, iterations, solve_time, wall, message) -> PlanResult:

@@ -23,6 +23,7 @@ def test_wheel_contains_and_finds_the_bundled_vehicles(tmp_path):
     bundled = sorted(Path(n).name for n in names if n.startswith("mavpin_vehicles/"))
     assert "phantom2.urdf" in bundled and "iris.toml" in bundled, bundled
     assert "mavpin/aero/data/example_wing.csv" in names
+    assert {f"optimal_control/scenes/{n}.toml" for n in ("window", "slalom", "room", "gates")} <= set(names)
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     code = ("import mavpin, mavpin_vehicles, sys;"

@@ -50,7 +50,16 @@ or $MAVPIN_CACHE; a note on stderr names the process and its log); later plans l
 about 4x faster (phantom2; 13x on the tiltrotor). MAVPIN_OCP_COMPILE=1 compiles before planning, MAVPIN_OCP_BACKGROUND=0 starts no compile
 (cached code is still used), MAVPIN_OCP_INTERPRETED=1 never compiles.
 MAVPIN_OCP_CFLAGS="-O2 -march=native" makes the code about 1.2x faster per solve. The fastest
-configuration is --solver fatrop (IPOPT, the default, is the more robust)."""
+configuration is --solver fatrop (IPOPT, the default, is the more robust).
+
+Scenes (--scene NAME|FILE, --via X Y Z; docs/scenes.md): obstacles (spheres, vertical cylinders,
+boxes, half-spaces) and gates in the world frame {s} (z up) [m]. The vehicle's bounding sphere
+(centred at the origin of {b}, from its URDF geometry and rotor discs) keeps the scene's margin [m]
+from every obstacle at the nodes and the middles of the intervals, passes the gates in order and
+the waypoints at the nodes nearest their times; the first guess follows a collision-free path.
+The plan succeeds only if the replay also keeps the margin (less 1 mm) along its fine grid; the
+closest approach to every obstacle is in the summary's failures and under "scene" in --json.
+Scenes need --transcription shooting and --solver ipopt."""
 
 
 def objective_spec(text: str):
@@ -95,15 +104,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("vehicle", nargs="?", default="phantom2",
                         help="bundled vehicle name (mavpin list) or URDF/TOML file (default: phantom2)")
-    parser.add_argument("--to", nargs=3, type=float, default=[7.0, 6.0, 5.0], metavar=("X", "Y", "Z"),
-                        help="target position of {b} in {s} [m] (default: 7 6 5)")
+    parser.add_argument("--to", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
+                        help="target position of {b} in {s} [m] (default: the scene's target, else 7 6 5)")
     parser.add_argument("--yaw", type=float, default=90.0, metavar="DEG",
                         help="target yaw about z_s [deg], standard Rot(z, yaw) (default: 90)")
     parser.add_argument("--pitch", type=float, default=0.0, metavar="DEG",
                         help="target pitch [deg], Rot(z, yaw) Rot(y, pitch); held at hover, needs "
                              "thrust that can tilt relative to the body (default: 0)")
-    parser.add_argument("--from", dest="start", nargs=3, type=float, default=[0.0, 0.0, 0.0],
-                        metavar=("X", "Y", "Z"), help="start position of {b} in {s} [m] (default: 0 0 0)")
+    parser.add_argument("--from", dest="start", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
+                        help="start position of {b} in {s} [m] (default: the scene's start, else 0 0 0)")
+    parser.add_argument("--scene", metavar="NAME|FILE",
+                        help="plan among obstacles and through gates: a bundled scene (window, slalom, room, "
+                             "gates) or a scene TOML file (docs/scenes.md; positions in the world frame {s}, "
+                             "z up, metres; angles in degrees). The vehicle's bounding sphere (from its URDF) "
+                             "keeps the scene's margin [m] from every obstacle; the replay reports the closest "
+                             "approach. Its start, target and duration are the defaults of --from, --to, --duration")
+    parser.add_argument("--via", nargs=3, type=float, action="append", default=[], metavar=("X", "Y", "Z"),
+                        help="a waypoint of {b} in {s} [m] to pass, in order (repeatable; the time of each "
+                             "from the scene-aware path's arc length, held at the nearest node)")
     parser.add_argument("--from-yaw", type=float, default=0.0, metavar="DEG", help="start yaw [deg] (default: 0)")
     parser.add_argument("--joints-start", nargs="+", type=float, metavar="Q",
                         help="start joint positions [rad or m], one per joint (default: all 0)")
@@ -152,7 +170,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--actuation", choices=ACTUATIONS, default="acceleration",
                         help="how joints are driven: acceleration, torque [N·m] or servo (position "
                              "command [rad]; see above; default: acceleration)")
-    parser.add_argument("--duration", type=float, default=5.0, metavar="S", help="horizon [s] (default: 5)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="horizon [s] (default: the scene's duration, else 5)")
     parser.add_argument("--intervals", type=int, default=50, metavar="N",
                         help=f"number of intervals, 2..{MAX_INTERVALS} (default: 50)")
     parser.add_argument("--objective", type=objective_spec, default="min_torque", metavar="NAME[=W,...]",
@@ -241,7 +260,26 @@ def _problem_from_args(args, plant=None):
     from .. import targets
     from ..plant import load_plant
     from ..problem import OCProblem, ProblemError
+    from ..scene import Waypoint
 
+    scene = None
+    if getattr(args, "scene", None):
+        from ..scene_file import load_scene
+
+        scene = load_scene(args.scene)
+    via = getattr(args, "via", None) or []
+    if len(via) > 100:
+        raise ProblemError(f"--via is given {len(via)} times; at most 100 waypoints")
+    for v in via:
+        if not np.all(np.isfinite(v)):
+            raise ProblemError(f"--via must be finite [m], got {list(v)}")
+    waypoints = tuple(Waypoint(v) for v in via)
+    if args.to is None:
+        args.to = [7.0, 6.0, 5.0] if scene is None or scene.target is None else scene.target.tolist()
+    if args.start is None:
+        args.start = [0.0, 0.0, 0.0] if scene is None or scene.start is None else scene.start.tolist()
+    if args.duration is None:
+        args.duration = 5.0 if scene is None or scene.duration is None else scene.duration
     target = np.asarray(args.to, dtype=float)
     start = np.asarray(args.start, dtype=float)
     for name, val in (("--to", target), ("--from", start), ("--yaw", args.yaw), ("--pitch", args.pitch),
@@ -289,7 +327,8 @@ def _problem_from_args(args, plant=None):
                                        start_joints=args.joints_start, target_joints=args.joints_target,
                                        min_altitude=args.min_altitude, hold_level=args.level,
                                        wing_stall_limits=args.stall_limits, initial_bounds=initial_bounds,
-                                       final_bounds=final_bounds, final_free=free, **rates)
+                                       final_bounds=final_bounds, final_free=free, scene=scene,
+                                       waypoints=waypoints, **rates)
     final = None
     if (args.from_speed is not None or args.to_speed is not None) and not (
             args.fix_x or {"x", "position"} & set(free) or "x" in final_bounds):
@@ -310,7 +349,7 @@ def _problem_from_args(args, plant=None):
                                     objective=args.objective, min_altitude=args.min_altitude,
                                     hold_level=args.level, wing_stall_limits=args.stall_limits,
                                     final_free=free, initial_bounds=initial_bounds,
-                                    final_bounds=final_bounds, **rates)
+                                    final_bounds=final_bounds, scene=scene, waypoints=waypoints, **rates)
     return plant, problem
 
 
@@ -320,6 +359,8 @@ def run(args) -> int:
     from ..solve import Planner
 
     if args.starts != 1 or args.scheduler or args.workers:
+        if args.scene or args.via:
+            return refuse(NAME, "--starts (multi-start on Dask) does not take --scene or --via yet; plan once")
         return _run_starts(args)
     try:
         plant, problem = _problem_from_args(args)
@@ -327,11 +368,15 @@ def run(args) -> int:
               f"{plant.n_joints} joints, {'with' if plant.aero else 'no'} aerodynamics) ...",
               file=sys.stderr, flush=True)
         planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
-                          integrator=args.integrator, steps=args.steps, max_iter=args.max_iter)
+                          integrator=args.integrator, steps=args.steps, max_iter=args.max_iter,
+                          scene=problem.scene)
         planner.transcription.check(problem)  # e.g. bounded or free ends it cannot honour
     except ValueError as exc:
         return refuse(NAME, str(exc))
-    result = planner.solve(problem, verify=not args.no_replay)
+    try:
+        result = planner.solve(problem, verify=not args.no_replay)
+    except ValueError as exc:  # e.g. a start inside an obstacle, no collision-free path
+        return refuse(NAME, str(exc))
     out = sys.stderr if args.json else sys.stdout  # the --json rule: only the document on stdout
     print(result.summary(), file=out)
     files = {}

@@ -107,8 +107,20 @@ class MultipleShooting(Transcription):
 
     def __init__(self, plant, N, objective, steps: int | None = None, compiled: bool = True,
                  solver: str = "ipopt", compiler_flags=None, integrator: str | None = None,
-                 motor_limits: bool = True, threads: int | None = None):
+                 motor_limits: bool = True, threads: int | None = None, scene=None):
         integrator = INTEGRATORS[0] if integrator is None else integrator
+        self.scene = scene
+        if scene is not None:
+            if solver != "ipopt":
+                raise ValueError(f"a scene needs path constraints: solver 'ipopt' (solver {solver!r} takes "
+                                 "no inequality rows at the stages)")
+            if integrator == "se3-exp-rk4":
+                raise ValueError("a scene needs an SO(3) × R³ integrator (positions are chart offsets there); "
+                                 "choose so3xr3-cayley-rk5")
+            from ..vehicle_bounds import vehicle_radius
+
+            self.vehicle_radius = vehicle_radius(plant, scene)
+            self.clearance = self.vehicle_radius + scene.margin
         self.threads = default_threads() if threads is None else int(threads)
         if self.threads < 1:
             raise ValueError(f"threads must be at least 1, got {threads!r}")
@@ -283,6 +295,8 @@ class MultipleShooting(Transcription):
         self.stage = F
         tag = {"so3xr3-cayley-rk5": "cay5", "so3xr3-cayley-rk4": "cay4", "se3-exp-rk4": "se3"}[self.integrator]
         label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
+        if self.scene is not None:  # the scene's rows are part of the stage code
+            label += f"_scene{self.scene.digest}"
         C, self.path_rows = self._path_function() if self.solver == "ipopt" else (None, [])
         fns = []
 
@@ -413,12 +427,49 @@ class MultipleShooting(Transcription):
                 c += [-va[2] - ta * va[0], va[2] - ta * va[0]]
                 rows += [(f"angle of attack of wing {wing.name!r} ≤ {a_s:g} rad", -np.inf, 0.0, "stall"),
                          (f"angle of attack of wing {wing.name!r} ≥ −{a_s:g} rad", -np.inf, 0.0, "stall")]
+        if self.scene is not None:
+            c, rows = c + self._scene_rows(R, p, V, x[12:], u, pk, h), rows + self._scene_row_labels()
         if not c:
             return None, []
         return ca.Function("shooting_path", [x, u, pk, h], [ca.vertcat(*c)], ["x", "u", "p", "h"], ["c"]), rows
 
+    def _scene_rows(self, R, p, V, z, u, pk, h):
+        """The scene's rows of one stage (:mod:`optimal_control.scene`): one smooth clearance row
+        per obstacle (``≥ 0``) at the node position ``p`` [m, {s}], the same at the middle of the
+        interval, at the position extrapolated to second order from the node,
+        ``p + (h/2) ṗ + (h²/8) p̈`` with ``ṗ = R v`` and ``p̈ = R (v̇ + ω × v)`` (``v̇`` from the
+        plant's dynamics with the interval's control), then per gate the three linear rows
+        ``(n, e_w, e_h)·(p − c)`` (bounded only at the gate's node, :meth:`constraint_bounds`).
+        The replay measures the true closest approach between the nodes."""
+        sc = self.scene
+        Vd, _, _ = self.rates(R, p, V, z, u, pk[21])
+        w, v = V[0:3], V[3:6]
+        pm = p + (h / 2) * (R @ v) + (h * h / 8) * (R @ (Vd[3:6] + ca.cross(w, v)))
+        need = self.clearance + sc.allowance  # the allowance for the path between the samples
+        c = sc.clearance_rows(p, need) + sc.clearance_rows(pm, need)
+        for g in sc.gates:
+            A = g.axes
+            c += [ca.dot(ca.DM(A[i]), p - ca.DM(g.center)) for i in range(3)]
+        return c
+
+    def _scene_row_labels(self):
+        rows = [(f"clearance of {o.label()} at the node [m or m²]", 0.0, np.inf, "scene") for o in self.scene.obstacles]
+        rows += [(f"clearance of {o.label()} mid-interval [m or m²]", 0.0, np.inf, "scene")
+                 for o in self.scene.obstacles]
+        for j, g in enumerate(self.scene.gates):
+            rows += [(f"{g.label()} #{j + 1}: {axis} [m]", -np.inf, np.inf, f"gate{j}")
+                     for axis in ("offset from its plane", "offset across", "offset up")]
+        return rows
+
     def check(self, problem: OCProblem) -> None:
         super().check(problem)
+        mine = None if self.scene is None else self.scene.digest
+        theirs = None if getattr(problem, "scene", None) is None else problem.scene.digest
+        if mine != theirs:
+            raise ValueError(f"the problem's scene ({theirs or 'none'}) is not the one this NLP was built with "
+                             f"({mine or 'none'}): build a Planner with scene=problem.scene")
+        if problem.waypoints and self.integrator == "se3-exp-rk4":
+            raise ValueError("waypoints need an SO(3) × R³ integrator; choose so3xr3-cayley-rk5")
         if problem.wing_stall_limits and not any(r[3] == "stall" for r in self.path_rows):
             raise ValueError("wing_stall_limits needs path constraints: solver 'ipopt' and a vehicle "
                              "whose wings have an analytic model with alpha_stall")
@@ -481,9 +532,32 @@ class MultipleShooting(Transcription):
             lo = np.array([r[1] for r in self.path_rows], dtype=float)
             hi = np.array([(r[2] if r[3] != "stall" else problem.stall_free_speed if problem.wing_stall_limits
                             else np.inf) for r in self.path_rows], dtype=float)
-            lbg[-self.N * nc:] = np.tile(lo, self.N)
-            ubg[-self.N * nc:] = np.tile(hi, self.N)
+            LO, HI = np.tile(lo, (self.N, 1)), np.tile(hi, (self.N, 1))
+            if self.scene is not None:
+                self._gate_bounds(problem, LO, HI)
+            lbg[-self.N * nc:] = LO.ravel()
+            ubg[-self.N * nc:] = HI.ravel()
         return lbg, ubg
+
+    def event_node(self, problem: OCProblem, t: float) -> int:
+        """The node ``1 … N−1`` nearest the time ``t`` [s] (a gate or waypoint there)."""
+        return int(min(max(round(t / (problem.duration / self.N)), 1), self.N - 1))
+
+    def _gate_bounds(self, problem: OCProblem, LO, HI) -> None:
+        """Per gate, at its node: in the plane, within the rectangle shrunk by the clearance."""
+        times = problem.gate_times
+        if self.scene.gates and times is None:
+            raise ValueError("the scene's gates need their times: Planner.solve resolves them "
+                             "(problem.gate_times)")
+        kinds = [r[3] for r in self.path_rows]
+        for j, g in enumerate(self.scene.gates):
+            cols = [i for i, kd in enumerate(kinds) if kd == f"gate{j}"]
+            k = self.event_node(problem, times[j])
+            hw, hh = 0.5 * g.width - self.clearance, 0.5 * g.height - self.clearance
+            if hw <= 0 or hh <= 0:
+                raise ValueError(f"{g.label()} ({g.width:g} m × {g.height:g} m) is too small for the vehicle: "
+                                 f"its clearance (bounding sphere + margin) is {self.clearance:.3f} m")
+            LO[k, cols], HI[k, cols] = (0.0, -hw, -hh), (0.0, hw, hh)
 
     def _build_sx(self, F) -> NLP:
         """The same NLP as one expanded SX graph (for solvers that derive their own functions)."""
@@ -583,6 +657,13 @@ class MultipleShooting(Transcription):
             if guess is None:
                 raise ValueError("min_altitude: bounds() needs the guess (chart centres)")
             xl[:, 5] = problem.min_altitude - np.asarray(guess.poses)[:, 2, 3]
+        for w in problem.waypoints:  # the body origin at the waypoint at its node (p = p̄ + s)
+            if self.integrator == "se3-exp-rk4" or guess is None:
+                raise ValueError("waypoints need an SO(3) × R³ integrator and the guess (chart centres)")
+            if w.time is None:
+                raise ValueError("waypoint times are resolved by Planner.solve (problem.waypoints)")
+            k = self.event_node(problem, w.time)
+            xl[k, 3:6] = xu[k, 3:6] = w.position - np.asarray(guess.poses)[k, :3, 3]
         if problem.hold_level:
             if self.integrator == "se3-exp-rk4" or guess is None or any(
                     abs(T[2, 2] - 1.0) > 1e-12 for T in guess.poses):
