@@ -258,6 +258,12 @@ class OCProblem:
     node nearest their times; ``gate_times`` [s]: when each gate is passed (``None``: the gates'
     own times, else the planner's from the scene-aware guess). See ``docs/scenes.md``.
 
+    Free final time: ``duration_bounds = (lo, hi)`` [s] makes the duration a decision variable
+    within them (``duration`` is then its first guess), and the cost
+    ``J + time_weight · J_hover_rate · T``, with ``J_hover_rate`` the objective's cost per
+    second of hovering: ``time_weight = 0`` is the objective with a free duration, a large
+    weight (e.g. 100) a minimum-time flight regularised by the objective.
+
     Boundary values (``initial``/``final``) are fixed by default. ``initial_bounds`` and
     ``final_bounds`` map component names (:func:`boundary_components`) to ``(lo, hi)``: the
     component at that end then lies in ``[lo, hi]`` instead of at its :class:`BoundaryState`
@@ -292,10 +298,24 @@ class OCProblem:
     scene: object = None
     waypoints: tuple = ()
     gate_times: tuple | None = None
+    duration_bounds: tuple | None = None
+    time_weight: float = 0.0
 
     def __post_init__(self):
         n, m = self.plant.n_rotors, self.plant.n_joints
         self._check_scene()
+        if self.duration_bounds is not None:
+            lo, hi = _bound_pair("duration_bounds", self.duration_bounds, "s")
+            if not (0 < lo < hi < np.inf):
+                raise ProblemError(f"duration_bounds must be 0 < lo < hi < inf [s], got ({lo:g}, {hi:g})")
+            object.__setattr__(self, "duration_bounds", (lo, hi))
+            if (self.scene is not None and self.scene.gates) or self.waypoints:
+                raise ProblemError("a free final time with gates or waypoints is not supported (their nodes' "
+                                   "times move with the duration); obstacles are")
+        w = float(self.time_weight)
+        if not (np.isfinite(w) and w >= 0):
+            raise ProblemError(f"time_weight must be finite and >= 0, got {self.time_weight!r}")
+        object.__setattr__(self, "time_weight", w)
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ProblemError(f"duration must be a positive finite number of seconds, got {self.duration!r}")
         for label, b in (("initial", self.initial), ("final", self.final)):
@@ -469,14 +489,15 @@ class OCProblem:
                        hold_level: bool = False, wing_stall_limits: bool = False,
                        initial_bounds=None, final_bounds=None, final_free=(),
                        max_body_rate: float | None = None, max_joint_rate=None, scene=None,
-                       waypoints=()) -> "OCProblem":
+                       waypoints=(), duration_bounds=None, time_weight: float = 0.0) -> "OCProblem":
         """Hover at ``start_position`` (yaw ``start_yaw_deg``) to hover at ``position`` [m] in
         ``{s}`` with yaw ``yaw_deg`` [deg] and pitch ``pitch_deg`` [deg] (``Rot(z, ψ) Rot(y, θ)``):
         zero twist, joints at rest at ``start_joints``/``target_joints`` (m,) [rad or m] (default:
         zero, the URDF's neutral configuration), and at both ends the hover rotor speeds of that
         pose and configuration (thesis §4.3). ``initial_bounds``, ``final_bounds``, ``final_free``:
         components of the ends that are bounded or free (see :class:`OCProblem`); ``scene`` and
-        ``waypoints``: obstacles, gates and positions to pass (``docs/scenes.md``).
+        ``waypoints``: obstacles, gates and positions to pass (``docs/scenes.md``);
+        ``duration_bounds``, ``time_weight``: a free final time (see :class:`OCProblem`).
 
         Raises :class:`ProblemError` (naming the reason: allocation rank, an unbalanced moment) when
         no rotor speeds within the bounds hold the vehicle at an end.
@@ -515,7 +536,7 @@ class OCProblem:
                    wing_stall_limits=bool(wing_stall_limits), final_free=final_free,
                    initial_bounds=dict(initial_bounds or {}), final_bounds=dict(final_bounds or {}),
                    max_body_rate=max_body_rate, max_joint_rate=max_joint_rate, scene=scene,
-                   waypoints=tuple(waypoints))
+                   waypoints=tuple(waypoints), duration_bounds=duration_bounds, time_weight=time_weight)
 
 
 def boundary_components(plant: Plant) -> tuple[str, ...]:

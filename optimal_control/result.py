@@ -303,6 +303,10 @@ class PlanResult:
         s = (f"{verdict}: {self.transcription}/{self.solver} N={self.N} status={self.status} "
              f"iter={self.iterations} objective={self.objective:.6g} ({self.objective_ratio:.6f}× hover) "
              f"max violation={self.max_constraint_violation:.2e} solve={1e3 * self.solve_time:.1f} ms")
+        if self.extra.get("duration_bounds") is not None:
+            lo, hi = self.extra["duration_bounds"]
+            s += (f" duration={self.duration:.4f} s (free in [{lo:g}, {hi:g}] s, time weight "
+                  f"{self.extra.get('time_weight', 0.0):g})")
         if self.replay is not None:
             s += (f"; replay: |Δp|={self.replay.position_error:.2e} m, |ΔR|={self.replay.rotation_error:.2e} rad, "
                   f"|ΔV|={self.replay.twist_error:.2e}, objective {self.replay.objective:.6g}")
@@ -326,6 +330,9 @@ class PlanResult:
             "max_constraint_violation": self.max_constraint_violation, "tolerance": self.tolerance,
             "solve_time_s": self.solve_time, "solver_wall_time_s": self.solver_wall_time,
             "build_time_s": self.build_time, "message": self.message,
+            "duration_bounds_s": (None if self.extra.get("duration_bounds") is None
+                                  else list(self.extra["duration_bounds"])),
+            "time_weight": self.extra.get("time_weight", 0.0) if self.extra.get("duration_bounds") else None,
             "speed_interpolation": self.speed_interpolation,
             "replay": None if self.replay is None else self.replay.as_dict(),
             "boundary_bounds": {end: {k: list(v) for k, v in (self.extra.get(f"{end}_bounds") or {}).items()}

@@ -44,7 +44,7 @@ SOLVERS = ("ipopt", "fatrop")
 def make_transcription(name: str, plant: Plant, N: int, objective, compiled: bool = True,
                        steps: int | None = None, solver: str = "ipopt", compiler_flags=None,
                        integrator: str | None = None, motor_limits: bool = True,
-                       threads: int | None = None, scene=None) -> Transcription:
+                       threads: int | None = None, scene=None, time_weight: float | None = None) -> Transcription:
     """Transcription by name: ``"shooting"`` (Lie-group multiple shooting), ``"splines"``
     (thesis-faithful cubic splines) or ``"rotor-bodies"`` (multiple shooting of the full multibody
     vehicle, motor torques as controls); the last two plan rigid vehicles only. ``integrator``
@@ -52,6 +52,8 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
     (:data:`optimal_control.transcriptions.shooting.INTEGRATORS`). ``scene``
     (:class:`~optimal_control.scene.Scene`): its rows are built into the shooting transcription's
     path constraints (IPOPT only)."""
+    if time_weight is not None and name != "shooting":
+        raise ValueError(f"a free final time needs transcription 'shooting'; {name!r} has a fixed one")
     if scene is not None and name != "shooting":
         raise ValueError(f"a scene needs transcription 'shooting' (its obstacle rows are path constraints); "
                          f"{name!r} has none")
@@ -60,7 +62,8 @@ def make_transcription(name: str, plant: Plant, N: int, objective, compiled: boo
 
         return MultipleShooting(plant, N, objective, steps=steps, compiled=compiled, solver=solver,
                                 compiler_flags=compiler_flags, integrator=integrator,
-                                motor_limits=motor_limits, threads=threads, scene=scene)
+                                motor_limits=motor_limits, threads=threads, scene=scene,
+                                time_weight=time_weight)
     if name in ("rotor-bodies", "splines") and not plant.rigid:
         from .plant import PlantError
 
@@ -168,6 +171,9 @@ class Planner:
         only (``problem.scene``), and their default guess is the scene-aware one
         (:func:`optimal_control.scene_guess.scene_guess`). The compiled stage code is cached per
         scene (its rows are part of it).
+    time_weight : ``None`` (default): problems of a fixed duration; a number ``w ≥ 0``: problems
+        with a free final time (``problem.duration_bounds``) and the cost ``J + w · J_hover_rate · T``
+        (:class:`~optimal_control.problem.OCProblem`; shooting with IPOPT).
     """
 
     def __init__(self, plant: Plant, N: int = 50, transcription: str = "shooting",
@@ -175,7 +181,7 @@ class Planner:
                  max_iter: int = 500, jit: bool = False, compiled: bool | None = None,
                  steps: int | None = None, fatrop_timeout: float = 60.0, compiler_flags=None,
                  integrator: str | None = None, motor_limits: bool = True, threads: int | None = None,
-                 scene=None):
+                 scene=None, time_weight: float | None = None):
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}; choose one of {list(SOLVERS)}")
         if compiled is None:
@@ -186,7 +192,7 @@ class Planner:
         self.transcription = make_transcription(transcription, plant, N, self.objective, compiled, steps,
                                                 solver=solver, compiler_flags=compiler_flags,
                                                 integrator=integrator, motor_limits=motor_limits,
-                                                threads=threads, scene=scene)
+                                                threads=threads, scene=scene, time_weight=time_weight)
         self.scene = scene
         self.solver_name = solver
         self.fatrop_timeout = float(fatrop_timeout)
@@ -355,7 +361,7 @@ class Planner:
             viol = float("inf")
         up = tr.unpack(problem, guess, x)
         res = PlanResult(
-            transcription=tr.name, solver=self.solver_name, N=tr.N, duration=problem.duration,
+            transcription=tr.name, solver=self.solver_name, N=tr.N, duration=float(up.times[-1]),
             times=up.times, poses=up.poses, twists=up.twists, speeds=up.speeds,
             speed_function=up.speed_function, speed_interpolation=up.interpolation,
             status=status, solver_success=solver_success, iterations=iterations,
@@ -369,6 +375,7 @@ class Planner:
                    "final_free": problem.final_free, "initial_bounds": problem.boundary_bounds("initial"),
                    "final_bounds": problem.boundary_bounds("final"), "max_body_rate": problem.max_body_rate,
                    "joint_rate_limits": problem.joint_rate_limits,
+                   "duration_bounds": problem.duration_bounds, "time_weight": problem.time_weight,
                    "acceleration_weight": getattr(self.transcription, "acceleration_weight", 0.0), **up.extra},
             joint_names=problem.plant.joint_names,
             joint_positions=up.extra.get("joint_positions"), joint_rates=up.extra.get("joint_rates"),

@@ -16,9 +16,12 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = (ROOT / "docs" / "scenes.md").read_text(encoding="utf-8")
 
 
-def _doc_commands():
-    (block,) = re.findall(r"```bash\n(.*?)```", DOC, flags=re.S)
-    return [line.split() for line in block.splitlines() if line.startswith("mavpin ")]
+def _doc_commands(kind="scene"):
+    """The ``mavpin`` lines of the bash blocks: the scene and waypoint ones, or (``kind="min-time"``)
+    the minimum-time one (tests/test_scene_min_time.py)."""
+    lines = [line.split() for block in re.findall(r"```bash\n(.*?)```", DOC, flags=re.S)
+             for line in block.splitlines() if line.startswith("mavpin ")]
+    return [a for a in lines if ("--min-time" in a) == (kind == "min-time")]
 
 
 @pytest.fixture(scope="module")
@@ -97,3 +100,4 @@ def test_the_readme_points_to_a_tested_command():
     assert "docs/scenes.md" in readme
     quoted = re.findall(r"`(mavpin plan [^`]*--scene[^`]*)`", readme)
     assert quoted and all(q.split() in _doc_commands() for q in quoted)
+    assert len(_doc_commands()) == 2 and len(_doc_commands("min-time")) == 1

@@ -171,7 +171,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="how joints are driven: acceleration, torque [N·m] or servo (position "
                              "command [rad]; see above; default: acceleration)")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
-                        help="horizon [s] (default: the scene's duration, else 5)")
+                        help="horizon [s] (default: the scene's duration, else 5); with --min-time or "
+                             "--time-weight the first guess of the free duration")
+    parser.add_argument("--min-time", action="store_true",
+                        help="free final time, minimum time: the cost is W * (cost of hovering per second) * T "
+                             "plus the objective, W = --time-weight (default 100), T the duration [s]")
+    parser.add_argument("--time-weight", type=float, metavar="W",
+                        help="free final time with the cost objective + W * (hovering cost per second) * T "
+                             "(W >= 0; 0: the objective with a free duration)")
+    parser.add_argument("--duration-bounds", nargs=2, type=float, metavar=("LO", "HI"),
+                        help="bounds of the free duration [s] (default: 0.1 and 3 times --duration)")
     parser.add_argument("--intervals", type=int, default=50, metavar="N",
                         help=f"number of intervals, 2..{MAX_INTERVALS} (default: 50)")
     parser.add_argument("--objective", type=objective_spec, default="min_torque", metavar="NAME[=W,...]",
@@ -318,6 +327,21 @@ def _problem_from_args(args, plant=None):
         if val is not None and not (np.isfinite(val) and 0 < val <= 100):
             raise ProblemError(f"{option} must be in (0, 100] m/s, got {val:g}")
     rates = dict(max_body_rate=args.max_body_rate, max_joint_rate=args.max_joint_rate)
+    weight = getattr(args, "time_weight", None)
+    if getattr(args, "min_time", False) and weight is None:
+        weight = 100.0
+    if weight is not None:
+        if not (np.isfinite(weight) and 0 <= weight <= 1e6):
+            raise ProblemError(f"--time-weight must be in [0, 1e6], got {weight:g}")
+        db = getattr(args, "duration_bounds", None) or (0.1 * args.duration, 3.0 * args.duration)
+        if not (np.all(np.isfinite(db)) and 0 < db[0] < db[1] <= 3600):
+            raise ProblemError(f"--duration-bounds must be 0 < LO < HI <= 3600 s, got {list(db)}")
+        if not db[0] <= args.duration <= db[1]:
+            raise ProblemError(f"--duration {args.duration:g} s (the first guess) lies outside --duration-bounds "
+                               f"[{db[0]:g}, {db[1]:g}] s")
+        rates.update(duration_bounds=tuple(db), time_weight=weight)
+    elif getattr(args, "duration_bounds", None):
+        raise ProblemError("--duration-bounds needs --min-time or --time-weight (a free final time)")
     initial_bounds, final_bounds = _bounds_from_args(args)
     free = tuple(args.free)
     problem = OCProblem.point_to_point(plant, target, args.yaw, duration=args.duration,
@@ -359,8 +383,9 @@ def run(args) -> int:
     from ..solve import Planner
 
     if args.starts != 1 or args.scheduler or args.workers:
-        if args.scene or args.via:
-            return refuse(NAME, "--starts (multi-start on Dask) does not take --scene or --via yet; plan once")
+        if args.scene or args.via or args.min_time or args.time_weight is not None:
+            return refuse(NAME, "--starts (multi-start on Dask) does not take --scene, --via, --min-time or "
+                                "--time-weight yet; plan once")
         return _run_starts(args)
     try:
         plant, problem = _problem_from_args(args)
@@ -369,7 +394,8 @@ def run(args) -> int:
               file=sys.stderr, flush=True)
         planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
                           integrator=args.integrator, steps=args.steps, max_iter=args.max_iter,
-                          scene=problem.scene)
+                          scene=problem.scene,
+                          time_weight=problem.time_weight if problem.duration_bounds is not None else None)
         planner.transcription.check(problem)  # e.g. bounded or free ends it cannot honour
     except ValueError as exc:
         return refuse(NAME, str(exc))

@@ -109,6 +109,12 @@ class Transcription(ABC):
         if problem.objective.name != self.objective.name:
             raise ValueError(f"problem objective {problem.objective.name!r} differs from the NLP's "
                              f"{self.objective.name!r}; build another planner")
+        if not hasattr(self, "time_weight") and getattr(problem, "duration_bounds", None) is not None:
+            raise ValueError(f"the problem's final time is free (duration_bounds); the {self.name} transcription "
+                             "has a fixed one: use transcription 'shooting' with solver 'ipopt'")
+        if not hasattr(self, "scene") and (getattr(problem, "scene", None) is not None or problem.waypoints):
+            raise ValueError(f"a scene or waypoints need transcription 'shooting' with solver 'ipopt'; the "
+                             f"{self.name} transcription has no path constraints")
         self.check_boundaries(problem)
 
     def check_boundaries(self, problem: OCProblem) -> None:

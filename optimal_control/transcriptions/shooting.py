@@ -107,9 +107,19 @@ class MultipleShooting(Transcription):
 
     def __init__(self, plant, N, objective, steps: int | None = None, compiled: bool = True,
                  solver: str = "ipopt", compiler_flags=None, integrator: str | None = None,
-                 motor_limits: bool = True, threads: int | None = None, scene=None):
+                 motor_limits: bool = True, threads: int | None = None, scene=None,
+                 time_weight: float | None = None):
         integrator = INTEGRATORS[0] if integrator is None else integrator
         self.scene = scene
+        # free final time: the time scale σ = T / tf_guess is the last state (zero dynamics), the
+        # intervals are σ h, and the cost adds time_weight · J_hover-rate · T (module docstring)
+        self.time_weight = None if time_weight is None else float(time_weight)
+        if self.time_weight is not None:
+            if not (np.isfinite(self.time_weight) and self.time_weight >= 0):
+                raise ValueError(f"time_weight must be finite and >= 0, got {time_weight!r}")
+            if solver != "ipopt":
+                raise ValueError(f"a free final time needs solver 'ipopt' (its time scale is a free terminal "
+                                 f"state; {solver!r} fixes the terminal state by equality rows)")
         if scene is not None:
             if solver != "ipopt":
                 raise ValueError(f"a scene needs path constraints: solver 'ipopt' (solver {solver!r} takes "
@@ -140,6 +150,7 @@ class MultipleShooting(Transcription):
         self.motor_limits = bool(motor_limits) and solver == "ipopt"
         self.m = plant.n_joints
         self.nz = 2 * self.m + plant.n_rotors  # (θ, θ̇, w)
+        self.nx = 12 + self.nz + (self.time_weight is not None)  # (ξ, V, z[, σ])
         self.nu = plant.n_rotors + self.m  # (ẇ, τ̂)
         from ..problem import JOINT_ACCELERATION_REFERENCE
 
@@ -208,16 +219,30 @@ class MultipleShooting(Transcription):
             L = L + wt * self.running_cost(w + (tau_ * h) * wdot)
         return h * L
 
+    def time_scaled(self, x, pk, h):
+        """``(pk, h)`` of a stage with a free final time: the interval ``σ h`` and the node time
+        ``σ t_k`` (``σ`` the last state); unchanged for a fixed time."""
+        if self.time_weight is None:
+            return pk, h
+        sig = x[self.nx - 1]
+        return ca.vertcat(pk[0:21], sig * pk[21], pk[22:_NP]), sig * h
+
     def _stage_function(self) -> ca.Function:
         nz, nu = self.nz, self.nu
-        x = ca.SX.sym("x", 12 + nz)
+        x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", nu)
-        pk = ca.SX.sym("pk", _NP)
-        h = ca.SX.sym("h")
+        pk0 = ca.SX.sym("pk", _NP)
+        h0 = ca.SX.sym("h")
+        pk, h = self.time_scaled(x, pk0, h0)
         step = self._step_se3_exp if self.integrator == "se3-exp-rk4" else self._step_so3xr3_cayley
         xi_next, V, z, Qj = step(x[0:6], x[6:12], x[12:12 + nz], u, pk, h / self.steps)
-        x_next = ca.vertcat(xi_next, V, z)
-        return ca.Function("shooting_stage", [x, u, pk, h], [x_next, self.stage_cost(x[12:12 + nz], u, h) + Qj],
+        cost = self.stage_cost(x[12:12 + nz], u, h) + Qj
+        if self.time_weight is None:
+            x_next = ca.vertcat(xi_next, V, z)
+        else:
+            x_next = ca.vertcat(xi_next, V, z, x[self.nx - 1])
+            cost = cost + (self.time_weight * self.hover_rate) * h
+        return ca.Function("shooting_stage", [x, u, pk0, h0], [x_next, cost],
                            ["x", "u", "p", "h"], ["x_next", "cost"])
 
     def _step_se3_exp(self, xi, V, z, u, pk, hs):
@@ -290,13 +315,15 @@ class MultipleShooting(Transcription):
         return ca.vertcat(lie.cayley3_inv(dR @ Rl), s + pk[18:21]), V, z, Q
 
     def _build(self) -> NLP:
-        nx, nu = 12 + self.nz, self.nu
+        nx, nu = self.nx, self.nu
         F = self._stage_function()
         self.stage = F
         tag = {"so3xr3-cayley-rk5": "cay5", "so3xr3-cayley-rk4": "cay4", "se3-exp-rk4": "se3"}[self.integrator]
         label = "ms{}{}_{}".format(self.steps, tag, re.sub(r"\W", "_", self.plant.name))
         if self.scene is not None:  # the scene's rows are part of the stage code
             label += f"_scene{self.scene.digest}"
+        if self.time_weight is not None:
+            label += "_freetime"
         C, self.path_rows = self._path_function() if self.solver == "ipopt" else (None, [])
         fns = []
 
@@ -342,7 +369,7 @@ class MultipleShooting(Transcription):
             R, p = Rbar @ T[0:3, 0:3], pbar + Rbar @ T[0:3, 3]
         else:
             R, p = Rbar @ lie.cayley3(x[0:3]), pbar + x[3:6]
-        theta, theta_dot, w = self.split_z(x[12:])
+        theta, theta_dot, w = self.split_z(x[12:12 + self.nz])
         return R, p, x[6:12], theta, theta_dot, self.speed_scale * w
 
     def _path_function(self):
@@ -368,10 +395,11 @@ class MultipleShooting(Transcription):
         from mavpin.motor import motor_current, motor_voltage
 
         plant = self.plant
-        x = ca.SX.sym("x", 12 + self.nz)
+        x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
-        pk = ca.SX.sym("pk", _NP)
-        h = ca.SX.sym("h")
+        pk0 = ca.SX.sym("pk", _NP)
+        h0 = ca.SX.sym("h")
+        pk, h = self.time_scaled(x, pk0, h0)
         R, p, V, theta, theta_dot, speeds = self.node_state(x, pk)
         c, rows = [], []
         tau = None
@@ -428,10 +456,10 @@ class MultipleShooting(Transcription):
                 rows += [(f"angle of attack of wing {wing.name!r} ≤ {a_s:g} rad", -np.inf, 0.0, "stall"),
                          (f"angle of attack of wing {wing.name!r} ≥ −{a_s:g} rad", -np.inf, 0.0, "stall")]
         if self.scene is not None:
-            c, rows = c + self._scene_rows(R, p, V, x[12:], u, pk, h), rows + self._scene_row_labels()
+            c, rows = c + self._scene_rows(R, p, V, x[12:12 + self.nz], u, pk, h), rows + self._scene_row_labels()
         if not c:
             return None, []
-        return ca.Function("shooting_path", [x, u, pk, h], [ca.vertcat(*c)], ["x", "u", "p", "h"], ["c"]), rows
+        return ca.Function("shooting_path", [x, u, pk0, h0], [ca.vertcat(*c)], ["x", "u", "p", "h"], ["c"]), rows
 
     def _scene_rows(self, R, p, V, z, u, pk, h):
         """The scene's rows of one stage (:mod:`optimal_control.scene`): one smooth clearance row
@@ -468,6 +496,13 @@ class MultipleShooting(Transcription):
         if mine != theirs:
             raise ValueError(f"the problem's scene ({theirs or 'none'}) is not the one this NLP was built with "
                              f"({mine or 'none'}): build a Planner with scene=problem.scene")
+        free = getattr(problem, "duration_bounds", None) is not None
+        if free != (self.time_weight is not None) or (free and problem.time_weight != self.time_weight):
+            raise ValueError(f"the problem's final time is {'free' if free else 'fixed'}"
+                             + (f" (time weight {problem.time_weight:g})" if free else "")
+                             + f"; this NLP was built for a {'free' if self.time_weight is not None else 'fixed'} one"
+                             + (f" (time weight {self.time_weight:g})" if self.time_weight is not None else "")
+                             + ": build a Planner with time_weight=problem.time_weight")
         if problem.waypoints and self.integrator == "se3-exp-rk4":
             raise ValueError("waypoints need an SO(3) × R³ integrator; choose so3xr3-cayley-rk5")
         if problem.wing_stall_limits and not any(r[3] == "stall" for r in self.path_rows):
@@ -524,9 +559,12 @@ class MultipleShooting(Transcription):
         if rows:
             self.check_boundaries(problem)
             xf = self.terminal_state(problem)
-            base = self.N * (12 + self.nz)
+            base = self.N * self.nx
             for r, lo, hi in rows:
                 lbg[base + r], ubg[base + r] = lo - xf[r], hi - xf[r]
+        if self.time_weight is not None:  # the terminal time scale is free (its bounds are the nodes')
+            base = self.N * self.nx
+            lbg[base + self.nx - 1], ubg[base + self.nx - 1] = -np.inf, np.inf
         nc = len(self.path_rows)
         if nc:
             lo = np.array([r[1] for r in self.path_rows], dtype=float)
@@ -542,6 +580,11 @@ class MultipleShooting(Transcription):
     def event_node(self, problem: OCProblem, t: float) -> int:
         """The node ``1 … N−1`` nearest the time ``t`` [s] (a gate or waypoint there)."""
         return int(min(max(round(t / (problem.duration / self.N)), 1), self.N - 1))
+
+    def time_scale_bounds(self, problem: OCProblem) -> tuple[float, float]:
+        """Bounds of the time scale ``σ = T / problem.duration`` from ``problem.duration_bounds``."""
+        lo, hi = problem.duration_bounds
+        return lo / problem.duration, hi / problem.duration
 
     def _gate_bounds(self, problem: OCProblem, LO, HI) -> None:
         """Per gate, at its node: in the plane, within the rectangle shrunk by the clearance."""
@@ -562,7 +605,7 @@ class MultipleShooting(Transcription):
     def _build_sx(self, F) -> NLP:
         """The same NLP as one expanded SX graph (for solvers that derive their own functions)."""
         N = self.N
-        nx, nu = 12 + self.nz, self.nu
+        nx, nu = self.nx, self.nu
         tf = ca.SX.sym("tf")
         P = ca.SX.sym("P", _NP, N)
         X = [ca.SX.sym(f"x{k}", nx) for k in range(N + 1)]
@@ -586,7 +629,7 @@ class MultipleShooting(Transcription):
     # -- numeric maps ------------------------------------------------------------------
     def _split(self, x):
         N = self.N
-        nx, nu = 12 + self.nz, self.nu
+        nx, nu = self.nx, self.nu
         xs = np.empty((N + 1, nx))
         us = np.empty((N, nu))
         i = 0
@@ -627,7 +670,7 @@ class MultipleShooting(Transcription):
         twist, joint positions and rates and scaled rotor speeds (the terminal equality rows)."""
         b = problem.final
         return np.concatenate([np.zeros(6), b.twist, b.joint_positions, b.joint_rates,
-                               b.speeds / self.speed_scale])
+                               b.speeds / self.speed_scale, [1.0] if self.time_weight is not None else []])
 
     def state_bounds(self, problem: OCProblem):
         """Node bounds ``(lo, hi)`` of ``z = (θ, θ̇, w)``: joint position and velocity limits of
@@ -637,6 +680,9 @@ class MultipleShooting(Transcription):
         vel = problem.joint_rate_limits
         lo = np.concatenate([[j.lower for j in js], -vel, problem.speed_min / sc])
         hi = np.concatenate([[j.upper for j in js], vel, problem.speed_max / sc])
+        if self.time_weight is not None:  # the time scale σ
+            a, b = self.time_scale_bounds(problem)
+            lo, hi = np.append(lo, a), np.append(hi, b)
         return lo, hi
 
     def bounds(self, problem: OCProblem, guess: Guess | None = None):
@@ -674,8 +720,10 @@ class MultipleShooting(Transcription):
         b = problem.initial  # x_0 fixed by the bounds (but its bounded or free components);
         # x_N by the terminal rows (constraint_bounds)
         node_lo, node_hi = xl[0].copy(), xu[0].copy()
-        xl[0] = xu[0] = np.concatenate([np.zeros(6), b.twist, b.joint_positions, b.joint_rates,
-                                        b.speeds / self.speed_scale])
+        x0 = np.concatenate([np.zeros(6), b.twist, b.joint_positions, b.joint_rates, b.speeds / self.speed_scale])
+        xl[0] = xu[0] = x0 if self.time_weight is None else np.append(x0, 1.0)
+        if self.time_weight is not None:  # σ_0 free within its bounds
+            xl[0, -1], xu[0, -1] = node_lo[-1], node_hi[-1]
         rows = self.boundary_rows(problem, "initial")
         if rows:
             self.check_boundaries(problem)
@@ -702,10 +750,12 @@ class MultipleShooting(Transcription):
             theta = (1 - s) * q0[None, :] + s * qf[None, :]
             theta_dot = np.repeat(((qf - q0) / problem.duration)[None, :], N + 1, axis=0)
         xs = np.concatenate([np.zeros((N + 1, 6)), guess.twists, theta, theta_dot, guess.speeds / sc], axis=1)
+        if self.time_weight is not None:  # the guess's own duration: σ = 1
+            xs = np.concatenate([xs, np.ones((N + 1, 1))], axis=1)
         for k, b in ((0, problem.initial), (N, problem.final)):
             xs[k, 6:12] = b.twist
             xs[k, 12 + m:12 + 2 * m] = b.joint_rates
-            xs[k, 12 + 2 * m:] = b.speeds / sc
+            xs[k, 12 + 2 * m:12 + 2 * m + self.n] = b.speeds / sc
         return self._join(xs, self.initial_controls(problem, xs, guess.joint_positions is not None))
 
     def initial_controls(self, problem: OCProblem, xs: np.ndarray, joint_accelerations: bool = False) -> np.ndarray:
@@ -713,7 +763,7 @@ class MultipleShooting(Transcription):
         ``joint_accelerations`` (a guess that carries its joints) and joints driven by acceleration,
         the joint accelerations that join the guess's joint rates, else zero joint inputs."""
         h = problem.duration / self.N
-        wdot = np.diff(xs[:, 12 + 2 * self.m:], axis=0) / h
+        wdot = np.diff(xs[:, 12 + 2 * self.m:12 + 2 * self.m + self.n], axis=0) / h
         uj = np.zeros((self.N, self.m))
         if self.m and self.acceleration_control and joint_accelerations:
             uj = np.diff(xs[:, 12 + self.m:12 + 2 * self.m], axis=0) / h / self.tau_scale[None, :]
@@ -736,7 +786,8 @@ class MultipleShooting(Transcription):
     def unpack(self, problem: OCProblem, guess: Guess, x: np.ndarray) -> Unpacked:
         xs, us = self._split(np.asarray(x, dtype=float).ravel())
         N, n, m, sc = self.N, self.n, self.m, self.speed_scale
-        t = np.linspace(0.0, problem.duration, N + 1)
+        T = problem.duration * (float(xs[0, -1]) if self.time_weight is not None else 1.0)  # the plan's duration
+        t = np.linspace(0.0, T, N + 1)
         poses = np.array([self.chart_pose(guess.poses[k], xs[k, 0:6]) for k in range(N + 1)])
         speeds = sc * xs[:, 12 + 2 * m:12 + 2 * m + n]
 
@@ -747,7 +798,7 @@ class MultipleShooting(Transcription):
         if m:
             inputs = us[:, n:] * self.tau_scale[None, :]
             torques = inputs if not self.acceleration_control else np.full_like(inputs, np.nan)
-            h = problem.duration / N
+            h = T / N
 
             def input_function(tq: float, _u=inputs):
                 k = int(min(max(np.floor(tq / h), 0), N - 1))
