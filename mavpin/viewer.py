@@ -65,7 +65,7 @@ import pinocchio as pin
 from .description.vehicle import Vehicle
 from .state import quaternion_to_rotation, rotation_to_quaternion
 
-__all__ = ["Flight", "page_html", "write_html", "flights_from", "MAX_FRAMES", "MAX_PAGE_BYTES",
+__all__ = ["Flight", "Shape", "page_html", "write_html", "flights_from", "MAX_FRAMES", "MAX_PAGE_BYTES",
            "MAX_MESH_TRIANGLES", "ViewerError"]
 
 MAX_FRAMES = 1500
@@ -78,6 +78,8 @@ draws its own vehicle); the meshes beyond it are drawn as their bounding boxes (
 so), so that meshes take at most about 2.5 MB of a page."""
 MAX_FLIGHTS = 64
 """Largest number of trajectories in one page."""
+MAX_SHAPES = 2000
+"""Largest number of static shapes (obstacles, gates) in one page."""
 
 COLOURS = (0x1f77b4, 0xd62728, 0x2ca02c, 0x9467bd, 0xff7f0e, 0x17becf, 0x8c564b, 0xe377c2,
            0x7f7f7f, 0xbcbd22, 0x393b79, 0x637939)
@@ -96,6 +98,20 @@ class Flight:
 
     trajectory: object
     label: str = ""
+
+
+@dataclass
+class Shape:
+    """A static shape of the world (an obstacle, a gate's bar): ``kind`` ``"box"`` (``size`` =
+    edge lengths (3,) [m] along its axes), ``"sphere"`` (``size`` = (radius,)) or ``"cylinder"``
+    (``size`` = (radius, height), axis along its ``z``); ``pose`` 4×4 in ``{s}``; ``colour``
+    0xRRGGBB; ``opacity`` in (0, 1]."""
+
+    kind: str
+    size: tuple
+    pose: np.ndarray
+    colour: int = 0x777780
+    opacity: float = 0.35
 
 
 @dataclass
@@ -569,14 +585,35 @@ def flights_from(trajectories, labels=None) -> list[Flight]:
     return [Flight(t, str(lab)) for t, lab in zip(trajectories, labels)]
 
 
+def _add_shapes(scene: _Scene, g, c, shapes) -> None:
+    """The static :class:`Shape` s under ``world/shapes``."""
+    if len(shapes) > MAX_SHAPES:
+        raise ViewerError(f"{len(shapes)} shapes in one page; at most {MAX_SHAPES}")
+    for i, sh in enumerate(shapes):
+        size = [float(x) for x in sh.size]
+        T = np.asarray(sh.pose, dtype=float)
+        if sh.kind == "box":
+            geometry = g.Box(size)
+        elif sh.kind == "sphere":
+            geometry = g.Sphere(size[0])
+        elif sh.kind == "cylinder":
+            geometry = g.Cylinder(size[1], size[0])
+            T = T @ _T(_rot_y_to([0.0, 0.0, 1.0]))  # three.js cylinders along y
+        else:
+            raise ViewerError(f"shape {i}: unknown kind {sh.kind!r}; choose box, sphere or cylinder")
+        material = g.MeshLambertMaterial(color=int(sh.colour), opacity=float(sh.opacity), transparent=sh.opacity < 1)
+        _set_object(scene, g, c, f"world/shapes/{i}", geometry, material, T)
+
+
 def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames: int = MAX_FRAMES,
-              vehicle_scale: float | None = None) -> str:
+              vehicle_scale: float | None = None, shapes=()) -> str:
     """The HTML text of a page with ``vehicle`` alone (no flights: at its neutral configuration
     with its hover thrust) or flying every :class:`Flight` of ``flights`` (or trajectories).
 
     ``vehicle_scale``: the vehicle is drawn that many times its size about its body origin
     (paths stay true to scale); ``None``: 1 for the vehicle alone, else the smallest scale ≥ 1
-    that makes its span 2.5 % of the scene's diagonal (the page's legend states the scale)."""
+    that makes its span 2.5 % of the scene's diagonal (the page's legend states the scale).
+    ``shapes``: static :class:`Shape` s of the world drawn with it (a plan's obstacles and gates)."""
     g, c, umsgpack = _meshcat()
     flights = [f if isinstance(f, Flight) else Flight(f, f"flight {i + 1}") for i, f in enumerate(flights)]
     if len(flights) > MAX_FLIGHTS:
@@ -584,6 +621,7 @@ def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames
     if not (isinstance(max_frames, int) and max_frames >= 2):
         raise ValueError(f"max_frames={max_frames!r} must be an integer >= 2")
     scene = _Scene()
+    _add_shapes(scene, g, c, list(shapes))
     parts, sizes = _vehicle_parts(vehicle, g, scene.notes)
     animated = bool(flights)
     frames = [_frames(vehicle, f.trajectory, f.label or f"flight {i + 1}", max_frames)
@@ -629,10 +667,10 @@ def page_html(vehicle: Vehicle, flights=(), title: str | None = None, max_frames
 
 
 def write_html(path, vehicle: Vehicle, flights=(), title: str | None = None,
-               max_frames: int = MAX_FRAMES, vehicle_scale: float | None = None) -> Path:
+               max_frames: int = MAX_FRAMES, vehicle_scale: float | None = None, shapes=()) -> Path:
     """Write :func:`page_html` to ``path`` (UTF-8) and return the path; refuses (``ViewerError``)
     a page larger than :data:`MAX_PAGE_BYTES`."""
-    text = page_html(vehicle, flights, title, max_frames, vehicle_scale).encode("utf-8")
+    text = page_html(vehicle, flights, title, max_frames, vehicle_scale, shapes).encode("utf-8")
     if len(text) > MAX_PAGE_BYTES:
         raise ViewerError(f"the page would be {len(text) / 2**20:.3g} MiB, more than "
                           f"{MAX_PAGE_BYTES / 2**20:.3g} MiB; show fewer trajectories or frames (max_frames)")

@@ -1,4 +1,5 @@
-"""Drawing a scene into a 3-D matplotlib axis (world frame ``{s}``, ``z`` up, metres).
+"""Drawing a scene: into a 3-D matplotlib axis (:func:`draw_scene`) and as the static shapes of a
+3-D replay page (:func:`viewer_shapes`); world frame ``{s}``, ``z`` up, metres.
 
 Obstacles are translucent grey (spheres and cylinders as surfaces, boxes by their faces,
 half-spaces as a patch of their plane within the axis limits), gates orange rectangles with an
@@ -79,3 +80,41 @@ def draw_scene(ax, scene: Scene) -> None:
         ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))  # metres look like metres
     except AttributeError:  # matplotlib < 3.3
         pass
+
+
+def viewer_shapes(scene: Scene, points, pad: float = 3.0) -> list:
+    """The scene as :class:`mavpin.viewer.Shape` s: obstacles grey and translucent (half-spaces
+    and unbounded cylinders cut to the box of ``points`` (K, 3) [m] grown by ``pad``), each gate as
+    four orange bars of its rectangle."""
+    from mavpin import lie
+    from mavpin.viewer import Shape
+
+    P = np.atleast_2d(np.asarray(points, dtype=float))
+    lo, hi = P.min(axis=0) - pad, P.max(axis=0) + pad
+    out = []
+    for o in scene.obstacles:
+        if isinstance(o, Sphere):
+            out.append(Shape("sphere", (o.radius,), lie.se3(np.eye(3), o.center)))
+        elif isinstance(o, Cylinder):
+            z0 = o.z_min if np.isfinite(o.z_min) else lo[2]
+            z1 = o.z_max if np.isfinite(o.z_max) else hi[2]
+            out.append(Shape("cylinder", (o.radius, z1 - z0), lie.se3(np.eye(3), [*o.center, 0.5 * (z0 + z1)])))
+        elif isinstance(o, Box):
+            out.append(Shape("box", tuple(o.size), lie.se3(o.rotation, o.center)))
+        elif isinstance(o, HalfSpace):  # a thin plate of the plane over the box, its face on the plane
+            n = o.normal
+            a = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+            a /= np.linalg.norm(a)
+            R = np.stack([a, np.cross(n, a), n], axis=1)
+            c = 0.5 * (lo + hi)
+            c = c - ((c - o.point) @ n) * n - 0.005 * n
+            span = float(np.linalg.norm(hi - lo))
+            out.append(Shape("box", (span, span, 0.01), lie.se3(R, c), opacity=0.15))
+    for g in scene.gates:
+        n, ew, eh = g.axes
+        R = np.stack([n, ew, eh], axis=1)
+        w, h, t = g.width, g.height, 0.05
+        for off, size in ((0.5 * h * eh, (t, w + t, t)), (-0.5 * h * eh, (t, w + t, t)),
+                          (0.5 * w * ew, (t, t, h + t)), (-0.5 * w * ew, (t, t, h + t))):
+            out.append(Shape("box", size, lie.se3(R, g.center + off), colour=0xff7f0e, opacity=1.0))
+    return out

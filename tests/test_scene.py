@@ -216,3 +216,19 @@ def test_plan_help_states_frames_and_units_of_scenes(capsys):
     out = " ".join(capsys.readouterr().out.split())
     assert "--scene NAME|FILE" in out and "world frame {s}, z up, metres" in out
     assert "--via X Y Z" in out and "waypoint of {b} in {s} [m]" in out
+
+
+def test_the_scene_is_drawn_in_the_3d_page_as_static_shapes():
+    import mavpin
+    from mavpin.viewer import page_html
+    from optimal_control.scene_plot import viewer_shapes
+
+    sc = load_scene("gates")
+    shapes = viewer_shapes(sc, np.array([sc.start, sc.target]))
+    assert [s.kind for s in shapes] == ["box"] * 13  # the floor plate, four bars per gate
+    floor = shapes[0]
+    assert floor.pose[2, 3] == pytest.approx(-0.005) and floor.size[2] == 0.01  # its top face on z = 0
+    bars = shapes[1:5]
+    np.testing.assert_allclose(sorted(b.pose[2, 3] for b in bars), [0.9, 1.5, 1.5, 2.1])
+    v = mavpin.load_vehicle("phantom2")
+    assert len(page_html(v, shapes=shapes)) > len(page_html(v)) + 1000

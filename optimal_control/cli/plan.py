@@ -422,8 +422,14 @@ def run(args) -> int:
         from mavpin.viewer import Flight, ViewerError, write_html
 
         try:
+            shapes = ()
+            if problem.scene is not None:  # the obstacles and gates in the page too
+                from ..scene_plot import viewer_shapes
+
+                shapes = viewer_shapes(problem.scene, result.positions)
             files["html"] = str(write_html(args.html, plant.vehicle, [Flight(result.trajectory, "plan")],
-                                           title=f"{plant.name}: plan to {tuple(args.to)} m, yaw {args.yaw:g} deg"))
+                                           title=f"{plant.name}: plan to {tuple(args.to)} m, yaw {args.yaw:g} deg",
+                                           shapes=shapes))
         except ViewerError as exc:
             return refuse(NAME, f"--html {args.html}: {exc}")
     for option, path in files.items():
