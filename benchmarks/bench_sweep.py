@@ -7,10 +7,14 @@ Rows, all measured in one run on this machine:
    one plan (hover to (2, 1, 1) m, yaw 90°, 3 s, N = 20, interpreted stage code, replayed through
    Pinocchio) — once as the **serial loop** (``run_sweep(serial=True)``: the same tasks in this
    process, one after the other), once on the **default LocalCluster** (one worker process per
-   core). Throughput = variants / wall time; the cluster's wall time is given without and with
-   starting the cluster. Target: ratio ≥ 1.7 on 2 cores.
+   core). Throughput = variants / mean wall time over ``--rounds`` rounds of each, run in the
+   order cluster, serial, serial, cluster (this VM's speed drifts by up to 1.5x over minutes; the
+   ABBA order cancels a linear drift, and every round's time is printed); the cluster's wall time is
+   given without and with starting the cluster. Each cluster round starts its own cluster (its
+   workers import mavpin in the round's time) and closes it before the serial round, so the serial
+   loop never shares its process with a Dask client. Target: ratio ≥ 1.7 on 2 cores.
 2. **Per-task overhead on short tasks**: 128 variants with load + hover + allocation only (tens of
-   ms each), on the same warm cluster: overhead = (wall × worker slots − Σ task times) / tasks
+   ms each), on a warm cluster (4 such variants run first): overhead = (wall × worker slots − Σ task times) / tasks
    [ms], i.e. the time a slot spends per task on anything but the task (submission, scheduling,
    transfer, the client writing the rows). Target ≤ 50 ms.
 3. **Multi-start**: ``mavpin plan``'s thesis case Rot(z, π/2) to (7, 6, 5) m (phantom2, 5 s,
@@ -60,7 +64,7 @@ def wait_quiet(limit: float, timeout: float, label: str) -> float:
     return load
 
 
-def hexa_spec(folder: Path, arms, tilts, plan: bool) -> Path:
+def hexa_spec(folder: Path, arms, tilts, plan: bool, name: str | None = None) -> Path:
     lines = ['vehicle = "hexarotor"', "[[parameter]]", 'name = "arm"', 'unit = "m"', f"values = {list(arms)}", "set = ["]
     for i in range(6):
         a = 30 + 60 * i
@@ -75,7 +79,7 @@ def hexa_spec(folder: Path, arms, tilts, plan: bool) -> Path:
     if plan:
         lines += ["[[tasks.plan]]", 'name = "hop"', "to = [2.0, 1.0, 1.0]", "yaw = 90", "duration = 3",
                   "intervals = 20", "compiled = false"]
-    path = folder / ("hexa64.toml" if plan else "short.toml")
+    path = folder / (name or ("hexa64.toml" if plan else "short.toml"))
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
@@ -94,6 +98,9 @@ def main() -> int:
     ap.add_argument("--short", type=int, default=128, help="short tasks for the overhead row (default 128)")
     ap.add_argument("--starts", type=int, default=8, help="starts of the multi-start row (default 8)")
     ap.add_argument("--grid", type=int, default=8, help="values per parameter of the sweep (default 8: 64 variants)")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="rounds of each sweep, run in the order dask, serial, serial, dask (default 2: a drift "
+                         "of the machine's speed during the run cancels to first order)")
     ap.add_argument("--quiet-load", type=float, default=0.7,
                     help="wait before each phase until the 1-minute load is below this (default 0.7; 99: never wait)")
     ap.add_argument("--quiet-timeout", type=float, default=900, help="longest wait per phase [s] (default 900)")
@@ -112,28 +119,41 @@ def main() -> int:
     print(f"machine: {m['cpu']}, {m['cores_available']} cores; load {m['load_average_1_5_15_at_start']}", flush=True)
 
     loads = {}
-    loads["sweep, LocalCluster"] = wait_quiet(args.quiet_load, args.quiet_timeout, f"{n}-variant sweep, default LocalCluster")
-    t0 = time.perf_counter()
+    serial_walls, dask_walls, startups = [], [], []
+    order = (["dask", "serial", "serial", "dask"] * args.rounds)[: 2 * max(1, args.rounds)]
+    for i, kind in enumerate(order):
+        # each cluster phase starts its own LocalCluster (cold workers: their imports count) and
+        # closes it before the next phase: the serial loop never shares the process with a client
+        label = f"{n}-variant sweep, {'default LocalCluster' if kind == 'dask' else 'serial loop'} (phase {i + 1}/{len(order)})"
+        loads[label] = wait_quiet(args.quiet_load, args.quiet_timeout, label)
+        if kind == "dask":
+            t0 = time.perf_counter()
+            with Cluster() as cluster:
+                startups.append(time.perf_counter() - t0)
+                workers, compute = cluster.threads, cluster.describe()
+                t1 = time.perf_counter()
+                dask64 = run_sweep(spec64, out=tmp / f"dask{i}", cluster=cluster, progress=quiet, figure=False)
+                dask_walls.append(time.perf_counter() - t1)
+            print(f"  cluster: {dask_walls[-1]:.1f} s (+ start-up {startups[-1]:.1f} s)", flush=True)
+        else:
+            t1 = time.perf_counter()
+            serial = run_sweep(spec64, out=tmp / f"serial{i}", serial=True, progress=quiet, figure=False)
+            serial_walls.append(time.perf_counter() - t1)
+            print(f"  serial: {serial_walls[-1]:.1f} s", flush=True)
+    startup = sum(startups) / len(startups)
+    short_spec = hexa_spec(tmp, [round(0.18 + 0.001 * i, 4) for i in range(args.short)], [0.2], plan=False)
+    warm_spec = hexa_spec(tmp, [0.18, 0.19, 0.2, 0.21], [0.1], plan=False, name="warm.toml")
+    loads["short tasks, LocalCluster"] = wait_quiet(args.quiet_load, args.quiet_timeout,
+                                                    "short tasks on a warm cluster")
     with Cluster() as cluster:
-        startup = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        dask64 = run_sweep(spec64, out=tmp / "dask", cluster=cluster, progress=quiet, figure=False)
-        dask_wall = time.perf_counter() - t1
-        workers = cluster.threads
-        compute = cluster.describe()
-        short_spec = hexa_spec(tmp, [round(0.18 + 0.001 * i, 4) for i in range(args.short)], [0.2], plan=False)
-        loads["short tasks, LocalCluster"] = wait_quiet(args.quiet_load, args.quiet_timeout,
-                                                        "short tasks on the same (warm) cluster")
+        run_sweep(warm_spec, out=tmp / "warm", cluster=cluster, progress=quiet, figure=False)  # imports done
         t2 = time.perf_counter()
         short = run_sweep(short_spec, out=tmp / "short", cluster=cluster, progress=quiet, figure=False)
         short_wall = time.perf_counter() - t2
-    loads["sweep, serial"] = wait_quiet(args.quiet_load, args.quiet_timeout, f"{n}-variant sweep, serial loop")
-    t0 = time.perf_counter()
-    serial = run_sweep(spec64, out=tmp / "serial", serial=True, progress=quiet, figure=False)
-    serial_wall = time.perf_counter() - t0
     t3 = time.perf_counter()
     short_serial = run_sweep(short_spec, out=tmp / "short-serial", serial=True, progress=quiet, figure=False)
     short_serial_wall = time.perf_counter() - t3
+    serial_wall, dask_wall = sum(serial_walls) / len(serial_walls), sum(dask_walls) / len(dask_walls)
 
     ok64 = (serial.counts.get("ok", 0), dask64.counts.get("ok", 0))
     plans_ok = sum(bool(x) for x in dask64.rows().column("hop.success").to_pylist())
@@ -152,9 +172,11 @@ def main() -> int:
     load_end = [round(x, 2) for x in os.getloadavg()]
     rows = [
         (f"{n} variants (hover+allocation+plan), serial loop", f"{serial_wall:.1f} s", f"{thr_serial:.3f} variants/s",
-         f"{ok64[0]} ok; tasks' CPU/wall {cpu_share(serial):.2f}"),
-        (f"{n} variants, default LocalCluster (warm)", f"{dask_wall:.1f} s", f"{thr_dask:.3f} variants/s",
-         f"{ok64[1]} ok, {plans_ok} plans verified; tasks' CPU/wall {cpu_share(dask64):.2f}"),
+         f"{ok64[0]} ok; tasks' CPU/wall {cpu_share(serial):.2f}; rounds "
+         + ", ".join(f"{w:.1f}" for w in serial_walls) + " s"),
+        (f"{n} variants, default LocalCluster (fresh each round)", f"{dask_wall:.1f} s", f"{thr_dask:.3f} variants/s",
+         f"{ok64[1]} ok, {plans_ok} plans verified; tasks' CPU/wall {cpu_share(dask64):.2f}; rounds "
+         + ", ".join(f"{w:.1f}" for w in dask_walls) + " s"),
         ("  throughput ratio LocalCluster / serial", "", f"{thr_dask / thr_serial:.2f}x (target >= 1.7x)", ""),
         ("  with the cluster's start-up", f"{dask_wall + startup:.1f} s", f"{thr_dask_cold / thr_serial:.2f}x",
          f"start-up {startup:.1f} s"),
@@ -179,7 +201,8 @@ def main() -> int:
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "bench_sweep.txt").write_text(text + "\n", encoding="utf-8")
     doc = {"machine": {**m, "load_average_1_5_15_at_end": load_end}, "load_at_phase_start": loads, "compute": compute,
-           "sweep": {"variants": n, "serial_wall_s": serial_wall, "dask_wall_s": dask_wall, "cluster_startup_s": startup,
+           "sweep": {"variants": n, "serial_wall_s": serial_wall, "dask_wall_s": dask_wall,
+                     "phase_order": order, "serial_rounds_s": serial_walls, "dask_rounds_s": dask_walls, "cluster_startup_s": startup, "cluster_startups_s": startups,
                        "throughput_serial": thr_serial, "throughput_dask": thr_dask,
                        "ratio": thr_dask / thr_serial, "ratio_with_startup": thr_dask_cold / thr_serial,
                        "ok_serial": ok64[0], "ok_dask": ok64[1], "plans_verified": plans_ok,

@@ -192,7 +192,13 @@ BAD_SPECS = [
      "count = 400000: must be between 1 and 10000"),
     ('vehicle = "phantom2"\n' + "".join(f'[[parameter]]\nname = "p{i}"\nvalues = [1,2,3,4,5,6,7,8,9,10]\npath = "vehicle.gravity"\n'
                                        for i in range(6)), "the grid has 1000000 variants; a sweep has at most 100000"),
-    ('vehicle = "phantom2"\n[tasks]\nfly = true', "tasks.fly: closed-loop flight tasks are not available yet"),
+    ('vehicle = "phantom2"\n[tasks]\nfly = true', "tasks.fly: write each closed-loop flight as a [[tasks.fly]] table"),
+    ('vehicle = "phantom2"\n[[tasks.fly]]\nduration = 2', "tasks.fly[0].to: give the target"),
+    ('vehicle = "phantom2"\n[[tasks.fly]]\nto = [1, 0, 0]\nnpz = "a.npz"', "tasks.fly[0].npz: not a flight task option"),
+    ('vehicle = "phantom2"\n[[tasks.fly]]\nto = [1, 0, 0]\nmass_error = -2', "tasks.fly[0]: --mass-error -2: must be > -1"),
+    ('vehicle = "phantom2"\n[[tasks.fly]]\nto = [1, 0, 0]\nduration = 1000', "tasks.fly[0].duration = 1000.0: at most 120 s"),
+    ('vehicle = "phantom2"\n[[tasks.plan]]\nname = "a"\n[[tasks.fly]]\nname = "a"\nto = [1, 0, 0]',
+     "tasks.fly[0].name = 'a': each plan and flight has its own name"),
     ('vehicle = "phantom2"\n[tasks]\ntrim = [-1]', "tasks.trim = -1: must be between 0 and 100"),
     ('vehicle = "phantom2"\n[[tasks.plan]]\nyaw = "x"', "tasks.plan[0]: not a valid mavpin plan option set"),
     ('vehicle = "phantom2"\n[[tasks.plan]]\nplot = "a.png"', "tasks.plan[0].plot: not a plan task option"),
@@ -260,6 +266,47 @@ compiled = "cached"
     assert p.argv == ("--to", "2.0", "1", "1", "--yaw", "45", "--intervals", "20", "--duration", "3",
                       "--bound", "end", "z", "0.5", "none")
     assert spec.tasks.names() == ["load", "hover", "allocation", "hop"]
+
+
+def test_fly_tasks_fly_each_variant_closed_loop(tmp_path):
+    """[[tasks.fly]]: mavpin fly's SE(3) controller flies each variant to the target through a
+    gust, with a mass error (the plant heavier than the controller's model); the rows carry the
+    tracking figures, the trajectory is stored beside them; both variants settle at the target
+    and the heavier one spends more electrical energy."""
+    spec = load_spec(write(tmp_path, """vehicle = "phantom2"
+[[parameter]]
+name = "mass"
+unit = "kg"
+values = [0.96, 1.1]
+path = "link.base_link.inertial.mass"
+[tasks]
+hover = false
+allocation = false
+[[tasks.fly]]
+name = "hop"
+to = [1.0, 0.0, 0.5]
+duration = 6
+dt = 0.002
+rate = 100
+gust = [2.0, 0.0, 0.0, 0.5, 1.0]
+mass_error = 0.1
+"""))
+    (f,) = spec.tasks.flights
+    assert f.argv == ("--to", "1.0", "0.0", "0.5", "--duration", "6", "--dt", "0.002", "--rate", "100",
+                      "--gust", "2.0", "0.0", "0.0", "0.5", "1.0", "--mass-error", "0.1")
+    assert spec.tasks.names() == ["load", "hop"]
+    r = run_sweep(spec, out=tmp_path / "out", serial=True, progress=False, figure=False)
+    rows = r.rows().to_pylist()
+    assert [row["hop.status"] for row in rows] == ["ok", "ok"], [row["hop.error"] for row in rows]
+    for row in rows:
+        assert row["hop.success"] and row["hop.controller"] == "se3"
+        # the step starts 1.118 m from the target (the largest error) and settles within 6 s, up to
+        # the few-cm offset a 10 % mass error leaves (the SE(3) law has no integral action)
+        assert 0.0 <= row["hop.final_position_error_m"] < 0.05 and abs(row["hop.max_position_error_m"] - 1.118) < 0.01
+        assert row["hop.rms_position_error_m"] < row["hop.max_position_error_m"]
+        assert 0.0 <= row["hop.saturation_fraction"] < 0.5
+    assert rows[1]["hop.electrical_energy_J"] > 1.05 * rows[0]["hop.electrical_energy_J"] > 0
+    assert len(list((tmp_path / "out").rglob("*hop*"))) == 2  # one stored trajectory per variant
 
 
 def test_a_value_the_expression_cannot_give_is_a_row(tmp_path):

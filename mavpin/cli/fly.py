@@ -210,15 +210,70 @@ def _print_report(s: dict, out) -> None:
         print(f"{name:<16}{val:<44} {unit}".rstrip(), file=out)
 
 
+def fly(args, vehicle, traj=None, progress=None, notes=None):
+    """Fly ``vehicle`` (loaded) as the checked arguments ``args`` of ``mavpin fly`` say — to
+    ``args.to`` or along ``traj`` (a :class:`~mavpin.trajectory.Trajectory`) — and return
+    ``(result, summary)``: the :class:`~mavpin.control.closed_loop.ClosedLoopResult` and its
+    summary with the disturbances. Raises ``ValueError`` (one line) for a request that cannot be
+    flown (no allocation authority, a plan that does not fit the vehicle, a bad setting). A note
+    (the body drag assumed for the wind) is printed as a warning, or appended to the list
+    ``notes`` when one is given. Used by :func:`run` and by the sweep's ``[[tasks.fly]]``
+    (``optimal_control.sweep``)."""
+    from ..control import AllocationError, FixedTarget, TrajectoryReference, make_controller
+    from ..control.closed_loop import Disturbances, run_closed_loop
+    from ..control.models import scaled_vehicle
+    from ..simulation import hover_initial_condition
+
+    others = tuple(j.name for j in vehicle.joints if j.role != "rotor")
+    if traj is not None:
+        reference = TrajectoryReference(traj, joint_names=others)
+        duration = args.duration or reference.duration + 1.0
+        try:
+            q0, v0 = _start_from_plan(vehicle, traj)
+        except (ValueError, IndexError) as exc:
+            raise ValueError(f"--plan {args.plan}: its first state does not fit vehicle {vehicle.name!r} ({exc})") from None
+    else:
+        reference = FixedTarget(args.to, args.yaw)
+        duration = args.duration or DEFAULT_TARGET_DURATION
+        ic = hover_initial_condition(vehicle)
+        q0, v0 = ic["q0"], ic["v0"]
+    try:
+        controller = make_controller(args.controller, vehicle, reference)
+    except AllocationError as exc:
+        raise ValueError(f"--controller {args.controller}: {exc}") from None
+    wind, plant, note = _wind(args, vehicle)
+    if note and notes is not None:
+        notes.append(note)
+    elif note:
+        warn(NAME, note)
+    plant = scaled_vehicle(plant, args.mass_error, args.inertia_error)
+    if progress is None and not (getattr(args, "quiet", True) or getattr(args, "json", False)) \
+            and duration * args.rate > 400:
+        state = {"next": 0.25}
+
+        def progress(t, T):
+            if t >= state["next"] * T - 1e-12:
+                print(f"  flown {t:7.2f} of {T:g} s", file=sys.stderr, flush=True)
+                state["next"] += 0.25
+    res = run_closed_loop(plant, duration, controller, q0=q0, v0=v0, control_rate=args.rate, dt=args.dt,
+                          wind=wind, disturbances=Disturbances(args.rotor_noise, args.rotor_delay, args.seed),
+                          motor_time_constant=args.motor_time_constant, progress=progress, engine=args.engine)
+    s = res.summary()
+    s["disturbances"] = {"wind_m_s": None if args.wind is None else list(args.wind),
+                         "gust": None if args.gust is None else {"peak_m_s": list(args.gust[:3]), "start_s": args.gust[3],
+                                                                 "length_s": args.gust[4]},
+                         "mass_error": args.mass_error, "inertia_error": args.inertia_error,
+                         "rotor_noise_rad_s": args.rotor_noise, "rotor_delay_s": s["settings"]["rotor_delay"],
+                         "body_drag": None if not plant.body_drag else
+                         [float(plant.body_drag[-1].linear[0]), float(plant.body_drag[-1].quadratic[0])]}
+    return res, s
+
+
 def run(args) -> int:
     """0 for a run that reached the end within every limit, 1 otherwise, 2 for bad arguments."""
     import numpy as np
 
     from .. import load_vehicle
-    from ..control import AllocationError, FixedTarget, TrajectoryReference, make_controller
-    from ..control.closed_loop import Disturbances, run_closed_loop
-    from ..control.models import scaled_vehicle
-    from ..simulation import hover_initial_condition
 
     err = _argument_error(args)
     if err:
@@ -234,41 +289,9 @@ def run(args) -> int:
         vehicle = load_vehicle(name, rotors=args.rotors)
     except (ValueError, OSError) as exc:
         return refuse(NAME, exc)
-    others = tuple(j.name for j in vehicle.joints if j.role != "rotor")
-    if traj is not None:
-        reference = TrajectoryReference(traj, joint_names=others)
-        duration = args.duration or reference.duration + 1.0
-        try:
-            q0, v0 = _start_from_plan(vehicle, traj)
-        except (ValueError, IndexError) as exc:
-            return refuse(NAME, f"--plan {args.plan}: its first state does not fit vehicle {vehicle.name!r} ({exc})")
-    else:
-        reference = FixedTarget(args.to, args.yaw)
-        duration = args.duration or DEFAULT_TARGET_DURATION
-        ic = hover_initial_condition(vehicle)
-        q0, v0 = ic["q0"], ic["v0"]
-    try:
-        controller = make_controller(args.controller, vehicle, reference)
-    except AllocationError as exc:
-        return refuse(NAME, f"--controller {args.controller}: {exc}")
-    wind, plant, note = _wind(args, vehicle)
     out = sys.stderr if args.json else sys.stdout
-    if note:
-        warn(NAME, note)
-    plant = scaled_vehicle(plant, args.mass_error, args.inertia_error)
-    progress = None
-    if not (args.quiet or args.json) and duration * args.rate > 400:
-        state = {"next": 0.25}
-
-        def progress(t, T):
-            if t >= state["next"] * T - 1e-12:
-                print(f"  flown {t:7.2f} of {T:g} s", file=sys.stderr, flush=True)
-                state["next"] += 0.25
     try:
-        res = run_closed_loop(plant, duration, controller, q0=q0, v0=v0, control_rate=args.rate, dt=args.dt,
-                              wind=wind, disturbances=Disturbances(args.rotor_noise, args.rotor_delay, args.seed),
-                              motor_time_constant=args.motor_time_constant, progress=progress,
-                              engine=args.engine)
+        res, s = fly(args, vehicle, traj)
     except ValueError as exc:
         return refuse(NAME, exc)
     files = {}
@@ -278,14 +301,6 @@ def run(args) -> int:
         from ..control.plot import plot_flight
 
         files["plot"] = str(plot_flight(res, args.plot))
-    s = res.summary()
-    s["disturbances"] = {"wind_m_s": None if args.wind is None else list(args.wind),
-                         "gust": None if args.gust is None else {"peak_m_s": list(args.gust[:3]), "start_s": args.gust[3],
-                                                                 "length_s": args.gust[4]},
-                         "mass_error": args.mass_error, "inertia_error": args.inertia_error,
-                         "rotor_noise_rad_s": args.rotor_noise, "rotor_delay_s": s["settings"]["rotor_delay"],
-                         "body_drag": None if not plant.body_drag else
-                         [float(plant.body_drag[-1].linear[0]), float(plant.body_drag[-1].quadratic[0])]}
     if traj is not None:
         s["plan"] = str(args.plan)
     s["files"] = files

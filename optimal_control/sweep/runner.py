@@ -19,7 +19,13 @@ it is not retried forever. With an embedded cluster ``allowed_failures`` sets
 The embedded scheduler also sets ``distributed.scheduler.worker-saturation = 1.0``: a worker holds
 only the tasks it runs (one per thread), so a worker's death counts against those tasks alone,
 not against tasks queued behind them (start an existing scheduler with
-``DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0`` for the same).
+``DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0`` for the same). The embedded workers run
+without Dask's statistical profiler (``distributed.worker.profile.enabled = False``;
+``worker_profile=True`` keeps it): it samples the task thread's stack every 10 ms and needs the
+GIL each time, which a CasADi/IPOPT task holds — measured side by side on this 2-core machine, 24
+plan variants took 26.6-32.3 s without it and 35.7-45.3 s with it (the machine was shared). Start
+the workers of an existing cluster with ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False`` for
+the same.
 """
 from __future__ import annotations
 
@@ -86,8 +92,9 @@ class Cluster:
     """The compute of a sweep (see module docstring); a context manager."""
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None, *, serial: bool = False,
-                 allowed_failures: int = 2, quiet: bool = True):
+                 allowed_failures: int = 2, quiet: bool = True, worker_profile: bool = False):
         self.scheduler, self.serial, self.allowed_failures, self.quiet = scheduler, serial, allowed_failures, quiet
+        self.worker_profile = bool(worker_profile)
         self.workers = workers
         self.client = self.cluster = None
         self._config = None
@@ -117,7 +124,8 @@ class Cluster:
                 n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
                 self._config = dask.config.set({"distributed.scheduler.allowed-failures": int(self.allowed_failures),
                                                 "distributed.scheduler.worker-saturation": 1.0,
-                                                "distributed.worker.daemon": False})
+                                                "distributed.worker.daemon": False,
+                                                "distributed.worker.profile.enabled": self.worker_profile})
                 self._config.__enter__()
                 self.cluster = LocalCluster(n_workers=int(self.workers or n), threads_per_worker=1, processes=True,
                                             host="127.0.0.1", dashboard_address="127.0.0.1:0",

@@ -59,6 +59,9 @@ MAX_TRIMS = 32
 DESIGNS = ("grid", "random", "lhs")
 TOP_KEYS = ("vehicle", "out", "design", "parameter", "tasks", "figure")
 PLAN_FORBIDDEN = ("plot", "html", "csv", "npz", "json", "starts", "seed", "scheduler", "workers", "vehicle")
+FLY_FORBIDDEN = ("plan", "plot", "npz", "json", "quiet", "vehicle")
+MAX_FLIGHTS = 32
+MAX_FLY_SECONDS = 120.0  # a flight task's duration [s]: a sweep row stays minutes, not hours
 
 
 class SpecError(ValueError):
@@ -96,16 +99,24 @@ class PlanTask:
 
 
 @dataclass(frozen=True)
+class FlyTask:
+    name: str
+    options: dict  # the TOML table
+    argv: tuple  # the equivalent mavpin fly arguments after the vehicle
+
+
+@dataclass(frozen=True)
 class Tasks:
     hover: bool = True
     allocation: bool = True
     trim: tuple = ()
     plans: tuple = ()
+    flights: tuple = ()
 
     def names(self) -> list[str]:
         out = ["load"] + (["hover"] if self.hover else []) + (["allocation"] if self.allocation else [])
         out += [trim_name(v) for v in self.trim]
-        return out + [p.name for p in self.plans]
+        return out + [p.name for p in self.plans] + [f.name for f in self.flights]
 
 
 def trim_name(speed: float) -> str:
@@ -368,9 +379,6 @@ def _tasks(file, t) -> Tasks:
     if not isinstance(t, dict):
         raise SpecError(file, "tasks", t, "must be a table [tasks] with hover, allocation, trim and [[tasks.plan]]")
     _unknown(file, t, ("hover", "allocation", "trim", "plan", "fly"), "tasks.")
-    if "fly" in t:
-        raise SpecError(file, "tasks.fly", None, "closed-loop flight tasks are not available yet (they join "
-                                                 "with the real-time issue); use hover, allocation, trim and plan")
     for k in ("hover", "allocation"):
         if k in t and not isinstance(t[k], bool):
             raise SpecError(file, f"tasks.{k}", t[k], "must be true or false")
@@ -392,7 +400,18 @@ def _tasks(file, t) -> Tasks:
         if plans[-1].name in seen:
             raise SpecError(file, f"tasks.plan[{i}].name", plans[-1].name, "each plan has its own name")
         seen.add(plans[-1].name)
-    return Tasks(t.get("hover", True), t.get("allocation", True), trim, tuple(plans))
+    fly_doc = t.get("fly", [])
+    if not isinstance(fly_doc, list) or not all(isinstance(f, dict) for f in fly_doc):
+        raise SpecError(file, "tasks.fly", None, "write each closed-loop flight as a [[tasks.fly]] table")
+    if len(fly_doc) > MAX_FLIGHTS:
+        raise SpecError(file, "tasks.fly", None, f"{len(fly_doc)} flights; at most {MAX_FLIGHTS}")
+    flights = []
+    for i, f in enumerate(fly_doc):
+        flights.append(_fly(file, i, f))
+        if flights[-1].name in seen:
+            raise SpecError(file, f"tasks.fly[{i}].name", flights[-1].name, "each plan and flight has its own name")
+        seen.add(flights[-1].name)
+    return Tasks(t.get("hover", True), t.get("allocation", True), trim, tuple(plans), tuple(flights))
 
 
 def plan_parser() -> argparse.ArgumentParser:
@@ -409,25 +428,16 @@ def plan_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _plan(file, i, p) -> PlanTask:
-    where = f"tasks.plan[{i}]"
-    name = p.get("name", f"plan{i + 1}")
-    if not isinstance(name, str) or not expressions_name(name) or name in ("load", "hover", "allocation"):
-        raise SpecError(file, where + ".name", name, "give a name of letters, digits and _ (not load, hover, allocation)")
-    compiled = p.get("compiled", False)
-    if compiled not in (False, True, "cached"):
-        raise SpecError(file, where + ".compiled", compiled, "false (interpreted, the default), true (compile "
-                                                             "the stage code once per variant) or \"cached\"")
+def _argv(file, where: str, p: dict, skip: tuple, forbidden: tuple, why: str) -> list[str]:
+    """The command-line arguments a task table ``p`` stands for (``key = value`` is
+    ``--key value``; booleans are flags; arrays are several values)."""
     argv = []
     for k, v in p.items():
-        if k in ("name", "compiled"):
+        if k in skip:
             continue
-        if k in PLAN_FORBIDDEN:
-            raise SpecError(file, f"{where}.{k}", None, "not a plan task option (the sweep writes trajectories "
-                                                        "itself and plans the variant's vehicle)")
+        if k in forbidden:
+            raise SpecError(file, f"{where}.{k}", None, why)
         opt = "--" + k.replace("_", "-")
-        if k == "from":
-            opt = "--from"
         if isinstance(v, bool):
             if v:
                 argv.append(opt)
@@ -444,6 +454,25 @@ def _plan(file, i, p) -> PlanTask:
             argv += [opt, repr(v) if isinstance(v, float) else str(v)]
         else:
             raise SpecError(file, f"{where}.{k}", None, "must be a number, string, boolean or array")
+    return argv
+
+
+def _task_name(file, where: str, p: dict, default: str) -> str:
+    name = p.get("name", default)
+    if not isinstance(name, str) or not expressions_name(name) or name in ("load", "hover", "allocation"):
+        raise SpecError(file, where + ".name", name, "give a name of letters, digits and _ (not load, hover, allocation)")
+    return name
+
+
+def _plan(file, i, p) -> PlanTask:
+    where = f"tasks.plan[{i}]"
+    name = _task_name(file, where, p, f"plan{i + 1}")
+    compiled = p.get("compiled", False)
+    if compiled not in (False, True, "cached"):
+        raise SpecError(file, where + ".compiled", compiled, "false (interpreted, the default), true (compile "
+                                                             "the stage code once per variant) or \"cached\"")
+    argv = _argv(file, where, p, ("name", "compiled"), PLAN_FORBIDDEN,
+                 "not a plan task option (the sweep writes trajectories itself and plans the variant's vehicle)")
     try:
         ns = plan_parser().parse_args(["VEHICLE", *argv])
     except ValueError as exc:
@@ -451,6 +480,44 @@ def _plan(file, i, p) -> PlanTask:
     if not 2 <= ns.intervals <= 2000:
         raise SpecError(file, where + ".intervals", ns.intervals, "must be between 2 and 2000")
     return PlanTask(name, dict(p), tuple(argv), compiled)
+
+
+def fly_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``mavpin fly`` (the options a flight task may set), raising
+    ``ValueError`` instead of exiting."""
+    from mavpin.cli import fly as fly_cli
+
+    class Parser(argparse.ArgumentParser):
+        def error(self, message):
+            raise ValueError(message)
+
+    parser = Parser(prog="mavpin fly", add_help=False)
+    fly_cli.add_arguments(parser)
+    return parser
+
+
+def _fly(file, i, p) -> FlyTask:
+    """A ``[[tasks.fly]]`` table: ``mavpin fly``'s options (``to``, ``yaw``, ``duration``,
+    ``controller``, ``rate``, ``dt``, ``wind``, ``gust``, ``mass_error``, …) for the variant's vehicle."""
+    where = f"tasks.fly[{i}]"
+    name = _task_name(file, where, p, f"fly{i + 1}")
+    argv = _argv(file, where, p, ("name",), FLY_FORBIDDEN,
+                 "not a flight task option (the sweep flies the variant's vehicle to a target and records the figures)")
+    if "to" not in p:
+        raise SpecError(file, where + ".to", None, "give the target: to = [X, Y, Z] [m] in the world frame {s}")
+    try:
+        ns = fly_parser().parse_args(["VEHICLE", *argv])
+    except ValueError as exc:
+        raise SpecError(file, where, None, f"not a valid mavpin fly option set: {exc}") from None
+    from mavpin.cli.fly import DEFAULT_TARGET_DURATION, _argument_error
+
+    duration = ns.duration or DEFAULT_TARGET_DURATION
+    if duration > MAX_FLY_SECONDS:
+        raise SpecError(file, where + ".duration", duration, f"at most {MAX_FLY_SECONDS:g} s of flight per task")
+    err = _argument_error(ns)
+    if err:
+        raise SpecError(file, where, None, err)
+    return FlyTask(name, dict(p), tuple(argv))
 
 
 def design_points(spec: Spec) -> list[dict]:

@@ -4,7 +4,7 @@ Layout of the results folder ``OUT``::
 
     OUT/spec.toml                      the spec the rows belong to (copied at the first run)
     OUT/rows/part-*.parquet            the rows: one file per flush, written atomically
-    OUT/trajectories/VARIANT/PLAN.parquet   each plan's trajectory (docs/trajectory-format.md)
+    OUT/trajectories/VARIANT/TASK.parquet   each plan's and flight's trajectory (docs/trajectory-format.md)
     OUT/variants/VARIANT.urdf (.toml)  the variant's vehicle files, as loaded
     OUT/summary.png                    the summary figure (optimal_control.sweep.figure)
 
@@ -43,6 +43,10 @@ PLAN_COLUMNS = (("success", pa.bool_()), ("objective", pa.float64()), ("objectiv
                 ("iterations", pa.int64()), ("solve_time_s", pa.float64()), ("build_time_s", pa.float64()),
                 ("replay_position_error_m", pa.float64()), ("failures", pa.string()),
                 ("stage_code", pa.string()), ("trajectory", pa.string()))
+FLY_COLUMNS = (("success", pa.bool_()), ("final_position_error_m", pa.float64()),
+               ("rms_position_error_m", pa.float64()), ("max_position_error_m", pa.float64()),
+               ("saturation_fraction", pa.float64()), ("electrical_energy_J", pa.float64()),
+               ("controller", pa.string()), ("trajectory", pa.string()))
 CUSTOM_COLUMNS = (("value", pa.float64()), ("figures", pa.string()))
 
 
@@ -64,6 +68,7 @@ def schema(spec: Spec, custom=()) -> pa.Schema:
         tasks.append(("allocation", ALLOCATION_COLUMNS))
     tasks += [(trim_name(v), TRIM_COLUMNS) for v in spec.tasks.trim]
     tasks += [(p.name, PLAN_COLUMNS) for p in spec.tasks.plans]
+    tasks += [(f.name, FLY_COLUMNS) for f in getattr(spec.tasks, "flights", ())]
     tasks += [(name, CUSTOM_COLUMNS) for name in custom]
     for name, cols in tasks:
         fields += [(f"{name}.status", pa.string()), (f"{name}.error", pa.string()), (f"{name}.time_s", pa.float64())]

@@ -155,6 +155,27 @@ def _plan(path: Path, task, vehicle_key: str) -> tuple[dict, str, str | None, di
         result.trajectory.to_dict()
 
 
+def _fly(path: Path, task) -> tuple[dict, str, str | None, dict]:
+    """A closed-loop flight (``mavpin fly`` with the task's options) of the variant's vehicle:
+    tracking errors [m], saturation, the run's success (every limit kept, no divergence)."""
+    import mavpin
+    from mavpin.cli.fly import fly
+
+    from .spec import fly_parser
+
+    args = fly_parser().parse_args([str(path), *task.argv])
+    args.quiet, args.json = True, False
+    vehicle = mavpin.load_vehicle(path, rotors=args.rotors)
+    res, s = fly(args, vehicle, notes=[])  # the wind's assumed body drag is in the docs, not on each row
+    fig = {"success": bool(res.success), "final_position_error_m": s["final_position_error_m"],
+           "rms_position_error_m": s["rms_position_error_m"], "max_position_error_m": s["max_position_error_m"],
+           "saturation_fraction": s["saturation_fraction"], "controller": str(s["controller"]),
+           "electrical_energy_J": float("nan") if s.get("electrical_energy") is None else float(s["electrical_energy"])}
+    why = None if res.success else (s.get("message") or "the closed-loop run did not succeed")
+    out = (fig, ("ok" if res.success else "not_achieved"), why)
+    return out + (res.trajectory.to_dict(),) if res.trajectory is not None else out
+
+
 def run_variant(payload: dict) -> dict:
     """One row: ``payload`` has ``variant``, ``index``, ``files`` ({name: text}), ``load`` (the
     file to load), ``tasks`` (:class:`~optimal_control.sweep.spec.Tasks`) and ``custom``
@@ -211,6 +232,8 @@ def run_variant(payload: dict) -> dict:
         record(trim_name(speed), lambda s=speed: _trim(vehicle, s))
     for task in tasks.plans:
         record(task.name, lambda t=task: _plan(path, t, key))
+    for task in getattr(tasks, "flights", ()):
+        record(task.name, lambda t=task: _fly(path, t))
     for name, fn in payload.get("custom", ()):
         def custom(fn=fn):
             out = fn(vehicle, path)
