@@ -10,13 +10,15 @@
    (:func:`optimal_control.guess.flat_guess`, through the obstacles).
 2. **Minimum time** (:mod:`bench_min_time`): phantom2 0 → (7, 6, 5) hover to hover, free final
    time, against the point-mass lower bound.
-3. **Random scenes** (``--random``, default 20, seeded): 2–4 spheres and vertical cylinders placed
-   on the straight line from (0, 0, 1.5) to a random target 8 m away, over a floor; N = 30; the
-   success rate (verified plans) from the straight-line guess and from the scene-aware one.
+3. **Random scenes** (``--random``, default 20, seeded; :func:`random_scene`): from (0, 0, 1.5)
+   to a random target 8 m away over a floor, a wall across the straight line with a window off it
+   and 1–3 spheres or poles on the line; N = 30; the success rate (verified plans) from the
+   straight-line guess and from the scene-aware one.
 
-Stage code: interpreted (``compiled=False``): compiling the stage code of every scene (its rows
-are part of it) costs 35–110 s of gcc per scene on a 2-core VM; compiled code solves phantom2 plans
-about 4× as fast (docs/optimal-control.md). Solve times are ``time.perf_counter()`` around the
+Stage code: interpreted (``compiled=False``), or with ``--compiled`` for the bundled scenes the
+compiled stage code (flags ``$MAVPIN_OCP_CFLAGS``, default ``-O1``; one gcc run per scene, since
+its rows are part of the code: 35–110 s each on a 2-core VM, cached). The random scenes and the
+minimum-time row are always interpreted. Solve times are ``time.perf_counter()`` around the
 solver call (``PlanResult.solve_time``); the guess is timed separately.
 
 Writes ``benchmarks/results/bench_scenes.txt`` and ``.json``. Run:
@@ -55,7 +57,7 @@ def _row(r) -> dict:
             "objective_over_hover": float(r.objective_ratio), "failures": r.failures[:3]}
 
 
-def bundled(repeat: int, N: int) -> list[dict]:
+def bundled(repeat: int, N: int, compiled: bool) -> list[dict]:
     from optimal_control.guess import flat_guess
     from optimal_control.plant import load_plant
     from optimal_control.problem import OCProblem
@@ -69,10 +71,11 @@ def bundled(repeat: int, N: int) -> list[dict]:
         pr = OCProblem.point_to_point(plant, sc.target, 0.0, duration=sc.duration, start_position=sc.start,
                                       scene=sc)
         t0 = time.perf_counter()
-        planner = Planner(plant, N, scene=sc, compiled=False)
+        planner = Planner(plant, N, scene=sc, compiled=compiled)
         build = time.perf_counter() - t0
         runs = [planner.solve(pr) for _ in range(repeat)]
-        row = {"scene": name, "N": N, "build_time_s": build, "runs": [_row(r) for r in runs]}
+        row = {"scene": name, "N": N, "build_time_s": build, "runs": [_row(r) for r in runs],
+               "stage_code": planner.transcription.compile_status}
         row["median_solve_time_s"] = statistics.median(x["solve_time_s"] for x in row["runs"])
         row["median_guess_time_s"] = statistics.median(x["guess_time_s"] for x in row["runs"])
         row["scene_guess"] = runs[0].extra.get("scene_guess")
@@ -86,21 +89,39 @@ def bundled(repeat: int, N: int) -> list[dict]:
 
 
 def random_scene(rng, index: int):
-    from optimal_control.scene import Cylinder, HalfSpace, Scene, Sphere
+    """A floor, a wall across the straight line (x in [2.5, 5.5], 0.2 m thick, yawed up to ±20°)
+    with a 1.3 m square window 0.9–1.8 m off the line, and 1–3 spheres and poles on the line."""
+    from optimal_control.scene import Box, Cylinder, HalfSpace, Scene, Sphere, rotation_zyx
 
     start = np.array([0.0, 0.0, 1.5])
     for _ in range(100):
-        target = np.array([8.0, rng.uniform(-2.0, 2.0), rng.uniform(1.0, 2.5)])
+        target = np.array([8.0, rng.uniform(-1.5, 1.5), rng.uniform(1.0, 2.5)])
         obstacles = [HalfSpace([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], "floor")]
-        for j in range(int(rng.integers(2, 5))):
-            s = rng.uniform(0.2, 0.8)
-            c = start + s * (target - start) + rng.uniform(-0.25, 0.25, size=3) * np.array([1, 1, 0.5])
+        sw = rng.uniform(2.5 / 8, 5.5 / 8)
+        c = start + sw * (target - start)  # where the line meets the wall
+        off = rng.uniform(0.9, 1.8) * np.array([0.0, *(lambda a: (np.cos(a), np.sin(a)))(rng.uniform(0, 2 * np.pi))])
+        win = c + off
+        win[2] = float(np.clip(win[2], 1.0, 3.0))
+        R = rotation_zyx(rng.uniform(-20.0, 20.0))
+        ey = R[:, 1]  # the wall's horizontal axis
+        a = 0.65  # half the window's side
+        yw = float((win - c) @ ey)  # window centre along the wall, from the crossing point
+        lo_y, hi_y, top = -6.0, 6.0, 5.0
+        for name, y0, y1, z0, z1 in (("wall left", lo_y, yw - a, 0.0, top), ("wall right", yw + a, hi_y, 0.0, top),
+                                     ("wall below", yw - a, yw + a, 0.0, win[2] - a),
+                                     ("wall above", yw - a, yw + a, win[2] + a, top)):
+            centre = c + ey * (0.5 * (y0 + y1))
+            centre[2] = 0.5 * (z0 + z1)
+            obstacles.append(Box(centre, [0.2, y1 - y0, z1 - z0], R, name))
+        for j in range(int(rng.integers(1, 4))):
+            s = rng.choice([rng.uniform(0.12, sw - 0.12), rng.uniform(sw + 0.12, 0.88)])
+            p = start + s * (target - start) + rng.uniform(-0.2, 0.2, size=3) * np.array([1, 1, 0.5])
             if rng.uniform() < 0.5:
-                obstacles.append(Sphere(c, rng.uniform(0.3, 0.7), f"ball {j}"))
+                obstacles.append(Sphere(p, rng.uniform(0.3, 0.6), f"ball {j}"))
             else:
-                obstacles.append(Cylinder(c[:2], rng.uniform(0.15, 0.4), name=f"pole {j}"))
+                obstacles.append(Cylinder(p[:2], rng.uniform(0.15, 0.35), name=f"pole {j}"))
         sc = Scene(obstacles=tuple(obstacles), margin=0.1, name=f"random {index}", start=start, target=target,
-                   duration=6.0, region=(np.array([-1.0, -4.0, 0.4]), np.array([9.0, 4.0, 3.5])))
+                   duration=6.0, region=(np.array([-1.0, -4.0, 0.4]), np.array([9.0, 4.0, 4.0])))
         ends = sc.distances(np.stack([start, target]))
         if np.all(ends >= 0.3945 + 0.1 + 0.2):
             return sc
@@ -132,7 +153,8 @@ def random_scenes(count: int, seed: int, N: int) -> dict:
 
 
 def table(doc: dict) -> str:
-    lines = ["bench_scenes (issue 15): phantom2, interpreted stage code, IPOPT",
+    lines = ["bench_scenes (issue 15): phantom2, IPOPT; bundled scenes' stage code: "
+             + doc["bundled"][0]["stage_code"].split(":")[0] + "; random scenes and minimum time: interpreted",
              f"machine: {doc['machine']}", "",
              f"{'scene':8} {'N':>3} {'success':>7} {'violation':>9} {'replay':>9} {'closest':>8} {'margin':>6} "
              f"{'gates':>6} {'solve':>8} {'guess':>7} {'straight':>8}",
@@ -162,9 +184,11 @@ def main(argv=None) -> int:
     ap.add_argument("--random", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--intervals", type=int, default=50)
+    ap.add_argument("--compiled", action="store_true",
+                    help="bundled scenes with compiled stage code (one gcc run per scene, cached)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    doc = {"machine": machine(), "bundled": bundled(args.repeat, args.intervals)}
+    doc = {"machine": machine(), "bundled": bundled(args.repeat, args.intervals, args.compiled)}
     if args.random:
         doc["random"] = random_scenes(args.random, args.seed, 30)
     import sys
