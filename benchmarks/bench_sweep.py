@@ -10,9 +10,12 @@ Rows, all measured in one run on this machine:
    core). Throughput = variants / mean wall time over ``--rounds`` rounds of each, run in the
    order cluster, serial, serial, cluster (this VM's speed drifts by up to 1.5x over minutes; the
    ABBA order cancels a linear drift, and every round's time is printed); the cluster's wall time is
-   given without and with starting the cluster. Each cluster round starts its own cluster (its
-   workers import mavpin in the round's time) and closes it before the serial round, so the serial
-   loop never shares its process with a Dask client. Target: ratio ≥ 1.7 on 2 cores.
+   given without and with starting the cluster. Beside them, the **machine's ceiling** for this
+   work: the two halves of the sweep as two plain serial processes at once (no Dask; a CPU-bound
+   CasADi/IPOPT process does not run at full speed beside another on this VM, so 2.0x is not
+   reachable by any scheduler). Each cluster round starts its own cluster (its
+   workers import mavpin, Pinocchio and CasADi while it starts: the start-up time) and closes it
+   before the serial round, so the serial loop never shares its process with a Dask client. Target: ratio ≥ 1.7 on 2 cores.
 2. **Per-task overhead on short tasks**: 128 variants with load + hover + allocation only (tens of
    ms each), on a warm cluster (4 such variants run first): overhead = (wall × worker slots − Σ task times) / tasks
    [ms], i.e. the time a slot spends per task on anything but the task (submission, scheduling,
@@ -120,12 +123,36 @@ def main() -> int:
 
     loads = {}
     serial_walls, dask_walls, startups = [], [], []
-    order = (["dask", "serial", "serial", "dask"] * args.rounds)[: 2 * max(1, args.rounds)]
+    pair_walls = []
+    halves = [hexa_spec(tmp, arms[: len(arms) // 2], tilts, plan=True, name="half1.toml"),
+              hexa_spec(tmp, arms[len(arms) // 2:], tilts, plan=True, name="half2.toml")]
+    order = (["dask", "serial", "pair", "pair", "serial", "dask"] * args.rounds)[: 3 * max(1, args.rounds)]
+    names = {"dask": "default LocalCluster", "serial": "serial loop", "pair": "two serial processes side by side"}
     for i, kind in enumerate(order):
-        # each cluster phase starts its own LocalCluster (cold workers: their imports count) and
-        # closes it before the next phase: the serial loop never shares the process with a client
-        label = f"{n}-variant sweep, {'default LocalCluster' if kind == 'dask' else 'serial loop'} (phase {i + 1}/{len(order)})"
+        # each cluster phase starts its own LocalCluster and closes it before the next phase: the
+        # serial loop never shares the process with a client
+        label = f"{n}-variant sweep, {names[kind]} (phase {i + 1}/{len(order)})"
         loads[label] = wait_quiet(args.quiet_load, args.quiet_timeout, label)
+        if kind == "pair":
+            # the machine's own ceiling for this work: the two halves of the sweep as two plain
+            # serial processes at once (no Dask), each importing before its clock starts
+            code = ("import sys, time, os; from optimal_control.sweep import run_sweep; import mavpin, casadi, pinocchio; "
+                    "from optimal_control import solve; "
+                    "sys.stdin.readline(); t = time.perf_counter(); "
+                    "run_sweep(sys.argv[1], out=sys.argv[2], serial=True, progress=False, figure=False); "
+                    "print(time.perf_counter() - t)")
+            procs = [subprocess.Popen([sys.executable, "-c", code, str(h), str(tmp / f"pair{i}-{k}")],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+                     for k, h in enumerate(halves)]
+            time.sleep(8.0)  # both have imported
+            t1 = time.perf_counter()
+            for pr in procs:
+                pr.stdin.write("go\n")
+                pr.stdin.flush()
+            outs = [pr.communicate()[0] for pr in procs]
+            pair_walls.append(time.perf_counter() - t1)
+            print(f"  pair: {pair_walls[-1]:.1f} s (each {', '.join(o.strip()[:6] for o in outs)} s)", flush=True)
+            continue
         if kind == "dask":
             t0 = time.perf_counter()
             with Cluster() as cluster:
@@ -154,6 +181,7 @@ def main() -> int:
     short_serial = run_sweep(short_spec, out=tmp / "short-serial", serial=True, progress=quiet, figure=False)
     short_serial_wall = time.perf_counter() - t3
     serial_wall, dask_wall = sum(serial_walls) / len(serial_walls), sum(dask_walls) / len(dask_walls)
+    pair_wall = sum(pair_walls) / len(pair_walls)
 
     ok64 = (serial.counts.get("ok", 0), dask64.counts.get("ok", 0))
     plans_ok = sum(bool(x) for x in dask64.rows().column("hop.success").to_pylist())
@@ -178,6 +206,10 @@ def main() -> int:
          f"{ok64[1]} ok, {plans_ok} plans verified; tasks' CPU/wall {cpu_share(dask64):.2f}; rounds "
          + ", ".join(f"{w:.1f}" for w in dask_walls) + " s"),
         ("  throughput ratio LocalCluster / serial", "", f"{thr_dask / thr_serial:.2f}x (target >= 1.7x)", ""),
+        (f"{n} variants as two serial processes side by side (no Dask)", f"{pair_wall:.1f} s",
+         f"{n / pair_wall:.3f} variants/s", "rounds " + ", ".join(f"{w:.1f}" for w in pair_walls) + " s"),
+        ("  the machine's ceiling for this work: pair / serial", "", f"{serial_wall / pair_wall:.2f}x",
+         f"LocalCluster reaches {(serial_wall / dask_wall) / (serial_wall / pair_wall):.0%} of it"),
         ("  with the cluster's start-up", f"{dask_wall + startup:.1f} s", f"{thr_dask_cold / thr_serial:.2f}x",
          f"start-up {startup:.1f} s"),
         (f"{args.short} short tasks (load+hover+allocation), cluster", f"{short_wall:.2f} s",
@@ -202,7 +234,8 @@ def main() -> int:
     (RESULTS / "bench_sweep.txt").write_text(text + "\n", encoding="utf-8")
     doc = {"machine": {**m, "load_average_1_5_15_at_end": load_end}, "load_at_phase_start": loads, "compute": compute,
            "sweep": {"variants": n, "serial_wall_s": serial_wall, "dask_wall_s": dask_wall,
-                     "phase_order": order, "serial_rounds_s": serial_walls, "dask_rounds_s": dask_walls, "cluster_startup_s": startup, "cluster_startups_s": startups,
+                     "phase_order": order, "serial_rounds_s": serial_walls, "dask_rounds_s": dask_walls, "pair_rounds_s": pair_walls,
+                     "pair_wall_s": pair_wall, "ceiling_ratio": serial_wall / pair_wall, "cluster_startup_s": startup, "cluster_startups_s": startups,
                        "throughput_serial": thr_serial, "throughput_dask": thr_dask,
                        "ratio": thr_dask / thr_serial, "ratio_with_startup": thr_dask_cold / thr_serial,
                        "ok_serial": ok64[0], "ok_dask": ok64[1], "plans_verified": plans_ok,

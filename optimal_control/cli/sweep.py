@@ -19,7 +19,9 @@ Tasks: load and validate; hover feasibility, rotor power [W], speed margin 1 - m
 and thrust-to-weight [-]; allocation rank, smallest singular value of A diag(speed_max^2)
 [N, N*m] and condition number; trimmed level flight at airspeeds [m/s] (power [W], pitch [rad]);
 plans (options of mavpin plan; objective [N^2 m^2 s], times [s]; trajectories written to
-OUT/trajectories/ in the documented trajectory format). Units: SI, angles in rad, parameters in
+OUT/trajectories/ in the documented trajectory format); closed-loop flights (options of
+mavpin fly: target [m] in the world frame {s}, z up; final, RMS and max position errors [m],
+saturation fraction [-], electrical energy [J]; trajectories beside the plans'). Units: SI, angles in rad, parameters in
 the units of the vehicle file (m, kg, rad, ...). A variant the loader refuses is a row with its
 error. Rerunning the same spec skips the rows already written (resume); a worker killed
 mid-sweep loses no written row and its tasks are retried; a task that kills more than

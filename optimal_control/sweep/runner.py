@@ -4,7 +4,8 @@
 *processes*, one per core, one thread each (CasADi and IPOPT hold the GIL; a process per core is
 what runs them in parallel), on 127.0.0.1 with no dashboard; ``scheduler="tcp://HOST:PORT"``
 connects to a running ``dask scheduler`` and its workers instead (they must have mavpin
-installed, the same version). ``serial=True`` runs every task in this process, one after the
+installed, the same version). The embedded workers import mavpin, Pinocchio and CasADi while the
+cluster starts. ``serial=True`` runs every task in this process, one after the
 other (the reference of the benchmark, and a debugging aid).
 
 :meth:`Cluster.run` submits tasks through a window of at most ``window`` futures (memory stays
@@ -131,6 +132,7 @@ class Cluster:
                                             host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                             silence_logs=logging.CRITICAL if self.quiet else logging.WARNING)
                 self.client = Client(self.cluster)
+                self.client.run(_warm_worker)  # imports (seconds) at start-up, not in the first tasks
         except (OSError, TimeoutError, ValueError, RuntimeError) as exc:  # RuntimeError: a worker that did not start
             self.__exit__(None, None, None)
             where = f"the scheduler {self.scheduler}" if self.scheduler else "a local Dask cluster"
@@ -205,7 +207,7 @@ class Cluster:
             while not ac.is_empty():
                 batch = ac.next_batch(block=False)
                 if not batch:
-                    time.sleep(0.02)
+                    time.sleep(0.05)  # the window keeps every worker busy meanwhile
                     if progress:
                         progress.show()
                     continue
@@ -227,6 +229,17 @@ class Cluster:
             for fut in list(live.values()):
                 fut.cancel()
             raise
+
+
+def _warm_worker() -> None:
+    """Import what every task needs (mavpin, Pinocchio, CasADi, the planner): done on each
+    embedded worker while the cluster starts, so its first task runs as fast as the others."""
+    import casadi  # noqa: F401
+    import pinocchio  # noqa: F401
+
+    import mavpin  # noqa: F401
+    from optimal_control import solve  # noqa: F401
+    from optimal_control.sweep import tasks  # noqa: F401
 
 
 def _one_line(exc: BaseException) -> str:
