@@ -101,3 +101,40 @@ def test_the_readme_points_to_a_tested_command():
     quoted = re.findall(r"`(mavpin plan [^`]*--scene[^`]*)`", readme)
     assert quoted and all(q.split() in _doc_commands() for q in quoted)
     assert len(_doc_commands()) == 2 and len(_doc_commands("min-time")) == 1
+
+
+BALL = """name = "ball"
+margin = 0.1
+start = [0.0, 0.0, 1.5]
+target = [4.0, 0.0, 1.5]
+duration = 5.0
+[[halfspace]]
+name = "floor"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+[[sphere]]
+name = "ball"
+center = [2.0, 0.0, 1.5]
+radius = 0.3
+"""
+
+
+@pytest.mark.parametrize("vehicle,N", [("tiltrotor", 20), ("quad_arm", 30)])
+def test_jointed_vehicles_plan_around_an_obstacle(vehicle, N, tmp_path, monkeypatch, capsys):
+    """Scenes are not phantom2's alone: a tilt-rotor (rotors on tilt joints) and a quadrotor with
+    an arm plan around a ball on their straight path, with their own bounding spheres (the arm's
+    reach included), and the replay keeps the margin. (benchmarks/bench_scenes.py flies the same
+    scene with every bundled vehicle.)"""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "ball.toml").write_text(BALL, encoding="utf-8")
+    code = main(["plan", vehicle, "--scene", "ball.toml", "--yaw", "0", "--intervals", str(N), "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert code == 0 and d["success"] and d["failures"] == [], d["failures"]
+    radius = d["scene"]["vehicle_radius_m"]
+    assert radius > 0.2
+    ball, floor = sorted(d["scene"]["replay"]["obstacles"], key=lambda o: "floor" in o["obstacle"])
+    assert "ball" in ball["obstacle"] and ball["ok"]
+    assert 0.1 - 1e-3 <= ball["closest_approach_m"] < 0.5  # it passes close: the ball is in the way
+    P = np.asarray(d["positions_m"])
+    dist = np.linalg.norm(P - [2.0, 0.0, 1.5], axis=1)
+    assert dist.min() >= 0.3 + radius + 0.1 - 1e-3 and np.abs(P[:, 1:] - [0.0, 1.5]).max() > 0.3
