@@ -6,7 +6,11 @@ whose NLP solves but whose open-loop replay diverges at about 1 /s
 (benchmarks/results/demos_research.md), and the tilt-wing transitions, which converge and verify
 at N = 50 with 3 steps (benchmarks/results/tiltwing_research.md) but take minutes to solve
 interpreted; fewer intervals need proportionally more steps (the wings' stiff damping), so a
-small-N solve is not cheaper. Their commands are tested to state the demonstrations' problems."""
+small-N solve is not cheaper. Their commands are tested to state the demonstrations' problems.
+The winged 50 m dash (``fixed-wing-dash``: hover to hover with stall limits, 6 steps per
+interval) verifies at N = 50 only, where its interpreted solve with the momentum rotors costs
+60-100 s of the suite's CPU: it is verified by ``benchmarks/bench_demos.py``, and here the winged
+plans are the trimmed cruise (same vehicle, wing and momentum rotors) and the wingless dash."""
 import functools
 
 import numpy as np
@@ -17,8 +21,7 @@ from optimal_control.demos import demo
 
 SMALL = {"tiltrotor-sideways": 20, "tiltrotor-pitch": 20, "arm-reach": 20, "hexarotor-failed": 30,
          "octorotor-failed": 30, "fixed-wing-transit-no-wing": 40, "hextilt-arm-posture": 40,
-         "fixed-wing-cruise": 20, "fixed-wing-cruise-no-wing": 20, "fixed-wing-dash": 50,
-         "fixed-wing-dash-no-wing": 50}
+         "fixed-wing-cruise": 20, "fixed-wing-cruise-no-wing": 20, "fixed-wing-dash-no-wing": 50}
 
 
 # the plans that further tests read too: solved once per worker (they run in one xdist group)
@@ -100,10 +103,13 @@ def test_the_cruise_diverges_open_loop_yet_verifies():
     from optimal_control.replay import open_loop_gain
 
     gains = {}
-    for name in ("fixed-wing-cruise", "fixed-wing-cruise-no-wing"):
+    # RK4 substeps per interval of the perturbed replays: 8 resolve the wing's stiff damping (6 do
+    # not: the replay stops as unsafe), 4 the wingless plant; both give the gain of 10 substeps to
+    # 1e-7 relative (measured) at 70 % and 45 % of the cost
+    for name, substeps in (("fixed-wing-cruise", 8), ("fixed-wing-cruise-no-wing", 4)):
         plant, problem, r = _solved(name)
         assert r.success, r.summary()
-        gains[name] = open_loop_gain(r)
+        gains[name] = open_loop_gain(r, substeps=substeps)
     (g_w, rate_w), (g_n, rate_n) = gains["fixed-wing-cruise"], gains["fixed-wing-cruise-no-wing"]
     assert 0.3 < rate_w < rate_n and g_w > 100, gains
 @pytest.mark.parametrize("name", ["tilt-wing-transition", "tilt-wing-back"])

@@ -17,7 +17,7 @@ README = (ROOT / "README.md").read_text()
 
 # long reproductions run at small sizes here; the README shows the full command
 SMALL = {
-    "mavpin reproduce": ["--guesses", "2", "--cases", "9"],
+    "mavpin reproduce": ["--guesses", "2", "--cases", "9", "--intervals", "20"],
 }
 
 
