@@ -178,7 +178,10 @@ def test_task_that_keeps_killing_workers_is_recorded_as_failed(cluster, tmp_path
 
 
 def test_cli_interrupted_then_resumed(cluster, tmp_path):
-    spec = spec_file(tmp_path, 8, "trim = [2.0, 5.0, 8.0]\n")
+    # a small plan per variant keeps the sweep running for seconds (hover, allocation and trims
+    # alone finish 8 variants within the first 1 s flush: nothing left to interrupt)
+    spec = spec_file(tmp_path, 8, 'trim = [2.0, 5.0, 8.0]\n[[tasks.plan]]\nname = "hop"\nto = [1.0, 0.0, 0.5]\n'
+                                  'yaw = 0\nduration = 2\nintervals = 10\ncompiled = false\n')
     cmd = [sys.executable, "-m", "mavpin.cli", "sweep", str(spec), "--scheduler", cluster, "--no-figure"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rows_dir = tmp_path / "s.sweep" / "rows"
