@@ -24,6 +24,11 @@ def _limits(ax, scene: Scene, pad: float = 2.0):
         a, b = o.extent()
         if np.all(np.isfinite(a)) and np.all(np.isfinite(b)):
             lo, hi = np.minimum(lo, np.maximum(a, cap_lo)), np.maximum(hi, np.minimum(b, cap_hi))
+    for o in scene.obstacles:  # a floor or wall within reach is drawn at its place, inside the box
+        if isinstance(o, HalfSpace):
+            k = int(np.argmax(np.abs(o.normal)))
+            if cap_lo[k] <= o.point[k] <= cap_hi[k]:
+                lo[k], hi[k] = min(lo[k], o.point[k]), max(hi[k], o.point[k])
     for g in scene.gates:
         r = 0.5 * max(g.width, g.height)
         lo, hi = np.minimum(lo, g.center - r), np.maximum(hi, g.center + r)
@@ -77,7 +82,10 @@ def draw_scene(ax, scene: Scene) -> None:
     ax.set_ylim3d(lo[1], hi[1])
     ax.set_zlim3d(lo[2], hi[2])
     try:
-        ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))  # metres look like metres
+        # metres look like metres, except that no axis is drawn shorter than a third of the
+        # longest (a 10 m slalom 2 m high would be a flat strip whose tick labels overlap)
+        spans = np.maximum(hi - lo, 1e-3)
+        ax.set_box_aspect(tuple(np.maximum(spans, spans.max() / 3.0)))
     except AttributeError:  # matplotlib < 3.3
         pass
 
