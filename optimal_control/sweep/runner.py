@@ -33,7 +33,9 @@ from __future__ import annotations
 import logging
 import os
 import re
+import signal
 import sys
+import threading
 import time
 from typing import Callable, Iterable
 
@@ -200,11 +202,27 @@ class Cluster:
             ac.add(fut)
             return True
 
-        for _ in range(window):
-            if not submit_next():
-                break
+        # Ctrl-C (SIGINT) sets a flag that the loop turns into KeyboardInterrupt at its own safe
+        # point: raised inside Dask's or pyarrow's code it can be swallowed there (seen under load);
+        # a second Ctrl-C raises at once
+        interrupted: list = []
+
+        def on_sigint(signum, frame):
+            if interrupted:
+                raise KeyboardInterrupt
+            interrupted.append(signum)
+
+        old_handler = None
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            old_handler = signal.signal(signal.SIGINT, on_sigint)
         try:
+            for _ in range(window):
+                if not submit_next():
+                    break
             while not ac.is_empty():
+                if interrupted:
+                    raise KeyboardInterrupt
                 batch = ac.next_batch(block=False)
                 if not batch:
                     time.sleep(0.05)  # the window keeps every worker busy meanwhile
@@ -229,6 +247,9 @@ class Cluster:
             for fut in list(live.values()):
                 fut.cancel()
             raise
+        finally:
+            if old_handler is not None:
+                signal.signal(signal.SIGINT, old_handler)
 
 
 def _warm_worker() -> None:
