@@ -178,12 +178,12 @@ def test_task_that_keeps_killing_workers_is_recorded_as_failed(cluster, tmp_path
 
 
 def test_cli_interrupted_then_resumed(cluster, tmp_path):
-    # a small plan per variant keeps the sweep running for seconds (hover, allocation and trims
-    # alone finish 8 variants within the first 1 s flush: nothing left to interrupt)
-    spec = spec_file(tmp_path, 8, 'trim = [2.0, 5.0, 8.0]\n[[tasks.plan]]\nname = "hop"\nto = [1.0, 0.0, 0.5]\n'
-                                  'yaw = 0\nduration = 2\nintervals = 10\ncompiled = false\n')
+    spec = spec_file(tmp_path, 8, "trim = [2.0, 5.0, 8.0]\n")
     cmd = [sys.executable, "-m", "mavpin.cli", "sweep", str(spec), "--scheduler", cluster, "--no-figure"]
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # the child gets the default SIGINT disposition whatever this process inherited (a shell runs a
+    # background job with SIGINT ignored, and Python then installs no KeyboardInterrupt handler)
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     rows_dir = tmp_path / "s.sweep" / "rows"
     t0 = time.time()
     while not list(rows_dir.glob("part-*.parquet")) and time.time() - t0 < 120 and p.poll() is None:
