@@ -414,18 +414,25 @@ def _tasks(file, t) -> Tasks:
     return Tasks(t.get("hover", True), t.get("allocation", True), trim, tuple(plans), tuple(flights))
 
 
+class _RaisingParser(argparse.ArgumentParser):
+    """An argument parser that raises ``ValueError`` instead of printing and exiting."""
+
+    def error(self, message):
+        raise ValueError(message)
+
+
+def _command_parser(prog: str, add_arguments) -> argparse.ArgumentParser:
+    parser = _RaisingParser(prog=prog, add_help=False)
+    add_arguments(parser)
+    return parser
+
+
 def plan_parser() -> argparse.ArgumentParser:
     """The argument parser of ``mavpin plan`` (the options a plan task may set), raising
     ``ValueError`` instead of exiting."""
     from ..cli import plan as plan_cli
 
-    class Parser(argparse.ArgumentParser):
-        def error(self, message):
-            raise ValueError(message)
-
-    parser = Parser(prog="mavpin plan", add_help=False)
-    plan_cli.add_arguments(parser)
-    return parser
+    return _command_parser("mavpin plan", plan_cli.add_arguments)
 
 
 def _argv(file, where: str, p: dict, skip: tuple, forbidden: tuple, why: str) -> list[str]:
@@ -487,13 +494,7 @@ def fly_parser() -> argparse.ArgumentParser:
     ``ValueError`` instead of exiting."""
     from mavpin.cli import fly as fly_cli
 
-    class Parser(argparse.ArgumentParser):
-        def error(self, message):
-            raise ValueError(message)
-
-    parser = Parser(prog="mavpin fly", add_help=False)
-    fly_cli.add_arguments(parser)
-    return parser
+    return _command_parser("mavpin fly", fly_cli.add_arguments)
 
 
 def _fly(file, i, p) -> FlyTask:
