@@ -66,6 +66,7 @@ class TrajectoryReference:
     controlled vehicle, matched by name to the trajectory's joints (missing ones: neutral)."""
 
     def __init__(self, trajectory, step: float = 1e-3, joint_names=()):
+        self.trajectory = trajectory  # the whole state, for controllers that need more (a model-predictive one)
         t0, T = float(trajectory.t[0]), trajectory.duration
         n = max(2, int(np.ceil(T / step)) + 1)
         ts = t0 + np.linspace(0.0, T, n)

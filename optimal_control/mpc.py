@@ -1,0 +1,302 @@
+"""Model-predictive control: receding-horizon re-planning with real-time iterations.
+
+:class:`MPCController` is a controller for :func:`mavpin.control.closed_loop.run_closed_loop`
+(``mavpin fly --controller mpc``; registered through the entry point ``mavpin.controllers``, so
+mavpin's core does not import the planner). At every control instant it
+
+1. reads the measured state (pose, twist, joint states; the rotor speeds of rotor bodies, else
+   its own last command) from Pinocchio's ``(q, v)`` (:mod:`mavpin.state`, the one seam between
+   the orderings);
+2. updates the disturbance estimate ``a_d`` [m/s², in ``{s}``]: the difference between the
+   measured world velocity and the one its last solution predicted for this instant, low-pass
+   filtered (time constant :attr:`MPCSettings.disturbance_time_constant`). It absorbs a wrong mass,
+   wind and gusts, and makes the control offset-free;
+3. shifts the previous solution by the time elapsed (interpolated on the group) — the warm start;
+4. runs :attr:`MPCSettings.iterations` Gauss–Newton SQP iterations (:class:`optimal_control.rti.RTI`:
+   one is the real-time iteration) of the problem of :mod:`optimal_control.rti` on ``N`` intervals
+   over :attr:`MPCSettings.horizon` seconds, tracking the reference (a plan, or a hover at a
+   target) with the minimum-torque term of the planner's objective;
+5. commands the rotor speeds the solution gives a motor time constant plus half a control period
+   ahead (the rotor-body speed loops lag their command by about ``T_m``), within their limits.
+
+The model is the planner's (:class:`~optimal_control.plant.Plant` of the nominal vehicle, rotors
+massless): the plant it flies may differ (rotor bodies, a heavier vehicle, wind). Vehicles with
+actuated joints are refused for now (the MPC would need their torque commands; see
+``docs/optimal-control.md``), with the reason.
+
+Statistics (:meth:`MPCController.statistics`): solve times per control instant (median, 99th
+percentile, max) [s], QP iterations, the share of instants whose speeds were at a bound.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mavpin import lie
+from mavpin.state import motion_from_pin, quaternion_to_rotation
+
+from .rti import RTI, Weights
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """``N`` intervals over ``horizon`` [s]; ``iterations`` SQP iterations per control instant
+    (1: real-time iteration); the disturbance estimate's time constant [s] (``inf``: off); the
+    motor time constant [s] the command leads by; the residual weights; ``compiled`` as for the
+    planner (``False``: CasADi's interpreter)."""
+
+    N: int = 20
+    horizon: float = 1.0
+    iterations: int = 1
+    disturbance_time_constant: float = 0.15
+    motor_time_constant: float = 0.02
+    weights: Weights = field(default_factory=Weights)
+    compiled: bool = True
+
+    def __post_init__(self):
+        if int(self.N) != self.N or self.N < 2:
+            raise ValueError(f"MPC N = {self.N!r}: an integer >= 2 (intervals of the horizon)")
+        if not (np.isfinite(self.horizon) and self.horizon > 0):
+            raise ValueError(f"MPC horizon = {self.horizon!r} s: a finite number > 0")
+        if int(self.iterations) != self.iterations or self.iterations < 1:
+            raise ValueError(f"MPC iterations = {self.iterations!r}: an integer >= 1 per control instant")
+        if not self.disturbance_time_constant > 0:
+            raise ValueError(f"disturbance_time_constant = {self.disturbance_time_constant!r} s: > 0 (inf: no estimate)")
+
+
+def _cay_batch(g):
+    """``cay(g_k)`` for (K, 3) vectors: (K, 3, 3) (:func:`mavpin.lie.cayley3`)."""
+    K = np.zeros((g.shape[0], 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -g[:, 2], g[:, 1], -g[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = g[:, 2], -g[:, 1], g[:, 0]
+    d = 1.0 + 0.25 * np.einsum("ki,ki->k", g, g)
+    return np.eye(3) + (K + 0.5 * K @ K) / d[:, None, None]
+
+
+def _cay_inv_batch(R):
+    """``cay⁻¹`` of (K, 3, 3) rotations: (K, 3) (:func:`mavpin.lie.cayley3_inv`)."""
+    w = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    return (2.0 / (1.0 + np.trace(R, axis1=1, axis2=2)))[:, None] * w
+
+
+class _ReferenceGrid:
+    """The reference's node states ``g = (vec R, p, V, z)`` at any times, from a fine grid."""
+
+    def __init__(self, rti: RTI, reference, step: float = 1e-3):
+        plant = rti.plant
+        self.step = step
+        w_hover = np.asarray(plant.hover_speeds(), float) / rti.speed_scale
+        traj = getattr(reference, "trajectory", None)
+        if traj is None:  # a fixed target: hover there, at rest
+            p = np.asarray(reference(0.0).position, float)
+            yaw = float(reference(0.0).yaw)
+            g = np.zeros((1, rti.ng))
+            g[0, 0:9] = lie.exp3(np.array([0.0, 0.0, yaw])).flatten(order="F")
+            g[0, 9:12] = p
+            g[0, 18 + 2 * rti.m:] = w_hover
+            self.grid = g
+            return
+        T = traj.duration
+        n = max(2, int(np.ceil(T / step)) + 1)
+        ts = float(traj.t[0]) + np.linspace(0.0, T, n)
+        s = traj.sample(ts)
+        R = np.array([quaternion_to_rotation(x) for x in s.q[:, 3:7]])
+        g = np.zeros((n, rti.ng))
+        g[:, 0:9] = R.transpose(0, 2, 1).reshape(n, 9)  # column-major vec R
+        g[:, 9:12] = s.q[:, 0:3]
+        g[:, 12:18] = np.array([motion_from_pin(v[0:6]) for v in s.v])
+        speeds = None
+        if "rotor_speeds" in traj.inputs:
+            names = list(traj.input_names["rotor_speeds"])
+            if all(r in names for r in plant.rotor_names):
+                fn = traj.input_function("rotor_speeds", float(traj.t[0]))
+                cols = [names.index(r) for r in plant.rotor_names]
+                speeds = np.array([np.asarray(fn(t - float(traj.t[0])))[cols] for t in ts])
+        g[:, 18 + 2 * rti.m:] = w_hover if speeds is None else speeds / rti.speed_scale
+        # after the end: hover at the last pose, at rest
+        end = g[-1].copy()
+        end[12:18] = 0.0
+        end[18 + 2 * rti.m:] = w_hover
+        self.grid = np.vstack([g, end[None, :]])
+
+    def at(self, times) -> np.ndarray:
+        idx = np.clip(np.rint(np.asarray(times) / self.step).astype(int), 0, len(self.grid) - 1)
+        return self.grid[idx]
+
+
+class MPCController:
+    """The model-predictive controller of the module docstring, for ``vehicle`` (the nominal model)
+    tracking ``reference`` (:class:`mavpin.control.reference.TrajectoryReference` or
+    :class:`~mavpin.control.reference.FixedTarget`). Options: the fields of :class:`MPCSettings`."""
+
+    name = "mpc"
+
+    def __init__(self, vehicle, reference, settings: MPCSettings | None = None, **options):
+        from mavpin import load_vehicle
+        from mavpin.wrenches import rotor_speed_bounds
+
+        from .plant import Plant, PlantError
+        from .problem import make_objective
+
+        self.settings = settings or MPCSettings(**options)
+        st = self.settings
+        lumped = vehicle if not vehicle.body_rotors else load_vehicle(str(vehicle.source), rotors="lumped",
+                                                                    drag=vehicle.drag)
+        plant = Plant.from_vehicle(lumped)
+        if plant.joints:
+            raise PlantError(f"vehicle {vehicle.name!r} has actuated joints {list(plant.joint_names)}: the MPC "
+                             "controls rigid vehicles (rotor speeds) for now; fly it with --controller se3")
+        self.vehicle, self.plant, self.reference = vehicle, plant, reference
+        self.h = st.horizon / st.N
+        self.rti = RTI(plant, make_objective("min_torque", plant), st.N, self.h, st.weights)
+        self.code = self.rti.load(st.compiled)
+        self.grid = _ReferenceGrid(self.rti, reference)
+        n, N = plant.n_rotors, st.N
+        self.sc = self.rti.speed_scale
+        self.lo = np.asarray(plant.speed_min, float) / self.sc
+        self.hi = np.asarray(plant.speed_max, float) * (1.0 - 0.005) / self.sc
+        # measured rotor speeds: rotor bodies' joint velocities (vehicle.rotors order = plant order)
+        m = vehicle.model
+        self._rotor_v = [None if r.joint_id is None else (m.joints[r.joint_id].idx_v, float(r.direction))
+                         for r in vehicle.rotors]
+        self._wlo, self._whi = rotor_speed_bounds(vehicle)
+        self.G = None
+        self.U = None
+        self.a_dist = np.zeros(3)
+        self._pred = None
+        self._last_t = None
+        self._active = np.zeros(N * n, np.int8)
+        self.solve_times: list[float] = []
+        self.qp_iterations: list[int] = []
+        self.at_bound: list[bool] = []
+
+    # -- state --------------------------------------------------------------------------
+    def measured(self, q, v, w_last):
+        """``g`` of the measured state (module docstring, step 1)."""
+        g = np.empty(self.rti.ng)
+        R = quaternion_to_rotation(q[3:7])
+        g[0:9] = R.flatten(order="F")
+        g[9:12] = q[0:3]
+        g[12:18] = motion_from_pin(v[0:6])
+        w = np.array([w_last[i] if iv is None else iv[1] * v[iv[0]] for i, iv in enumerate(self._rotor_v)])
+        g[18:] = w / self.sc
+        return g, R
+
+    def _shift(self, frac: float):
+        """Advance the iterate by ``frac`` intervals (linear in the chart between nodes)."""
+        if frac <= 0:
+            return
+        G, U = self.G, self.U
+        N = self.rti.N
+        whole = int(np.floor(frac))
+        a = frac - whole
+        idx = np.minimum(np.arange(N + 1) + whole, N)
+        idx1 = np.minimum(idx + 1, N)
+        R0 = G[idx, 0:9].reshape(-1, 3, 3).transpose(0, 2, 1)
+        R1 = G[idx1, 0:9].reshape(-1, 3, 3).transpose(0, 2, 1)
+        d = _cay_inv_batch(np.einsum("kji,kjl->kil", R0, R1))
+        R = R0 @ _cay_batch(a * d)
+        new = (1 - a) * G[idx] + a * G[idx1]
+        new[:, 0:9] = R.transpose(0, 2, 1).reshape(-1, 9)
+        self.G = new
+        ju = np.minimum(np.arange(N) + whole, N - 1)
+        ju1 = np.minimum(ju + 1, N - 1)
+        self.U = (1 - a) * U[ju] + a * U[ju1]
+
+    def _start(self, t, g):
+        """The first iterate: the reference over the horizon from the measured state."""
+        N = self.rti.N
+        refs = self.grid.at(t + self.h * np.arange(N + 1))
+        self.G = refs.copy()
+        self.G[0] = g
+        self.U = refs[1:, 18:18 + self.plant.n_rotors].copy()
+
+    # -- control ------------------------------------------------------------------------
+    def __call__(self, t: float, q, v):
+        from mavpin.control.se3 import Command
+
+        tic = time.perf_counter()
+        st, rti = self.settings, self.rti
+        n, N = self.plant.n_rotors, rti.N
+        w_last = self._last_cmd if self.G is not None else np.asarray(self.plant.hover_speeds(), float)
+        g, R = self.measured(np.asarray(q, float), np.asarray(v, float), w_last)
+        if self.G is None:
+            self._start(t, g)
+        else:
+            dt = t - self._last_t
+            if self._pred is not None and np.isfinite(st.disturbance_time_constant) and dt > 0:
+                v_meas = R @ g[15:18]
+                gain = min(1.0, dt / st.disturbance_time_constant)
+                self.a_dist = self.a_dist + gain * (v_meas - self._pred) / dt
+            self._shift(dt / self.h)
+        self.G[0] = g
+        refs = self.grid.at(t + self.h * np.arange(N + 1))
+        its = 0
+        for _ in range(st.iterations):
+            lin = rti.linearise(self.G, self.U, t, self.a_dist, refs)
+            H, gq, S = rti.condense(*lin)
+            from .boxqp import solve_box_qp
+
+            Uf = self.U.reshape(-1)
+            lo = np.tile(self.lo, N) - Uf
+            hi = np.tile(self.hi, N) - Uf
+            res = solve_box_qp(H, gq, lo, hi, self._active)
+            its += res.iterations
+            self._active = res.active
+            dU = res.x
+            dX = S[:, :, 1:] @ dU + S[:, :, 0]
+            self._retract(dX)
+            self.U = self.U + dU.reshape(N, -1)
+        # the command: the planned speed T_m + T_c/2 ahead (module docstring, step 5)
+        lead = st.motor_time_constant + 0.5 * (self._period if self._last_t is not None else 0.005)
+        w0 = self.G[0, 18:18 + n]
+        w_cmd = w0 + (self.U[0, 0:n] - w0) * min(lead / self.h, 1.0)
+        speeds = np.clip(w_cmd * self.sc, self._wlo, self._whi)
+        # prediction of the world velocity at the next instant, for the disturbance estimate
+        dt_next = self._period if self._last_t is not None else 0.005
+        a = min(dt_next / self.h, 1.0)
+        V0, V1 = self.G[0, 12:18], self.G[1, 12:18]
+        R1 = self.G[1, 0:9].reshape(3, 3, order="F")
+        v0w, v1w = R @ V0[3:6], R1 @ V1[3:6]
+        self._pred = (1 - a) * v0w + a * v1w
+        if self._last_t is not None:
+            self._period = t - self._last_t if t > self._last_t else self._period
+        else:
+            self._period = 0.005
+        self._last_t = t
+        self._last_cmd = speeds
+        sat = bool(np.any(self._active != 0))
+        self.solve_times.append(time.perf_counter() - tic)
+        self.qp_iterations.append(its)
+        self.at_bound.append(sat)
+        return Command(speeds, None, sat)
+
+    def _retract(self, dX):
+        """Full step on the group at nodes 1..N (node 0 is the measurement)."""
+        G = self.G
+        R = G[1:, 0:9].reshape(-1, 3, 3).transpose(0, 2, 1) @ _cay_batch(dX[1:, 0:3])
+        G[1:, 0:9] = R.transpose(0, 2, 1).reshape(-1, 9)
+        G[1:, 9:12] += dX[1:, 3:6]
+        G[1:, 12:] += dX[1:, 6:]
+
+    def statistics(self) -> dict:
+        """Solve times per control instant [s] (median, 99th percentile, max), QP iterations,
+        share of instants with a speed at its bound, the code that ran."""
+        t = np.asarray(self.solve_times)
+        if t.size == 0:
+            return {"solves": 0}
+        return {"solves": int(t.size), "solve_time_median_s": float(np.median(t)),
+                "solve_time_p99_s": float(np.percentile(t, 99)), "solve_time_max_s": float(t.max()),
+                "qp_iterations_median": float(np.median(self.qp_iterations)),
+                "at_bound_fraction": float(np.mean(self.at_bound)), "N": self.rti.N,
+                "horizon_s": self.settings.horizon, "iterations": self.settings.iterations, "code": self.code}
+
+
+def mpc_controller(vehicle, reference, **options) -> MPCController:
+    """Factory of the controller registry (``mavpin.controllers`` entry point ``mpc``)."""
+    return MPCController(vehicle, reference, **options)
+
+
+__all__ = ["MPCController", "MPCSettings", "mpc_controller"]

@@ -1,0 +1,272 @@
+"""Real-time iterations: Gauss–Newton SQP on the Lie-group shooting model, condensed, warm-started.
+
+The receding-horizon problem of :mod:`optimal_control.mpc` on ``N`` intervals of ``h`` [s]::
+
+    min  Σ_k ‖r_k(x_k, u_k)‖² + ‖r_N(x_N)‖²
+    s.t. x_0 = x̂,   x_{k+1} = F(x_k, u_k),   w_min ≤ u_k^w ≤ w_max,   θ_lo ≤ θ_k ≤ θ_hi
+
+``F`` is the planner's own interval map (:class:`~optimal_control.transcriptions.shooting.MultipleShooting`,
+SO(3) × R³ with the Cayley map and Butcher's RK5, the plant's closed-form tree dynamics with
+rotors, wings, body drag and wind) with one change of controls: the rotor part of ``u_k`` is the
+scaled rotor speed at the *next* node, ``w_{k+1}`` (the speeds are linear in time between nodes,
+``ẇ = (u^w − w)/h``), so the rotor-speed bounds are simple bounds on the controls. A constant
+acceleration ``a_d`` [m/s²] in ``{s}`` (an estimated disturbance: model error, wind) is added to
+the body's linear acceleration.
+
+**One iteration** (:meth:`RTI.iterate`), at the current iterate (node poses ``T_k``, twists, joint
+states and speeds, controls):
+
+1. every stage is linearised in the tangent chart at its own node (``ξ_k = 0``: ``R = R_k cay(r)``,
+   ``p = p_k + s``) — ``A_k = ∂F/∂x``, ``B_k = ∂F/∂u``, the gap ``c_k = F(x_k, u_k) ⊖ x_{k+1}`` and
+   the residuals with their Jacobians — by one call of a compiled function mapped over the stages;
+2. the states are eliminated (condensing): ``Δx_{k+1} = A_k Δx_k + B_k Δu_k + c_k``, ``Δx_0 = 0``
+   (node 0 is set to the measured state before the iteration);
+3. the Gauss–Newton QP ``min ½ ΔUᵀ (MᵀM) ΔU + (Mᵀ m)ᵀ ΔU`` with ``M`` the residual Jacobian with
+   respect to all controls (the Hessian ``JᵀJ``: exact for the squared residuals, without their
+   second derivatives and without the constraints' curvature) is solved under the bounds
+   (:mod:`optimal_control.boxqp`, warm-started from the previous active set);
+4. the full step is taken on the group: ``R_k ← R_k cay(Δr_k)``, ``p_k ← p_k + Δs_k``, the rest
+   additively.
+
+The residuals (weights :class:`Weights`, square roots of costs per second, scaled by ``√h``): the
+position error ``p − p_ref`` [m] in ``{s}``, the attitude error ``cay⁻¹(R_refᵀ R)`` (≈ the rotation
+vector), the twist error ``V − V_ref`` in ``{b}``, the joint and rotor-speed errors, the rotor
+torques or thrusts relative to hover (``(κ_i/κ̄) w_i²``: the thesis's minimum-torque objective,
+eq. 4.1.1, as a sum of squares), the rotor-speed rates and the joint controls; the terminal node
+has the state errors with their own weights.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from mavpin import lie
+
+from .transcriptions.shooting import _NP, MultipleShooting
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Square roots of the running costs per second (terminal: of the terminal costs), each per
+    unit of its error: position [1/m], attitude [1/rad], angular velocity [s/rad], linear velocity
+    [s/m], joint position and rate, rotor speed relative to the hover speed, rotor torque relative
+    to hover, rotor-speed rate [s], joint control; ``terminal`` multiplies the state weights at the
+    last node (a cost, not a rate: it is not scaled by ``h``)."""
+
+    position: float = 8.0
+    attitude: float = 4.0
+    angular_velocity: float = 0.4
+    velocity: float = 2.0
+    joint: float = 2.0
+    joint_rate: float = 0.4
+    rotor_speed: float = 0.3
+    torque: float = 0.3
+    speed_rate: float = 0.05
+    joint_control: float = 0.1
+    terminal: float = 2.0
+
+
+class _StageModel(MultipleShooting):
+    """The planner's shooting step with the MPC's two changes (module docstring); builds no NLP."""
+
+    def __init__(self, plant, N, objective):
+        self._a_dist = ca.SX.sym("a_dist", 3)
+        super().__init__(plant, N, objective, compiled=False, solver="ipopt")
+
+    def _build(self):
+        return None
+
+    def rates(self, R, p, V, z, u, t):
+        Vd, zd, Lj = super().rates(R, p, V, z, u, t)
+        return Vd + ca.vertcat(ca.DM.zeros(3), R.T @ self._a_dist), zd, Lj
+
+
+def _chart_params(Rk, pk, Rk1, pk1, tk):
+    """Stage parameters of the SO(3) × R³ step (``MultipleShooting._step_so3xr3_cayley``)."""
+    return ca.vertcat(ca.vec(Rk), ca.vec(Rk1.T @ Rk), pk - pk1, tk, pk)
+
+
+class RTI:
+    """Functions and workspace of the real-time iterations for one plant, ``N`` and ``h`` (module
+    docstring). Node layout ``g = (vec R (9, column-major), p (3), V (6), z)``, ``z = (θ, θ̇, w)``."""
+
+    def __init__(self, plant, objective, N: int, h: float, weights: Weights = Weights(), compiled="background"):
+        self.plant, self.N, self.h = plant, int(N), float(h)
+        self.model = _StageModel(plant, N, objective)
+        m, n = plant.n_joints, plant.n_rotors
+        self.m, self.n = m, n
+        self.nz = 2 * m + n
+        self.nx = 12 + self.nz
+        self.nu = n + m
+        self.ng = 18 + self.nz
+        self.weights = weights
+        self.speed_scale = self.model.speed_scale
+        kappa = np.asarray(plant.drag_torque if objective.name != "min_thrust2" else plant.thrust, dtype=float)
+        self.torque_scale = kappa / max(float(np.mean(kappa)), 1e-300)
+        self._build_functions()
+
+    # -- symbolic ----------------------------------------------------------------------
+    def _residuals(self, R, p, V, z, ref, W, running: bool, u=None, h=None):
+        """Weighted residuals at a node (SX). ``ref`` the node's reference ``g``; ``W`` the weights
+        vector (:meth:`weight_vector`)."""
+        m, n = self.m, self.n
+        Rr, pr, Vr, zr = ca.reshape(ref[0:9], 3, 3), ref[9:12], ref[12:18], ref[18:18 + self.nz]
+        e = ca.vertcat(p - pr, lie.cayley3_inv(Rr.T @ R), V - Vr, z - zr)
+        if not running:
+            return W[0:12 + self.nz] * e
+        w_ = z[2 * m:2 * m + n]
+        tq = ca.DM(self.torque_scale) * w_ * w_
+        wdot = (u[0:n] - w_) / h
+        return W * ca.vertcat(e, tq, wdot, u[n:n + m])
+
+    def weight_vector(self, running: bool) -> np.ndarray:
+        """Weights of the residuals (:meth:`_residuals` order), unscaled by ``h``."""
+        W, m, n = self.weights, self.m, self.n
+        state = np.concatenate([np.full(3, W.position), np.full(3, W.attitude), np.full(3, W.angular_velocity),
+                                np.full(3, W.velocity), np.full(m, W.joint), np.full(m, W.joint_rate),
+                                np.full(n, W.rotor_speed)])
+        if not running:
+            return W.terminal * state
+        return np.concatenate([state, np.full(n, W.torque), np.full(n, W.speed_rate), np.full(m, W.joint_control)])
+
+    def _build_functions(self):
+        nx, nu, nz, ng, m, n = self.nx, self.nu, self.nz, self.ng, self.m, self.n
+        M = self.model
+        x = ca.SX.sym("x", nx)  # chart state (ξ, V, z) at node k
+        c = ca.SX.sym("c", 12)  # chart centre of node k: vec R_k, p_k
+        g1 = ca.SX.sym("g1", ng)  # node k + 1
+        u = ca.SX.sym("u", nu)
+        tk, h = ca.SX.sym("t"), ca.SX.sym("h")
+        ref = ca.SX.sym("ref", ng)
+        nr = 12 + nz + 2 * n + m
+        W = ca.SX.sym("W", nr)
+        Rk, pk = ca.reshape(c[0:9], 3, 3), c[9:12]
+        Rk1, pk1, Vk1, zk1 = ca.reshape(g1[0:9], 3, 3), g1[9:12], g1[12:18], g1[18:ng]
+        xi, V, z = x[0:6], x[6:12], x[12:nx]
+        w_ = z[2 * m:2 * m + n]
+        uu = ca.vertcat((u[0:n] - w_) / h, u[n:nu])
+        xi_n, V_n, z_n, _ = M._step_so3xr3_cayley(xi, V, z, uu, _chart_params(Rk, pk, Rk1, pk1, tk), h / M.steps)
+        gap = ca.vertcat(xi_n, V_n - Vk1, z_n - zk1)
+        r = self._residuals(Rk @ lie.cayley3(xi[0:3]), pk + xi[3:6], V, z, ref, W, True, u, h)
+        d = ca.densify
+        self.stage = ca.Function("rti_stage", [x, c, g1, u, tk, h, M._a_dist, ref, W],
+                                 [d(gap), d(ca.jacobian(gap, x)), d(ca.jacobian(gap, u)), d(r), d(ca.jacobian(r, x)),
+                                  d(ca.jacobian(r, u))],
+                                 ["x", "c", "g1", "u", "t", "h", "a", "ref", "W"],
+                                 ["gap", "A", "B", "r", "Jx", "Ju"])
+        WN = ca.SX.sym("W", 12 + nz)
+        rN = self._residuals(Rk @ lie.cayley3(xi[0:3]), pk + xi[3:6], V, z, ref, WN, False)
+        self.terminal = ca.Function("rti_terminal", [x, c, ref, WN], [d(rN), d(ca.jacobian(rN, x))],
+                                    ["x", "c", "ref", "W"], ["r", "J"])
+
+    # -- numeric ---------------------------------------------------------------------
+    def functions(self) -> list[ca.Function]:
+        """The stage linearisation mapped over the ``N`` stages and the terminal residuals (dense
+        outputs): what is compiled."""
+        return [self.stage.map(f"rti_lin_N{self.N}", "serial", self.N, [], []), self.terminal]
+
+    def load(self, compiled=True) -> str:
+        """Make the numeric functions: compiled to C once per plant, ``N`` and code (cached like
+        the planner's stage code, :mod:`optimal_control.compiled`), or CasADi's interpreter when
+        ``compiled`` is false or no C compiler is found. Returns what was loaded."""
+        from .compiled import CompilerUnavailable, code_key, compile_object, default_flags
+
+        fns = self.functions()
+        status = "interpreted"
+        if compiled:
+            flags = tuple(default_flags())
+            label = "rti_{}_N{}".format("".join(ch if ch.isalnum() else "_" for ch in self.plant.name), self.N)
+            try:
+                key = code_key([f.serialize() for f in fns], flags)
+                _, ext = compile_object(lambda: fns, label, flags, background=False, key=key,
+                                        names=[f.name() for f in fns])
+                fns = [ext[f.name()] for f in fns]
+                status = f"compiled ({' '.join(flags)})"
+            except CompilerUnavailable as exc:
+                status = f"interpreted ({exc})"
+        self.code = status
+        self._bind(*fns)
+        return status
+
+    def _bind(self, lin, term):
+        """Numpy buffers bound to the functions' inputs and outputs (no conversion per call)."""
+        N, nx, nu, ng, nz = self.N, self.nx, self.nu, self.ng, self.nz
+        nr = lin.size1_out(3)
+        self.nr = nr
+        shapes_in = [(N, nx), (N, 12), (N, ng), (N, nu), (N, 1), (N, 1), (N, 3), (N, ng), (N, nr)]
+        self._in = [np.zeros(s) for s in shapes_in]
+        self._out = [np.zeros(lin.nnz_out(i)) for i in range(lin.n_out())]
+        self._lin_buf, self._lin = lin.buffer()
+        for i, a in enumerate(self._in):
+            self._lin_buf.set_arg(i, memoryview(a.reshape(-1)))
+        for i, a in enumerate(self._out):
+            self._lin_buf.set_res(i, memoryview(a))
+        self._tin = [np.zeros(nx), np.zeros(12), np.zeros(ng), np.zeros(12 + nz)]
+        self._tout = [np.zeros(term.nnz_out(i)) for i in range(term.n_out())]
+        self._term_buf, self._term = term.buffer()
+        for i, a in enumerate(self._tin):
+            self._term_buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._tout):
+            self._term_buf.set_res(i, memoryview(a))
+        self._S = np.zeros((N + 1, nx, 1 + N * nu))  # S_0 = 0 (Δx_0 = 0) and the columns right of B_k stay 0
+        self._M = np.zeros((N * nr + 12 + nz, 1 + N * nu))
+        self._diag = np.arange(N)
+        self._wrun = self.weight_vector(True)
+        self._wterm = self.weight_vector(False)
+
+    def linearise(self, G, U, t0, a_dist, refs):
+        """Evaluate the stage linearisations at the iterate ``G`` (N+1, ng), ``U`` (N, nu):
+        returns ``(gap (N, nx), A (N, nx, nx), B (N, nx, nu), r (N, nr), Jx (N, nr, nx),
+        Ju (N, nr, nu), rN, JN)``."""
+        N, nx, nu, nr = self.N, self.nx, self.nu, self.nr
+        x, c, g1, u, t, h, a, ref, W = self._in
+        x[:, 0:6] = 0.0
+        x[:, 6:] = G[:N, 12:]
+        c[:] = G[:N, 0:12]
+        g1[:] = G[1:]
+        u[:] = U
+        t[:, 0] = t0 + self.h * np.arange(N)
+        h[:] = self.h
+        a[:] = a_dist
+        ref[:] = refs[:N]
+        W[:] = self._wrun * np.sqrt(self.h)
+        self._lin()
+        o = self._out
+        gap = o[0].reshape(N, nx)
+        A = o[1].reshape(N, nx, nx).transpose(0, 2, 1)
+        B = o[2].reshape(N, nu, nx).transpose(0, 2, 1)
+        r = o[3].reshape(N, nr)
+        Jx = o[4].reshape(N, nx, nr).transpose(0, 2, 1)
+        Ju = o[5].reshape(N, nu, nr).transpose(0, 2, 1)
+        xt, ct, rt, wt = self._tin
+        xt[0:6] = 0.0
+        xt[6:] = G[N, 12:]
+        ct[:] = G[N, 0:12]
+        rt[:] = refs[N]
+        wt[:] = self._wterm
+        self._term()
+        rN = self._tout[0]
+        JN = self._tout[1].reshape(nx, -1).T
+        return gap, A, B, r, Jx, Ju, rN, JN
+
+    def condense(self, gap, A, B, r, Jx, Ju, rN, JN):
+        """``(H, g, S)``: the Gauss–Newton QP in the control steps ``ΔU`` (N·nu) and the state
+        steps ``Δx_k = S_k (1, ΔU)`` (module docstring; column 0 of ``S_k`` is the free response
+        to the gaps, ``Δx_0 = 0``)."""
+        N, nu, nr = self.N, self.nu, self.nr
+        S, M = self._S, self._M
+        for k in range(N):
+            c = 1 + k * nu
+            np.matmul(A[k], S[k][:, :c], out=S[k + 1][:, :c])
+            S[k + 1][:, 0] += gap[k]
+            S[k + 1][:, c:c + nu] = B[k]
+        Mv = M[:N * nr].reshape(N, nr, -1)
+        np.matmul(Jx, S[:N], out=Mv)
+        Mv[:, :, 0] += r
+        Mv[:, :, 1:].reshape(N, nr, N, nu)[self._diag, :, self._diag, :] += Ju
+        np.matmul(JN, S[N], out=M[N * nr:])
+        M[N * nr:, 0] += rN
+        Gram = M.T @ M
+        return Gram[1:, 1:], Gram[1:, 0], S
