@@ -35,8 +35,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mavpin import lie
+from mavpin.control.se3 import Command
 from mavpin.state import motion_from_pin, quaternion_to_rotation
 
+from .blas_threads import SingleBlasThread
+from .boxqp import solve_box_qp
 from .rti import RTI, Weights
 
 
@@ -53,6 +56,7 @@ class MPCSettings:
     disturbance_time_constant: float = 0.15
     motor_time_constant: float = 0.02
     weights: Weights = field(default_factory=Weights)
+    integrator: str = "so3xr3-cayley-rk4"
     compiled: bool = True
 
     def __post_init__(self):
@@ -67,18 +71,23 @@ class MPCSettings:
 
 
 def _cay_batch(g):
-    """``cay(g_k)`` for (K, 3) vectors: (K, 3, 3) (:func:`mavpin.lie.cayley3`)."""
-    K = np.zeros((g.shape[0], 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -g[:, 2], g[:, 1], -g[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = g[:, 2], -g[:, 1], g[:, 0]
-    d = 1.0 + 0.25 * np.einsum("ki,ki->k", g, g)
-    return np.eye(3) + (K + 0.5 * K @ K) / d[:, None, None]
-
-
-def _cay_inv_batch(R):
-    """``cay⁻¹`` of (K, 3, 3) rotations: (K, 3) (:func:`mavpin.lie.cayley3_inv`)."""
-    w = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
-    return (2.0 / (1.0 + np.trace(R, axis1=1, axis2=2)))[:, None] * w
+    """``cay(g_k)`` for (K, 3) vectors: (K, 3, 3) (:func:`mavpin.lie.cayley3`, with
+    ``[g]² = g gᵀ − ‖g‖² 1``)."""
+    n2 = np.einsum("ki,ki->k", g, g)
+    d = 1.0 / (1.0 + 0.25 * n2)
+    out = (0.5 * d)[:, None, None] * (g[:, :, None] * g[:, None, :])
+    diag = 1.0 - 0.5 * d * n2
+    out[:, 0, 0] += diag
+    out[:, 1, 1] += diag
+    out[:, 2, 2] += diag
+    gd = g * d[:, None]
+    out[:, 0, 1] -= gd[:, 2]
+    out[:, 1, 0] += gd[:, 2]
+    out[:, 0, 2] += gd[:, 1]
+    out[:, 2, 0] -= gd[:, 1]
+    out[:, 1, 2] -= gd[:, 0]
+    out[:, 2, 1] += gd[:, 0]
+    return out
 
 
 class _ReferenceGrid:
@@ -150,13 +159,14 @@ class MPCController:
                              "controls rigid vehicles (rotor speeds) for now; fly it with --controller se3")
         self.vehicle, self.plant, self.reference = vehicle, plant, reference
         self.h = st.horizon / st.N
-        self.rti = RTI(plant, make_objective("min_torque", plant), st.N, self.h, st.weights)
+        self.rti = RTI(plant, make_objective("min_torque", plant), st.N, self.h, st.weights, st.integrator)
         self.code = self.rti.load(st.compiled)
         self.grid = _ReferenceGrid(self.rti, reference)
         n, N = plant.n_rotors, st.N
         self.sc = self.rti.speed_scale
         self.lo = np.asarray(plant.speed_min, float) / self.sc
         self.hi = np.asarray(plant.speed_max, float) * (1.0 - 0.005) / self.sc
+        self._lo_all, self._hi_all = np.tile(self.lo, N), np.tile(self.hi, N)
         # measured rotor speeds: rotor bodies' joint velocities (vehicle.rotors order = plant order)
         m = vehicle.model
         self._rotor_v = [None if r.joint_id is None else (m.joints[r.joint_id].idx_v, float(r.direction))
@@ -168,7 +178,9 @@ class MPCController:
         self._pred = None
         self._last_t = None
         self._active = np.zeros(N * n, np.int8)
+        self._nodes = np.arange(N + 1)
         self.solve_times: list[float] = []
+        self._blas = SingleBlasThread()
         self.qp_iterations: list[int] = []
         self.at_bound: list[bool] = []
 
@@ -185,23 +197,23 @@ class MPCController:
         return g, R
 
     def _shift(self, frac: float):
-        """Advance the iterate by ``frac`` intervals (linear in the chart between nodes)."""
+        """Advance the iterate by ``frac`` intervals: linear interpolation between nodes, the
+        attitudes made orthogonal again by a Newton step of the polar decomposition,
+        ``R ← ½ R (3 − RᵀR)`` (the chord between two attitudes a few degrees apart is a rotation
+        to second order). Past the last node the last one is held."""
         if frac <= 0:
             return
         G, U = self.G, self.U
         N = self.rti.N
         whole = int(np.floor(frac))
         a = frac - whole
-        idx = np.minimum(np.arange(N + 1) + whole, N)
+        idx = np.minimum(self._nodes + whole, N)
         idx1 = np.minimum(idx + 1, N)
-        R0 = G[idx, 0:9].reshape(-1, 3, 3).transpose(0, 2, 1)
-        R1 = G[idx1, 0:9].reshape(-1, 3, 3).transpose(0, 2, 1)
-        d = _cay_inv_batch(np.einsum("kji,kjl->kil", R0, R1))
-        R = R0 @ _cay_batch(a * d)
         new = (1 - a) * G[idx] + a * G[idx1]
-        new[:, 0:9] = R.transpose(0, 2, 1).reshape(-1, 9)
+        X = new[:, 0:9].reshape(-1, 3, 3)  # Rᵀ of every node (vec R is column-major)
+        new[:, 0:9] = (0.5 * X @ (3.0 * np.eye(3) - np.swapaxes(X, 1, 2) @ X)).reshape(-1, 9)
         self.G = new
-        ju = np.minimum(np.arange(N) + whole, N - 1)
+        ju = np.minimum(self._nodes[:N] + whole, N - 1)
         ju1 = np.minimum(ju + 1, N - 1)
         self.U = (1 - a) * U[ju] + a * U[ju1]
 
@@ -215,9 +227,13 @@ class MPCController:
 
     # -- control ------------------------------------------------------------------------
     def __call__(self, t: float, q, v):
-        from mavpin.control.se3 import Command
-
         tic = time.perf_counter()
+        with self._blas:
+            cmd = self._step(t, q, v)
+        self.solve_times.append(time.perf_counter() - tic)
+        return cmd
+
+    def _step(self, t: float, q, v):
         st, rti = self.settings, self.rti
         n, N = self.plant.n_rotors, rti.N
         w_last = self._last_cmd if self.G is not None else np.asarray(self.plant.hover_speeds(), float)
@@ -237,11 +253,9 @@ class MPCController:
         for _ in range(st.iterations):
             lin = rti.linearise(self.G, self.U, t, self.a_dist, refs)
             H, gq, S = rti.condense(*lin)
-            from .boxqp import solve_box_qp
-
             Uf = self.U.reshape(-1)
-            lo = np.tile(self.lo, N) - Uf
-            hi = np.tile(self.hi, N) - Uf
+            lo = self._lo_all - Uf
+            hi = self._hi_all - Uf
             res = solve_box_qp(H, gq, lo, hi, self._active)
             its += res.iterations
             self._active = res.active
@@ -268,7 +282,6 @@ class MPCController:
         self._last_t = t
         self._last_cmd = speeds
         sat = bool(np.any(self._active != 0))
-        self.solve_times.append(time.perf_counter() - tic)
         self.qp_iterations.append(its)
         self.at_bound.append(sat)
         return Command(speeds, None, sat)

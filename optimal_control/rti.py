@@ -61,7 +61,7 @@ class Weights:
     velocity: float = 2.0
     joint: float = 2.0
     joint_rate: float = 0.4
-    rotor_speed: float = 0.3
+    rotor_speed: float = 0.3  # at the terminal node (the running cost weighs the speeds by their torque)
     torque: float = 0.3
     speed_rate: float = 0.05
     joint_control: float = 0.1
@@ -71,9 +71,9 @@ class Weights:
 class _StageModel(MultipleShooting):
     """The planner's shooting step with the MPC's two changes (module docstring); builds no NLP."""
 
-    def __init__(self, plant, N, objective):
+    def __init__(self, plant, N, objective, integrator):
         self._a_dist = ca.SX.sym("a_dist", 3)
-        super().__init__(plant, N, objective, compiled=False, solver="ipopt")
+        super().__init__(plant, N, objective, compiled=False, solver="ipopt", integrator=integrator, steps=1)
 
     def _build(self):
         return None
@@ -92,9 +92,14 @@ class RTI:
     """Functions and workspace of the real-time iterations for one plant, ``N`` and ``h`` (module
     docstring). Node layout ``g = (vec R (9, column-major), p (3), V (6), z)``, ``z = (θ, θ̇, w)``."""
 
-    def __init__(self, plant, objective, N: int, h: float, weights: Weights = Weights(), compiled="background"):
+    def __init__(self, plant, objective, N: int, h: float, weights: Weights = Weights(),
+                 integrator: str = "so3xr3-cayley-rk4"):
+        if integrator not in ("so3xr3-cayley-rk4", "so3xr3-cayley-rk5"):
+            raise ValueError(f"integrator {integrator!r}: the real-time iterations step on SO(3) x R3 "
+                             "('so3xr3-cayley-rk4' or 'so3xr3-cayley-rk5', one step per interval)")
         self.plant, self.N, self.h = plant, int(N), float(h)
-        self.model = _StageModel(plant, N, objective)
+        self.integrator = integrator
+        self.model = _StageModel(plant, N, objective, integrator)
         m, n = plant.n_joints, plant.n_rotors
         self.m, self.n = m, n
         self.nz = 2 * m + n
@@ -119,7 +124,7 @@ class RTI:
         w_ = z[2 * m:2 * m + n]
         tq = ca.DM(self.torque_scale) * w_ * w_
         wdot = (u[0:n] - w_) / h
-        return W * ca.vertcat(e, tq, wdot, u[n:n + m])
+        return W * ca.vertcat(e[0:12 + 2 * m], tq, wdot, u[n:n + m])  # the speeds by their torque only
 
     def weight_vector(self, running: bool) -> np.ndarray:
         """Weights of the residuals (:meth:`_residuals` order), unscaled by ``h``."""
@@ -129,7 +134,7 @@ class RTI:
                                 np.full(n, W.rotor_speed)])
         if not running:
             return W.terminal * state
-        return np.concatenate([state, np.full(n, W.torque), np.full(n, W.speed_rate), np.full(m, W.joint_control)])
+        return np.concatenate([state[:12 + 2 * m], np.full(n, W.torque), np.full(n, W.speed_rate), np.full(m, W.joint_control)])
 
     def _build_functions(self):
         nx, nu, nz, ng, m, n = self.nx, self.nu, self.nz, self.ng, self.m, self.n
@@ -140,7 +145,7 @@ class RTI:
         u = ca.SX.sym("u", nu)
         tk, h = ca.SX.sym("t"), ca.SX.sym("h")
         ref = ca.SX.sym("ref", ng)
-        nr = 12 + nz + 2 * n + m
+        nr = 12 + 2 * m + 2 * n + m
         W = ca.SX.sym("W", nr)
         Rk, pk = ca.reshape(c[0:9], 3, 3), c[9:12]
         Rk1, pk1, Vk1, zk1 = ca.reshape(g1[0:9], 3, 3), g1[9:12], g1[12:18], g1[18:ng]
@@ -177,7 +182,8 @@ class RTI:
         status = "interpreted"
         if compiled:
             flags = tuple(default_flags())
-            label = "rti_{}_N{}".format("".join(ch if ch.isalnum() else "_" for ch in self.plant.name), self.N)
+            label = "rti_{}_{}_N{}".format("".join(ch if ch.isalnum() else "_" for ch in self.plant.name),
+                                           self.integrator.rsplit("-", 1)[-1], self.N)
             try:
                 key = code_key([f.serialize() for f in fns], flags)
                 _, ext = compile_object(lambda: fns, label, flags, background=False, key=key,
@@ -210,9 +216,16 @@ class RTI:
             self._term_buf.set_arg(i, memoryview(a))
         for i, a in enumerate(self._tout):
             self._term_buf.set_res(i, memoryview(a))
-        self._S = np.zeros((N + 1, nx, 1 + N * nu))  # S_0 = 0 (Δx_0 = 0) and the columns right of B_k stay 0
+        # S_k with a last row e_0ᵀ (the constant 1 of the free response); S_0 = 0 (Δx_0 = 0); the
+        # columns right of B_k stay 0
+        self._S = np.zeros((N + 1, nx + 1, 1 + N * nu))
+        self._S[:, -1, 0] = 1.0
+        self._Ag = np.zeros((N, nx, nx + 1))
         self._M = np.zeros((N * nr + 12 + nz, 1 + N * nu))
         self._diag = np.arange(N)
+        self._Gram = np.zeros((1 + N * nu, 1 + N * nu))
+        step = max(1, -(-N // 5))  # five blocks of stages: a third of the products, few numpy calls
+        self._chunks = [(a, min(a + step, N)) for a in range(0, N, step)]
         self._wrun = self.weight_vector(True)
         self._wterm = self.weight_vector(False)
 
@@ -256,17 +269,27 @@ class RTI:
         steps ``Δx_k = S_k (1, ΔU)`` (module docstring; column 0 of ``S_k`` is the free response
         to the gaps, ``Δx_0 = 0``)."""
         N, nu, nr = self.N, self.nu, self.nr
-        S, M = self._S, self._M
-        for k in range(N):
+        S, M, Ag = self._S, self._M, self._Ag
+        Ag[:, :, :-1] = A
+        Ag[:, :, -1] = gap
+        for k in range(N):  # S_{k+1} = [A_k c_k] [S_k; e_0ᵀ], then B_k in its columns
             c = 1 + k * nu
-            np.matmul(A[k], S[k][:, :c], out=S[k + 1][:, :c])
-            S[k + 1][:, 0] += gap[k]
-            S[k + 1][:, c:c + nu] = B[k]
+            np.matmul(Ag[k], S[k][:, :c], out=S[k + 1][:-1, :c])
+            S[k + 1][:-1, c:c + nu] = B[k]
         Mv = M[:N * nr].reshape(N, nr, -1)
-        np.matmul(Jx, S[:N], out=Mv)
+        np.matmul(Jx, S[:N, :-1], out=Mv)
         Mv[:, :, 0] += r
         Mv[:, :, 1:].reshape(N, nr, N, nu)[self._diag, :, self._diag, :] += Ju
-        np.matmul(JN, S[N], out=M[N * nr:])
+        np.matmul(JN, S[N, :-1], out=M[N * nr:])
         M[N * nr:, 0] += rN
-        Gram = M.T @ M
-        return Gram[1:, 1:], Gram[1:, 0], S
+        # the rows of stage k reach only the columns of controls 0..k (a staircase): the Gram
+        # matrix MᵀM block by block of stages, each product over the columns it reaches
+        Gram = self._Gram
+        Gram[:] = 0.0
+        for a, b in self._chunks:
+            c = 1 + b * nu
+            rows = M[a * nr:b * nr, :c]
+            Gram[:c, :c] += rows.T @ rows
+        MN = M[N * nr:]
+        Gram += MN.T @ MN
+        return Gram[1:, 1:], Gram[1:, 0], S[:, :-1]
