@@ -36,7 +36,8 @@ import numpy as np
 
 from mavpin import lie
 from mavpin.control.se3 import Command
-from mavpin.state import motion_from_pin, quaternion_to_rotation
+from mavpin.spatial import motion_from_pin, motion_to_pin
+from mavpin.state import quaternion_to_rotation
 
 from .blas_threads import SingleBlasThread
 from .boxqp import solve_box_qp
@@ -172,17 +173,41 @@ class MPCController:
         self._rotor_v = [None if r.joint_id is None else (m.joints[r.joint_id].idx_v, float(r.direction))
                          for r in vehicle.rotors]
         self._wlo, self._whi = rotor_speed_bounds(vehicle)
+        self._nodes = np.arange(N + 1)
+        self._blas = SingleBlasThread()
+        self.warm_up()
+
+    def reset(self) -> None:
+        """Forget the last solution, the disturbance estimate and the statistics (a new flight)."""
+        n, N = self.plant.n_rotors, self.rti.N
         self.G = None
         self.U = None
         self.a_dist = np.zeros(3)
         self._pred = None
         self._last_t = None
+        self._period = None
+        self._last_cmd = None
         self._active = np.zeros(N * n, np.int8)
-        self._nodes = np.arange(N + 1)
         self.solve_times: list[float] = []
-        self._blas = SingleBlasThread()
         self.qp_iterations: list[int] = []
         self.at_bound: list[bool] = []
+
+    def warm_up(self) -> None:
+        """Two control steps from the reference's first state, then :meth:`reset`: the first step
+        of a flight then does not pay for first calls (buffers, caches)."""
+        from mavpin.state import rotation_to_quaternion
+
+        g = self.grid.at(np.zeros(1))[0]
+        R = g[0:9].reshape(3, 3, order="F")
+        q = np.concatenate([g[9:12], rotation_to_quaternion(R), np.zeros(self.vehicle.model.nq - 7)])
+        v = np.concatenate([motion_to_pin(g[12:18]), np.zeros(self.vehicle.model.nv - 6)])
+        for i, iv in enumerate(self._rotor_v):
+            if iv is not None:
+                v[iv[0]] = iv[1] * g[18 + 2 * self.plant.n_joints + i] * self.sc
+        self.reset()
+        for k in range(2):
+            self(0.005 * k, q, v)
+        self.reset()
 
     # -- state --------------------------------------------------------------------------
     def measured(self, q, v, w_last):
@@ -236,12 +261,14 @@ class MPCController:
     def _step(self, t: float, q, v):
         st, rti = self.settings, self.rti
         n, N = self.plant.n_rotors, rti.N
-        w_last = self._last_cmd if self.G is not None else np.asarray(self.plant.hover_speeds(), float)
+        w_last = self._last_cmd if self._last_cmd is not None else self.grid.at(np.array([t]))[0, 18:] * self.sc
         g, R = self.measured(np.asarray(q, float), np.asarray(v, float), w_last)
         if self.G is None:
             self._start(t, g)
         else:
             dt = t - self._last_t
+            if dt > 0:
+                self._period = dt
             if self._pred is not None and np.isfinite(st.disturbance_time_constant) and dt > 0:
                 v_meas = R @ g[15:18]
                 gain = min(1.0, dt / st.disturbance_time_constant)
@@ -263,22 +290,19 @@ class MPCController:
             dX = S[:, :, 1:] @ dU + S[:, :, 0]
             self._retract(dX)
             self.U = self.U + dU.reshape(N, -1)
-        # the command: the planned speed T_m + T_c/2 ahead (module docstring, step 5)
-        lead = st.motor_time_constant + 0.5 * (self._period if self._last_t is not None else 0.005)
+        # the command: the planned speed T_m + T_c/2 ahead (module docstring, step 5); the control
+        # period is the last interval between calls (before the second call: 5 ms, 200 Hz)
+        period = self._period or 0.005
+        lead = st.motor_time_constant + 0.5 * period
         w0 = self.G[0, 18:18 + n]
         w_cmd = w0 + (self.U[0, 0:n] - w0) * min(lead / self.h, 1.0)
         speeds = np.clip(w_cmd * self.sc, self._wlo, self._whi)
         # prediction of the world velocity at the next instant, for the disturbance estimate
-        dt_next = self._period if self._last_t is not None else 0.005
-        a = min(dt_next / self.h, 1.0)
+        a = min(period / self.h, 1.0)
         V0, V1 = self.G[0, 12:18], self.G[1, 12:18]
         R1 = self.G[1, 0:9].reshape(3, 3, order="F")
         v0w, v1w = R @ V0[3:6], R1 @ V1[3:6]
         self._pred = (1 - a) * v0w + a * v1w
-        if self._last_t is not None:
-            self._period = t - self._last_t if t > self._last_t else self._period
-        else:
-            self._period = 0.005
         self._last_t = t
         self._last_cmd = speeds
         sat = bool(np.any(self._active != 0))
