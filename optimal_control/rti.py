@@ -145,7 +145,7 @@ class RTI:
         u = ca.SX.sym("u", nu)
         tk, h = ca.SX.sym("t"), ca.SX.sym("h")
         ref = ca.SX.sym("ref", ng)
-        nr = 12 + 2 * m + 2 * n + m
+        nr = self.nr = 12 + 2 * m + 2 * n + m
         W = ca.SX.sym("W", nr)
         Rk, pk = ca.reshape(c[0:9], 3, 3), c[9:12]
         Rk1, pk1, Vk1, zk1 = ca.reshape(g1[0:9], 3, 3), g1[9:12], g1[12:18], g1[18:ng]

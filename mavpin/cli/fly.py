@@ -31,6 +31,13 @@ yaw [rad] about world z (0: body x along world x), time [s], rotor speeds [rad/s
 Targets: --to X Y Z hovers at that point of {s} (start: hover at rest at the origin); --plan
 FILE.npz tracks a saved trajectory ('mavpin plan --npz', 'mavpin simulate --npz'): position,
 velocity, acceleration and yaw of the plan (held at its end), starting from its first state.
+Controller 'mpc': receding-horizon re-planning with real-time iterations (one Gauss-Newton SQP
+step per control sample, warm-started from the shifted last solution) on the planner's model of
+the nominal vehicle (massless rotors, wings, drag), tracking the plan's whole state or the hover
+at the target with the minimum-torque term, rotor speeds within their limits; it estimates a
+constant disturbance acceleration [m/s^2, in {s}] from its own prediction errors (a wrong mass,
+wind). Its stage code is compiled to C once (about 10 s, cached). Rigid vehicles (rotor speeds as
+the only inputs); it refuses vehicles with actuated joints, naming them.
 Controller 'se3': geometric tracking on SE(3) (Lee, Leok & McClamroch 2010) with the vehicle's
 allocation; it needs full thrust-and-torque authority (rank 4 of the allocation rows
 tau_x, tau_y, tau_z, f_z) and refuses other vehicles naming the rank. Saturation: thrust first,
@@ -47,7 +54,8 @@ axis, default 0.05 0.02; 0 0 for none).
 The plant's RK4 step is compiled to C once per vehicle and setting (a few seconds, then cached in
 $MAVPIN_CACHE or ~/.cache/mavpin); --engine pinocchio integrates with Pinocchio instead.
 Report: tracking errors |p - p_ref| [m] (final, RMS over the output samples, max), the share of
-control samples whose command saturated, the final position [m, in {s}], the limits broken.
+control samples whose command saturated, the final position [m, in {s}], the limits broken;
+for the mpc its solve time per control sample [ms] (median, 99th percentile, max).
 Exit code 0 when the run reaches the end within every limit, 1 otherwise, 2 for bad arguments."""
 
 
@@ -69,7 +77,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--yaw", type=finite_number("rad"), default=0.0, metavar="PSI",
                         help="with --to: heading [rad] about world z (default 0)")
     parser.add_argument("--controller", default="se3", metavar="NAME",
-                        help="controller from the registry (built in: se3; default se3)")
+                        help="controller from the registry (se3 built in; mpc from the planner package; default se3)")
+    parser.add_argument("--controller-option", action="append", default=[], metavar="NAME=VALUE",
+                        help="an option of the controller, repeatable (mpc: N=20 intervals, horizon=1.0 [s], "
+                             "iterations=1 SQP iterations per control sample, disturbance_time_constant=0.15 [s])")
     parser.add_argument("--rotors", choices=ROTOR_MODES, default="bodies",
                         help="rotor model of the plant (thesis Table 3.1; default bodies)")
     parser.add_argument("--duration", type=positive_number("s"), default=None, metavar="T",
@@ -126,6 +137,10 @@ def _argument_error(args) -> str | None:
         return f"--body-drag {args.body_drag[0]:g} {args.body_drag[1]:g}: both must be >= 0"
     if args.plan is None and args.vehicle is None:
         return "give VEHICLE (or --plan FILE.npz, whose vehicle is used)"
+    try:
+        controller_options(args.controller_option)
+    except ValueError as exc:
+        return str(exc)
     if args.duration is not None:
         from ..simulation import output_count
 
@@ -142,6 +157,32 @@ def _argument_error(args) -> str | None:
         if err:
             return err
     return None
+
+
+def controller_options(items) -> dict:
+    """``{name: value}`` of ``--controller-option NAME=VALUE`` items: whole numbers become ``int``,
+    other numbers ``float``, ``true``/``false`` booleans, the rest strings."""
+    out = {}
+    for item in items or ():
+        name, sep, text = str(item).partition("=")
+        name = name.strip()
+        if not sep or not name.isidentifier():
+            raise ValueError(f"--controller-option {str(item)[:40]!r}: write NAME=VALUE, NAME a plain "
+                             "identifier (e.g. N=20)")
+        text = text.strip()
+        value: object = text
+        if text.lower() in ("true", "false"):
+            value = text.lower() == "true"
+        else:
+            try:
+                value = int(text)
+            except ValueError:
+                try:
+                    value = float(text)
+                except ValueError:
+                    value = text
+        out[name] = value
+    return out
 
 
 def _npz_path(path):
@@ -206,6 +247,11 @@ def _print_report(s: dict, out) -> None:
             ("max error", f"{s['max_position_error_m']:.4g}", "m"),
             ("saturation", f"{100 * s['saturation_fraction']:.1f} %", "of the control samples"),
             ("final position", "(" + ", ".join(f"{x:+.4f}" for x in s["final_position"]) + ")", "m, in {s}")]
+    cs = s.get("controller_statistics") or {}
+    if "solve_time_median_s" in cs:
+        rows.append(("solve time", f"median {1e3 * cs['solve_time_median_s']:.2f}, 99th percentile "
+                                   f"{1e3 * cs['solve_time_p99_s']:.2f}, max {1e3 * cs['solve_time_max_s']:.2f}",
+                     "ms per control sample"))
     for name, val, unit in rows:
         print(f"{name:<16}{val:<44} {unit}".rstrip(), file=out)
 
@@ -237,9 +283,12 @@ def fly(args, vehicle, traj=None, progress=None, notes=None):
         duration = args.duration or DEFAULT_TARGET_DURATION
         ic = hover_initial_condition(vehicle)
         q0, v0 = ic["q0"], ic["v0"]
+    options = controller_options(getattr(args, "controller_option", ()))
     try:
-        controller = make_controller(args.controller, vehicle, reference)
+        controller = make_controller(args.controller, vehicle, reference, **options)
     except AllocationError as exc:
+        raise ValueError(f"--controller {args.controller}: {exc}") from None
+    except TypeError as exc:  # an option the controller does not take
         raise ValueError(f"--controller {args.controller}: {exc}") from None
     wind, plant, note = _wind(args, vehicle)
     if note and notes is not None:

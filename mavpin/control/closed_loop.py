@@ -36,7 +36,9 @@ mismatch by giving the controller another vehicle than the plant
 The :class:`ClosedLoopResult` holds the plant's :class:`~mavpin.simulation.SimulationResult`
 (``run``; inputs, wrenches, power and limit checks as for open-loop runs), the commands and
 applied speeds at the control instants, the saturation flags, and the tracking errors against
-the controller's reference (``|p − p_ref|`` [m] at the output times: final, RMS, max).
+the controller's reference (``|p − p_ref|`` [m] at the output times: final, RMS, max), and
+what the controller reports of itself when it has a ``statistics()`` method (a model-predictive
+controller: its solve times).
 """
 from __future__ import annotations
 
@@ -162,6 +164,7 @@ class ClosedLoopResult:
     reference_position: np.ndarray
     position_error: np.ndarray
     settings: dict
+    controller_statistics: dict | None = None
 
     @property
     def success(self) -> bool:
@@ -186,6 +189,8 @@ class ClosedLoopResult:
             s.pop(key, None)
         s.update({"controller": self.controller, "control_rate_hz": self.control_rate, **self.tracking(),
                   "settings": self.settings})
+        if self.controller_statistics is not None:
+            s["controller_statistics"] = self.controller_statistics
         return s
 
 
@@ -320,9 +325,11 @@ def run_closed_loop(vehicle, duration: float, controller, *, q0=None, v0=None, c
         p_ref = np.repeat(res.q[:1, 0:3], len(ts_a), axis=0)
     err = np.linalg.norm(res.q[:, 0:3] - p_ref, axis=1)
     n_rot = vehicle.n_rotors
+    stats_fn = getattr(controller, "statistics", None)
     return ClosedLoopResult(res, name, float(control_rate), np.array(cmd_t),
                             np.array(commanded).reshape(-1, n_rot), np.array(applied).reshape(-1, n_rot),
-                            np.array(saturated, dtype=bool), p_ref, err, settings)
+                            np.array(saturated, dtype=bool), p_ref, err, settings,
+                            stats_fn() if callable(stats_fn) else None)
 
 
 __all__ = ["run_closed_loop", "ClosedLoopResult", "Disturbances"]

@@ -1,0 +1,216 @@
+"""Model-predictive control (issue 13, part 3): the condensed Gauss–Newton QP, the box-QP solver,
+and closed-loop flights of the MPC on the Pinocchio plant (rotor bodies, a heavier plant, a gust)."""
+import json
+
+import numpy as np
+import pytest
+
+import mavpin
+from mavpin import lie
+from mavpin.cli import main
+from mavpin.control import FixedTarget, TrajectoryReference, make_controller, run_closed_loop
+from mavpin.control.models import scaled_vehicle, with_body_drag
+from mavpin.simulation import hover_initial_condition
+from mavpin.wind import OneMinusCosineGust
+from optimal_control.boxqp import ACTIVE_SET_STEPS, _interior_point, solve_box_qp
+from optimal_control.mpc import MPCController
+from optimal_control.plant import PlantError, load_plant
+from optimal_control.problem import make_objective
+from optimal_control.rti import RTI
+
+
+def _kkt_error(H, g, lo, hi, x):
+    """Largest violation of the box QP's optimality conditions at ``x`` (feasibility, stationarity
+    of the free variables, the sign of the multipliers of the bound ones), relative to ``g``."""
+    grad = H @ x + g
+    scale = max(1.0, np.abs(g).max())
+    at_lo, at_hi = np.isclose(x, lo, rtol=0, atol=1e-9), np.isclose(x, hi, rtol=0, atol=1e-9)
+    free = ~(at_lo | at_hi)
+    return max(float(np.max(np.maximum(lo - x, 0) + np.maximum(x - hi, 0))),
+               float(np.max(np.abs(grad[free]), initial=0.0)) / scale,
+               float(np.max(np.maximum(-grad[at_lo], 0), initial=0.0)) / scale,
+               float(np.max(np.maximum(grad[at_hi], 0), initial=0.0)) / scale)
+
+
+def _random_qp(rng, n, ill=False, infinite=False):
+    M = rng.normal(size=(3 * n, n))
+    H = M.T @ M / n + 0.01 * np.eye(n)
+    if ill:  # a direction 500 times stiffer than the others
+        H = H + 5 * np.outer(M[0], M[0]) / n
+    g = 3 * rng.normal(size=n)
+    lo, hi = -np.ones(n), rng.uniform(0.2, 1.5, n)
+    if infinite:
+        lo[::3] = -np.inf
+    return H, g, lo, hi
+
+
+@pytest.mark.parametrize("n", [5, 40, 120])
+def test_box_qp_meets_the_optimality_conditions_cold_and_warm(n):
+    rng = np.random.default_rng(n)
+    for trial in range(6):
+        H, g, lo, hi = _random_qp(rng, n, ill=trial % 2 == 1, infinite=trial >= 4)
+        r = solve_box_qp(H, g, lo, hi)
+        assert r.converged and _kkt_error(H, g, lo, hi, r.x) < 1e-8
+        assert np.array_equal(r.active != 0, np.isclose(r.x, lo) | np.isclose(r.x, hi))
+        # warm: the next problem of a sequence, from this working set, in at most two factorisations
+        g2 = g + 1e-3 * rng.normal(size=n)
+        w = solve_box_qp(H, g2, lo, hi, r.active)
+        assert w.converged and _kkt_error(H, g2, lo, hi, w.x) < 1e-8 and w.iterations <= 2
+
+
+def test_box_qp_interior_point_fallback_solves_a_saturated_qp():
+    """A QP with nearly every variable at a bound (a bang-bang manoeuvre): the active-set steps
+    do not settle from an empty working set, the interior-point method and the final active-set
+    polish find the exact solution."""
+    rng = np.random.default_rng(7)
+    n = 80
+    H, g, lo, hi = _random_qp(rng, n, ill=True)
+    g = 30 * g  # push most variables to their bounds
+    r = solve_box_qp(H, g, lo, hi)
+    assert r.converged and _kkt_error(H, g, lo, hi, r.x) < 1e-8
+    assert np.count_nonzero(r.active) > 0.7 * n
+    x, k = _interior_point(H, g, lo, hi, 1e-10)
+    assert k < 40 and abs((0.5 * x @ H @ x + g @ x) - (0.5 * r.x @ H @ r.x + g @ r.x)) < 1e-7 * abs(g).max()
+    assert ACTIVE_SET_STEPS >= 1
+
+
+@pytest.mark.parametrize("N", [3, 7])
+def test_condensing_equals_the_stagewise_gauss_newton_qp(N):
+    """H and g of the condensed QP are JᵀJ and Jᵀr of the residuals as functions of the control
+    steps, the states eliminated by the linearised dynamics (random stage data)."""
+    plant = load_plant("phantom2")
+    rti = RTI(plant, make_objective("min_torque", plant), N, 0.1)
+    rti.load(compiled=False)
+    nx, nu, nr = rti.nx, rti.nu, rti.nr
+    rng = np.random.default_rng(N)
+    gap, A, B = rng.normal(size=(N, nx)), 0.3 * rng.normal(size=(N, nx, nx)), rng.normal(size=(N, nx, nu))
+    r, Jx, Ju = rng.normal(size=(N, nr)), rng.normal(size=(N, nr, nx)), rng.normal(size=(N, nr, nu))
+    rN, JN = rng.normal(size=12 + rti.nz), rng.normal(size=(12 + rti.nz, nx))
+    H, g, S = rti.condense(gap, A, B, r, Jx, Ju, rN, JN)
+
+    def residuals(dU):
+        dU, dx, out = dU.reshape(N, nu), np.zeros(nx), []
+        for k in range(N):
+            out.append(r[k] + Jx[k] @ dx + Ju[k] @ dU[k])
+            dx = A[k] @ dx + B[k] @ dU[k] + gap[k]
+        out.append(rN + JN @ dx)
+        return np.concatenate(out)
+
+    r0 = residuals(np.zeros(N * nu))
+    J = np.column_stack([residuals(e) - r0 for e in np.eye(N * nu)])
+    assert np.allclose(H, J.T @ J, rtol=1e-12, atol=1e-12 * np.abs(H).max())
+    assert np.allclose(g, J.T @ r0, rtol=1e-12, atol=1e-12 * np.abs(g).max())
+    dU = rng.normal(size=N * nu)  # the state steps
+    dx = np.zeros(nx)
+    for k in range(N):
+        dx = A[k] @ dx + B[k] @ dU.reshape(N, nu)[k] + gap[k]
+    assert np.allclose(S[N][:, 1:] @ dU + S[N][:, 0], dx)
+
+
+def test_linearisation_matches_finite_differences_of_the_step():
+    """The compiled stage's A, B are the Jacobians of its gap in the tangent chart (central
+    differences of the same function)."""
+    plant = load_plant("phantom2")
+    rti = RTI(plant, make_objective("min_torque", plant), 2, 0.05)
+    st = rti.stage
+    rng = np.random.default_rng(3)
+    R = lie.exp3(rng.normal(size=3) * 0.3)
+    x = np.concatenate([0.01 * rng.normal(size=6), 0.5 * rng.normal(size=6), 1 + 0.05 * rng.normal(size=4)])
+    c = np.concatenate([R.flatten(order="F"), rng.normal(size=3)])
+    g1 = np.concatenate([R.flatten(order="F"), c[9:12] + 0.01, np.zeros(6), np.ones(4)])
+    u = 1 + 0.05 * rng.normal(size=4)
+    args = [x, c, g1, u, 0.0, 0.05, np.array([0.1, -0.2, 0.3]), g1, np.ones(rti.nr)]
+    gap, A, B = (np.array(o) for o in st(*args)[:3])
+    eps = 1e-6
+    for j in range(rti.nx):
+        e = np.zeros(rti.nx)
+        e[j] = eps
+        d = (np.array(st(x + e, *args[1:])[0]) - np.array(st(x - e, *args[1:])[0])) / (2 * eps)
+        assert np.allclose(d.ravel(), A[:, j], rtol=1e-6, atol=1e-7)
+    for j in range(rti.nu):
+        e = np.zeros(rti.nu)
+        e[j] = eps
+        d = (np.array(st(*args[:3], u + e, *args[4:])[0]) - np.array(st(*args[:3], u - e, *args[4:])[0])) / (2 * eps)
+        assert np.allclose(d.ravel(), B[:, j], rtol=1e-6, atol=1e-7)
+
+
+@pytest.fixture(scope="module")
+def thesis_plan():
+    """Table 4.2's case Rot(z, π/4) to (7, 6, 5) m at N = 20 (the planner's defaults)."""
+    from optimal_control.solve import Planner
+    from optimal_control.thesis import cases
+
+    plant = load_plant("phantom2")
+    case = next(c for c in cases() if "π/4" in c.label and "(7, 6, 5)" in c.label)
+    plan = Planner(plant, 20, "shooting", "ipopt", motor_limits=False).solve(case.problem(plant), verify=False)
+    return plan.trajectory
+
+
+def _fly(controller, vehicle, traj, plant_vehicle, wind=None):
+    ic = hover_initial_condition(vehicle)
+    q0, v0 = ic["q0"].copy(), ic["v0"].copy()
+    q0[0:7], v0[0:6] = traj.q[0, 0:7], traj.v[0, 0:6]
+    return run_closed_loop(plant_vehicle, traj.duration + 1.0, controller, q0=q0, v0=v0, wind=wind,
+                           engine="compiled")
+
+
+def test_mpc_tracks_a_thesis_plan_through_a_gust_with_a_heavier_plant(thesis_plan):
+    """The issue's closed-loop line on one thesis plan: a 3 m/s gust and a plant 10 % heavier (and
+    10 % more inertia) than the controller's model, rotor bodies behind speed loops. The MPC ends
+    within 5 cm and tracks within 10 cm RMS; the SE(3) controller, same conditions, does worse."""
+    veh = mavpin.load_vehicle("phantom2")
+    plant = scaled_vehicle(with_body_drag(veh, 0.05, 0.02), 0.1, 0.1)
+    gust = OneMinusCosineGust((3.0, 0.0, 0.0), start=2.0, length=1.0)
+    mpc = make_controller("mpc", veh, TrajectoryReference(thesis_plan))  # through the registry's entry point
+    assert isinstance(mpc, MPCController)
+    res = _fly(mpc, veh, thesis_plan, plant, gust)
+    tr = res.tracking()
+    assert res.success and not res.run.violations
+    assert tr["final_position_error_m"] <= 0.05 and tr["rms_position_error_m"] <= 0.10
+    assert np.linalg.norm(mpc.a_dist) > 0.3  # it estimated the missing thrust (≈ 0.09 g) and the gust
+    st = res.summary()["controller_statistics"]
+    assert st["solves"] == len(res.command_times) and st["solve_time_median_s"] > 0
+    se3 = _fly(make_controller("se3", veh, TrajectoryReference(thesis_plan)), veh, thesis_plan, plant, gust)
+    assert se3.tracking()["rms_position_error_m"] > 2 * tr["rms_position_error_m"]
+
+
+@pytest.mark.parametrize("name", ["hexarotor", "quad_fixed_wing"])
+def test_mpc_flies_to_a_target_on_other_vehicle_classes(name):
+    """A rigid hexarotor and the quadrotor with fixed wings (wing forces in the MPC's model) reach
+    a target 0.6 m away within 1 cm, rotor speeds within their limits."""
+    veh = mavpin.load_vehicle(name)
+    target = FixedTarget([0.4, -0.3, 0.35], 0.2)
+    mpc = MPCController(veh, target, N=10)
+    ic = hover_initial_condition(veh)
+    res = run_closed_loop(veh, 3.0, mpc, q0=ic["q0"], v0=ic["v0"], engine="compiled")
+    assert res.success and not res.run.violations
+    assert res.tracking()["final_position_error_m"] < 0.01
+    assert np.all(res.commanded <= mpc._whi + 1e-9) and np.all(res.commanded >= mpc._wlo - 1e-9)
+
+
+def test_mpc_refuses_a_vehicle_with_joints_naming_them():
+    veh = mavpin.load_vehicle("tiltrotor")
+    with pytest.raises(PlantError, match="tilt1_joint.*se3"):
+        MPCController(veh, FixedTarget([0, 0, 1]))
+
+
+def test_cli_fly_mpc_reports_solve_times(capsys):
+    code = main(["fly", "phantom2", "--to", "0.3", "0", "0.3", "--duration", "1.5", "--controller", "mpc",
+                 "--controller-option", "N=10", "--controller-option", "horizon=0.8", "--json"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    s = json.loads(out.out)
+    st = s["controller_statistics"]
+    assert s["controller"] == "mpc" and st["N"] == 10 and st["horizon_s"] == 0.8
+    assert 0 < st["solve_time_median_s"] <= st["solve_time_p99_s"] <= st["solve_time_max_s"]
+    code = main(["fly", "phantom2", "--to", "0.3", "0", "0.3", "--duration", "1", "--controller", "mpc", "--quiet"])
+    out = capsys.readouterr()
+    assert code == 0 and "solve time" in out.out and "ms per control sample" in out.out
+
+
+@pytest.mark.parametrize("option, words", [("N=1", "N = 1"), ("horizon=-1", "horizon"), ("speed=3", "speed"),
+                                           ("N", "NAME=VALUE")])
+def test_cli_fly_mpc_bad_option_is_one_line(capsys, option, words):
+    code = main(["fly", "phantom2", "--to", "0", "0", "1", "--controller", "mpc", "--controller-option", option])
+    err = capsys.readouterr().err
+    assert code == 2 and words in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
