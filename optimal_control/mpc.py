@@ -17,12 +17,19 @@ mavpin's core does not import the planner). At every control instant it
    over :attr:`MPCSettings.horizon` seconds, tracking the reference (a plan, or a hover at a
    target) with the minimum-torque term of the planner's objective;
 5. commands the rotor speeds the solution gives a motor time constant plus half a control period
-   ahead (the rotor-body speed loops lag their command by about ``T_m``), within their limits.
+   ahead (the rotor-body speed loops lag their command by about ``T_m``), within their limits,
+   and — for tilt, wing and arm joints, driven by joint accelerations in the planner's model —
+   the joint torques of the planned accelerations at the measured state (the hybrid dynamics of
+   the model, compiled with the stage code) plus the gyroscopic and Coriolis torques of spinning
+   rotor bodies on those joints, which the model's massless rotors leave out
+   (``RNEA(q, v, 0) − RNEA(q, v with the rotors at rest, 0)`` on the flown model).
 
 The model is the planner's (:class:`~optimal_control.plant.Plant` of the nominal vehicle, rotors
-massless): the plant it flies may differ (rotor bodies, a heavier vehicle, wind). Vehicles with
-actuated joints are refused for now (the MPC would need their torque commands; see
-``docs/optimal-control.md``), with the reason.
+massless, wings and body drag when the vehicle has them): the plant it flies may differ (rotor
+bodies, a heavier vehicle, wind). Bounds: the rotor speeds are constraints of every QP; joint
+positions and rates are held by the tracking terms only (the flight's limit check reports a
+breach). The disturbance estimate is a force: a torque the model misses (the gyroscopic moment of
+tilting rotor bodies on the body) leaves a slow offset.
 
 Statistics (:meth:`MPCController.statistics`): solve times per control instant (median, 99th
 percentile, max) [s], QP iterations, the share of instants whose speeds were at a bound.
@@ -125,10 +132,23 @@ class _ReferenceGrid:
                 cols = [names.index(r) for r in plant.rotor_names]
                 speeds = np.array([np.asarray(fn(t - float(traj.t[0])))[cols] for t in ts])
         g[:, 18 + 2 * rti.m:] = w_hover if speeds is None else speeds / rti.speed_scale
-        # after the end: hover at the last pose, at rest
+        m = rti.m
+        names = list(traj.joint_names)
+        for k, j in enumerate(plant.joints):  # joints by name (missing ones: neutral, at rest)
+            if j.name in names:
+                i = names.index(j.name)
+                iq = 7 + sum(traj.joint_nq[:i])
+                g[:, 18 + k] = s.q[:, iq] if traj.joint_nq[i] == 1 else np.arctan2(s.q[:, iq + 1], s.q[:, iq])
+                g[:, 18 + m + k] = s.v[:, 6 + i]
+        # after the end: hover at the last pose and joint positions, at rest
         end = g[-1].copy()
         end[12:18] = 0.0
-        end[18 + 2 * rti.m:] = w_hover
+        end[18 + m:18 + 2 * m] = 0.0
+        R_end = end[0:9].reshape(3, 3, order="F")
+        try:
+            end[18 + 2 * m:] = np.asarray(plant.hover_speeds(end[18:18 + m] if m else None, R_end), float) / rti.speed_scale
+        except ValueError:  # no hover there (a wing-borne end): keep the last speeds
+            pass
         self.grid = np.vstack([g, end[None, :]])
 
     def at(self, times) -> np.ndarray:
@@ -155,9 +175,22 @@ class MPCController:
         lumped = vehicle if not vehicle.body_rotors else load_vehicle(str(vehicle.source), rotors="lumped",
                                                                     drag=vehicle.drag)
         plant = Plant.from_vehicle(lumped)
-        if plant.joints:
-            raise PlantError(f"vehicle {vehicle.name!r} has actuated joints {list(plant.joint_names)}: the MPC "
-                             "controls rigid vehicles (rotor speeds) for now; fly it with --controller se3")
+        body = {j.name: j for j in vehicle.joints}
+        m_ = vehicle.model
+        missing = [j.name for j in plant.joints if j.name not in body]
+        if missing:
+            raise PlantError(f"vehicle {vehicle.name!r}: joints {missing} of its planning model are not in the "
+                             "flown model")
+        # measured joints (Pinocchio q, v of the flown vehicle) and the order of the command's torques
+        self._joint_q = [(body[j.name].idx_q, body[j.name].nq) for j in plant.joints]
+        self._joint_v = np.array([body[j.name].idx_v for j in plant.joints], dtype=int)
+        others = [j.name for j in vehicle.joints if j.role != "rotor"]
+        self._others_v = np.array([body[name].idx_v for name in others], dtype=int)
+        self._spin_v = np.array([m_.joints[r.joint_id].idx_v for r in vehicle.rotors if r.joint_id is not None]
+                                if plant.joints else [], dtype=int)
+        self._pin_data = vehicle.model.createData()
+        self._torque_order = np.array([plant.joint_names.index(name) for name in others], dtype=int) \
+            if plant.joints else None
         self.vehicle, self.plant, self.reference = vehicle, plant, reference
         self.h = st.horizon / st.N
         self.rti = RTI(plant, make_objective("min_torque", plant), st.N, self.h, st.weights, st.integrator)
@@ -165,8 +198,9 @@ class MPCController:
         self.grid = _ReferenceGrid(self.rti, reference)
         n, N = plant.n_rotors, st.N
         self.sc = self.rti.speed_scale
-        self.lo = np.asarray(plant.speed_min, float) / self.sc
-        self.hi = np.asarray(plant.speed_max, float) * (1.0 - 0.005) / self.sc
+        mj = plant.n_joints
+        self.lo = np.concatenate([np.asarray(plant.speed_min, float) / self.sc, np.full(mj, -np.inf)])
+        self.hi = np.concatenate([np.asarray(plant.speed_max, float) * (1.0 - 0.005) / self.sc, np.full(mj, np.inf)])
         self._lo_all, self._hi_all = np.tile(self.lo, N), np.tile(self.hi, N)
         # measured rotor speeds: rotor bodies' joint velocities (vehicle.rotors order = plant order)
         m = vehicle.model
@@ -187,7 +221,7 @@ class MPCController:
         self._last_t = None
         self._period = None
         self._last_cmd = None
-        self._active = np.zeros(N * n, np.int8)
+        self._active = np.zeros(N * (n + self.plant.n_joints), np.int8)
         self.solve_times: list[float] = []
         self.qp_iterations: list[int] = []
         self.at_bound: list[bool] = []
@@ -204,6 +238,13 @@ class MPCController:
         for i, iv in enumerate(self._rotor_v):
             if iv is not None:
                 v[iv[0]] = iv[1] * g[18 + 2 * self.plant.n_joints + i] * self.sc
+        for k, (iq, nq) in enumerate(self._joint_q):
+            if nq == 1:
+                q[iq] = g[18 + k]
+            else:
+                q[iq:iq + 2] = np.cos(g[18 + k]), np.sin(g[18 + k])
+        if self.plant.n_joints:
+            v[self._joint_v] = g[18 + self.plant.n_joints:18 + 2 * self.plant.n_joints]
         self.reset()
         for k in range(2):
             self(0.005 * k, q, v)
@@ -218,7 +259,12 @@ class MPCController:
         g[9:12] = q[0:3]
         g[12:18] = motion_from_pin(v[0:6])
         w = np.array([w_last[i] if iv is None else iv[1] * v[iv[0]] for i, iv in enumerate(self._rotor_v)])
-        g[18:] = w / self.sc
+        mj = self.plant.n_joints
+        for k, (iq, nq) in enumerate(self._joint_q):
+            g[18 + k] = q[iq] if nq == 1 else np.arctan2(q[iq + 1], q[iq])
+        if mj:
+            g[18 + mj:18 + 2 * mj] = v[self._joint_v]
+        g[18 + 2 * mj:] = w / self.sc
         return g, R
 
     def _shift(self, frac: float):
@@ -248,7 +294,8 @@ class MPCController:
         refs = self.grid.at(t + self.h * np.arange(N + 1))
         self.G = refs.copy()
         self.G[0] = g
-        self.U = refs[1:, 18:18 + self.plant.n_rotors].copy()
+        mj = self.plant.n_joints
+        self.U = np.hstack([refs[1:, 18 + 2 * mj:], np.zeros((N, mj))])
 
     # -- control ------------------------------------------------------------------------
     def __call__(self, t: float, q, v):
@@ -261,7 +308,8 @@ class MPCController:
     def _step(self, t: float, q, v):
         st, rti = self.settings, self.rti
         n, N = self.plant.n_rotors, rti.N
-        w_last = self._last_cmd if self._last_cmd is not None else self.grid.at(np.array([t]))[0, 18:] * self.sc
+        w_last = self._last_cmd if self._last_cmd is not None else \
+            self.grid.at(np.array([t]))[0, 18 + 2 * self.plant.n_joints:] * self.sc
         g, R = self.measured(np.asarray(q, float), np.asarray(v, float), w_last)
         if self.G is None:
             self._start(t, g)
@@ -294,7 +342,8 @@ class MPCController:
         # period is the last interval between calls (before the second call: 5 ms, 200 Hz)
         period = self._period or 0.005
         lead = st.motor_time_constant + 0.5 * period
-        w0 = self.G[0, 18:18 + n]
+        mj = self.plant.n_joints
+        w0 = self.G[0, 18 + 2 * mj:18 + 2 * mj + n]
         w_cmd = w0 + (self.U[0, 0:n] - w0) * min(lead / self.h, 1.0)
         speeds = np.clip(w_cmd * self.sc, self._wlo, self._whi)
         # prediction of the world velocity at the next instant, for the disturbance estimate
@@ -308,7 +357,26 @@ class MPCController:
         sat = bool(np.any(self._active != 0))
         self.qp_iterations.append(its)
         self.at_bound.append(sat)
-        return Command(speeds, None, sat)
+        torques = None
+        if mj:  # the torques that give the planned joint accelerations at the measured state
+            tau = rti.joint_torques(self.G[0], self.U[0], t)[self._torque_order]
+            torques = tau + self._gyroscopic(np.asarray(q, float), np.asarray(v, float))
+        return Command(speeds, torques, sat)
+
+    def _gyroscopic(self, q, v) -> np.ndarray:
+        """Torques on the non-rotor joints from the spin of rotor bodies (gyroscopic and Coriolis
+        terms, ``RNEA(q, v, 0) − RNEA(q, v with the rotors at rest, 0)`` on the flown model): what
+        the planner's massless rotors leave out; zero without rotor bodies."""
+        if self._spin_v.size == 0:
+            return 0.0
+        import pinocchio as pin
+
+        model, data = self.vehicle.model, self._pin_data
+        z = np.zeros(model.nv)
+        full = pin.rnea(model, data, q, v, z)[self._others_v].copy()
+        still = v.copy()
+        still[self._spin_v] = 0.0
+        return full - pin.rnea(model, data, q, still, z)[self._others_v]
 
     def _retract(self, dX):
         """Full step on the group at nodes 1..N (node 0 is the measurement)."""

@@ -108,6 +108,9 @@ class RTI:
         self.ng = 18 + self.nz
         self.weights = weights
         self.speed_scale = self.model.speed_scale
+        if plant.joints and not self.model.acceleration_control:
+            raise ValueError(f"plant {plant.name!r}: joints driven by {plant.actuation!r}; the real-time iterations "
+                             "command joint accelerations (actuation 'acceleration' or 'servo')")
         kappa = np.asarray(plant.drag_torque if objective.name != "min_thrust2" else plant.thrust, dtype=float)
         self.torque_scale = kappa / max(float(np.mean(kappa)), 1e-300)
         self._build_functions()
@@ -165,12 +168,21 @@ class RTI:
         rN = self._residuals(Rk @ lie.cayley3(xi[0:3]), pk + xi[3:6], V, z, ref, WN, False)
         self.terminal = ca.Function("rti_terminal", [x, c, ref, WN], [d(rN), d(ca.jacobian(rN, x))],
                                     ["x", "c", "ref", "W"], ["r", "J"])
+        # the joint torques [N·m or N] that give the commanded joint accelerations at a node (the
+        # hybrid dynamics, thesis eq. 3.1.12): what a controller sends to the joints' motors
+        if m:
+            th, thd = z[0:m], z[m:2 * m]
+            _, tau = self.plant.hybrid(Rk @ lie.cayley3(xi[0:3]), V, th, thd, self.speed_scale * w_,
+                                       ca.DM(M.tau_scale) * u[n:nu], p_sb=pk + xi[3:6], t=tk)
+        else:
+            tau = ca.DM.zeros(0)
+        self.torques = ca.Function("rti_torques", [x, c, u, tk], [d(tau)], ["x", "c", "u", "t"], ["tau"])
 
     # -- numeric ---------------------------------------------------------------------
     def functions(self) -> list[ca.Function]:
         """The stage linearisation mapped over the ``N`` stages and the terminal residuals (dense
         outputs): what is compiled."""
-        return [self.stage.map(f"rti_lin_N{self.N}", "serial", self.N, [], []), self.terminal]
+        return [self.stage.map(f"rti_lin_N{self.N}", "serial", self.N, [], []), self.terminal, self.torques]
 
     def load(self, compiled=True) -> str:
         """Make the numeric functions: compiled to C once per plant, ``N`` and code (cached like
@@ -196,7 +208,7 @@ class RTI:
         self._bind(*fns)
         return status
 
-    def _bind(self, lin, term):
+    def _bind(self, lin, term, torques):
         """Numpy buffers bound to the functions' inputs and outputs (no conversion per call)."""
         N, nx, nu, ng, nz = self.N, self.nx, self.nu, self.ng, self.nz
         nr = lin.size1_out(3)
@@ -211,6 +223,7 @@ class RTI:
             self._lin_buf.set_res(i, memoryview(a))
         self._tin = [np.zeros(nx), np.zeros(12), np.zeros(ng), np.zeros(12 + nz)]
         self._tout = [np.zeros(term.nnz_out(i)) for i in range(term.n_out())]
+        self._torques = torques
         self._term_buf, self._term = term.buffer()
         for i, a in enumerate(self._tin):
             self._term_buf.set_arg(i, memoryview(a))
@@ -228,6 +241,11 @@ class RTI:
         self._chunks = [(a, min(a + step, N)) for a in range(0, N, step)]
         self._wrun = self.weight_vector(True)
         self._wterm = self.weight_vector(False)
+
+    def joint_torques(self, g, u, t) -> np.ndarray:
+        """Joint torques (m,) that give the joint accelerations of control ``u`` at node ``g``."""
+        x = np.concatenate([np.zeros(6), g[12:]])
+        return np.asarray(self._torques(x, g[0:12], u, t)).ravel()
 
     def linearise(self, G, U, t0, a_dist, refs):
         """Evaluate the stage linearisations at the iterate ``G`` (N+1, ng), ``U`` (N, nu):

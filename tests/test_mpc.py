@@ -14,7 +14,7 @@ from mavpin.simulation import hover_initial_condition
 from mavpin.wind import OneMinusCosineGust
 from optimal_control.boxqp import ACTIVE_SET_STEPS, _interior_point, solve_box_qp
 from optimal_control.mpc import MPCController
-from optimal_control.plant import PlantError, load_plant
+from optimal_control.plant import load_plant
 from optimal_control.problem import make_objective
 from optimal_control.rti import RTI
 
@@ -188,10 +188,27 @@ def test_mpc_flies_to_a_target_on_other_vehicle_classes(name):
     assert np.all(res.commanded <= mpc._whi + 1e-9) and np.all(res.commanded >= mpc._wlo - 1e-9)
 
 
-def test_mpc_refuses_a_vehicle_with_joints_naming_them():
-    veh = mavpin.load_vehicle("tiltrotor")
-    with pytest.raises(PlantError, match="tilt1_joint.*se3"):
-        MPCController(veh, FixedTarget([0, 0, 1]))
+@pytest.mark.parametrize("name, rotors", [("quad_arm", "bodies"), ("tiltrotor", "lumped")])
+def test_mpc_flies_vehicles_with_joints(name, rotors):
+    """An arm and four tilt joints: joint accelerations in the QP, joint torques by the model's
+    hybrid dynamics at the measured state (plus the rotor bodies' gyroscopic torques)."""
+    veh = mavpin.load_vehicle(name, rotors=rotors)
+    mpc = MPCController(veh, FixedTarget([0.3, 0.2, 0.3]), N=10)
+    ic = hover_initial_condition(veh)
+    res = run_closed_loop(veh, 3.0, mpc, q0=ic["q0"], v0=ic["v0"], engine="compiled")
+    assert res.success and not res.run.violations
+    assert res.tracking()["final_position_error_m"] < 0.01
+    assert mpc.rti.m == len(mpc.plant.joints) > 0
+
+
+def test_mpc_refuses_joints_it_cannot_command():
+    plant_vehicle = mavpin.load_vehicle("tiltrotor")
+    from optimal_control.plant import Plant
+
+    plant = Plant.from_vehicle(mavpin.load_vehicle("tiltrotor", rotors="lumped")).with_actuation("torque")
+    with pytest.raises(ValueError, match="torque.*acceleration"):
+        RTI(plant, make_objective("min_torque", plant), 5, 0.1)
+    assert plant_vehicle.n_rotors == 4
 
 
 def test_cli_fly_mpc_reports_solve_times(capsys):
