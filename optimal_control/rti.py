@@ -142,32 +142,38 @@ class RTI:
     def _build_functions(self):
         nx, nu, nz, ng, m, n = self.nx, self.nu, self.nz, self.ng, self.m, self.n
         M = self.model
-        x = ca.SX.sym("x", nx)  # chart state (ξ, V, z) at node k
-        c = ca.SX.sym("c", 12)  # chart centre of node k: vec R_k, p_k
+        # node k as stored, g = (vec R_k, p_k, V, z); the derivatives are taken with respect to the
+        # chart state x = (ξ, V, z) about it and evaluated at ξ = 0
+        cR, cp = ca.SX.sym("R", 9), ca.SX.sym("p", 3)
+        xi, V, z = ca.SX.sym("xi", 6), ca.SX.sym("V", 6), ca.SX.sym("z", nz)
+        g, x = ca.vertcat(cR, cp, V, z), ca.vertcat(xi, V, z)
         g1 = ca.SX.sym("g1", ng)  # node k + 1
         u = ca.SX.sym("u", nu)
         tk, h = ca.SX.sym("t"), ca.SX.sym("h")
         ref = ca.SX.sym("ref", ng)
         nr = self.nr = 12 + 2 * m + 2 * n + m
         W = ca.SX.sym("W", nr)
-        Rk, pk = ca.reshape(c[0:9], 3, 3), c[9:12]
+        Rk, pk = ca.reshape(cR, 3, 3), cp
         Rk1, pk1, Vk1, zk1 = ca.reshape(g1[0:9], 3, 3), g1[9:12], g1[12:18], g1[18:ng]
-        xi, V, z = x[0:6], x[6:12], x[12:nx]
         w_ = z[2 * m:2 * m + n]
         uu = ca.vertcat((u[0:n] - w_) / h, u[n:nu])
         xi_n, V_n, z_n, _ = M._step_so3xr3_cayley(xi, V, z, uu, _chart_params(Rk, pk, Rk1, pk1, tk), h / M.steps)
         gap = ca.vertcat(xi_n, V_n - Vk1, z_n - zk1)
         r = self._residuals(Rk @ lie.cayley3(xi[0:3]), pk + xi[3:6], V, z, ref, W, True, u, h)
         d = ca.densify
-        self.stage = ca.Function("rti_stage", [x, c, g1, u, tk, h, M._a_dist, ref, W],
-                                 [d(gap), d(ca.jacobian(gap, x)), d(ca.jacobian(gap, u)), d(r), d(ca.jacobian(r, x)),
-                                  d(ca.jacobian(r, u))],
-                                 ["x", "c", "g1", "u", "t", "h", "a", "ref", "W"],
+
+        def at_node(*exprs):  # ξ = 0: the linearisation point is the node itself
+            return [d(e) for e in ca.substitute(list(exprs), [xi], [ca.DM.zeros(6)])]
+
+        self.stage = ca.Function("rti_stage", [g, g1, u, tk, h, M._a_dist, ref, W],
+                                 at_node(gap, ca.jacobian(gap, x), ca.jacobian(gap, u), r, ca.jacobian(r, x),
+                                         ca.jacobian(r, u)),
+                                 ["g", "g1", "u", "t", "h", "a", "ref", "W"],
                                  ["gap", "A", "B", "r", "Jx", "Ju"])
         WN = ca.SX.sym("W", 12 + nz)
         rN = self._residuals(Rk @ lie.cayley3(xi[0:3]), pk + xi[3:6], V, z, ref, WN, False)
-        self.terminal = ca.Function("rti_terminal", [x, c, ref, WN], [d(rN), d(ca.jacobian(rN, x))],
-                                    ["x", "c", "ref", "W"], ["r", "J"])
+        self.terminal = ca.Function("rti_terminal", [g, ref, WN], at_node(rN, ca.jacobian(rN, x)),
+                                    ["g", "ref", "W"], ["r", "J"])
         # the joint torques [N·m or N] that give the commanded joint accelerations at a node (the
         # hybrid dynamics, thesis eq. 3.1.12): what a controller sends to the joints' motors
         if m:
@@ -176,7 +182,7 @@ class RTI:
                                        ca.DM(M.tau_scale) * u[n:nu], p_sb=pk + xi[3:6], t=tk)
         else:
             tau = ca.DM.zeros(0)
-        self.torques = ca.Function("rti_torques", [x, c, u, tk], [d(tau)], ["x", "c", "u", "t"], ["tau"])
+        self.torques = ca.Function("rti_torques", [g, u, tk], at_node(tau), ["g", "u", "t"], ["tau"])
 
     # -- numeric ---------------------------------------------------------------------
     def functions(self) -> list[ca.Function]:
@@ -209,26 +215,29 @@ class RTI:
         return status
 
     def _bind(self, lin, term, torques):
-        """Numpy buffers bound to the functions' inputs and outputs (no conversion per call)."""
+        """Numpy buffers bound to the functions' inputs and outputs (no conversion per call): the
+        constant inputs (``h``, weights) once, the time and disturbance per call, the iterate's own
+        arrays (nodes, controls, reference) rebound per call (:meth:`linearise`)."""
         N, nx, nu, ng, nz = self.N, self.nx, self.nu, self.ng, self.nz
-        nr = lin.size1_out(3)
-        self.nr = nr
-        shapes_in = [(N, nx), (N, 12), (N, ng), (N, nu), (N, 1), (N, 1), (N, 3), (N, ng), (N, nr)]
-        self._in = [np.zeros(s) for s in shapes_in]
+        nr = self.nr
+        self._t = np.zeros(N)
+        self._h = np.full(N, self.h)
+        self._a = np.zeros((N, 3))
+        self._W = np.tile(self.weight_vector(True) * np.sqrt(self.h), (N, 1))
         self._out = [np.zeros(lin.nnz_out(i)) for i in range(lin.n_out())]
         self._lin_buf, self._lin = lin.buffer()
-        for i, a in enumerate(self._in):
+        for i, a in ((3, self._t), (4, self._h), (5, self._a), (7, self._W)):
             self._lin_buf.set_arg(i, memoryview(a.reshape(-1)))
         for i, a in enumerate(self._out):
             self._lin_buf.set_res(i, memoryview(a))
-        self._tin = [np.zeros(nx), np.zeros(12), np.zeros(ng), np.zeros(12 + nz)]
+        self._wt = self.weight_vector(False)
         self._tout = [np.zeros(term.nnz_out(i)) for i in range(term.n_out())]
         self._torques = torques
         self._term_buf, self._term = term.buffer()
-        for i, a in enumerate(self._tin):
-            self._term_buf.set_arg(i, memoryview(a))
+        self._term_buf.set_arg(2, memoryview(self._wt))
         for i, a in enumerate(self._tout):
             self._term_buf.set_res(i, memoryview(a))
+        self._bound = ()
         # S_k with a last row e_0ᵀ (the constant 1 of the free response); S_0 = 0 (Δx_0 = 0); the
         # columns right of B_k stay 0
         self._S = np.zeros((N + 1, nx + 1, 1 + N * nu))
@@ -239,30 +248,27 @@ class RTI:
         self._Gram = np.zeros((1 + N * nu, 1 + N * nu))
         step = max(1, -(-N // 5))  # five blocks of stages: a third of the products, few numpy calls
         self._chunks = [(a, min(a + step, N)) for a in range(0, N, step)]
-        self._wrun = self.weight_vector(True)
-        self._wterm = self.weight_vector(False)
+        self._tk = self.h * np.arange(N)
 
     def joint_torques(self, g, u, t) -> np.ndarray:
         """Joint torques (m,) that give the joint accelerations of control ``u`` at node ``g``."""
-        x = np.concatenate([np.zeros(6), g[12:]])
-        return np.asarray(self._torques(x, g[0:12], u, t)).ravel()
+        return np.asarray(self._torques(g, u, t)).ravel()
 
     def linearise(self, G, U, t0, a_dist, refs):
-        """Evaluate the stage linearisations at the iterate ``G`` (N+1, ng), ``U`` (N, nu):
-        returns ``(gap (N, nx), A (N, nx, nx), B (N, nx, nu), r (N, nr), Jx (N, nr, nx),
-        Ju (N, nr, nu), rN, JN)``."""
+        """Evaluate the stage linearisations at the iterate ``G`` (N+1, ng), ``U`` (N, nu) with
+        the reference ``refs`` (N+1, ng) (C-contiguous float arrays, read in place): returns
+        ``(gap (N, nx), A (N, nx, nx), B (N, nx, nu), r (N, nr), Jx (N, nr, nx), Ju (N, nr, nu),
+        rN, JN)`` (views of the output buffers, valid until the next call)."""
         N, nx, nu, nr = self.N, self.nx, self.nu, self.nr
-        x, c, g1, u, t, h, a, ref, W = self._in
-        x[:, 0:6] = 0.0
-        x[:, 6:] = G[:N, 12:]
-        c[:] = G[:N, 0:12]
-        g1[:] = G[1:]
-        u[:] = U
-        t[:, 0] = t0 + self.h * np.arange(N)
-        h[:] = self.h
-        a[:] = a_dist
-        ref[:] = refs[:N]
-        W[:] = self._wrun * np.sqrt(self.h)
+        G, U, refs = (np.ascontiguousarray(a, dtype=float) for a in (G, U, refs))
+        self._bound = (G, U, refs)  # the bound memory stays alive while the functions read it
+        b = self._lin_buf
+        b.set_arg(0, memoryview(G[:N].reshape(-1)))
+        b.set_arg(1, memoryview(G[1:].reshape(-1)))
+        b.set_arg(2, memoryview(U.reshape(-1)))
+        b.set_arg(6, memoryview(refs[:N].reshape(-1)))
+        np.add(self._tk, t0, out=self._t)
+        self._a[:] = a_dist
         self._lin()
         o = self._out
         gap = o[0].reshape(N, nx)
@@ -271,12 +277,9 @@ class RTI:
         r = o[3].reshape(N, nr)
         Jx = o[4].reshape(N, nx, nr).transpose(0, 2, 1)
         Ju = o[5].reshape(N, nu, nr).transpose(0, 2, 1)
-        xt, ct, rt, wt = self._tin
-        xt[0:6] = 0.0
-        xt[6:] = G[N, 12:]
-        ct[:] = G[N, 0:12]
-        rt[:] = refs[N]
-        wt[:] = self._wterm
+        tb = self._term_buf
+        tb.set_arg(0, memoryview(G[N]))
+        tb.set_arg(1, memoryview(refs[N]))
         self._term()
         rN = self._tout[0]
         JN = self._tout[1].reshape(nx, -1).T

@@ -108,30 +108,35 @@ def test_condensing_equals_the_stagewise_gauss_newton_qp(N):
 
 
 def test_linearisation_matches_finite_differences_of_the_step():
-    """The compiled stage's A, B are the Jacobians of its gap in the tangent chart (central
-    differences of the same function)."""
+    """The compiled stage's A, B are the Jacobians of its gap in the tangent chart of the node
+    (``R cay(r)``, ``p + s``; central differences of the same function)."""
     plant = load_plant("phantom2")
     rti = RTI(plant, make_objective("min_torque", plant), 2, 0.05)
     st = rti.stage
     rng = np.random.default_rng(3)
     R = lie.exp3(rng.normal(size=3) * 0.3)
-    x = np.concatenate([0.01 * rng.normal(size=6), 0.5 * rng.normal(size=6), 1 + 0.05 * rng.normal(size=4)])
-    c = np.concatenate([R.flatten(order="F"), rng.normal(size=3)])
-    g1 = np.concatenate([R.flatten(order="F"), c[9:12] + 0.01, np.zeros(6), np.ones(4)])
+    p, V, z = rng.normal(size=3), 0.5 * rng.normal(size=6), 1 + 0.05 * rng.normal(size=4)
+    g1 = np.concatenate([R.flatten(order="F"), p + 0.01, np.zeros(6), np.ones(4)])
     u = 1 + 0.05 * rng.normal(size=4)
-    args = [x, c, g1, u, 0.0, 0.05, np.array([0.1, -0.2, 0.3]), g1, np.ones(rti.nr)]
-    gap, A, B = (np.array(o) for o in st(*args)[:3])
+    rest = [0.0, 0.05, np.array([0.1, -0.2, 0.3]), g1, np.ones(rti.nr)]
+
+    def node(x):  # the node moved by chart coordinates x = (ξ, V, z)
+        return np.concatenate([(R @ lie.cayley3(x[0:3])).flatten(order="F"), p + x[3:6], V + x[6:12], z + x[12:]])
+
+    def gap(x, uu):
+        return np.array(st(node(x), g1, uu, *rest)[0]).ravel()
+
+    _, A, B = (np.array(o) for o in st(node(np.zeros(rti.nx)), g1, u, *rest)[:3])
     eps = 1e-6
     for j in range(rti.nx):
         e = np.zeros(rti.nx)
         e[j] = eps
-        d = (np.array(st(x + e, *args[1:])[0]) - np.array(st(x - e, *args[1:])[0])) / (2 * eps)
-        assert np.allclose(d.ravel(), A[:, j], rtol=1e-6, atol=1e-7)
+        assert np.allclose((gap(e, u) - gap(-e, u)) / (2 * eps), A[:, j], rtol=1e-6, atol=1e-7)
     for j in range(rti.nu):
         e = np.zeros(rti.nu)
         e[j] = eps
-        d = (np.array(st(*args[:3], u + e, *args[4:])[0]) - np.array(st(*args[:3], u - e, *args[4:])[0])) / (2 * eps)
-        assert np.allclose(d.ravel(), B[:, j], rtol=1e-6, atol=1e-7)
+        x0 = np.zeros(rti.nx)
+        assert np.allclose((gap(x0, u + e) - gap(x0, u - e)) / (2 * eps), B[:, j], rtol=1e-6, atol=1e-7)
 
 
 @pytest.fixture(scope="module")
