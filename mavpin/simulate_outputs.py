@@ -11,6 +11,7 @@ NPZ files are written by it (:meth:`SimulationResult.to_csv`, :meth:`SimulationR
 """
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -18,7 +19,7 @@ import pinocchio as pin
 
 from .description.vehicle import Vehicle
 from .dynamics.pinocchio_dynamics import motor_voltages
-from .spatial import force_from_pin, force_to_pin, motion_from_pin
+from .spatial import force_from_pin, force_to_pin, motion_from_pin, motions_from_pin
 from .state import pose_from_pin
 from .trajectory import Trajectory
 from .wind import wind_meta
@@ -295,6 +296,11 @@ def _fixed_rotor_geometry(vehicle) -> bool:
     return True
 
 
+def _hstack_rotations(T: np.ndarray) -> np.ndarray:
+    """The rotations of a stack (N, 4, 4) side by side, 3 × 3N (the argument of a mapped function)."""
+    return np.ascontiguousarray(T[:, :3, :3].transpose(1, 0, 2).reshape(3, -1))
+
+
 def _relative(T_a: np.ndarray, T_b: np.ndarray):
     """``(R, p)`` of ``T_a⁻¹ T_b`` for stacks (…, 4, 4) of rigid transforms: ``R = R_aᵀ R_b``,
     ``p = R_aᵀ (p_b − p_a)``."""
@@ -304,27 +310,30 @@ def _relative(T_a: np.ndarray, T_b: np.ndarray):
 
 def _kinematics(vehicle, q, v, joints, rotors: bool):
     """One pass of Pinocchio's forward kinematics over all output times (one workspace):
-    ``(T_sb (N, 4, 4), T_s,ri (N, n_rotors, 4, 4) or None, V (len(joints), N, 6), T_sj (len(joints),
-    N, 4, 4))`` — the body pose, the rotor frames (if ``rotors``), and the twist (thesis order, in
-    the joint's frame) and pose of each of ``joints``."""
+    ``(T_sb (N, 4, 4), T_s,ri (N, n_rotors, 4, 4) or None, {joint: V (N, 6)}, {joint: T_sj (N, 4, 4)})``
+    — the body pose, the rotor frames (if ``rotors``), and the twist (thesis order, in the joint's
+    frame) and pose of each of ``joints``."""
     m = vehicle.model
     N = len(q)
     data = m.createData()
+    joints = list(joints)
     T_sb = np.zeros((N, 4, 4))
     T_r = np.zeros((N, vehicle.n_rotors, 4, 4)) if rotors else None
-    V = np.zeros((len(joints), N, 6))
+    Vp = np.zeros((len(joints), N, 6))  # Pinocchio order (v, ω), converted at the end
     T = np.zeros((len(joints), N, 4, 4))
     fids = [r.frame_id for r in vehicle.rotors]
+    oMi, dv = data.oMi, data.v
     for k in range(N):
         pin.forwardKinematics(m, data, q[k], v[k])
-        T_sb[k] = data.oMi[1].homogeneous
+        T_sb[k] = oMi[1].homogeneous
         if rotors:
             for i, fid in enumerate(fids):
                 T_r[k, i] = pin.updateFramePlacement(m, data, fid).homogeneous
         for i, j in enumerate(joints):
-            V[i, k] = motion_from_pin(data.v[j])  # thesis order (ω, v)
-            T[i, k] = data.oMi[j].homogeneous
-    return T_sb, T_r, V, T
+            Vp[i, k] = dv[j].vector
+            T[i, k] = oMi[j].homogeneous
+    V = motions_from_pin(Vp)
+    return T_sb, T_r, {j: V[i] for i, j in enumerate(joints)}, {j: T[i] for i, j in enumerate(joints)}
 
 
 def _aero_in_body(vehicle, t, q, v, wind, kin=None, speeds_all=None) -> np.ndarray | None:
@@ -342,7 +351,7 @@ def _aero_in_body(vehicle, t, q, v, wind, kin=None, speeds_all=None) -> np.ndarr
     N = len(t)
     T_sb, _, V, T = kin if kin is not None else _kinematics(vehicle, q, v, joints, False)
     out = np.zeros((N, 6))
-    for i, j in enumerate(joints):
+    for j in joints:
         Vs, Rs, ps, ts = ca.SX.sym("V", 6), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("t")
         ws = ca.SX.sym("w", vehicle.n_rotors)
         try:
@@ -352,16 +361,16 @@ def _aero_in_body(vehicle, t, q, v, wind, kin=None, speeds_all=None) -> np.ndarr
             return None
         f = ca.Function("aero", [Vs, Rs, ps, ts, ws], [F]).map(N)
         W = (np.zeros((N, vehicle.n_rotors)) if speeds_all is None else speeds_all).T
-        F_k = np.asarray(f(V[i].T, np.hstack(list(T[i, :, :3, :3])), T[i, :, :3, 3].T,
+        F_k = np.asarray(f(V[j].T, _hstack_rotations(T[j]), T[j][:, :3, 3].T,
                            np.asarray(t, float)[None, :], W)).T
         # F_b = [Ad_{T_kb}]ᵀ F_k with T_kb = T_sk⁻¹ T_sb = (R, p): τ_b = Rᵀ(τ_k − p × f_k), f_b = Rᵀ f_k
-        R, pk = _relative(T[i], T_sb)
+        R, pk = _relative(T[j], T_sb)
         out[:, :3] += np.einsum("nji,nj->ni", R, F_k[:, :3] - np.cross(pk, F_k[:, 3:]))
         out[:, 3:] += np.einsum("nji,nj->ni", R, F_k[:, 3:])
     return out
 
 
-def _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr) -> dict:
+def _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr, kin=None) -> dict:
     """Add what the airflow adds to each airflow-dependent rotor's wrench (:mod:`mavpin.aero.rotor`)
     to ``wr`` (N, n_rotors, 6) in ``{b}``, thesis order, and return ``{rotor index: torque Q (N,)}``
     [N·m] of those rotors (the load a massless rotor's motor balances). Evaluated with one CasADi
@@ -379,12 +388,12 @@ def _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr) -> dict:
     w = as_wind(wind)
     index = {r.name: i for i, r in enumerate(vehicle.rotors)}
     joints = sorted({r.parent_joint_id for r in flow})
-    T_sb, _, V, T = _kinematics(vehicle, q, v, joints, False)
+    T_sb, _, V, T = kin if kin is not None else _kinematics(vehicle, q, v, joints, False)
     N = len(t)
     rho = vehicle.air_density
     out = {}
     for r in flow:
-        i, j = index[r.name], joints.index(r.parent_joint_id)
+        i, j = index[r.name], r.parent_joint_id
         args = [ca.SX.sym("w"), ca.SX.sym("V", 6), ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("t")]
 
         def loads(ws, Vs, Rs, ps, ts, o_wind=w):
@@ -394,19 +403,140 @@ def _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr) -> dict:
 
         try:
             f = ca.Function("flow", args, list(loads(*args))).map(N)
-            F_k, Q = f(speeds_all[:, i][None, :], V[j].T, np.hstack(list(T[j, :, :3, :3])), T[j, :, :3, 3].T,
+            F_k, Q = f(speeds_all[:, i][None, :], V[j].T, _hstack_rotations(T[j]), T[j][:, :3, 3].T,
                        np.asarray(t, float)[None, :])
             F_k, Q = np.asarray(F_k).T, np.asarray(Q).ravel()
         except (TypeError, ValueError, NotImplementedError, RuntimeError):
             F_k, Q = np.zeros((N, 6)), np.zeros(N)
             for k in range(N):
-                Fk, Qk = loads(float(speeds_all[k, i]), V[j, k], T[j, k, :3, :3], T[j, k, :3, 3].copy(), float(t[k]))
+                Fk, Qk = loads(float(speeds_all[k, i]), V[j][k], T[j][k, :3, :3], T[j][k, :3, 3].copy(), float(t[k]))
                 F_k[k], Q[k] = np.asarray(Fk, float).ravel(), float(Qk)
         R, pk = _relative(T[j], T_sb)
         wr[:, i, :3] += np.einsum("nji,nj->ni", R, F_k[:, :3] - np.cross(pk, F_k[:, 3:]))
         wr[:, i, 3:] += np.einsum("nji,nj->ni", R, F_k[:, 3:])
         out[i] = Q
     return out
+
+
+_OUTPUT_FUNCTIONS: dict = {}
+
+
+def _compiled_outputs(vehicle, t, q, v, speeds_all, wind, has_aero: bool, fixed: bool):
+    """The airflow outputs of every output time from one compiled function of the closed form
+    (:class:`~mavpin.dynamics.recursive.TreeDynamics` kinematics, the same wing, body-drag and
+    rotor-airflow hooks as :func:`_aero_in_body` and :func:`_rotor_flow`), mapped over the times:
+    ``(aero (N, 6) or None, {rotor index: (wrench added in {b} (N, 6), torque (N,))},
+    T_b,ri (N, n_rotors, 4, 4) or None)``; ``None`` when it cannot be made (a wind the generated
+    code cannot express, no C compiler): the callers then take the Pinocchio loop. The library is
+    built once per vehicle and wind (cached like the compiled simulation step)."""
+    import casadi as ca
+
+    from .compiled_step import CompilerMissing, _build, _flags
+    from .wind import as_wind
+
+    w = as_wind(wind)
+    names = {r.name for r in vehicle.flow_rotors}
+    flow = [i for i, r in enumerate(vehicle.rotors) if r.name in names]
+    if not (has_aero or flow or not fixed):
+        return None
+    key = (id(vehicle), id(vehicle.model), None if w.velocity is None else tuple(np.ravel(w.velocity)), w.function,
+           has_aero, fixed)
+    hit = _OUTPUT_FUNCTIONS.get(key)
+    if hit is None or hit[0] is not vehicle:
+        try:
+            fn = _outputs_function(vehicle, w, has_aero, fixed, flow)
+            with tempfile.TemporaryDirectory(prefix="mavpin-out-gen-") as tmp:
+                gen = ca.CodeGenerator("outputs.c", {"with_header": False, "casadi_real": "double",
+                                                     "casadi_int": "long long int"})
+                gen.add(fn)
+                gen.generate(tmp + "/")
+                source = open(tmp + "/outputs.c").read()
+            lib = _build(source, _flags(), ("-lm",), "outputs")
+            ext = ca.external(fn.name(), str(lib))
+        except (TypeError, ValueError, NotImplementedError, RuntimeError, CompilerMissing):
+            _OUTPUT_FUNCTIONS[key] = (vehicle, None, flow, None)  # not again for this vehicle and wind
+            return None
+        if len(_OUTPUT_FUNCTIONS) > 16:
+            _OUTPUT_FUNCTIONS.clear()
+        hit = _OUTPUT_FUNCTIONS[key] = (vehicle, ext, flow, None)
+    _, ext, flow, _ = hit
+    if ext is None:
+        return None
+    N = len(t)
+    mapped = ext.map(N) if hit[3] is None or hit[3][0] != N else hit[3][1]
+    _OUTPUT_FUNCTIONS[key] = (*hit[:3], (N, mapped))
+    # the mapped function reads and writes numpy memory directly (columns = output times)
+    ins = [np.ascontiguousarray(a, dtype=float) for a in (q, v, np.asarray(t, float), speeds_all)]
+    outs = [np.zeros((N, mapped.size1_out(i))) for i in range(mapped.n_out())]
+    buf, evaluate = mapped.buffer()
+    for i, a in enumerate(ins):
+        buf.set_arg(i, memoryview(a.reshape(-1)))
+    for i, a in enumerate(outs):
+        buf.set_res(i, memoryview(a.reshape(-1)))
+    evaluate()
+    aero = outs[0] if has_aero else None
+    flows = {i: (outs[1][:, 6 * k:6 * k + 6], outs[2][:, k]) for k, i in enumerate(flow)}
+    T_br = None
+    if not fixed:
+        X = outs[3].reshape(N, vehicle.n_rotors, 12)
+        T_br = np.zeros((N, vehicle.n_rotors, 4, 4))
+        T_br[..., :3, :3] = X[..., 0:9].reshape(N, vehicle.n_rotors, 3, 3).transpose(0, 1, 3, 2)
+        T_br[..., :3, 3] = X[..., 9:12]
+        T_br[..., 3, 3] = 1.0
+    return aero, flows, T_br
+
+
+def _outputs_function(vehicle, wind, has_aero: bool, fixed: bool, flow):
+    """The CasADi function of :func:`_compiled_outputs`: ``(q, v, t, speeds) -> (aero (6), flow
+    wrenches (6 per airflow rotor), flow torques, vec R and p of every rotor frame in {b})``."""
+    import casadi as ca
+
+    from .aero.hooks import aero_wrench_on_joint, frame_motion, rotor_flow_closed_form
+    from .aero.rotor import rotor_loads
+    from .dynamics.recursive import TreeDynamics
+
+    m = vehicle.model
+    tree = TreeDynamics.from_vehicle(vehicle)
+    qs, vs, ts, ws = ca.SX.sym("q", m.nq), ca.SX.sym("v", m.nv), ca.SX.sym("t"), ca.SX.sym("w", vehicle.n_rotors)
+    st = tree.state_from_pin(qs, vs)
+    R_sb, p_sb = st["R_sb"], st["p_sb"]
+    T_b, V = tree.kinematics(st["theta"], st["theta_dot"], st["V_b"])
+    speeds = [ws[k] for k in range(vehicle.n_rotors)]
+
+    def pose(j):  # world pose of joint j's frame: R_s, p_s
+        c = j - 1
+        return R_sb @ T_b[c][0:3, 0:3], p_sb + R_sb @ T_b[c][0:3, 3]
+
+    def in_body(j, F):  # a wrench at joint j's frame, in {b}: f_b = R_bc f, τ_b = R_bc τ + p_bc × f_b
+        c = j - 1
+        R, p = T_b[c][0:3, 0:3], T_b[c][0:3, 3]
+        f = R @ F[3:6]
+        return ca.vertcat(R @ F[0:3] + ca.cross(p, f), f)
+
+    aero = ca.SX.zeros(6)
+    if has_aero:
+        for j in sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)}):
+            R_s, p_s = pose(j)
+            aero = aero + in_body(j, aero_wrench_on_joint(vehicle, j, V[j - 1], R_s, p_s, wind=wind, t=ts,
+                                                          rotors=False, speeds=speeds))
+    fw, fq = [], []
+    for i in flow:
+        r = vehicle.rotors[i]
+        j = r.parent_joint_id
+        R_s, p_s = pose(j)
+        fw.append(in_body(j, rotor_flow_closed_form(r, speeds[i], V[j - 1], R_s, p_s,
+                                                    air_density=vehicle.air_density, wind=wind, t=ts)))
+        V_r, wind_r = frame_motion(V[j - 1], R_s, p_s, r.placement, wind, ts)
+        fq.append(rotor_loads(r, speeds[i], V_r, wind_r, air_density=vehicle.air_density)["torque"])
+    frames = []
+    if not fixed:
+        for r in vehicle.rotors:
+            f = m.frames[r.frame_id]
+            T = T_b[f.parentJoint - 1] @ ca.DM(np.asarray(f.placement.homogeneous))
+            frames += [ca.vec(T[0:3, 0:3]), T[0:3, 3]]
+    return ca.Function("mavpin_outputs", [qs, vs, ts, ws],
+                       [aero, ca.vertcat(*fw) if fw else ca.SX.zeros(0), ca.vertcat(*fq) if fq else ca.SX.zeros(0),
+                        ca.vertcat(*frames) if frames else ca.SX.zeros(0)])
 
 
 def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_all, tau_all,
@@ -431,10 +561,18 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
             kin += 1
     n_rot = vehicle.n_rotors
     fixed = _fixed_rotor_geometry(vehicle)
-    aero_joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)}) if has_aero else []
-    kin = _kinematics(vehicle, q, v, aero_joints, not fixed) if (has_aero or not fixed) else None
+    compiled = _compiled_outputs(vehicle, t, q, v, speeds_all, wind, has_aero, fixed)
+    kin = None
+    if compiled is None:
+        aero_joints = sorted({x.parent_joint_id for x in (*vehicle.wings, *vehicle.body_drag)}) if has_aero else []
+        flow_joints = sorted({r.parent_joint_id for r in vehicle.flow_rotors})
+        # one pass of the kinematics for the wings, body drag, airflow rotors and moving rotor frames
+        kin = _kinematics(vehicle, q, v, sorted(set(aero_joints) | set(flow_joints)), not fixed) \
+            if (has_aero or flow_joints or not fixed) else None
     if fixed:
         T = np.array([P.homogeneous for P in rotor_poses_in_body(vehicle)])[None]  # (1, n_rot, 4, 4)
+    elif compiled is not None:
+        T = compiled[2]
     else:
         T_s = kin[1]
         R_, p_ = _relative(np.broadcast_to(kin[0][:, None], T_s.shape), T_s)  # T_b,ri = T_sb⁻¹ T_s,ri
@@ -447,14 +585,22 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
         tau_b = np.einsum("...ij,...j->...i", R, np.broadcast_to(C[:, :3], R.shape[:-1])) + np.cross(pos, f_b)
         cols = np.concatenate([tau_b, f_b], axis=-1)  # (1 or N, n_rot, 6): [Ad_{T_ri,b}]ᵀ C_i
         wr[:] = cols * (speeds_all ** 2)[:, :, None]
-    if has_aero:
-        a = _aero_in_body(vehicle, t, q, v, wind, kin)
-        if a is None:
-            for k in range(N):
-                aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k], w)
-        else:
-            aero[:] = a
-    flow_torque = _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr)
+    if compiled is not None:
+        if has_aero:
+            aero[:] = compiled[0]
+        flow_torque = {}
+        for i, (F_b, Q) in compiled[1].items():
+            wr[:, i] += F_b
+            flow_torque[i] = Q
+    else:
+        if has_aero:
+            a = _aero_in_body(vehicle, t, q, v, wind, kin)
+            if a is None:
+                for k in range(N):
+                    aero[k] = _aero_wrench_b(vehicle, q[k], v[k], wind, t[k], w)
+            else:
+                aero[:] = a
+        flow_torque = _rotor_flow(vehicle, t, q, v, speeds_all, wind, wr, kin)
     for i, r in enumerate(vehicle.rotors):
         w = speeds_all[:, i]
         if r.joint_id is not None:

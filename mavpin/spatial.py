@@ -22,7 +22,7 @@ import pinocchio as pin
 from mavpin.backend import ops
 
 __all__ = [
-    "motion_to_pin", "motion_from_pin", "force_to_pin", "force_from_pin",
+    "motion_to_pin", "motion_from_pin", "motions_from_pin", "force_to_pin", "force_from_pin",
     "inertia_to_pin", "inertia_from_pin", "se3_to_matrix", "se3_from_matrix",
     "operator_to_pin", "operator_from_pin",
 ]
@@ -63,6 +63,15 @@ force_to_pin = _half_swap("force_to_pin", "F", None, """Wrench ``F = (τ, f)`` (
     ``(f, τ)`` in Pinocchio order (same frame).""")
 force_from_pin = _half_swap("force_from_pin", "f6", pin.Force, """Pinocchio ``(f, τ)`` 6-vector or
     ``pin.Force`` → wrench ``F = (τ, f)`` (thesis order).""")
+
+
+def motions_from_pin(X):
+    """:func:`motion_from_pin` of a stack: numpy array (…, 6) of Pinocchio ``(v, ω)`` → (…, 6)
+    twists ``(ω, v)`` (thesis order)."""
+    X = np.asarray(X, dtype=float)
+    if X.shape[-1:] != (6,):
+        raise ValueError(f"motions_from_pin(X): expected a last axis of 6, got shape {X.shape}")
+    return np.concatenate([X[..., 3:6], X[..., 0:3]], axis=-1)
 
 
 def operator_to_pin(A):
