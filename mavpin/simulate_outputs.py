@@ -435,14 +435,15 @@ def _compiled_outputs(vehicle, t, q, v, speeds_all, wind, has_aero: bool, fixed:
     from .wind import as_wind
 
     w = as_wind(wind)
+    has_aero, fixed = bool(has_aero), bool(fixed)
     names = {r.name for r in vehicle.flow_rotors}
     flow = [i for i, r in enumerate(vehicle.rotors) if r.name in names]
     if not (has_aero or flow or not fixed):
         return None
-    key = (id(vehicle), id(vehicle.model), None if w.velocity is None else tuple(np.ravel(w.velocity)), w.function,
-           has_aero, fixed)
+    key = (id(vehicle), id(vehicle.model), None if w.velocity is None else tuple(np.ravel(w.velocity).tolist()),
+           id(w.function), has_aero, fixed)
     hit = _OUTPUT_FUNCTIONS.get(key)
-    if hit is None or hit[0] is not vehicle:
+    if hit is None or hit[0] is not vehicle or hit[4] is not w.function:
         try:
             fn = _outputs_function(vehicle, w, has_aero, fixed, flow)
             with tempfile.TemporaryDirectory(prefix="mavpin-out-gen-") as tmp:
@@ -454,17 +455,17 @@ def _compiled_outputs(vehicle, t, q, v, speeds_all, wind, has_aero: bool, fixed:
             lib = _build(source, _flags(), ("-lm",), "outputs")
             ext = ca.external(fn.name(), str(lib))
         except (TypeError, ValueError, NotImplementedError, RuntimeError, CompilerMissing):
-            _OUTPUT_FUNCTIONS[key] = (vehicle, None, flow, None)  # not again for this vehicle and wind
+            _OUTPUT_FUNCTIONS[key] = (vehicle, None, flow, None, w.function)  # not again for this vehicle and wind
             return None
         if len(_OUTPUT_FUNCTIONS) > 16:
             _OUTPUT_FUNCTIONS.clear()
-        hit = _OUTPUT_FUNCTIONS[key] = (vehicle, ext, flow, None)
-    _, ext, flow, _ = hit
+        hit = _OUTPUT_FUNCTIONS[key] = (vehicle, ext, flow, None, w.function)
+    _, ext, flow, _, _ = hit
     if ext is None:
         return None
     N = len(t)
     mapped = ext.map(N) if hit[3] is None or hit[3][0] != N else hit[3][1]
-    _OUTPUT_FUNCTIONS[key] = (*hit[:3], (N, mapped))
+    _OUTPUT_FUNCTIONS[key] = (*hit[:3], (N, mapped), hit[4])
     # the mapped function reads and writes numpy memory directly (columns = output times)
     ins = [np.ascontiguousarray(a, dtype=float) for a in (q, v, np.asarray(t, float), speeds_all)]
     outs = [np.zeros((N, mapped.size1_out(i))) for i in range(mapped.n_out())]
