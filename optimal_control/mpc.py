@@ -327,7 +327,7 @@ class MPCController:
         its = 0
         for _ in range(st.iterations):
             lin = rti.linearise(self.G, self.U, t, self.a_dist, refs)
-            H, gq, S = rti.condense(*lin)
+            H, gq, step = rti.condense(*lin)
             Uf = self.U.reshape(-1)
             lo = self._lo_all - Uf
             hi = self._hi_all - Uf
@@ -335,7 +335,7 @@ class MPCController:
             its += res.iterations
             self._active = res.active
             dU = res.x
-            dX = S[:, :, 1:] @ dU + S[:, :, 0]
+            dX = step(dU)
             self._retract(dX)
             self.U = self.U + dU.reshape(N, -1)
         # the command: the planned speed T_m + T_c/2 ahead (module docstring, step 5); the control
