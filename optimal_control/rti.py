@@ -159,7 +159,7 @@ class RTI:
         uu = ca.vertcat((u[0:n] - w_) / h, u[n:nu])
         xi_n, V_n, z_n, _ = M._step_so3xr3_cayley(xi, V, z, uu, _chart_params(Rk, pk, Rk1, pk1, tk), h / M.steps)
         # the speeds are linear in time and end at the control: w_{k+1} = u^w exactly (the step gives
-        # it to rounding); condense() relies on these rows of A and B being exactly 0 and [1 0]
+        # it to rounding)
         z_n = ca.vertcat(z_n[0:2 * m], u[0:n])
         gap = ca.vertcat(xi_n, V_n - Vk1, z_n - zk1)
         r = self._residuals(Rk @ lie.cayley3(xi[0:3]), pk + xi[3:6], V, z, ref, W, True, u, h)
@@ -246,22 +246,15 @@ class RTI:
         self._S = np.zeros((N + 1, nx + 1, 1 + N * nu))
         self._S[:, -1, 0] = 1.0
         self._Ag = np.zeros((N, nx, nx + 1))
+        self._S_views = ([self._S[k][:, :1 + k * nu] for k in range(N)],
+                         [self._S[k + 1][:-1, :1 + k * nu] for k in range(N)],
+                         [self._S[k + 1][:-1, 1 + k * nu:1 + (k + 1) * nu] for k in range(N)])
         self._M = np.zeros((N * nr + 12 + nz, 1 + N * nu))
         self._diag = np.arange(N)
         self._Gram = np.zeros((1 + N * nu, 1 + N * nu))
         step = max(1, -(-N // 5))  # five blocks of stages: a third of the products, few numpy calls
         self._chunks = [(a, min(a + step, N)) for a in range(0, N, step)]
         self._tk = self.h * np.arange(N)
-        # the structured elimination (condense): y = (ξ, V, θ, θ̇), the rotor rows apart
-        m_, n_ = self.m, self.n
-        ny, ns = nx - n_, 12 + 2 * m_
-        self._ns = ns
-        self._Sy = np.zeros((N + 1, ny + 1, 1 + N * nu))
-        self._Sy[:, -1, 0] = 1.0
-        self._Agy = np.zeros((N, ny, ny + 1))
-        self._My = np.zeros((N * ns, 1 + N * nu))
-        self._MN = np.zeros((12 + nz, 1 + N * nu))
-        self._L = np.zeros((N, nr - ns, 1 + 2 * nu))
 
     def joint_torques(self, g, u, t) -> np.ndarray:
         """Joint torques (m,) that give the joint accelerations of control ``u`` at node ``g``."""
@@ -298,29 +291,21 @@ class RTI:
         JN = self._tout[1].reshape(nx, -1).T
         return gap, A, B, r, Jx, Ju, rN, JN
 
-    def condense(self, gap, A, B, r, Jx, Ju, rN, JN, structured: bool = True):
+    def condense(self, gap, A, B, r, Jx, Ju, rN, JN):
         """``(H, g, step)``: the Gauss–Newton QP in the control steps ``ΔU`` (N·nu) and
         ``step(ΔU) -> Δx`` (N+1, nx), the state steps (``Δx_0 = 0``, module docstring).
 
-        ``structured`` (the shooting stage's linearisation): the rotor speeds follow the controls,
-        ``Δw_{k+1} = Δu^w_k + c^w_k`` (rows of ``A`` zero, of ``B`` ``[1 0]``), the state rows of
-        the running residuals see neither ``w`` nor ``u`` and the rotor rows nothing else. The
-        speeds are then eliminated with the controls: the products run over the other
-        ``12 + 2m`` states and state rows, and the rotor rows add a block-tridiagonal part.
-        ``False``: any stage data (the general elimination)."""
-        if structured:
-            return self._condense_structured(gap, A, B, r, Jx, Ju, rN, JN)
-        return self._condense_general(gap, A, B, r, Jx, Ju, rN, JN)
-
-    def _condense_general(self, gap, A, B, r, Jx, Ju, rN, JN):
+        (Eliminating the rotor speeds with the controls, which they follow exactly, and adding the
+        rotor rows block-tridiagonally was measured: 6 % faster at N = 50, 40 % slower at N = 20,
+        numpy's per-call cost outweighing the smaller products; not kept.)"""
         N, nu, nr = self.N, self.nu, self.nr
         S, M, Ag = self._S, self._M, self._Ag
         Ag[:, :, :-1] = A
         Ag[:, :, -1] = gap
+        src, dst, cur = self._S_views
         for k in range(N):  # S_{k+1} = [A_k c_k] [S_k; e_0ᵀ], then B_k in its columns
-            c = 1 + k * nu
-            np.matmul(Ag[k], S[k][:, :c], out=S[k + 1][:-1, :c])
-            S[k + 1][:-1, c:c + nu] = B[k]
+            np.matmul(Ag[k], src[k], out=dst[k])
+            cur[k][...] = B[k]
         Mv = M[:N * nr].reshape(N, nr, -1)
         np.matmul(Jx, S[:N, :-1], out=Mv)
         Mv[:, :, 0] += r
@@ -339,68 +324,3 @@ class RTI:
         Gram += MN.T @ MN
         Sx = S[:, :-1]
         return Gram[1:, 1:], Gram[1:, 0], lambda dU: Sx[:, :, 1:] @ dU + Sx[:, :, 0]
-
-    def _condense_structured(self, gap, A, B, r, Jx, Ju, rN, JN):
-        """:meth:`condense` with the speeds eliminated (its docstring)."""
-        N, nu, nr, n = self.N, self.nu, self.nr, self.n
-        ny, ns = self.nx - n, self._ns  # y = (ξ, V, θ, θ̇); the running state rows
-        S, Ag, M = self._Sy, self._Agy, self._My
-        gw = gap[:, ny:]
-        # Δy_{k+1} = A_yy Δy_k + A_yw (Δu^w_{k-1} + c^w_{k-1}) + B_y Δu_k + c^y_k
-        Ag[:, :, :-1] = A[:, :ny, :ny]
-        Ag[:, :, -1] = gap[:, :ny]
-        Ag[1:, :, -1] += np.einsum("kij,kj->ki", A[1:, :ny, ny:], gw[:-1])
-        Ayw = A[:, :ny, ny:]
-        for k in range(N):
-            c = 1 + k * nu
-            np.matmul(Ag[k], S[k][:, :c], out=S[k + 1][:-1, :c])
-            if k:
-                S[k + 1][:-1, c - nu:c - nu + n] += Ayw[k]
-            S[k + 1][:-1, c:c + nu] = B[k, :ny]
-        Gram = self._Gram
-        Gram[:] = 0.0
-        Mv = M[:N * ns].reshape(N, ns, -1)
-        np.matmul(Jx[:, :ns, :ny], S[:N, :-1], out=Mv)
-        Mv[:, :, 0] += r[:, :ns]
-        for a, b in self._chunks:
-            c = 1 + b * nu
-            rows = M[a * ns:b * ns, :c]
-            Gram[:c, :c] += rows.T @ rows
-        # terminal: y_N from S_N, w_N = u^w_{N-1} + c^w_{N-1}
-        MN = self._MN
-        np.matmul(JN[:, :ny], S[N, :-1], out=MN)
-        MN[:, 0] += rN + JN[:, ny:] @ gw[N - 1]
-        MN[:, 1 + (N - 1) * nu:1 + (N - 1) * nu + n] += JN[:, ny:]
-        Gram += MN.T @ MN
-        # rotor rows of stage k: ρ_k = c_k + J^w_k u^w_{k-1} + J^u_k u_k (block-tridiagonal)
-        L = self._L
-        Jw = Jx[:, ns:, ny:]
-        L[:, :, 0] = r[:, ns:]
-        L[1:, :, 0] += np.einsum("kij,kj->ki", Jw[1:], gw[:-1])
-        L[1:, :, 1:1 + n] = Jw[1:]
-        L[:, :, 1 + nu:] = Ju[:, ns:, :]
-        P = np.matmul(np.swapaxes(L, 1, 2), L)  # (N, 1 + 2nu, 1 + 2nu): (1, u_{k-1}, u_k)
-        pv, cu = slice(1, 1 + nu), slice(1 + nu, 1 + 2 * nu)
-        d = self._diag
-        Gram[0, 0] += P[:, 0, 0].sum()
-        row0 = Gram[0, 1:].reshape(N, nu)
-        col0 = Gram[1:, 0].reshape(N, nu)
-        row0 += P[:, 0, cu]
-        row0[:-1] += P[1:, 0, pv]
-        col0 += P[:, cu, 0]
-        col0[:-1] += P[1:, pv, 0]
-        Gb = Gram[1:, 1:].reshape(N, nu, N, nu)
-        Gb[d, :, d, :] += P[:, cu, cu]
-        Gb[d[:-1], :, d[:-1], :] += P[1:, pv, pv]
-        Gb[d[:-1], :, d[1:], :] += P[1:, pv, cu]
-        Gb[d[1:], :, d[:-1], :] += P[1:, cu, pv]
-        Sy = S[:, :-1]
-
-        def step(dU):
-            dX = np.empty((N + 1, self.nx))
-            dX[:, :ny] = Sy[:, :, 1:] @ dU + Sy[:, :, 0]
-            dX[0, ny:] = 0.0
-            dX[1:, ny:] = dU.reshape(N, nu)[:, :n] + gw
-            return dX
-
-        return Gram[1:, 1:], Gram[1:, 0], step

@@ -74,31 +74,19 @@ def test_box_qp_interior_point_fallback_solves_a_saturated_qp():
     assert ACTIVE_SET_STEPS >= 1
 
 
-@pytest.mark.parametrize("N, structured, vehicle", [(3, False, "phantom2"), (7, False, "phantom2"),
-                                                     (3, True, "phantom2"), (7, True, "phantom2"),
-                                                     (5, True, "quad_arm")])
-def test_condensing_equals_the_stagewise_gauss_newton_qp(N, structured, vehicle):
+@pytest.mark.parametrize("N, vehicle", [(3, "phantom2"), (7, "phantom2"), (5, "quad_arm")])
+def test_condensing_equals_the_stagewise_gauss_newton_qp(N, vehicle):
     """H and g of the condensed QP are JᵀJ and Jᵀr of the residuals as functions of the control
-    steps, the states eliminated by the linearised dynamics: any random stage data (the general
-    elimination), and random data with the shooting stage's structure (the speeds follow the
-    controls; eliminated with them, the rotor rows added block-tridiagonally)."""
+    steps, and the state steps those of the linearised dynamics (random stage data)."""
     plant = load_plant(vehicle)
     rti = RTI(plant, make_objective("min_torque", plant), N, 0.1)
     rti.load(compiled=False)
-    nx, nu, nr, n = rti.nx, rti.nu, rti.nr, rti.n
+    nx, nu, nr = rti.nx, rti.nu, rti.nr
     rng = np.random.default_rng(N)
     gap, A, B = rng.normal(size=(N, nx)), 0.3 * rng.normal(size=(N, nx, nx)), rng.normal(size=(N, nx, nu))
     r, Jx, Ju = rng.normal(size=(N, nr)), rng.normal(size=(N, nr, nx)), rng.normal(size=(N, nr, nu))
     rN, JN = rng.normal(size=12 + rti.nz), rng.normal(size=(12 + rti.nz, nx))
-    if structured:
-        ns, w = rti._ns, np.arange(nx - n, nx)
-        A[:, w, :] = 0.0
-        B[:, w, :] = 0.0
-        B[:, w, np.arange(n)] = 1.0
-        Jx[:, :ns, w] = 0.0
-        Ju[:, :ns, :] = 0.0
-        Jx[:, ns:, :nx - n] = 0.0
-    H, g, step = rti.condense(gap, A, B, r, Jx, Ju, rN, JN, structured=structured)
+    H, g, step = rti.condense(gap, A, B, r, Jx, Ju, rN, JN)
 
     def residuals(dU):
         dU, dx, out = dU.reshape(N, nu), np.zeros(nx), []
@@ -250,24 +238,3 @@ def test_cli_fly_mpc_bad_option_is_one_line(capsys, option, words):
     err = capsys.readouterr().err
     assert code == 2 and words in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
 
-
-@pytest.mark.parametrize("name", ["phantom2", "quad_arm"])
-def test_the_shooting_stage_has_the_structure_the_elimination_uses(name):
-    """On a real linearisation (interpreted stage code, a state off the reference, a disturbance)
-    the structured elimination gives the general one's QP and state steps."""
-    veh = mavpin.load_vehicle(name)
-    c = MPCController(veh, FixedTarget([0.3, 0.2, 0.3], 0.4), N=8, compiled=False)
-    c.reset()
-    g0 = c.grid.at(np.zeros(1))[0].copy()
-    g0[9:12] += 0.05
-    c._start(0.0, g0)
-    lin = [np.array(a, copy=True) for a in c.rti.linearise(c.G, c.U, 0.0, np.array([0.1, 0, -0.2]),
-                                                          c.grid.at(c.h * np.arange(9)))]
-    H1, g1, step1 = c.rti.condense(*lin, structured=True)
-    H1, g1 = H1.copy(), g1.copy()
-    dU = np.random.default_rng(0).normal(size=g1.size)
-    X1 = step1(dU)
-    H2, g2, step2 = c.rti.condense(*lin, structured=False)
-    assert np.allclose(H1, H2, rtol=1e-12, atol=1e-12 * np.abs(H2).max())
-    assert np.allclose(g1, g2, rtol=1e-12, atol=1e-12 * np.abs(g2).max())
-    assert np.allclose(X1, step2(dU), rtol=1e-12, atol=1e-12)
