@@ -547,11 +547,19 @@ def _record_all(vehicle, t, q, v, controls, wind, coeff, others, has_aero, om_al
 
     m = vehicle.model
     N = len(t)
-    for k in range(N):
-        tau, om = controls(t[k], v[k], q[k])
-        tau_all[k] = tau[6:]
-        if om is not None:
-            om_all[k] = om
+    torques, speeds = getattr(controls, "torques", None), getattr(controls, "speeds", None)
+    if (getattr(controls, "accelerations", True) is None and getattr(controls, "voltages", True) is None
+            and getattr(torques, "constant", None) is not None
+            and (speeds is None or getattr(speeds, "constant", None) is not None)):
+        tau_all[:] = torques.constant  # held inputs: the same at every output time
+        if speeds is not None:
+            om_all[:] = speeds.constant
+    else:
+        for k in range(N):
+            tau, om = controls(t[k], v[k], q[k])
+            tau_all[k] = tau[6:]
+            if om is not None:
+                om_all[k] = om
     tau_full = np.concatenate([np.zeros((N, 6)), tau_all], axis=1)
     kin = 0
     for i, r in enumerate(vehicle.rotors):
