@@ -3,18 +3,22 @@
 The receding-horizon problem of :mod:`optimal_control.mpc` on ``N`` intervals of ``h`` [s]::
 
     min  Σ_k ‖r_k(x_k, u_k)‖² + ‖r_N(x_N)‖²
-    s.t. x_0 = x̂,   x_{k+1} = F(x_k, u_k),   w_min ≤ u_k^w ≤ w_max,   θ_lo ≤ θ_k ≤ θ_hi
+    s.t. x_0 = x̂,   x_{k+1} = F(x_k, u_k),   w_min ≤ u_k^w ≤ w_max
+
+(joint positions and rates are held by their tracking residuals, not by constraints)
 
 ``F`` is the planner's own interval map (:class:`~optimal_control.transcriptions.shooting.MultipleShooting`,
-SO(3) × R³ with the Cayley map and Butcher's RK5, the plant's closed-form tree dynamics with
-rotors, wings, body drag and wind) with one change of controls: the rotor part of ``u_k`` is the
+SO(3) × R³ with the Cayley map, one RK4 step per interval (Butcher's RK5 on request), the
+plant's closed-form tree dynamics with rotors, wings, body drag and wind) with one change of
+controls: the rotor part of ``u_k`` is the
 scaled rotor speed at the *next* node, ``w_{k+1}`` (the speeds are linear in time between nodes,
 ``ẇ = (u^w − w)/h``), so the rotor-speed bounds are simple bounds on the controls. A constant
 acceleration ``a_d`` [m/s²] in ``{s}`` (an estimated disturbance: model error, wind) is added to
 the body's linear acceleration.
 
-**One iteration** (:meth:`RTI.iterate`), at the current iterate (node poses ``T_k``, twists, joint
-states and speeds, controls):
+**One iteration** (:meth:`RTI.linearise`, :meth:`RTI.condense`, then the QP and the step, as
+:class:`optimal_control.mpc.MPCController` runs them), at the current iterate (node poses
+``T_k``, twists, joint states and speeds, controls):
 
 1. every stage is linearised in the tangent chart at its own node (``ξ_k = 0``: ``R = R_k cay(r)``,
    ``p = p_k + s``) — ``A_k = ∂F/∂x``, ``B_k = ∂F/∂u``, the gap ``c_k = F(x_k, u_k) ⊖ x_{k+1}`` and
