@@ -188,7 +188,7 @@ def test_mpc_flies_to_a_target_on_other_vehicle_classes(name):
     target = FixedTarget([0.4, -0.3, 0.35], 0.2)
     mpc = MPCController(veh, target, N=10)
     ic = hover_initial_condition(veh)
-    res = run_closed_loop(veh, 3.0, mpc, q0=ic["q0"], v0=ic["v0"], engine="compiled")
+    res = run_closed_loop(veh, 3.0, mpc, q0=ic["q0"], v0=ic["v0"], control_rate=100.0, engine="compiled")
     assert res.success and not res.run.violations
     assert res.tracking()["final_position_error_m"] < 0.01
     assert np.all(res.commanded <= mpc._whi + 1e-9) and np.all(res.commanded >= mpc._wlo - 1e-9)
@@ -201,7 +201,7 @@ def test_mpc_flies_vehicles_with_joints(name, rotors):
     veh = mavpin.load_vehicle(name, rotors=rotors)
     mpc = MPCController(veh, FixedTarget([0.3, 0.2, 0.3]), N=10)
     ic = hover_initial_condition(veh)
-    res = run_closed_loop(veh, 3.0, mpc, q0=ic["q0"], v0=ic["v0"], engine="compiled")
+    res = run_closed_loop(veh, 3.0, mpc, q0=ic["q0"], v0=ic["v0"], control_rate=100.0, engine="compiled")
     assert res.success and not res.run.violations
     assert res.tracking()["final_position_error_m"] < 0.01
     assert mpc.rti.m == len(mpc.plant.joints) > 0
