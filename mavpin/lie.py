@@ -462,6 +462,28 @@ def cayley3(g):
     return o.eye(3) + (K + 0.5 * (K @ K)) / (1.0 + 0.25 * o.sumsqr(g))
 
 
+def cayley3_batch(g: np.ndarray) -> np.ndarray:
+    """:func:`cayley3` of a stack of vectors ``g`` (K×3, numpy) → (K, 3, 3), vectorised, with
+    ``[g]² = g gᵀ − ‖g‖² 1`` (equal to :func:`cayley3` row by row to rounding; tested)."""
+    g = np.asarray(g, dtype=float)
+    if g.ndim != 2 or g.shape[1] != 3:
+        raise ValueError(f"cayley3_batch expects a (K, 3) stack of vectors, got shape {g.shape}")
+    n2 = np.einsum("ki,ki->k", g, g)
+    d = 1.0 / (1.0 + 0.25 * n2)
+    out = (0.5 * d)[:, None, None] * (g[:, :, None] * g[:, None, :])
+    diag = 1.0 - 0.5 * d * n2
+    for i in range(3):
+        out[:, i, i] += diag
+    gd = g * d[:, None]
+    out[:, 0, 1] -= gd[:, 2]
+    out[:, 1, 0] += gd[:, 2]
+    out[:, 0, 2] += gd[:, 1]
+    out[:, 2, 0] -= gd[:, 1]
+    out[:, 1, 2] -= gd[:, 0]
+    out[:, 2, 1] += gd[:, 0]
+    return out
+
+
 def cayley3_inv(R):
     """``g`` with ``cayley3(g) = R``: ``g = 2 vee(R − Rᵀ) / (1 + tr R)`` (rotation angle ``< π``).
 

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mavpin import lie
-from mavpin.control.se3 import Command
+from mavpin.control.se3 import SPEED_HEADROOM, Command
 from mavpin.spatial import motion_from_pin, motion_to_pin
 from mavpin.state import quaternion_to_rotation
 
@@ -76,26 +76,6 @@ class MPCSettings:
             raise ValueError(f"MPC iterations = {self.iterations!r}: an integer >= 1 per control instant")
         if not self.disturbance_time_constant > 0:
             raise ValueError(f"disturbance_time_constant = {self.disturbance_time_constant!r} s: > 0 (inf: no estimate)")
-
-
-def _cay_batch(g):
-    """``cay(g_k)`` for (K, 3) vectors: (K, 3, 3) (:func:`mavpin.lie.cayley3`, with
-    ``[g]² = g gᵀ − ‖g‖² 1``)."""
-    n2 = np.einsum("ki,ki->k", g, g)
-    d = 1.0 / (1.0 + 0.25 * n2)
-    out = (0.5 * d)[:, None, None] * (g[:, :, None] * g[:, None, :])
-    diag = 1.0 - 0.5 * d * n2
-    out[:, 0, 0] += diag
-    out[:, 1, 1] += diag
-    out[:, 2, 2] += diag
-    gd = g * d[:, None]
-    out[:, 0, 1] -= gd[:, 2]
-    out[:, 1, 0] += gd[:, 2]
-    out[:, 0, 2] += gd[:, 1]
-    out[:, 2, 0] -= gd[:, 1]
-    out[:, 1, 2] -= gd[:, 0]
-    out[:, 2, 1] += gd[:, 0]
-    return out
 
 
 class _ReferenceGrid:
@@ -198,13 +178,14 @@ class MPCController:
         self.grid = _ReferenceGrid(self.rti, reference)
         n, N = plant.n_rotors, st.N
         self.sc = self.rti.speed_scale
+        # bounds of the controls (scaled speeds at the next node; joint accelerations are free), the
+        # top speed less the headroom the speed loops need (as the SE(3) controller's)
         mj = plant.n_joints
-        self.lo = np.concatenate([np.asarray(plant.speed_min, float) / self.sc, np.full(mj, -np.inf)])
-        self.hi = np.concatenate([np.asarray(plant.speed_max, float) * (1.0 - 0.005) / self.sc, np.full(mj, np.inf)])
-        self._lo_all, self._hi_all = np.tile(self.lo, N), np.tile(self.hi, N)
+        lo = np.concatenate([np.asarray(plant.speed_min, float) / self.sc, np.full(mj, -np.inf)])
+        hi = np.concatenate([np.asarray(plant.speed_max, float) * (1.0 - SPEED_HEADROOM) / self.sc, np.full(mj, np.inf)])
+        self._lo_all, self._hi_all = np.tile(lo, N), np.tile(hi, N)
         # measured rotor speeds: rotor bodies' joint velocities (vehicle.rotors order = plant order)
-        m = vehicle.model
-        self._rotor_v = [None if r.joint_id is None else (m.joints[r.joint_id].idx_v, float(r.direction))
+        self._rotor_v = [None if r.joint_id is None else (m_.joints[r.joint_id].idx_v, float(r.direction))
                          for r in vehicle.rotors]
         self._wlo, self._whi = rotor_speed_bounds(vehicle)
         self._nodes = np.arange(N + 1)
@@ -224,6 +205,7 @@ class MPCController:
         self._active = np.zeros(N * (n + self.plant.n_joints), np.int8)
         self.solve_times: list[float] = []
         self.qp_iterations: list[int] = []
+        self.qp_unsettled = 0  # QPs stopped at their iteration limit (a feasible, not optimal, step)
         self.at_bound: list[bool] = []
 
     def warm_up(self) -> None:
@@ -333,6 +315,7 @@ class MPCController:
             hi = self._hi_all - Uf
             res = solve_box_qp(H, gq, lo, hi, self._active)
             its += res.iterations
+            self.qp_unsettled += not res.converged
             self._active = res.active
             dU = res.x
             dX = step(dU)
@@ -381,20 +364,22 @@ class MPCController:
     def _retract(self, dX):
         """Full step on the group at nodes 1..N (node 0 is the measurement)."""
         G = self.G
-        R = G[1:, 0:9].reshape(-1, 3, 3).transpose(0, 2, 1) @ _cay_batch(dX[1:, 0:3])
+        R = G[1:, 0:9].reshape(-1, 3, 3).transpose(0, 2, 1) @ lie.cayley3_batch(dX[1:, 0:3])
         G[1:, 0:9] = R.transpose(0, 2, 1).reshape(-1, 9)
         G[1:, 9:12] += dX[1:, 3:6]
         G[1:, 12:] += dX[1:, 6:]
 
     def statistics(self) -> dict:
-        """Solve times per control instant [s] (median, 99th percentile, max), QP iterations,
-        share of instants with a speed at its bound, the code that ran."""
+        """Solve times per control instant [s] (median, 99th percentile, max), QP iterations and
+        the QPs stopped at their iteration limit, share of instants with a speed at its bound,
+        the code that ran."""
         t = np.asarray(self.solve_times)
         if t.size == 0:
             return {"solves": 0}
         return {"solves": int(t.size), "solve_time_median_s": float(np.median(t)),
                 "solve_time_p99_s": float(np.percentile(t, 99)), "solve_time_max_s": float(t.max()),
                 "qp_iterations_median": float(np.median(self.qp_iterations)),
+                "qp_unsettled": int(self.qp_unsettled),
                 "at_bound_fraction": float(np.mean(self.at_bound)), "N": self.rti.N,
                 "horizon_s": self.settings.horizon, "iterations": self.settings.iterations, "code": self.code}
 

@@ -303,3 +303,16 @@ def test_log3_equals_the_guess_batch_it_replaced():
     assert "lie.log3_batch(" in guess and "def _log3" not in guess
     with pytest.raises(ValueError, match="stack of rotations"):
         lie.log3_batch(np.eye(3))
+
+
+def test_one_cayley_map_batch():
+    """The MPC's batched Cayley map is mavpin.lie's, equal to cayley3 row by row."""
+    assert _defined_in(r"^def (_cay_batch|cayley3_batch)\(") == ["mavpin/lie.py"]
+    from mavpin import lie
+
+    g = np.random.default_rng(5).normal(size=(7, 3)) * 2.0
+    B = lie.cayley3_batch(g)
+    for k in range(len(g)):
+        assert np.allclose(B[k], lie.cayley3(g[k]), rtol=0, atol=1e-14)
+    with pytest.raises(ValueError, match="K, 3"):
+        lie.cayley3_batch(np.zeros(3))
