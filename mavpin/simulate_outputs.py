@@ -492,6 +492,7 @@ def _outputs_function(vehicle, wind, has_aero: bool, fixed: bool, flow):
     wrenches (6 per airflow rotor), flow torques, vec R and p of every rotor frame in {b})``."""
     import casadi as ca
 
+    from . import lie
     from .aero.hooks import aero_wrench_on_joint, frame_motion, rotor_flow_closed_form
     from .aero.rotor import rotor_loads
     from .dynamics.recursive import TreeDynamics
@@ -508,11 +509,8 @@ def _outputs_function(vehicle, wind, has_aero: bool, fixed: bool, flow):
         c = j - 1
         return R_sb @ T_b[c][0:3, 0:3], p_sb + R_sb @ T_b[c][0:3, 3]
 
-    def in_body(j, F):  # a wrench at joint j's frame, in {b}: f_b = R_bc f, τ_b = R_bc τ + p_bc × f_b
-        c = j - 1
-        R, p = T_b[c][0:3, 0:3], T_b[c][0:3, 3]
-        f = R @ F[3:6]
-        return ca.vertcat(R @ F[0:3] + ca.cross(p, f), f)
+    def in_body(j, F):  # a wrench at joint j's frame, in {b}: [Ad_{T_cb}]ᵀ F, T_cb = T_bc⁻¹
+        return lie.adjoint(lie.inverse(T_b[j - 1])).T @ F
 
     aero = ca.SX.zeros(6)
     if has_aero:
