@@ -47,16 +47,11 @@ from optimal_control.mpc import MPCController  # noqa: E402
 from optimal_control.plant import load_plant  # noqa: E402
 from optimal_control.solve import Planner  # noqa: E402
 from optimal_control.thesis import cases  # noqa: E402
+from bench_sim import machine  # noqa: E402
 
 FAST_FLAGS = ("-O2", "-march=native")
 CLASSES = ("phantom2", "hexarotor", "octorotor", "quad_fixed_wing", "tiltrotor", "quad_tilt_wing", "quad_arm",
            "hextilt_flying_arm_5", "iris", "hector")
-
-
-def machine() -> dict:
-    from bench_sim import machine as m
-
-    return m()
 
 
 def thesis_section(repeat: int, quick: bool) -> dict:

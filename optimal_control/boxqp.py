@@ -153,26 +153,17 @@ def _solution_on(H, g, lo, hi, W):
 def _primal_active_set(H, g, lo, hi, W, max_iter, tol) -> BoxQPResult:
     """The primal active-set method of the module docstring from working set ``W``."""
     n = g.size
-    x = _solution_on(H, g, lo, hi, W)
-    clipped = np.clip(x, lo, hi)
-    fresh = bool(np.array_equal(clipped, x))  # x[free] already minimises on this working set
-    free0 = W == 0
-    x = clipped
+    x = np.clip(_solution_on(H, g, lo, hi, W), lo, hi)  # a feasible start
     W = np.where(x <= lo, -1, np.where(x >= hi, 1, 0)).astype(np.int8)
-    fresh = fresh and bool(np.array_equal(W != 0, ~free0))
     limit = 4 * n + 10 if max_iter is None else int(max_iter)
     scale = max(1.0, float(np.max(np.abs(g), initial=0.0)))
     it = 1
     while it <= limit:
         free = W == 0
-        if fresh:
-            step = np.zeros(n)
-            fresh = False
-        else:
-            target = x.copy()
-            target[free] = _free_solution(H, g, x, free)
-            it += 1
-            step = target - x
+        target = x.copy()
+        target[free] = _free_solution(H, g, x, free)
+        it += 1
+        step = target - x
         if np.all(np.abs(step[free]) <= tol * (1.0 + np.abs(x[free]))) or not free.any():
             grad = H @ x + g
             lam = np.where(W < 0, grad, np.where(W > 0, -grad, 0.0))  # ≥ 0 at an optimum

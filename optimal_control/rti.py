@@ -98,6 +98,9 @@ class RTI:
 
     def __init__(self, plant, objective, N: int, h: float, weights: Weights = Weights(),
                  integrator: str = "so3xr3-cayley-rk4"):
+        if objective.name not in ("min_torque", "min_thrust2"):
+            raise ValueError(f"objective {objective.name!r}: the Gauss–Newton residuals carry the rotor torques or "
+                             "thrusts (a sum of squares); use 'min_torque' or 'min_thrust2'")
         if integrator not in ("so3xr3-cayley-rk4", "so3xr3-cayley-rk5"):
             raise ValueError(f"integrator {integrator!r}: the real-time iterations step on SO(3) x R3 "
                              "('so3xr3-cayley-rk4' or 'so3xr3-cayley-rk5', one step per interval)")

@@ -214,6 +214,9 @@ def test_mpc_refuses_joints_it_cannot_command():
     plant = Plant.from_vehicle(mavpin.load_vehicle("tiltrotor", rotors="lumped")).with_actuation("torque")
     with pytest.raises(ValueError, match="torque.*acceleration"):
         RTI(plant, make_objective("min_torque", plant), 5, 0.1)
+    rigid = load_plant("phantom2")
+    with pytest.raises(ValueError, match="min_power.*sum of squares"):  # not silently a torque residual
+        RTI(rigid, make_objective("min_power", rigid), 5, 0.1)
     assert plant_vehicle.n_rotors == 4
 
 
