@@ -248,19 +248,34 @@ class RTI:
         for i, a in enumerate(self._tout):
             self._term_buf.set_res(i, memoryview(a))
         self._bound = ()
-        # S_k with a last row e_0ᵀ (the constant 1 of the free response); S_0 = 0 (Δx_0 = 0); the
-        # columns right of B_k stay 0
-        self._S = np.zeros((N + 1, nx + 1, 1 + N * nu))
-        self._S[:, -1, 0] = 1.0
-        self._Ag = np.zeros((N, nx, nx + 1))
-        self._S_views = ([self._S[k][:, :1 + k * nu] for k in range(N)],
-                         [self._S[k + 1][:-1, :1 + k * nu] for k in range(N)],
-                         [self._S[k + 1][:-1, 1 + k * nu:1 + (k + 1) * nu] for k in range(N)])
-        self._M = np.zeros((N * nr + 12 + nz, 1 + N * nu))
+        # condensing buffers (:meth:`condense`): Y_k = [Z_{k+1}; S_k], both (nx+1) × (1 + N·nu); S_k
+        # = ∂[Δx_k; 1]/∂[1; ΔU] (its last row e_0ᵀ, the constant 1 of the free response; S_0 = [0; e_0ᵀ];
+        # its columns right of B_{k-1} stay 0), Z_k the backward sensitivity of the stages k..N's
+        # cost gradient (only the columns that the Hessian's lower triangle needs are kept)
+        na, C = nx + 1, 1 + N * nu
+        self._Y = np.zeros((N + 1, 2 * na, C))
+        self._Y[:, -1, 0] = 1.0
+        self._Hc = np.zeros((C, C))
+        self._Ab = np.zeros((N, nx, na))  # [A_k c_k]
+        self._Lz = np.zeros((N, na, 2 * na))  # [Ã_kᵀ Q̃_k]: Ã_k = [[A_k, c_k], [0, 1]]
+        self._Lz[:, nx, nx] = 1.0
+        self._Lr = np.zeros((N, nu, 2 * na))  # [B̃_kᵀ S̃_k], B̃_k = [B_k; 0]
+        self._Jt = np.zeros((N, nr, na + nu))  # [J_x r J_u] per stage
+        self._JNt = np.zeros((12 + nz, na))  # [J_N r_N]
+        Y, Hc, col = self._Y, self._Hc, lambda k: 1 + k * nu
+        self._views = dict(
+            fsrc=[Y[k][na:, :col(k)] for k in range(N)],
+            fdst=[Y[k + 1][na:na + nx, :col(k)] for k in range(N)],
+            zsrc=[Y[k][:, :col(k)] for k in range(N)],
+            zdst=[Y[k - 1][:na, :col(k)] if k else None for k in range(N)],
+            rsrc=[Y[k][:, :col(k + 1)] for k in range(N)],
+            rdst=[Hc[col(k):col(k + 1), :col(k + 1)] for k in range(N)],
+)
+        self._B_blocks = Y[1:, na:na + nx, 1:].reshape(N, nx, N, nu)  # S_{k+1}'s columns of Δu_k: B_k
+        self._H = np.zeros((C, C))  # Hc (its lower block triangle) made symmetric
+        self._L_blocks = Hc[1:, 1:].reshape(N, nu, N, nu)
+        self._H_blocks = self._H[1:, 1:].reshape(N, nu, N, nu)
         self._diag = np.arange(N)
-        self._Gram = np.zeros((1 + N * nu, 1 + N * nu))
-        step = max(1, -(-N // 5))  # five blocks of stages: a third of the products, few numpy calls
-        self._chunks = [(a, min(a + step, N)) for a in range(0, N, step)]
         self._tk = self.h * np.arange(N)
 
     def joint_torques(self, g, u, t) -> np.ndarray:
@@ -302,32 +317,47 @@ class RTI:
         """``(H, g, step)``: the Gauss–Newton QP in the control steps ``ΔU`` (N·nu) and
         ``step(ΔU) -> Δx`` (N+1, nx), the state steps (``Δx_0 = 0``, module docstring).
 
+        O(N²) condensing (the block-row form of Frison's and Andersson's condensing) on the
+        state augmented with the constant 1, ``x̃ = [Δx; 1]``: forward, ``S_{k+1} = [A_k c_k] S_k``
+        with ``B_k`` in the columns of ``Δu_k``; backward, with the stage's Gauss–Newton blocks
+        ``[Q̃ S̃ᵀ; S̃ R] = [J_x r J_u]ᵀ[J_x r J_u]``, ``Z_N = Q̃_N S_N``, the rows of ``Δu_k``
+        ``H_k = B_kᵀ Z_{k+1} + S̃_k S_k + R_k E_k`` (column 0: the gradient) and
+        ``Z_k = Ã_kᵀ Z_{k+1} + Q̃_k S_k``, each on the columns left of ``Δu_{k+1}`` only; then the
+        lower block triangle is mirrored. About a quarter of the products of the Gram matrix
+        ``MᵀM`` of all residual rows that it replaced (1.5 against 2.6 ms at N = 50 on the 2-core
+        VM), with two products per stage.
+
         (Eliminating the rotor speeds with the controls, which they follow exactly, and adding the
-        rotor rows block-tridiagonally was measured: 6 % faster at N = 50, 40 % slower at N = 20,
-        numpy's per-call cost outweighing the smaller products; not kept.)"""
-        N, nu, nr = self.N, self.nu, self.nr
-        S, M, Ag = self._S, self._M, self._Ag
-        Ag[:, :, :-1] = A
-        Ag[:, :, -1] = gap
-        src, dst, cur = self._S_views
-        for k in range(N):  # S_{k+1} = [A_k c_k] [S_k; e_0ᵀ], then B_k in its columns
-            np.matmul(Ag[k], src[k], out=dst[k])
-            cur[k][...] = B[k]
-        Mv = M[:N * nr].reshape(N, nr, -1)
-        np.matmul(Jx, S[:N, :-1], out=Mv)
-        Mv[:, :, 0] += r
-        Mv[:, :, 1:].reshape(N, nr, N, nu)[self._diag, :, self._diag, :] += Ju
-        np.matmul(JN, S[N, :-1], out=M[N * nr:])
-        M[N * nr:, 0] += rN
-        # the rows of stage k reach only the columns of controls 0..k (a staircase): the Gram
-        # matrix MᵀM block by block of stages, each product over the columns it reaches
-        Gram = self._Gram
-        Gram[:] = 0.0
-        for a, b in self._chunks:
-            c = 1 + b * nu
-            rows = M[a * nr:b * nr, :c]
-            Gram[:c, :c] += rows.T @ rows
-        MN = M[N * nr:]
-        Gram += MN.T @ MN
-        Sx = S[:, :-1]
-        return Gram[1:, 1:], Gram[1:, 0], lambda dU: Sx[:, :, 1:] @ dU + Sx[:, :, 0]
+        rotor rows block-tridiagonally was measured on the Gram form: 6 % faster at N = 50, 40 %
+        slower at N = 20, numpy's per-call cost outweighing the smaller products; not kept.)"""
+        N, nx, nu = self.N, self.nx, self.nu
+        na = nx + 1
+        Y, Hc, Ab, Lz, Lr, Jt, JNt, v = self._Y, self._Hc, self._Ab, self._Lz, self._Lr, self._Jt, self._JNt, self._views
+        Ab[:, :, :nx] = A
+        Ab[:, :, nx] = gap
+        self._B_blocks[self._diag, :, self._diag, :] = B
+        for k in range(N):
+            np.matmul(Ab[k], v["fsrc"][k], out=v["fdst"][k])
+        Jt[:, :, :nx] = Jx
+        Jt[:, :, nx] = r
+        Jt[:, :, na:] = Ju
+        G = np.matmul(Jt.transpose(0, 2, 1), Jt)  # (N, na+nu, na+nu): [Q̃ S̃ᵀ; S̃ R]
+        Lz[:, :nx, :nx] = A.transpose(0, 2, 1)
+        Lz[:, nx, :nx] = gap
+        Lz[:, :, na:] = G[:, :na, :na]
+        Lr[:, :, :nx] = B.transpose(0, 2, 1)
+        Lr[:, :, na:] = G[:, na:, :na]
+        JNt[:, :nx] = JN
+        JNt[:, nx] = rN
+        np.matmul(JNt.T @ JNt, Y[N][na:], out=Y[N - 1][:na])  # Z_N
+        for k in range(N - 1, -1, -1):
+            np.matmul(Lr[k], v["rsrc"][k], out=v["rdst"][k])
+            if k:
+                np.matmul(Lz[k], v["zsrc"][k], out=v["zdst"][k])
+        d = self._diag
+        self._L_blocks[d, :, d, :] += G[:, na:, na:]
+        H = self._H  # the lower block triangle mirrored; the diagonal blocks (in both) once
+        np.add(Hc, Hc.T, out=H)
+        self._H_blocks[d, :, d, :] = self._L_blocks[d, :, d, :]
+        Sx = Y[:, na:na + nx]
+        return H[1:, 1:], H[1:, 0], lambda dU: Sx[:, :, 1:] @ dU + Sx[:, :, 0]
