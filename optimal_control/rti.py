@@ -359,5 +359,14 @@ class RTI:
         H = self._H  # the lower block triangle mirrored; the diagonal blocks (in both) once
         np.add(Hc, Hc.T, out=H)
         self._H_blocks[d, :, d, :] = self._L_blocks[d, :, d, :]
-        Sx = Y[:, na:na + nx]
-        return H[1:, 1:], H[1:, 0], lambda dU: Sx[:, :, 1:] @ dU + Sx[:, :, 0]
+        return H[1:, 1:], H[1:, 0], self._state_step
+
+    def _state_step(self, dU) -> np.ndarray:
+        """``Δx`` (N+1, nx) of the control steps ``dU`` (N·nu): ``S_k [1; ΔU]``, as one product with
+        the contiguous buffer (the rows of ``Z`` with it: cheaper than a strided product)."""
+        na = self.nx + 1
+        Y = self._Y
+        e = np.empty(Y.shape[2])
+        e[0] = 1.0
+        e[1:] = dU
+        return (Y.reshape(-1, e.size) @ e).reshape(self.N + 1, 2 * na)[:, na:na + self.nx]

@@ -86,6 +86,7 @@ def test_condensing_equals_the_stagewise_gauss_newton_qp(N, vehicle):
     gap, A, B = rng.normal(size=(N, nx)), 0.3 * rng.normal(size=(N, nx, nx)), rng.normal(size=(N, nx, nu))
     r, Jx, Ju = rng.normal(size=(N, nr)), rng.normal(size=(N, nr, nx)), rng.normal(size=(N, nr, nu))
     rN, JN = rng.normal(size=12 + rti.nz), rng.normal(size=(12 + rti.nz, nx))
+    rti.condense(*(rng.normal(size=np.shape(a)) for a in (gap, A, B, r, Jx, Ju, rN, JN)))  # buffers reused
     H, g, step = rti.condense(gap, A, B, r, Jx, Ju, rN, JN)
 
     def residuals(dU):
