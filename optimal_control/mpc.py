@@ -20,16 +20,17 @@ mavpin's core does not import the planner). At every control instant it
    ahead (the rotor-body speed loops lag their command by about ``T_m``), within their limits,
    and — for tilt, wing and arm joints, driven by joint accelerations in the planner's model —
    the joint torques of the planned accelerations at the measured state (the hybrid dynamics of
-   the model, compiled with the stage code) plus the gyroscopic and Coriolis torques of spinning
-   rotor bodies on those joints, which the model's massless rotors leave out
-   (``RNEA(q, v, 0) − RNEA(q, v with the rotors at rest, 0)`` on the flown model).
+   the model, compiled with the stage code).
 
-The model is the planner's (:class:`~optimal_control.plant.Plant` of the nominal vehicle, rotors
-massless, wings and body drag when the vehicle has them): the plant it flies may differ (rotor
-bodies, a heavier vehicle, wind). Bounds: the rotor speeds are constraints of every QP; joint
-positions and rates are held by the tracking terms only (the flight's limit check reports a
-breach). The disturbance estimate is a force: a torque the model misses (the gyroscopic moment of
-tilting rotor bodies on the body) leaves a slow offset.
+The model is the planner's (:class:`~optimal_control.plant.Plant` of the nominal vehicle, wings
+and body drag when the vehicle has them). When the vehicle has rotor bodies the model keeps their
+spin (:meth:`~optimal_control.plant.Plant.with_rotor_spin`, :attr:`MPCSettings.rotor_spin`): the
+gyroscopic and spin-up torques of the rotors on the body and on tilt joints, exact for rotors
+symmetric about their axes; the rotors are otherwise massless, their inertia lumped into their
+carriers. The plant it flies may differ (a heavier vehicle, wind). Bounds: the rotor speeds are
+constraints of every QP; joint positions and rates are held by the tracking terms only (the
+flight's limit check reports a breach). The disturbance estimate is a force: a torque the model
+misses leaves a slow offset.
 
 Statistics (:meth:`MPCController.statistics`): solve times per control instant (median, 99th
 percentile, max) [s], QP iterations, the share of instants whose speeds were at a bound.
@@ -56,7 +57,8 @@ class MPCSettings:
     """``N`` intervals over ``horizon`` [s]; ``iterations`` SQP iterations per control instant
     (1: real-time iteration); the disturbance estimate's time constant [s] (``inf``: off); the
     motor time constant [s] the command leads by; the residual weights; ``compiled`` as for the
-    planner (``False``: CasADi's interpreter)."""
+    planner (``False``: CasADi's interpreter); ``rotor_spin``: for a vehicle with rotor bodies,
+    keep their spin in the model (``False``: massless rotors, as the planner's)."""
 
     N: int = 20
     horizon: float = 1.0
@@ -66,6 +68,7 @@ class MPCSettings:
     weights: Weights = field(default_factory=Weights)
     integrator: str = "so3xr3-cayley-rk4"
     compiled: bool = True
+    rotor_spin: bool = True
 
     def __post_init__(self):
         if int(self.N) != self.N or self.N < 2:
@@ -155,6 +158,13 @@ class MPCController:
         lumped = vehicle if not vehicle.body_rotors else load_vehicle(str(vehicle.source), rotors="lumped",
                                                                     drag=vehicle.drag)
         plant = Plant.from_vehicle(lumped)
+        if vehicle.body_rotors and st.rotor_spin:
+            from mavpin.description.parameters import rotor_spin_inertias
+
+            try:
+                plant = plant.with_rotor_spin(rotor_spin_inertias(vehicle))
+            except ValueError as exc:
+                raise PlantError(f"{exc}; fly it with rotor_spin=False (massless rotors in the model)") from None
         body = {j.name: j for j in vehicle.joints}
         m_ = vehicle.model
         missing = [j.name for j in plant.joints if j.name not in body]
@@ -165,10 +175,6 @@ class MPCController:
         self._joint_q = [(body[j.name].idx_q, body[j.name].nq) for j in plant.joints]
         self._joint_v = np.array([body[j.name].idx_v for j in plant.joints], dtype=int)
         others = [j.name for j in vehicle.joints if j.role != "rotor"]
-        self._others_v = np.array([body[name].idx_v for name in others], dtype=int)
-        self._spin_v = np.array([m_.joints[r.joint_id].idx_v for r in vehicle.rotors if r.joint_id is not None]
-                                if plant.joints else [], dtype=int)
-        self._pin_data = vehicle.model.createData()
         self._torque_order = np.array([plant.joint_names.index(name) for name in others], dtype=int) \
             if plant.joints else None
         self.vehicle, self.plant, self.reference = vehicle, plant, reference
@@ -342,24 +348,8 @@ class MPCController:
         self.at_bound.append(sat)
         torques = None
         if mj:  # the torques that give the planned joint accelerations at the measured state
-            tau = rti.joint_torques(self.G[0], self.U[0], t)[self._torque_order]
-            torques = tau + self._gyroscopic(np.asarray(q, float), np.asarray(v, float))
+            torques = rti.joint_torques(self.G[0], self.U[0], t)[self._torque_order]
         return Command(speeds, torques, sat)
-
-    def _gyroscopic(self, q, v) -> np.ndarray:
-        """Torques on the non-rotor joints from the spin of rotor bodies (gyroscopic and Coriolis
-        terms, ``RNEA(q, v, 0) − RNEA(q, v with the rotors at rest, 0)`` on the flown model): what
-        the planner's massless rotors leave out; zero without rotor bodies."""
-        if self._spin_v.size == 0:
-            return 0.0
-        import pinocchio as pin
-
-        model, data = self.vehicle.model, self._pin_data
-        z = np.zeros(model.nv)
-        full = pin.rnea(model, data, q, v, z)[self._others_v].copy()
-        still = v.copy()
-        still[self._spin_v] = 0.0
-        return full - pin.rnea(model, data, q, still, z)[self._others_v]
 
     def _retract(self, dX):
         """Full step on the group at nodes 1..N (node 0 is the measurement)."""

@@ -134,8 +134,15 @@ class Plant:
 
     @property
     def rigid(self) -> bool:
-        """No actuated joint and no aerodynamic wrench: the thesis's rigid body (eq. 4.1.5)."""
+        """No actuated joint and no aerodynamic wrench: the thesis's rigid body (eq. 4.1.5; with
+        the rotors' spin torques when they keep it, :meth:`body_acceleration`)."""
         return not self.joints and not self.aero
+
+    @property
+    def spinning_rotors(self) -> bool:
+        """Whether the rotors keep their spin (:meth:`with_rotor_spin`): gyroscopic and spin-up
+        torques on their carriers."""
+        return bool(self.tree is not None and self.tree.spinning)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -151,12 +158,15 @@ class Plant:
         backend-generic: ``R_sb`` numpy or CasADi 3×3)."""
         return gravity_wrench(self.G_b, R_sb, self.gravity_world)
 
-    def body_acceleration(self, R_sb, V_b, speeds_sq):
+    def body_acceleration(self, R_sb, V_b, speeds_sq, speeds=None, rotor_accelerations=None):
         """``V̇_b = G_b⁻¹ (G_grav(R_sb) + K θ̇² + [ad_V]ᵀ G_b V)`` (thesis eq. 4.1.5 / 4.2.7).
 
         The rigid plant's fast path. ``R_sb`` 3×3, ``V_b`` (6,) twist in ``{b}`` (ω, v),
         ``speeds_sq`` (n,) squared rotor speeds [rad²/s²]. Returns ``V̇_b`` [rad/s², m/s²].
         Refused for a plant with joints or aerodynamics (use :meth:`accelerations`).
+        When the rotors keep their spin (:meth:`with_rotor_spin`) the wrench has the torque
+        ``−(H θ̈ + ω × H θ̇)`` (``H`` the 3×n spin momenta in ``{b}``, :class:`RotorLoad`), which needs
+        ``speeds`` (n,) [rad/s] and ``rotor_accelerations`` (n,) [rad/s²] (``None``: steady).
         """
         if not self.rigid:
             raise PlantError(f"plant {self.name!r} has joints {list(self.joint_names)} or aerodynamic "
@@ -169,16 +179,42 @@ class Plant:
 
             G, K, Gi = ca.DM(G), ca.DM(K), ca.DM(Gi)
         F = self.gravity_wrench(R_sb) + K @ speeds_sq + lie.ad(V_b).T @ (G @ V_b)
+        if self.spinning_rotors:
+            if speeds is None:
+                raise PlantError(f"plant {self.name!r}: its rotors keep their spin; body_acceleration "
+                                 "needs the rotor speeds (speeds=...)")
+            H = self.spin_momenta
+            if o.name == "casadi":
+                H = ca.DM(H)
+            M = o.cross(V_b[0:3], H @ speeds)
+            if rotor_accelerations is not None:
+                M = M + H @ rotor_accelerations
+            F = F - o.vec(M, o.zeros(3))
         return Gi @ F
 
-    def accelerations(self, R_sb, V_b, theta, theta_dot, speeds, tau, p_sb=None, t=0.0):
+    @property
+    def spin_momenta(self) -> np.ndarray:
+        """``H`` (3×n) [kg·m²]: each rotor's angular momentum relative to the body per rad/s, in
+        ``{b}`` (zero columns for rotors without spin); rigid plants only (every rotor on ``{b}``)."""
+        H = np.zeros((3, self.n_rotors))
+        for i, r in enumerate(self.tree.rotors if self.tree is not None else ()):
+            if r.spin is not None:
+                if r.body != 0:
+                    raise PlantError(f"rotor {r.name!r} of {self.name!r} is not carried by the body")
+                H[:, i] = r.spin
+        return H
+
+    def accelerations(self, R_sb, V_b, theta, theta_dot, speeds, tau, p_sb=None, t=0.0,
+                      rotor_accelerations=None):
         """``(V̇_b, θ̈)``: forward dynamics of the whole vehicle (thesis eq. 3.1.12, Algorithm 1).
 
         ``R_sb`` 3×3 and ``p_sb`` (3,) [m] the pose of ``{b}`` in ``{s}``, ``V_b`` (6,) the body
         twist ``(ω, v)`` in ``{b}``, ``theta``/``theta_dot`` (m,) the joint positions and rates,
         ``speeds`` (n,) the rotor speeds [rad/s], ``tau`` (m,) the joint torques [N·m or N], ``t``
-        [s] the time (for a wind that varies). numpy or CasADi (backend of the inputs).
-        The rigid plant takes the fast path :meth:`body_acceleration`.
+        [s] the time (for a wind that varies), ``rotor_accelerations`` (n,) [rad/s²] the rotors'
+        (used by a plant whose rotors keep their spin, :meth:`with_rotor_spin`; ``None``: steady).
+        numpy or CasADi (backend of the inputs). The rigid plant takes the fast path
+        :meth:`body_acceleration`.
         """
         o = ops(R_sb, V_b, speeds)
         if self.rigid:
@@ -188,7 +224,8 @@ class Plant:
         from mavpin.aero.hooks import aero_hooks
 
         hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
-        return self.tree.forward(R_sb, V_b, theta, theta_dot, tau, speeds, hooks=hooks, p_sb=p_sb)
+        return self.tree.forward(R_sb, V_b, theta, theta_dot, tau, speeds, hooks=hooks, p_sb=p_sb,
+                                 rotor_accelerations=rotor_accelerations if self.spinning_rotors else None)
 
     def configuration(self, theta=None):
         """``(K, c)`` at joint positions ``theta`` (m,) (``None`` or zero: the stored neutral
@@ -206,7 +243,8 @@ class Plant:
         model = self.vehicle.model
         return allocation_matrix(self.vehicle, q), np.asarray(pin.centerOfMass(model, model.createData(), q))
 
-    def hybrid(self, R_sb, V_b, theta, theta_dot, speeds, theta_ddot, p_sb=None, t=0.0):
+    def hybrid(self, R_sb, V_b, theta, theta_dot, speeds, theta_ddot, p_sb=None, t=0.0,
+               rotor_accelerations=None):
         """``(V̇_b, τ)``: hybrid dynamics of the whole vehicle (thesis eq. 3.1.12 generalised):
         body acceleration and the joint torques [N·m or N] that produce the joint accelerations
         ``theta_ddot`` (m,). Arguments as :meth:`accelerations`; numpy or CasADi."""
@@ -215,7 +253,8 @@ class Plant:
         from mavpin.aero.hooks import aero_hooks
 
         hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
-        return self.tree.hybrid(R_sb, V_b, theta, theta_dot, theta_ddot, speeds, hooks=hooks, p_sb=p_sb)
+        return self.tree.hybrid(R_sb, V_b, theta, theta_dot, theta_ddot, speeds, hooks=hooks, p_sb=p_sb,
+                                rotor_accelerations=rotor_accelerations if self.spinning_rotors else None)
 
     @property
     def airflow_rotors(self) -> bool:
@@ -353,6 +392,21 @@ class Plant:
 
         w = None if wind is None else as_wind(wind)
         return replace(self, wind=w)
+
+    def with_rotor_spin(self, inertias) -> "Plant":
+        """The same plant whose rotors keep their spin: ``inertias`` ``{rotor name: J_i}`` [kg·m²],
+        each rotor's moment about its axis (:func:`mavpin.description.parameters.rotor_spin_inertias`
+        of the vehicle loaded with ``rotors="bodies"``). The dynamics then add, on each rotor's
+        carrier, the gyroscopic and spin-up torques of the rotor's relative angular momentum
+        (:class:`mavpin.dynamics.recursive.RotorLoad`): for rotors symmetric about their axes this
+        equals the multibody model with rotor bodies (``tests/test_rotor_spin.py``), with the
+        rotor speeds and their rates as the only rotor states. ``{}``: the massless rotors again."""
+        from mavpin.dynamics.recursive import TreeDynamics
+
+        if self.vehicle is None:
+            raise PlantError(f"plant {self.name!r} has no vehicle to keep rotor spin on")
+        tree = TreeDynamics.from_vehicle(self.vehicle, dict(inertias))
+        return replace(self, tree=tree)
 
     def with_failed_rotors(self, names) -> "Plant":
         """The same plant with the rotors ``names`` failed: their speed bounds are ``[0, 0]``."""

@@ -188,11 +188,12 @@ class RTI:
         # hybrid dynamics, thesis eq. 3.1.12): what a controller sends to the joints' motors
         if m:
             th, thd = z[0:m], z[m:2 * m]
+            spin = {"rotor_accelerations": self.speed_scale * uu[0:n]} if self.plant.spinning_rotors else {}
             _, tau = self.plant.hybrid(Rk @ lie.cayley3(xi[0:3]), V, th, thd, self.speed_scale * w_,
-                                       ca.DM(M.tau_scale) * u[n:nu], p_sb=pk + xi[3:6], t=tk)
+                                       ca.DM(M.tau_scale) * u[n:nu], p_sb=pk + xi[3:6], t=tk, **spin)
         else:
             tau = ca.DM.zeros(0)
-        self.torques = ca.Function("rti_torques", [g, u, tk], at_node(tau), ["g", "u", "t"], ["tau"])
+        self.torques = ca.Function("rti_torques", [g, u, tk, h], at_node(tau), ["g", "u", "t", "h"], ["tau"])
 
     # -- numeric ---------------------------------------------------------------------
     def functions(self) -> list[ca.Function]:
@@ -279,8 +280,9 @@ class RTI:
         self._tk = self.h * np.arange(N)
 
     def joint_torques(self, g, u, t) -> np.ndarray:
-        """Joint torques (m,) that give the joint accelerations of control ``u`` at node ``g``."""
-        return np.asarray(self._torques(g, u, t)).ravel()
+        """Joint torques (m,) that give the joint accelerations of control ``u`` at node ``g``
+        (with the rotor accelerations of the interval, for a model whose rotors keep their spin)."""
+        return np.asarray(self._torques(g, u, t, self.h)).ravel()
 
     def linearise(self, G, U, t0, a_dist, refs):
         """Evaluate the stage linearisations at the iterate ``G`` (N+1, ng), ``U`` (N, nu) with

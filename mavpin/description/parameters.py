@@ -66,22 +66,58 @@ def tree_from_model(model: pin.Model, gravity_world=(0.0, 0.0, -9.81), rotors=()
                         gravity_world, name=name)
 
 
-def tree_from_vehicle(vehicle) -> TreeDynamics:
+def tree_from_vehicle(vehicle, rotor_spin_inertias=None) -> TreeDynamics:
     """The tree of ``vehicle.model`` with the vehicle's rotors (columns ``[Ad_{T_ri,c}]ᵀ C_i``,
-    thesis eq. 3.1.5, in the carrier's frame) and its tilt/arm motors."""
+    thesis eq. 3.1.5, in the carrier's frame) and its tilt/arm motors.
+
+    ``rotor_spin_inertias``: ``{rotor name: J_i}`` [kg·m²], the moments of lumped rotors about
+    their axes (:func:`rotor_spin_inertias`): those rotors keep their spin (the gyroscopic and
+    spin-up torques on the carrier, :class:`~mavpin.dynamics.recursive.RotorLoad`)."""
     tree = tree_from_model(vehicle.model, vehicle.gravity_world, name=vehicle.name)
+    spin_of = dict(rotor_spin_inertias or {})
+    unknown = sorted(set(spin_of) - {r.name for r in vehicle.rotors if r.joint_id is None})
+    if unknown:
+        raise ValueError(f"vehicle {vehicle.name!r}: rotor_spin_inertias names {unknown}, which are not "
+                         f"massless (input) rotors of it; those are {[r.name for r in vehicle.input_rotors]}")
     rotors, k_in = [], 0
     for r in vehicle.rotors:
         C_c = lie.adjoint(lie.inverse(r.placement)).T @ r.thrust_wrench_coefficient()
+        spin = None
         if r.joint_id is not None:
             speed = ("joint", r.joint_id - 2, int(r.direction))
         else:
             speed, k_in = ("input", k_in), k_in + 1
+            if r.name in spin_of:  # r.axis is the spin direction (direction already applied) in {ri}
+                spin = float(spin_of[r.name]) * (r.placement[0:3, 0:3] @ r.axis)
         drag = float(r.axis @ (r.k_drag * r.axis))
-        rotors.append(RotorLoad(r.name, r.parent_joint_id - 1, C_c, speed, drag, r.motor))
+        rotors.append(RotorLoad(r.name, r.parent_joint_id - 1, C_c, speed, drag, r.motor, spin))
     motors = [(j.name, j.joint_id - 2, j.motor) for j in vehicle.joints
               if j.motor is not None and j.role != "rotor"]
     return TreeDynamics(tree.bodies, tree.G_b, rotors, vehicle.gravity_world, motors, vehicle.name)
+
+
+def rotor_spin_inertias(vehicle) -> dict[str, float]:
+    """``{rotor name: J_i}`` [kg·m²] of a vehicle loaded with ``rotors="bodies"``: each rotor body's
+    moment of inertia about its spin axis, for a lumped model that keeps the rotors' spin
+    (:func:`tree_from_vehicle`). Raises ``ValueError`` for a rotor that is not symmetric about its
+    axis or whose centre of mass is off it (its angle would enter the dynamics)."""
+    if not vehicle.body_rotors:
+        raise ValueError(f"vehicle {vehicle.name!r} has no rotor bodies: load it with rotors='bodies'")
+    out = {}
+    for r in vehicle.body_rotors:
+        I = vehicle.model.inertias[r.joint_id]
+        a, _ = screw_of_joint(vehicle.model, r.joint_id)
+        a = a[0:3] / np.linalg.norm(a[0:3])
+        P = np.eye(3) - np.outer(a, a)
+        It = P @ I.inertia @ P
+        ev = np.linalg.eigvalsh(It)[1:]  # the two transverse moments
+        scale = max(float(np.abs(I.inertia).max()), 1e-300)
+        if (abs(ev[0] - ev[1]) > 1e-9 * scale or np.linalg.norm(P @ I.inertia @ a) > 1e-9 * scale
+                or np.linalg.norm(P @ np.asarray(I.lever)) > 1e-9 * max(1.0, float(np.linalg.norm(I.lever)))):
+            raise ValueError(f"vehicle {vehicle.name!r}: rotor {r.name!r} is not symmetric about its axis "
+                             f"(or its centre of mass is off it): its spin cannot be kept in a lumped model")
+        out[r.name] = float(a @ I.inertia @ a)
+    return out
 
 
 # -- the wingless MAV (mavpin.dynamics.closed_form) -------------------------------------------

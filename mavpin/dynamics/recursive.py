@@ -70,6 +70,11 @@ class RotorLoad:
 
     speed: ``("joint", k, direction)`` for a rotor body (``θ̇_i = direction · θ̇_k``) or
     ``("input", j)`` for a massless/locked rotor (``θ̇_i = omega_inputs[j]``).
+    spin: for an input rotor whose spin is kept (:func:`mavpin.description.parameters.tree_from_vehicle`
+    with ``rotor_spin_inertias``), ``h_i = J_i s_i`` (3,) [kg·m²] in the carrier's frame: the
+    rotor's angular momentum relative to its carrier per rad/s (``J_i`` its moment about the spin
+    axis, ``s_i`` the unit spin direction); ``None``: the rotor's inertia is lumped into its carrier
+    without spin (the thesis's massless rotor).
     """
 
     name: str
@@ -78,6 +83,7 @@ class RotorLoad:
     speed: tuple
     drag_moment: float  # r_iᵀ K_d r_i: motor torque per θ̇² of a massless rotor
     motor: Motor | None
+    spin: Any = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,18 +124,20 @@ class TreeDynamics:
         self.joint_motors: tuple[tuple[str, int, Motor], ...] = tuple(joint_motors)
         self.n = len(self.bodies)
         self.n_inputs = sum(1 for r in self.rotors if r.speed[0] == "input")
+        self.spinning = any(r.spin is not None for r in self.rotors)
         self.joint_ids = tuple(b.joint_id for b in self.bodies)
         self._Minv = tuple(lie.inverse(b.placement) for b in self.bodies)
         self._skew = tuple(lie.skew(b.screw[0:3]) for b in self.bodies)  # [a] of revolute axes
 
     # -- construction (parameters read from Pinocchio in the description layer) ------------
     @classmethod
-    def from_vehicle(cls, vehicle) -> "TreeDynamics":
+    def from_vehicle(cls, vehicle, rotor_spin_inertias=None) -> "TreeDynamics":
         """The tree of ``vehicle.model`` with the vehicle's rotors and tilt/arm motors
-        (:func:`mavpin.description.parameters.tree_from_vehicle`)."""
+        (:func:`mavpin.description.parameters.tree_from_vehicle`; ``rotor_spin_inertias``
+        ``{rotor: J_i}`` keeps the spin of those lumped rotors, see :class:`RotorLoad`)."""
         from ..description import parameters
 
-        return parameters.tree_from_vehicle(vehicle)
+        return parameters.tree_from_vehicle(vehicle, rotor_spin_inertias)
 
     @classmethod
     def from_model(cls, model, gravity_world=(0.0, 0.0, -9.81), rotors=(),
@@ -215,13 +223,25 @@ class TreeDynamics:
         T_cp, _, V, _, _, _ = self._outward(o, theta, theta_dot, lift(o, V_b), None, None)
         return self.body_poses(o, T_cp), V
 
-    def external_wrenches(self, o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext):
+    def external_wrenches(self, o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext,
+                          rotor_accelerations=None):
         """``E_c`` of every body (index 0 = ``{b}``), gravity excluded: rotor wrenches ``C_i θ̇_i²``
-        (eq. 3.1.5) plus ``hooks[joint_id](BodyMotion)`` plus constant ``fext[joint_id]``."""
+        (eq. 3.1.5) plus ``hooks[joint_id](BodyMotion)`` plus constant ``fext[joint_id]``, plus,
+        for an input rotor with spin ``h_i`` (:class:`RotorLoad`), the torque its spin exerts on the
+        carrier ``c``: ``−(h_i θ̈_i + θ̇_i ω_c × h_i)`` (the rate of the relative angular momentum
+        ``h_i θ̇_i`` in the rotating frame; exact for a rotor symmetric about its axis with its
+        centre of mass on it, whose mass and inertia are lumped into the carrier), with
+        ``θ̈_i = rotor_accelerations[j]`` [rad/s²] (input-rotor order; ``None``: steady speeds)."""
         E = [o.zeros(6) for _ in range(self.n + 1)]
         speeds = self.rotor_speeds(theta_dot, omega_inputs)
         for r, w in zip(self.rotors, speeds):
             E[r.body] = E[r.body] + lift(o, r.column) * (w * w)
+            if r.spin is not None:
+                h = lift(o, r.spin)
+                gyro = w * o.cross(V[r.body][0:3], h)
+                if rotor_accelerations is not None:
+                    gyro = gyro + h * rotor_accelerations[r.speed[1]]
+                E[r.body] = E[r.body] - o.vec(gyro, o.zeros(3))
         for jid, F in (fext or {}).items():
             E[jid - 1] = E[jid - 1] + lift(o, F)
         if hooks:
@@ -238,7 +258,10 @@ class TreeDynamics:
     # -- the three dynamics ------------------------------------------------------------
     def _checked(self, **args):
         """The backend of ``args`` after checking their shapes (a clear error otherwise)."""
-        sizes = {"R_sb": (3, 3), "V_b": (6,), "V_b_dot": (6,), "omega_inputs": (self.n_inputs,)}
+        sizes = {"R_sb": (3, 3), "V_b": (6,), "V_b_dot": (6,), "omega_inputs": (self.n_inputs,),
+                 "rotor_accelerations": (self.n_inputs,)}
+        if args.get("rotor_accelerations", 0) is None:
+            args.pop("rotor_accelerations")
         for name, x in args.items():
             want = sizes.get(name, (self.n,))
             shape = None if x is None else tuple(x.shape) if hasattr(x, "shape") else np.shape(x)
@@ -251,7 +274,8 @@ class TreeDynamics:
         return ops(*args.values())
 
     def inverse(self, R_sb, V_b, theta, theta_dot, V_b_dot, theta_ddot, omega_inputs=None,
-                hooks: Mapping[int, WrenchHook] | None = None, fext=None, p_sb=None):
+                hooks: Mapping[int, WrenchHook] | None = None, fext=None, p_sb=None,
+                rotor_accelerations=None):
         """INVERSE dynamics: ``(F_b, τ)`` from ``V̇_b`` and ``θ̈`` (Algorithm 1, all bodies).
 
         ``F_b`` (6,) is the residual of the body equation (3.2.27) — the wrench on ``{b}``, in
@@ -259,16 +283,18 @@ class TreeDynamics:
         (zero for a consistent state) —, ``τ`` (n,) the joint torques ``S_cᵀ B_c`` (eq. 3.1.6).
         """
         o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot, V_b_dot=V_b_dot,
-                          theta_ddot=theta_ddot, omega_inputs=omega_inputs)
+                          theta_ddot=theta_ddot, omega_inputs=omega_inputs,
+                          rotor_accelerations=rotor_accelerations)
         a_b = lift(o, V_b_dot) - self._gravity_acc(o, R_sb)
         return self._inverse(o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs,
-                             hooks, fext, p_sb)[:2]
+                             hooks, fext, p_sb, rotor_accelerations)[:2]
 
     def _inverse(self, o, R_sb, V_b, theta, theta_dot, a_b, theta_ddot, omega_inputs, hooks,
-                 fext, p_sb):
+                 fext, p_sb, rotor_accelerations=None):
         V_b = lift(o, V_b)
         T_cp, Ad, V, adV, A, _ = self._outward(o, theta, theta_dot, V_b, a_b, theta_ddot)
-        E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
+        E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext,
+                                   rotor_accelerations)
         G = [self.G_b] + [b.inertia for b in self.bodies]
         B = [lift(o, G[c]) @ A[c] - adV[c].T @ (lift(o, G[c]) @ V[c]) - E[c]
              for c in range(self.n + 1)]
@@ -290,7 +316,7 @@ class TreeDynamics:
         return Ic
 
     def hybrid(self, R_sb, V_b, theta, theta_dot, theta_ddot, omega_inputs=None, hooks=None,
-               fext=None, p_sb=None):
+               fext=None, p_sb=None, rotor_accelerations=None):
         """HYBRID dynamics (thesis eq. 3.1.12 generalised): ``(V̇_b, τ)`` from all ``θ̈``.
 
         With ``V̇_b = 0`` the inverse pass gives the body residual ``F⁰`` and torques ``τ⁰``; the
@@ -299,10 +325,11 @@ class TreeDynamics:
         adds the reaction of its subtree, ``τ_c = τ⁰_c + S_cᵀ G^c_c [Ad_{T_cb}] V̇_b``.
         """
         o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot,
-                          theta_ddot=theta_ddot, omega_inputs=omega_inputs)
+                          theta_ddot=theta_ddot, omega_inputs=omega_inputs,
+                          rotor_accelerations=rotor_accelerations)
         g = self._gravity_acc(o, R_sb)
         F0, tau0, Ad = self._inverse(o, R_sb, V_b, theta, theta_dot, -g, theta_ddot,
-                                     omega_inputs, hooks, fext, p_sb)
+                                     omega_inputs, hooks, fext, p_sb, rotor_accelerations)
         Ic = self.composite_inertias(Ad)
         V_b_dot = o.to_vector(o.solve_spd(Ic[0], -F0))
         acc, tau = [V_b_dot], []
@@ -312,7 +339,7 @@ class TreeDynamics:
         return V_b_dot, (o.vcat(tau) if self.n else o.zeros(0))
 
     def forward(self, R_sb, V_b, theta, theta_dot, tau, omega_inputs=None, hooks=None,
-                fext=None, p_sb=None):
+                fext=None, p_sb=None, rotor_accelerations=None):
         """FORWARD dynamics: ``(V̇_b, θ̈)`` from the joint torques ``τ`` — the articulated-body
         algorithm in thesis notation. Inward, each body's articulated inertia ``Gᴬ_c`` and bias
         wrench ``Pᴬ_c`` (so that ``B_c = Gᴬ_c V̇_c + Pᴬ_c``) are reduced by its joint equation
@@ -320,10 +347,11 @@ class TreeDynamics:
         outward, ``V̇_b = −(Gᴬ_b)⁻¹ Pᴬ_b`` and ``θ̈_c = (τ_c − S_cᵀ(Gᴬ_c V̇'_c + Pᴬ_c)) / S_cᵀGᴬ_cS_c``.
         """
         o = self._checked(R_sb=R_sb, V_b=V_b, theta=theta, theta_dot=theta_dot, tau=tau,
-                          omega_inputs=omega_inputs)
+                          omega_inputs=omega_inputs, rotor_accelerations=rotor_accelerations)
         V_b = lift(o, V_b)
         T_cp, Ad, V, adV, _, bias = self._outward(o, theta, theta_dot, V_b, None, None)
-        E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext)
+        E = self.external_wrenches(o, theta_dot, omega_inputs, V, T_cp, R_sb, p_sb, hooks, fext,
+                                   rotor_accelerations)
         G = [lift(o, self.G_b)] + [lift(o, b.inertia) for b in self.bodies]
         IA = list(G)
         PA = [-adV[c].T @ (G[c] @ V[c]) - E[c] for c in range(self.n + 1)]

@@ -192,20 +192,25 @@ class MultipleShooting(Transcription):
 
         Joint inputs ``û``: accelerations ``θ̈ = scale · û`` (hybrid dynamics, the torques follow)
         or torques ``τ = scale · û`` (forward dynamics), by ``plant.actuation``.
-        Rigid plant (thesis eq. 4.1.5): ``ẇ`` is the rotor-speed rate itself, ``z = w``.
+        Rigid plant (thesis eq. 4.1.5): ``ẇ`` is the rotor-speed rate itself, ``z = w``. A plant
+        whose rotors keep their spin (:meth:`~optimal_control.plant.Plant.with_rotor_spin`) gets
+        the rotor accelerations ``ẇ`` (scaled) for their spin-up torques.
         """
         theta, theta_dot, w = self.split_z(z)
         wdot = u[0:self.n]
         speeds = self.speed_scale * w
+        spin = {"rotor_accelerations": self.speed_scale * wdot} if self.plant.spinning_rotors else {}
         if self.plant.rigid:
-            return self.plant.body_acceleration(R, V, speeds * speeds), wdot, 0
+            if spin:
+                spin["speeds"] = speeds
+            return self.plant.body_acceleration(R, V, speeds * speeds, **spin), wdot, 0
         uj = ca.DM(self.tau_scale) * u[self.n:self.n + self.m] if self.m else ca.DM.zeros(0)
         if self.acceleration_control and self.m:
             qdd = uj
-            Vd, tau = self.plant.hybrid(R, V, theta, theta_dot, speeds, qdd, p_sb=p, t=t)
+            Vd, tau = self.plant.hybrid(R, V, theta, theta_dot, speeds, qdd, p_sb=p, t=t, **spin)
             Lj = self.objective.joint_cost(tau, theta_dot, self.plant, qdd, self.acceleration_weight)
         else:
-            Vd, qdd = self.plant.accelerations(R, V, theta, theta_dot, speeds, uj, p_sb=p, t=t)
+            Vd, qdd = self.plant.accelerations(R, V, theta, theta_dot, speeds, uj, p_sb=p, t=t, **spin)
             Lj = self.objective.joint_cost(uj, theta_dot, self.plant) if self.m else 0
         return Vd, ca.vertcat(theta_dot, qdd, wdot), Lj
 
