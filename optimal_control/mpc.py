@@ -26,8 +26,8 @@ The model is the planner's (:class:`~optimal_control.plant.Plant` of the nominal
 and body drag when the vehicle has them). When the vehicle has rotor bodies the model keeps their
 spin (:meth:`~optimal_control.plant.Plant.with_rotor_spin`, :attr:`MPCSettings.rotor_spin`): the
 gyroscopic and spin-up torques of the rotors on the body and on tilt joints, exact for rotors
-symmetric about their axes; the rotors are otherwise massless, their inertia lumped into their
-carriers. The plant it flies may differ (a heavier vehicle, wind). Bounds: the rotor speeds are
+symmetric about their axes (for others, e.g. two-blade propellers, the rotor's inertia is that of
+its angle zero); the rotors are otherwise massless, their inertia lumped into their carriers. The plant it flies may differ (a heavier vehicle, wind). Bounds: the rotor speeds are
 constraints of every QP; joint positions and rates are held by the tracking terms only (the
 flight's limit check reports a breach). The disturbance estimate is a force: a torque the model
 misses leaves a slow offset.
@@ -161,10 +161,7 @@ class MPCController:
         if vehicle.body_rotors and st.rotor_spin:
             from mavpin.description.parameters import rotor_spin_inertias
 
-            try:
-                plant = plant.with_rotor_spin(rotor_spin_inertias(vehicle))
-            except ValueError as exc:
-                raise PlantError(f"{exc}; fly it with rotor_spin=False (massless rotors in the model)") from None
+            plant = plant.with_rotor_spin(rotor_spin_inertias(vehicle, strict=False))
         body = {j.name: j for j in vehicle.joints}
         m_ = vehicle.model
         missing = [j.name for j in plant.joints if j.name not in body]

@@ -101,3 +101,14 @@ def test_rigid_plant_fast_path_with_spin_equals_rotor_bodies():
         assert np.abs(np.array(f(x["R"], x["V"], x["speeds"], x["wdd"])).ravel() - x["Vd"]).max() < 1e-12 * scale
     with pytest.raises(ValueError, match="needs the rotor speeds"):
         plant.body_acceleration(np.eye(3), np.zeros(6), np.ones(4))
+
+
+def test_asymmetric_rotors_are_refused_strictly_and_given_their_axial_moment_otherwise():
+    """iris's two-blade propellers (imported from PX4's SDF) are not symmetric about their axes:
+    the strict call says so; ``strict=False`` (the MPC's) gives their axial moments."""
+    iris = mavpin.load_vehicle("iris")
+    with pytest.raises(ValueError, match="rotor_0.*not symmetric about its axis"):
+        rotor_spin_inertias(iris)
+    J = rotor_spin_inertias(iris, strict=False)
+    assert sorted(J) == sorted(r.name for r in iris.rotors)
+    assert all(abs(j - 2.74e-4) < 1e-9 for j in J.values())

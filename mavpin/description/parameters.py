@@ -96,11 +96,15 @@ def tree_from_vehicle(vehicle, rotor_spin_inertias=None) -> TreeDynamics:
     return TreeDynamics(tree.bodies, tree.G_b, rotors, vehicle.gravity_world, motors, vehicle.name)
 
 
-def rotor_spin_inertias(vehicle) -> dict[str, float]:
+def rotor_spin_inertias(vehicle, strict: bool = True) -> dict[str, float]:
     """``{rotor name: J_i}`` [kg·m²] of a vehicle loaded with ``rotors="bodies"``: each rotor body's
     moment of inertia about its spin axis, for a lumped model that keeps the rotors' spin
-    (:func:`tree_from_vehicle`). Raises ``ValueError`` for a rotor that is not symmetric about its
-    axis or whose centre of mass is off it (its angle would enter the dynamics)."""
+    (:func:`tree_from_vehicle`). With ``strict``, raises ``ValueError`` for a rotor that is not
+    symmetric about its axis or whose centre of mass is off it: its angle would enter the
+    dynamics, and the lumped model (the rotor frozen at angle zero) with its spin would not equal
+    the multibody one. ``strict=False`` returns the axial moments anyway (e.g. a two-blade
+    propeller: the spin momentum ``J_i θ̇_i`` is still exact; the angle-dependent transverse
+    inertia is what the lumped model approximates)."""
     if not vehicle.body_rotors:
         raise ValueError(f"vehicle {vehicle.name!r} has no rotor bodies: load it with rotors='bodies'")
     out = {}
@@ -112,7 +116,7 @@ def rotor_spin_inertias(vehicle) -> dict[str, float]:
         It = P @ I.inertia @ P
         ev = np.linalg.eigvalsh(It)[1:]  # the two transverse moments
         scale = max(float(np.abs(I.inertia).max()), 1e-300)
-        if (abs(ev[0] - ev[1]) > 1e-9 * scale or np.linalg.norm(P @ I.inertia @ a) > 1e-9 * scale
+        if strict and (abs(ev[0] - ev[1]) > 1e-9 * scale or np.linalg.norm(P @ I.inertia @ a) > 1e-9 * scale
                 or np.linalg.norm(P @ np.asarray(I.lever)) > 1e-9 * max(1.0, float(np.linalg.norm(I.lever)))):
             raise ValueError(f"vehicle {vehicle.name!r}: rotor {r.name!r} is not symmetric about its axis "
                              f"(or its centre of mass is off it): its spin cannot be kept in a lumped model")
