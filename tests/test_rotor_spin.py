@@ -111,4 +111,4 @@ def test_asymmetric_rotors_are_refused_strictly_and_given_their_axial_moment_oth
         rotor_spin_inertias(iris)
     J = rotor_spin_inertias(iris, strict=False)
     assert sorted(J) == sorted(r.name for r in iris.rotors)
-    assert all(abs(j - 2.74e-4) < 1e-9 for j in J.values())
+    assert all(np.isclose(j, 2.74004e-4, rtol=1e-9, atol=0) for j in J.values())  # izz of its SDF
