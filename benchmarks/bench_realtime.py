@@ -54,6 +54,27 @@ CLASSES = ("phantom2", "hexarotor", "octorotor", "quad_fixed_wing", "tiltrotor",
            "hextilt_flying_arm_5", "iris", "hector")
 
 
+def speed_gauge(reps: int = 200) -> float:
+    """Median time [ms] of a fixed small-matrix workload on one BLAS thread (100 products of the
+    MPC's condensing size and a 200×200 Cholesky factorisation): how fast the VM runs right now,
+    printed before and after each section (its speed drifts by up to 1.6× within an hour)."""
+    from optimal_control.blas_threads import SingleBlasThread
+
+    rng = np.random.default_rng(0)
+    A, B, out = rng.normal(size=(17, 34)), rng.normal(size=(34, 201)), np.empty((17, 201))
+    M = rng.normal(size=(400, 200))
+    H = M.T @ M
+    times = []
+    with SingleBlasThread():
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            for _ in range(100):
+                np.matmul(A, B, out=out)
+            np.linalg.cholesky(H)
+            times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
 def thesis_section(repeat: int, quick: bool) -> dict:
     from bench_ocp import bench_configs
 
@@ -164,6 +185,9 @@ def table(res: dict) -> str:
     m = res["machine"]
     L = [f"# bench_realtime — {m.get('cpu', '?')}, {m.get('cores_available', '?')} cores, Python "
          f"{m.get('python', '?')}, load average {m.get('load_average_1_5_15')} at the start", ""]
+    if res.get("speed_gauge_ms"):
+        L += ["speed gauge (a fixed small-matrix workload, ms; lower is faster) before/after each section: " +
+              ", ".join(f"{k} {a:.3f}/{b:.3f}" for k, (a, b) in res["speed_gauge_ms"].items()), ""]
     if "thesis" in res:
         L += ["## Thesis cases, N = 50 (median over the rounds per case; median and max over the 12 cases)", "",
               "| configuration | median [ms] | max [ms] | all verified (replay) | code |", "|---|---|---|---|---|"]
@@ -247,9 +271,12 @@ def main(argv=None) -> int:
             print(f"bench_realtime: unknown section {name!r}; choose from {', '.join(steps)}", file=sys.stderr)
             return 2
         t0 = time.perf_counter()
-        print(f"== {name}", flush=True)
+        gauge = [speed_gauge()]
+        print(f"== {name} (speed gauge {gauge[0]:.3f} ms)", flush=True)
         res[name] = steps[name]()
         res.setdefault("section_wall_s", {})[name] = time.perf_counter() - t0
+        gauge.append(speed_gauge())
+        res.setdefault("speed_gauge_ms", {})[name] = gauge
         print(table({"machine": res["machine"], name: res[name]}).split("\n", 2)[-1], flush=True)
     text = table(res)
     out = Path(args.json)
