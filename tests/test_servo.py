@@ -166,6 +166,7 @@ def plan():
     return Planner(plant, 20, compiled=False).solve(problem)
 
 
+@pytest.mark.xdist_group("servo-plan")  # the module's plan is solved once
 def test_servo_plan_is_verified_by_the_servo_law(plan):
     r = plan
     assert r.success, r.summary()
@@ -177,6 +178,7 @@ def test_servo_plan_is_verified_by_the_servo_law(plan):
         assert tau <= j.effort
 
 
+@pytest.mark.xdist_group("servo-plan")  # the module's plan is solved once
 def test_servo_command_stays_within_its_range_and_the_range_binds(plan):
     cmd = plan.servo_command
     t = np.linspace(0.0, plan.duration, 2001)
@@ -187,6 +189,7 @@ def test_servo_command_stays_within_its_range_and_the_range_binds(plan):
     assert np.abs(cmd.nodes).max() >= COMMAND_RANGE - 1e-6  # the command rows are active
 
 
+@pytest.mark.xdist_group("servo-plan")  # the module's plan is solved once
 def test_the_command_makes_the_servo_law_reproduce_the_plan(plan):
     """θ_c = θ + T_s θ̇: integrating the servo law θ̇ = (θ_c − θ)/T_s from θ(0) with the plan's
     command (RK4 on each interval, apart from Pinocchio) lands on the plan's joint nodes; the
@@ -217,6 +220,7 @@ def test_the_command_makes_the_servo_law_reproduce_the_plan(plan):
         np.testing.assert_allclose((cmd.nodes[k + 1] - th) / T, r.joint_rates[k + 1], rtol=0, atol=1e-7)
 
 
+@pytest.mark.xdist_group("servo-plan")  # the module's plan is solved once
 def test_plan_trajectory_carries_the_command(plan):
     tr = plan.trajectory
     cmd = plan.servo_command
@@ -236,6 +240,7 @@ def test_plan_trajectory_carries_the_command(plan):
         [f"qcmd_{j}_slope [rad/s]" for j in plan.joint_names]
 
 
+@pytest.mark.xdist_group("servo-plan")  # the module's plan is solved once
 def test_replay_with_another_time_constant_misses(plan):
     """The replay feeds the planned command to the servos of ``result.plant``: servos 20 % slower
     than those the plan was made for lag behind it, and the plan no longer verifies."""
