@@ -157,8 +157,8 @@ def test_worker_killed_mid_sweep_loses_and_duplicates_no_row(cluster, tmp_path):
     assert bar.killed
     with pytest.raises(ProcessLookupError):
         os.kill(victim, 0)  # that process is gone
-    assert r.written == 10 and r.counts["ok"] == 10
     rows = exactly_once(tmp_path / "s.sweep", 10)
+    assert r.written == 10 and r.counts["ok"] == 10, (r.counts, [{k: v for k, v in x.items() if "error" in k or "status" in k} for x in rows if x["status"] != "ok"])
     assert all(x["slow.status"] == "ok" and x["slow.value"] == 19.0 for x in rows)
     assert any(x["pid"] == victim for x in rows)  # it did finish rows before it died
     wait_for_workers(cluster, 2)  # its nanny restarted it
