@@ -27,9 +27,10 @@ and body drag when the vehicle has them). When the vehicle has rotor bodies the 
 spin (:meth:`~optimal_control.plant.Plant.with_rotor_spin`, :attr:`MPCSettings.rotor_spin`): the
 gyroscopic and spin-up torques of the rotors on the body and on tilt joints, exact for rotors
 symmetric about their axes (for others, e.g. two-blade propellers, the rotor's inertia is that of
-its angle zero); the rotors are otherwise massless, their inertia lumped into their carriers. The plant it flies may differ (a heavier vehicle, wind). Bounds: the rotor speeds are
-constraints of every QP; joint positions and rates are held by the tracking terms only (the
-flight's limit check reports a breach). The disturbance estimate is a force: a torque the model
+its angle zero); the rotors are otherwise massless, their inertia lumped into their carriers. The
+plant it flies may differ (a heavier vehicle, wind). Bounds: the rotor speeds are constraints of
+every QP; joint positions and rates are held by the tracking terms only (the flight's limit check
+reports a breach). The disturbance estimate is a force: a torque the model
 misses leaves a slow offset.
 
 Statistics (:meth:`MPCController.statistics`): solve times per control instant (median, 99th
@@ -77,6 +78,9 @@ class MPCSettings:
             raise ValueError(f"MPC horizon = {self.horizon!r} s: a finite number > 0")
         if int(self.iterations) != self.iterations or self.iterations < 1:
             raise ValueError(f"MPC iterations = {self.iterations!r}: an integer >= 1 per control instant")
+        for name in ("compiled", "rotor_spin"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"MPC {name} = {getattr(self, name)!r}: true or false")
         if not self.disturbance_time_constant > 0:
             raise ValueError(f"disturbance_time_constant = {self.disturbance_time_constant!r} s: > 0 (inf: no estimate)")
 

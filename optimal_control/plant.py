@@ -33,9 +33,10 @@ from typing import Any
 import numpy as np
 
 from mavpin import lie
-from mavpin.backend import ops
+from mavpin.backend import lift, ops
 from mavpin.description.types import JointInfo, Motor, Servo, frozen_array
 from mavpin.dynamics.closed_form import gravity_wrench
+from mavpin.dynamics.recursive import spin_torque
 from mavpin.dynamics.thesis_forms import quadrotor_matrices
 
 # Table 4.1 of the thesis (DJI Phantom 2).
@@ -164,9 +165,9 @@ class Plant:
         The rigid plant's fast path. ``R_sb`` 3×3, ``V_b`` (6,) twist in ``{b}`` (ω, v),
         ``speeds_sq`` (n,) squared rotor speeds [rad²/s²]. Returns ``V̇_b`` [rad/s², m/s²].
         Refused for a plant with joints or aerodynamics (use :meth:`accelerations`).
-        When the rotors keep their spin (:meth:`with_rotor_spin`) the wrench has the torque
-        ``−(H θ̈ + ω × H θ̇)`` (``H`` the 3×n spin momenta in ``{b}``, :class:`RotorLoad`), which needs
-        ``speeds`` (n,) [rad/s] and ``rotor_accelerations`` (n,) [rad/s²] (``None``: steady).
+        When the rotors keep their spin (:meth:`with_rotor_spin`) the wrench has each rotor's spin
+        torque (:func:`mavpin.dynamics.recursive.spin_torque`), which needs ``speeds`` (n,) [rad/s]
+        and ``rotor_accelerations`` (n,) [rad/s²] (``None``: steady).
         """
         if not self.rigid:
             raise PlantError(f"plant {self.name!r} has joints {list(self.joint_names)} or aerodynamic "
@@ -183,26 +184,11 @@ class Plant:
             if speeds is None:
                 raise PlantError(f"plant {self.name!r}: its rotors keep their spin; body_acceleration "
                                  "needs the rotor speeds (speeds=...)")
-            H = self.spin_momenta
-            if o.name == "casadi":
-                H = ca.DM(H)
-            M = o.cross(V_b[0:3], H @ speeds)
-            if rotor_accelerations is not None:
-                M = M + H @ rotor_accelerations
-            F = F - o.vec(M, o.zeros(3))
+            for i, r in enumerate(self.tree.rotors):  # a rigid plant's rotors are all on {b}
+                if r.spin is not None:
+                    wd = None if rotor_accelerations is None else rotor_accelerations[i]
+                    F = F + o.vec(spin_torque(o, V_b[0:3], lift(o, r.spin), speeds[i], wd), o.zeros(3))
         return Gi @ F
-
-    @property
-    def spin_momenta(self) -> np.ndarray:
-        """``H`` (3×n) [kg·m²]: each rotor's angular momentum relative to the body per rad/s, in
-        ``{b}`` (zero columns for rotors without spin); rigid plants only (every rotor on ``{b}``)."""
-        H = np.zeros((3, self.n_rotors))
-        for i, r in enumerate(self.tree.rotors if self.tree is not None else ()):
-            if r.spin is not None:
-                if r.body != 0:
-                    raise PlantError(f"rotor {r.name!r} of {self.name!r} is not carried by the body")
-                H[:, i] = r.spin
-        return H
 
     def accelerations(self, R_sb, V_b, theta, theta_dot, speeds, tau, p_sb=None, t=0.0,
                       rotor_accelerations=None):
@@ -225,7 +211,7 @@ class Plant:
 
         hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
         return self.tree.forward(R_sb, V_b, theta, theta_dot, tau, speeds, hooks=hooks, p_sb=p_sb,
-                                 rotor_accelerations=rotor_accelerations if self.spinning_rotors else None)
+                                 rotor_accelerations=rotor_accelerations)
 
     def configuration(self, theta=None):
         """``(K, c)`` at joint positions ``theta`` (m,) (``None`` or zero: the stored neutral
@@ -254,7 +240,7 @@ class Plant:
 
         hooks = aero_hooks(self.vehicle, wind=self.wind, t=t) if self.aero else None
         return self.tree.hybrid(R_sb, V_b, theta, theta_dot, theta_ddot, speeds, hooks=hooks, p_sb=p_sb,
-                                rotor_accelerations=rotor_accelerations if self.spinning_rotors else None)
+                                rotor_accelerations=rotor_accelerations)
 
     @property
     def airflow_rotors(self) -> bool:

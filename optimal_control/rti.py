@@ -270,8 +270,7 @@ class RTI:
             zsrc=[Y[k][:, :col(k)] for k in range(N)],
             zdst=[Y[k - 1][:na, :col(k)] if k else None for k in range(N)],
             rsrc=[Y[k][:, :col(k + 1)] for k in range(N)],
-            rdst=[Hc[col(k):col(k + 1), :col(k + 1)] for k in range(N)],
-)
+            rdst=[Hc[col(k):col(k + 1), :col(k + 1)] for k in range(N)])
         self._B_blocks = Y[1:, na:na + nx, 1:].reshape(N, nx, N, nu)  # S_{k+1}'s columns of Δu_k: B_k
         self._H = np.zeros((C, C))  # Hc (its lower block triangle) made symmetric
         self._L_blocks = Hc[1:, 1:].reshape(N, nu, N, nu)

@@ -239,7 +239,7 @@ def test_cli_fly_mpc_reports_solve_times(capsys):
 
 
 @pytest.mark.parametrize("option, words", [("N=1", "N = 1"), ("horizon=-1", "horizon"), ("speed=3", "speed"),
-                                           ("N", "NAME=VALUE")])
+                                           ("N", "NAME=VALUE"), ("rotor_spin=maybe", "true or false")])
 def test_cli_fly_mpc_bad_option_is_one_line(capsys, option, words):
     code = main(["fly", "phantom2", "--to", "0", "0", "1", "--controller", "mpc", "--controller-option", option])
     err = capsys.readouterr().err

@@ -101,6 +101,16 @@ class BodyMotion:
     speeds: Any = None
 
 
+def spin_torque(o, omega_c, h, speed, acceleration=None):
+    """The torque (3,) on a carrier turning at ``omega_c`` (its own frame) from a rotor spinning at
+    ``speed`` [rad/s] with relative momentum ``h`` per rad/s (:attr:`RotorLoad.spin`, same frame):
+    ``−(h θ̈ + θ̇ ω_c × h)``, ``θ̈ = acceleration`` [rad/s²] (``None``: a steady speed)."""
+    M = speed * o.cross(omega_c, h)
+    if acceleration is not None:
+        M = M + h * acceleration
+    return -M
+
+
 WrenchHook = Callable[[BodyMotion], Any]
 """``hook(motion) -> F`` (6,): an extra wrench on that body, in its frame, thesis order (τ, f)."""
 
@@ -237,11 +247,8 @@ class TreeDynamics:
         for r, w in zip(self.rotors, speeds):
             E[r.body] = E[r.body] + lift(o, r.column) * (w * w)
             if r.spin is not None:
-                h = lift(o, r.spin)
-                gyro = w * o.cross(V[r.body][0:3], h)
-                if rotor_accelerations is not None:
-                    gyro = gyro + h * rotor_accelerations[r.speed[1]]
-                E[r.body] = E[r.body] - o.vec(gyro, o.zeros(3))
+                wd = None if rotor_accelerations is None else rotor_accelerations[r.speed[1]]
+                E[r.body] = E[r.body] + o.vec(spin_torque(o, V[r.body][0:3], lift(o, r.spin), w, wd), o.zeros(3))
         for jid, F in (fext or {}).items():
             E[jid - 1] = E[jid - 1] + lift(o, F)
         if hooks:
