@@ -21,3 +21,13 @@ def crash_on_1(vehicle, path):
     if index_of(path) == 1:
         os.kill(os.getpid(), signal.SIGKILL)
     return 0.0
+
+
+def held(vehicle, path):
+    """How many tasks the worker that runs this one holds (running, ready or waiting)."""
+    from distributed import get_worker
+
+    state = get_worker().state
+    time.sleep(0.25)  # the others are submitted meanwhile
+    return float(sum(1 for ts in state.tasks.values() if ts.state in ("executing", "ready", "waiting",
+                                                                         "constrained", "fetch")))

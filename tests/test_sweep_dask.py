@@ -164,15 +164,29 @@ def test_worker_killed_mid_sweep_loses_and_duplicates_no_row(cluster, tmp_path):
     wait_for_workers(cluster, 2)  # its nanny restarted it
 
 
-def test_task_that_keeps_killing_workers_is_recorded_as_failed(cluster, tmp_path):
-    from sweep_tasks import crash_on_1
+def test_a_worker_holds_only_the_task_it_runs(cluster, tmp_path):
+    """A worker's death counts against every task assigned to it, so none may wait on a worker
+    behind another: with 4 variants on 2 one-thread workers, Dask would queue none on the
+    scheduler (a group of ≤ 2 × threads) and send two to each worker."""
+    from sweep_tasks import held
 
-    r = run_sweep(spec_file(tmp_path, 4), scheduler=cluster, progress=False, custom=[("crash", crash_on_1)],
-                  figure=False)
+    run_sweep(spec_file(tmp_path, 4), scheduler=cluster, progress=False, custom=[("held", held)], figure=False)
+    rows = exactly_once(tmp_path / "s.sweep", 4)
+    assert [x["held.value"] for x in rows] == [1.0] * 4, [x["held.value"] for x in rows]
+
+
+def test_task_that_keeps_killing_workers_is_recorded_as_failed(cluster, tmp_path):
+    from sweep_tasks import crash_on_1, slow
+
+    # every task takes 0.25 s, so that the bystanders are still running (or waiting) when the
+    # crashing task kills their worker: they must not be blamed for its deaths
+    r = run_sweep(spec_file(tmp_path, 4), scheduler=cluster, progress=False,
+                  custom=[("slow", slow), ("crash", crash_on_1)], figure=False)
     rows = {x["index"]: x for x in exactly_once(tmp_path / "s.sweep", 4)}
     assert rows[1]["status"] == "killed" and rows[1]["crash.status"] == "killed"
     assert "worker" in rows[1]["error"] and "died" in rows[1]["error"]
-    assert all(rows[i]["status"] == "ok" for i in (0, 2, 3))
+    assert all(rows[i]["status"] == "ok" for i in (0, 2, 3)), \
+        [{k: v for k, v in rows[i].items() if "error" in k or "status" in k} for i in (0, 2, 3)]
     assert r.counts == {"ok": 3, "not_achieved": 0, "error": 0, "skipped": 0, "killed": 1}
     wait_for_workers(cluster, 2)
 

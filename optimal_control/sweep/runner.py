@@ -8,19 +8,26 @@ installed, the same version). The embedded workers import mavpin, Pinocchio and 
 cluster starts. ``serial=True`` runs every task in this process, one after the
 other (the reference of the benchmark, and a debugging aid).
 
-:meth:`Cluster.run` submits tasks through a window of at most ``window`` futures (memory stays
-bounded for 10⁵ variants), hands every result to a callback as it arrives
-(``distributed.as_completed``) and shows :class:`Progress`.
+:meth:`Cluster.run` keeps as many tasks submitted as the cluster has threads (re-read from the
+scheduler as workers die and come back; ``window`` fixes the number instead), hands every result
+to a callback as it arrives (``distributed.as_completed``) and shows :class:`Progress`. Memory
+stays bounded for 10⁵ variants, and no task waits on a worker behind another one: see below.
 
 Fault tolerance is Dask's: a worker that dies takes its running tasks back to the scheduler,
 which gives them to other workers; a task that was running on ``allowed_failures + 1`` workers
 that died is given up (``distributed.KilledWorker``) and reported to the callback as killed —
 it is not retried forever. With an embedded cluster ``allowed_failures`` sets
 ``distributed.scheduler.allowed-failures``; an existing scheduler uses its own setting (default 3).
-The embedded scheduler also sets ``distributed.scheduler.worker-saturation = 1.0``: a worker holds
-only the tasks it runs (one per thread), so a worker's death counts against those tasks alone,
-not against tasks queued behind them (start an existing scheduler with
-``DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0`` for the same). The embedded workers run
+A worker's death counts against *every* task the scheduler had
+assigned to it, running or waiting behind the running one (``Scheduler.remove_worker`` marks all
+of ``WorkerState.processing`` suspicious), so a task that waited behind a crashing one could be
+given up with it. Two things keep a worker to the tasks it runs: the embedded scheduler sets
+``distributed.scheduler.worker-saturation = 1.0`` (start an existing scheduler with
+``DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0`` for the same), which queues a large group
+of tasks on the scheduler; and the submission window is the number of threads, which covers what
+that queue does not: a group no larger than twice the threads (a small sweep, the tail of a large
+one) is not queued but sent to the workers at once (measured with Dask 2026.11: four tasks on two
+one-thread workers, two assigned to each). The embedded workers run
 without Dask's statistical profiler (``distributed.worker.profile.enabled = False``;
 ``worker_profile=True`` keeps it): it samples the task thread's stack every 10 ms and needs the
 GIL each time, which a CasADi/IPOPT task holds — measured side by side on this 2-core machine, 24
@@ -187,20 +194,31 @@ class Cluster:
             return
         from distributed import as_completed
 
-        window = window or max(16, 4 * self.threads)
         keys, live = {}, {}
         ac = as_completed([], with_results=False)
+        exhausted: list = []
 
-        def submit_next() -> bool:
-            try:
-                key, payload = next(items)
-            except StopIteration:
-                return False
-            fut = self.client.submit(fn, payload, key=f"mavpin-{key}-{time.time_ns()}", pure=False, retries=0)
-            keys[fut.key] = key
-            live[fut.key] = fut
-            ac.add(fut)
-            return True
+        def capacity() -> int:
+            if window:
+                return int(window)
+            try:  # one small request to the scheduler (totals only, no per-worker records)
+                return max(1, int(self.client.scheduler_info(n_workers=0).get("total_threads") or 1))
+            except (OSError, TimeoutError):
+                return max(1, len(live))
+
+        def top_up() -> None:
+            """Submit until as many tasks are live as the cluster has threads now."""
+            n = capacity()
+            while not exhausted and len(live) < n:
+                try:
+                    key, payload = next(items)
+                except StopIteration:
+                    exhausted.append(True)
+                    return
+                fut = self.client.submit(fn, payload, key=f"mavpin-{key}-{time.time_ns()}", pure=False, retries=0)
+                keys[fut.key] = key
+                live[fut.key] = fut
+                ac.add(fut)
 
         # Ctrl-C (SIGINT) sets a flag that the loop turns into KeyboardInterrupt at its own safe
         # point: raised inside Dask's or pyarrow's code it can be swallowed there (seen under load);
@@ -217,17 +235,17 @@ class Cluster:
                 signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             old_handler = signal.signal(signal.SIGINT, on_sigint)
         try:
-            for _ in range(window):
-                if not submit_next():
-                    break
+            top_up()
             while not ac.is_empty():
                 if interrupted:
                     raise KeyboardInterrupt
                 batch = ac.next_batch(block=False)
                 if not batch:
-                    time.sleep(0.05)  # the window keeps every worker busy meanwhile
+                    with ac.thread_condition:  # notified when a future completes
+                        ac.thread_condition.wait(timeout=0.05)
                     if progress:
                         progress.show()
+                    top_up()  # a worker that came back
                     continue
                 for fut in batch:
                     key = keys.pop(fut.key)
@@ -242,7 +260,7 @@ class Cluster:
                     on_result(key, result, error)
                     if progress:
                         progress.add(error is None and ok(result))
-                    submit_next()
+                top_up()
         except BaseException:
             for fut in list(live.values()):
                 fut.cancel()
