@@ -530,17 +530,24 @@ def rotor_joint_limits(vehicle) -> list[str]:
 
 
 def load_plant(name: str = "phantom2", *, speed_max: float | None = None, wind=None,
-               failed_rotors=(), drag: bool = True, actuation: str = "acceleration") -> Plant:
+               failed_rotors=(), drag: bool = True, actuation: str = "acceleration",
+               rotors: str = "lumped") -> Plant:
     """Plant by bundled vehicle name or file path (``mavpin.load_vehicle(name, rotors="lumped")``).
 
     Every plant comes from its URDF (``phantom2``'s carries the constants of Table 4.1).
     ``speed_max`` overrides every rotor's maximum speed [rad/s]; ``wind`` as in
     :func:`mavpin.wind.as_wind`; ``failed_rotors`` names rotors held at zero speed; ``drag=False``
     drops the wing and body-drag wrenches (stated in the plant's ``aero``); ``actuation`` of the
-    joints, see :class:`Plant`. Raises
-    :class:`PlantError` naming the vehicle and what is wrong when it cannot be planned on.
+    joints, see :class:`Plant`. ``rotors="bodies"``: the rotors keep their spin
+    (:meth:`Plant.with_rotor_spin` with the axial inertias of the rotor links of the URDF, which
+    must be symmetric about their axes): the plan then carries the gyroscopic and spin-up torques of
+    rotor bodies, and its replay runs Pinocchio on the vehicle loaded with ``rotors="bodies"``.
+    Raises :class:`PlantError` naming the vehicle and what is wrong when it cannot be planned on.
     """
     import mavpin
+
+    if rotors not in ("lumped", "bodies"):
+        raise PlantError(f"rotors must be 'lumped' or 'bodies', not {rotors!r}")
 
     try:
         vehicle = mavpin.load_vehicle(name, rotors="lumped", drag=drag)
@@ -550,6 +557,15 @@ def load_plant(name: str = "phantom2", *, speed_max: float | None = None, wind=N
     if bad:
         raise PlantError(f"vehicle {vehicle.name!r} ({vehicle.source}): " + "; ".join(bad))
     plant = Plant.from_vehicle(vehicle)
+    if rotors == "bodies":
+        from mavpin.description.parameters import rotor_spin_inertias
+
+        try:
+            with_bodies = mavpin.load_vehicle(name, rotors="bodies", drag=drag)
+            inertias = rotor_spin_inertias(with_bodies, strict=True)
+        except (OSError, ValueError, KeyError) as exc:
+            raise PlantError(f"vehicle {vehicle.name!r} ({vehicle.source}): rotors as bodies: {exc}") from None
+        plant = plant.with_rotor_spin(inertias)
     if speed_max is not None:
         plant = plant.with_speed_max(speed_max)
     if wind is not None:

@@ -31,6 +31,9 @@ The dynamics model is the plant's :class:`~mavpin.description.vehicle.Vehicle` (
 :func:`mavpin.dynamics.pinocchio_dynamics.forward_dynamics`: joints, rotor, wing and body-drag
 wrenches, wind) when it has one, else (the Table 4.1 constants) a one-body Pinocchio model built
 from the plant's mass and inertia with the wrench ``K θ̇²`` applied to the free-flyer joint.
+A plant whose rotors keep their spin (``load_plant(..., rotors="bodies")``) is replayed on the
+vehicle loaded with its rotors as bodies, each rotor joint driven at the plan's speed
+(:class:`_RotorBodies`).
 """
 from __future__ import annotations
 
@@ -43,6 +46,9 @@ from mavpin.state import VehicleState, pose_from_pin
 
 from .plant import HYBRID_ACTUATIONS
 from .result import PlanResult, ReplayReport
+
+SPIN_NOTE = "; Pinocchio with the rotors as bodies"
+"""Added to the replay's method for a plant whose rotors keep their spin (:class:`_RotorBodies`)."""
 
 REPLAY_DEXP_ORDER = 2
 """Order of the ``dexp⁻¹`` series in the replay's RKMK4 steps (:func:`mavpin.lie.dexp_inv_series`;
@@ -79,6 +85,89 @@ class _PlantModel:
     @property
     def pin_model(self):
         return self.vehicle.model if self.vehicle is not None else self.model
+
+
+class _RotorBodies:
+    """Pinocchio model of a plant's vehicle with its rotors as bodies, for a plan whose plant
+    keeps the rotors' spin (:meth:`~optimal_control.plant.Plant.with_rotor_spin`).
+
+    The replay's state stays in the layout of the plant's lumped model; at each evaluation it is
+    placed into the model loaded with ``rotors="bodies"`` (the vehicle's URDF again): free flyer
+    and actuated joints copied by name, each rotor joint at angle zero (its angle does not enter
+    the dynamics of a rotor symmetric about its axis; the planner refuses others) turning at the
+    plan's speed. The rotor joints' accelerations are prescribed, ``θ̈_i = ẇ_i`` (the plan's
+    piecewise-constant rotor-speed rates), and so are the accelerations of joints driven by
+    acceleration or servo; the free flyer's (and torque-driven joints') accelerations solve the
+    mixed problem ``M_uu a_u = τ_u − h_u`` with ``h = RNEA(q, v, a)`` at ``a_u = 0`` and ``M``
+    from CRBA. So the rotors' gyroscopic and spin-up torques come from Pinocchio's multibody
+    recursion, not from the closed form's spin term the plan used."""
+
+    def __init__(self, plant):
+        import mavpin
+
+        lumped = plant.vehicle
+        self.plant = plant
+        self.vehicle = vb = mavpin.load_vehicle(str(lumped.source), rotors="bodies", drag=lumped.drag)
+        mb, ml = vb.model, lumped.model
+        self.data = mb.createData()
+        by_name = {r.name: r for r in vb.body_rotors}
+        missing = [n for n in plant.rotor_names if n not in by_name]
+        if missing or len(vb.body_rotors) != len(plant.rotor_names):
+            raise ValueError(f"replay with rotor bodies: {lumped.source} loaded with rotors='bodies' has rotor "
+                             f"bodies {sorted(by_name)}, the plan's plant {list(plant.rotor_names)}")
+        rotors = [by_name[n] for n in plant.rotor_names]
+        self.rotor_v = np.array([mb.joints[r.joint_id].idx_v for r in rotors], dtype=int)
+        self.rotor_dir = np.array([float(r.direction) for r in rotors])
+        self.q_pairs, self.v_pairs = [(slice(0, 7), slice(0, 7))], [(slice(0, 6), slice(0, 6))]
+        for j in range(2, ml.njoints):
+            name = ml.names[j]
+            if not mb.existJointName(name):
+                raise ValueError(f"replay with rotor bodies: joint {name!r} of {lumped.source} is not in its "
+                                 "model with rotor bodies")
+            jl, jb = ml.joints[j], mb.joints[mb.getJointId(name)]
+            self.q_pairs.append((slice(jl.idx_q, jl.idx_q + jl.nq), slice(jb.idx_q, jb.idx_q + jb.nq)))
+            self.v_pairs.append((slice(jl.idx_v, jl.idx_v + jl.nv), slice(jb.idx_v, jb.idx_v + jb.nv)))
+        self.q0 = pin.neutral(mb)
+        self.nv_lumped = ml.nv
+
+    def placed(self, q, v, speeds):
+        """``(q_b, v_b)`` of the model with rotor bodies for the lumped ``(q, v)`` and rotor speeds."""
+        qb, vb = self.q0.copy(), np.zeros(self.vehicle.model.nv)
+        for (sl, sb) in self.q_pairs:
+            qb[sb] = q[sl]
+        for (sl, sb) in self.v_pairs:
+            vb[sb] = v[sl]
+        vb[self.rotor_v] = self.rotor_dir * speeds
+        return qb, vb
+
+    def mixed(self, q, v, speeds, rates, tau, qdd_known: dict, t: float = 0.0):
+        """``(a, τ)``: ``v̇`` and the generalised forces, both (nv,) in the lumped layout, at the
+        lumped ``(q, v)``. ``rates``: the rotor-speed rates [rad/s²]; ``qdd_known``: ``{lumped v
+        index: acceleration}`` of the joints driven by acceleration; ``tau`` (nv,): the forces
+        on the other joints (the free flyer's are zero)."""
+        from mavpin.dynamics.pinocchio_dynamics import external_forces
+
+        m, d = self.vehicle.model, self.data
+        qb, vb = self.placed(q, v, speeds)
+        ab, taub = np.zeros(m.nv), np.zeros(m.nv)
+        ab[self.rotor_v] = self.rotor_dir * rates
+        known = np.zeros(m.nv, dtype=bool)
+        known[self.rotor_v] = True
+        for (sl, sb) in self.v_pairs:
+            taub[sb] = tau[sl]
+            for il, ib in zip(range(sl.start, sl.stop), range(sb.start, sb.stop)):
+                if il in qdd_known:
+                    ab[ib], known[ib] = qdd_known[il], True
+        fext = external_forces(self.vehicle, qb, vb, wind=self.plant.wind, t=t)
+        h = pin.rnea(m, d, qb, vb, ab, fext)
+        M = pin.crba(m, d, qb)
+        u = np.flatnonzero(~known)
+        ab[u] = np.linalg.solve(M[np.ix_(u, u)], taub[u] - h[u])
+        tb = pin.rnea(m, d, qb, vb, ab, fext)
+        a, tl = np.zeros(self.nv_lumped), np.zeros(self.nv_lumped)
+        for (sl, sb) in self.v_pairs:
+            a[sl], tl[sl] = ab[sb], tb[sb]
+        return a, tl
 
 
 def _initial_state(model: pin.Model, result: PlanResult, k: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -141,6 +230,10 @@ def _stepper(result: PlanResult, pm, model, h: float):
     idx = [j.idx_v for j in plant.joints] if m else []
     jv = [i - 6 for i in idx]
     H = result.duration / result.N
+    bodies = _RotorBodies(plant) if getattr(plant, "spinning_rotors", False) else None
+    if bodies is not None and result.speed_interpolation != "linear":
+        raise ValueError("replay with rotor bodies needs piecewise-linear rotor speeds (multiple shooting); "
+                         f"this plan's are {result.speed_interpolation!r}")
 
     def make(step):
         t0 = step * h
@@ -151,16 +244,29 @@ def _stepper(result: PlanResult, pm, model, h: float):
             tau[idx] = uj
         stage_torques = []
 
+        def _servo_or_plan(qi, vi, t):
+            """The actuated joints' prescribed accelerations (m,): the plan's, or the servo law's."""
+            if servo is None:
+                return np.asarray(uj, dtype=float)
+            c, cd = servo.local(k, t)
+            th, thd = _joint_positions(plant, qi, c), vi[idx]
+            return (cd - thd) / T + (c - th - T * thd) / (T * T)
+
         def accel(t, qi, vi):
             speeds = result.speed_function(t)
+            if bodies is not None:  # Pinocchio with rotor bodies: the spin from the multibody model
+                known = {}
+                if m and hybrid:
+                    qdd = _servo_or_plan(qi, vi, t)
+                    known = dict(zip(idx, qdd))
+                rates = (result.speeds[k + 1] - result.speeds[k]) / H
+                a, tl = bodies.mixed(qi, vi, speeds, rates, tau, known, t)
+                if m and hybrid:
+                    stage_torques.append((tl[idx], vi[idx], qdd))
+                return a
             if m and hybrid:
                 qdd = np.zeros(model.nv - 6)
-                if servo is None:
-                    qdd[jv] = uj
-                else:  # the servo's response to the plan's command (module docstring)
-                    c, cd = servo.local(k, t)
-                    th, thd = _joint_positions(plant, qi, c), vi[idx]
-                    qdd[jv] = (cd - thd) / T + (c - th - T * thd) / (T * T)
+                qdd[jv] = _servo_or_plan(qi, vi, t)  # the servo's response: module docstring
                 a_b, tau_j = hybrid_dynamics(plant.vehicle, qi, vi, qdd, omega_inputs=speeds,
                                              wind=plant.wind, t=t)
                 stage_torques.append((tau_j[jv], vi[idx], qdd[jv]))
@@ -422,9 +528,10 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
                                   f"1e-3 rad) at t={t0 + h:.3f} s")
         if min_alt is not None and q[2] < min_alt - 1e-6 and len(violations) < 20:
             violations.append(f"altitude {q[2]:.6g} m below the minimum {min_alt:g} m at t={t0 + h:.3f} s")
+    method = f"RKMK4 on pin.integrate, h={h:g} s" + (SPIN_NOTE if getattr(plant, "spinning_rotors", False) else "")
     if diverged is not None:
         inf = float("inf")
-        rep = ReplayReport(inf, inf, inf, float("nan"), len(times) - 1, f"RKMK4 on pin.integrate, h={h:g} s",
+        rep = ReplayReport(inf, inf, inf, float("nan"), len(times) - 1, method,
                            np.array(times), np.array(positions), inf, inf, inf if m else 0.0,
                            inf if m else 0.0, violations)
         result.replay = rep
@@ -434,7 +541,7 @@ def replay(result: PlanResult, substeps: int = 10) -> ReplayReport:
                       th["theta"] if m else np.zeros(0), th["theta_dot"] if m else np.zeros(0))
     pos_err, rot_err, dV, jp, jr = fe["position"], fe["rotation"], fe["twist"], fe["joint_position"], fe["joint_rate"]
     rep = ReplayReport(pos_err, rot_err, float(np.linalg.norm(dV)), J, N * substeps,
-                       f"RKMK4 on pin.integrate, h={h:g} s", np.array(times), np.array(positions),
+                       method, np.array(times), np.array(positions),
                        angular_velocity_error=float(np.linalg.norm(dV[:3])),
                        linear_velocity_error=float(np.linalg.norm(dV[3:])),
                        joint_position_error=jp, joint_rate_error=jr, limit_violations=violations,

@@ -334,6 +334,7 @@ class PlanResult:
                                   else list(self.extra["duration_bounds"])),
             "time_weight": self.extra.get("time_weight", 0.0) if self.extra.get("duration_bounds") else None,
             "speed_interpolation": self.speed_interpolation,
+            "rotors": "bodies" if getattr(self.plant, "spinning_rotors", False) else "lumped",
             "replay": None if self.replay is None else self.replay.as_dict(),
             "boundary_bounds": {end: {k: list(v) for k, v in (self.extra.get(f"{end}_bounds") or {}).items()}
                                 for end in ("initial", "final")},

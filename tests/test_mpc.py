@@ -195,14 +195,16 @@ def test_mpc_flies_to_a_target_on_other_vehicle_classes(name):
     assert np.all(res.commanded <= mpc._whi + 1e-9) and np.all(res.commanded >= mpc._wlo - 1e-9)
 
 
-@pytest.mark.parametrize("name, N, rate, duration", [("quad_arm", 10, 100.0, 3.0), ("tiltrotor", 40, 200.0, 2.0)])
-def test_mpc_flies_vehicles_with_joints(name, N, rate, duration):
+@pytest.mark.parametrize("name, N, horizon, rate, duration", [("quad_arm", 10, 1.0, 100.0, 3.0),
+                                                              ("tiltrotor", 30, 0.75, 200.0, 2.0)])
+def test_mpc_flies_vehicles_with_joints(name, N, horizon, rate, duration):
     """An arm and four tilt joints, rotor bodies: joint accelerations in the QP, joint torques by
     the model's hybrid dynamics at the measured state, the rotors' spin in the model. (Without the
     spin the tilt-rotor's flight diverges, at N = 20 and 40; with it but intervals of 50 ms it
-    settles 6-8 cm off: its light tilt links coupled to spinning rotors need intervals of 25 ms.)"""
+    settles 6-8 cm off: its light tilt links coupled to spinning rotors need intervals of 25 ms,
+    here 30 of them over 0.75 s: 1.2 mm after 2 s, 0.5 mm with 40 over 1 s.)"""
     veh = mavpin.load_vehicle(name, rotors="bodies")
-    mpc = MPCController(veh, FixedTarget([0.3, 0.2, 0.3]), N=N)
+    mpc = MPCController(veh, FixedTarget([0.3, 0.2, 0.3]), N=N, horizon=horizon)
     ic = hover_initial_condition(veh)
     res = run_closed_loop(veh, duration, mpc, q0=ic["q0"], v0=ic["v0"], control_rate=rate, engine="compiled")
     assert res.success and not res.run.violations

@@ -95,8 +95,10 @@ def test_rate_bounds_are_checked():
 @pytest.mark.xdist_group("demo-plans")
 def test_the_cruise_diverges_open_loop_yet_verifies():
     """Along the trimmed 10 m/s cruise both plans amplify an initial error open loop (a multirotor is
-    open-loop unstable; rates 0.38 /s winged, 0.47 /s without aerodynamics at N = 20) and still
-    verify, their interval defects being ~1e−13 m. With the momentum rotors (issue 12) the winged
+    open-loop unstable) and still verify, their interval defects being ~1e−13 m. The gain is
+    measured over the second half of the 20 s (from node N/2; half the replays' cost): rates 0.62 /s
+    winged and 0.74 /s without aerodynamics at N = 20, gains 471 and 1710 m per unit (over the
+    whole 20 s: 0.38 and 0.47 /s, gains 2.2e3 and 1.3e4). With the momentum rotors (issue 12) the winged
     cruise diverges *more slowly* than the wingless one: a rotor's thrust falls as the air flows in
     through it, which damps the motion that the wing's unstable mode drives (with the thesis's
     static rotors the winged gain was more than 5 times the wingless one)."""
@@ -109,7 +111,7 @@ def test_the_cruise_diverges_open_loop_yet_verifies():
     for name, substeps in (("fixed-wing-cruise", 8), ("fixed-wing-cruise-no-wing", 4)):
         plant, problem, r = _solved(name)
         assert r.success, r.summary()
-        gains[name] = open_loop_gain(r, substeps=substeps)
+        gains[name] = open_loop_gain(r, substeps=substeps, start=r.N // 2)
     (g_w, rate_w), (g_n, rate_n) = gains["fixed-wing-cruise"], gains["fixed-wing-cruise-no-wing"]
     assert 0.3 < rate_w < rate_n and g_w > 100, gains
 @pytest.mark.parametrize("name", ["tilt-wing-transition", "tilt-wing-back"])

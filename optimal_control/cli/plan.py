@@ -170,6 +170,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--actuation", choices=ACTUATIONS, default="acceleration",
                         help="how joints are driven: acceleration, torque [N·m] or servo (position "
                              "command [rad]; see above; default: acceleration)")
+    parser.add_argument("--rotors", choices=("lumped", "bodies"), default="lumped",
+                        help="lumped: massless rotors, their inertia in their carrier links (default); "
+                             "bodies: the rotors keep their spin, J θ̇ about each axis (gyroscopic and "
+                             "spin-up torques on the carriers, J [kg·m²] from the rotor links of the URDF, "
+                             "which must be symmetric about their axes), and the replay runs Pinocchio with "
+                             "the rotors as bodies. Needs --transcription shooting")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="horizon [s] (default: the scene's duration, else 5); with --min-time or "
                              "--time-weight the first guess of the free duration")
@@ -316,9 +322,13 @@ def _problem_from_args(args, plant=None):
         err = output_path_error(option, path, {".html", ".htm"} if option == "--html" else None) if path else None
         if err:
             raise ProblemError(err)
+    rotors = getattr(args, "rotors", "lumped")
+    if rotors == "bodies" and args.transcription != "shooting":
+        raise ProblemError(f"--rotors bodies needs --transcription shooting, not {args.transcription!r} "
+                           "(the rotor-bodies transcription has its own rotor bodies: leave --rotors out)")
     if plant is None:
         plant = load_plant(args.vehicle, speed_max=args.speed_max, wind=args.wind,
-                           failed_rotors=args.fail_rotor, actuation=args.actuation)
+                           failed_rotors=args.fail_rotor, actuation=args.actuation, rotors=rotors)
     for option, vals in (("--joints-start", args.joints_start), ("--joints-target", args.joints_target)):
         if vals is not None and len(vals) != plant.n_joints:
             raise ProblemError(f"{option} has {len(vals)} values; vehicle {plant.name!r} has "
@@ -390,7 +400,8 @@ def run(args) -> int:
     try:
         plant, problem = _problem_from_args(args)
         print(f"building {args.transcription}/{args.solver} NLP for {plant.name} (N={args.intervals}, "
-              f"{plant.n_joints} joints, {'with' if plant.aero else 'no'} aerodynamics) ...",
+              f"{plant.n_joints} joints, {'with' if plant.aero else 'no'} aerodynamics"
+              f"{', rotors as bodies' if plant.spinning_rotors else ''}) ...",
               file=sys.stderr, flush=True)
         planner = Planner(plant, args.intervals, args.transcription, args.solver, problem.objective,
                           integrator=args.integrator, steps=args.steps, max_iter=args.max_iter,
