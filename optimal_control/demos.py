@@ -94,9 +94,11 @@ def _transition(reverse: bool, speed: float = 12.0, duration: float = 8.0):
     return build
 
 
-TILT_WING_TRANSIT_M = 93.2
-"""Distance [m] the tilt-wing transition's optimum covers in its 8 s (final ``x`` free;
-benchmarks/results/tiltwing_research.md): the quadrotor of the comparison covers the same."""
+TILT_WING_TRANSIT_M = 56.7
+"""Distance [m] the tilt-wing transition's optimum covers in its 8 s (final ``x`` free): 56.74 m at
+N = 50 with the momentum rotors (benchmarks/results/bench_demos_tiltwing_comparison.txt; 93.2 m
+with the static rotors of benchmarks/results/tiltwing_research.md). The quadrotor of the
+comparison covers the same."""
 
 
 def _quad_x_same_transit(speed: float = 12.0, duration: float = 8.0):
