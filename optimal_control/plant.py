@@ -562,6 +562,9 @@ def load_plant(name: str = "phantom2", *, speed_max: float | None = None, wind=N
 
         try:
             with_bodies = mavpin.load_vehicle(name, rotors="bodies", drag=drag)
+            if not with_bodies.body_rotors:
+                raise ValueError("its rotors are not links of the description (no rotor inertia to spin): "
+                                 "rotors as bodies need a link per rotor with its inertia")
             inertias = rotor_spin_inertias(with_bodies, strict=True)
         except (OSError, ValueError, KeyError) as exc:
             raise PlantError(f"vehicle {vehicle.name!r} ({vehicle.source}): rotors as bodies: {exc}") from None

@@ -3,8 +3,8 @@
 Pinocchio on the vehicle loaded with ``rotors="bodies"`` (``optimal_control.replay._RotorBodies``).
 
 * the replay's model with rotor bodies equals the spinning plant at random states (hybrid and
-  forward dynamics, with the wings' aerodynamics), so the replay checks the plan with an
-  independent multibody recursion;
+  forward dynamics, with the wings' aerodynamics) on every bundled vehicle whose rotors are links,
+  so the replay checks the plan with an independent multibody recursion;
 * the documented tilt-rotor plan with rotor bodies verifies;
 * what cannot be planned this way is refused with a reason.
 """
@@ -35,7 +35,13 @@ def _random_state(plant, rng):
             rng.normal(size=m), rng.uniform(200, 900, plant.n_rotors), rng.normal(size=plant.n_rotors) * 300)
 
 
-@pytest.mark.parametrize("name", ["tiltrotor", "quad_tilt_wing", "phantom2"])
+WITH_ROTOR_LINKS = ["phantom2", "quad_x", "hexarotor", "octorotor", "tiltrotor", "quad_arm", "quad_fixed_wing",
+                    "quad_tilt_wing"]
+"""The bundled vehicles whose rotors are links with symmetric inertias (iris's are not symmetric;
+hector's and hextilt_flying_arm_5's are massless points: refused below)."""
+
+
+@pytest.mark.parametrize("name", WITH_ROTOR_LINKS)
 def test_replay_model_with_rotor_bodies_equals_the_spinning_plant(name):
     plant = load_plant(name, rotors="bodies")
     assert plant.spinning_rotors
@@ -92,6 +98,9 @@ def test_what_cannot_keep_its_rotors_spin_is_refused(tmp_path, capsys):
 
     with pytest.raises(PlantError, match="rotor_0.*not symmetric about its axis"):
         load_plant("iris", rotors="bodies")  # two-blade propellers: their angle enters the dynamics
+    for name in ("hector", "hextilt_flying_arm_5"):
+        with pytest.raises(PlantError, match="rotors are not links of the description"):
+            load_plant(name, rotors="bodies")
     with pytest.raises(PlantError, match="'lumped' or 'bodies'"):
         load_plant("phantom2", rotors="spinning")
     code = main(["plan", "phantom2", "--rotors", "bodies", "--transcription", "splines"])
