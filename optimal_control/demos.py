@@ -155,8 +155,9 @@ DEMOS = (
          _quad_x_same_transit, objective="min_power", steps=2,
          command=f"mavpin plan quad_x --to {TILT_WING_TRANSIT_M:g} 0 0 --yaw 0 --to-speed 12 --fix-x --duration 8 "
                  "--objective min_power --steps 2"),
-    # solves at N = 100 (198 iterations, 639.6 J) but does not verify open loop: open-loop gain 6.3e8
-    # (growth 1.0 /s) against interval defects of 7.8e-5 m (benchmarks/results/demos_research.md)
+    # solves at N = 100 (static rotors: 198 iterations, 639.6 J; momentum rotors: 431, 701.8 J) but does
+    # not verify open loop: open-loop gain 6.3e8 (growth 1.0 /s) against interval defects of 7.8e-5 m;
+    # flown closed loop by the MPC it ends 8.3e-5 m off (benchmarks/results/demos_research.md)
     Demo("fixed-wing-transit", "quad_fixed_wing", "200 m in 20 s, minimum rotor energy", _transit(True),
          objective="min_power", steps=3,
          command="mavpin plan quad_fixed_wing --to 200 0 0 --yaw 0 --duration 20 --objective min_power "
