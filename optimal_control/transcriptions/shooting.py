@@ -214,6 +214,22 @@ class MultipleShooting(Transcription):
             Lj = self.objective.joint_cost(uj, theta_dot, self.plant) if self.m else 0
         return Vd, ca.vertcat(theta_dot, qdd, wdot), Lj
 
+    def stage_rates(self, R, p, V, z, u, t):
+        """:meth:`rates` inside an integrator step: for a plant with joints or aerodynamics
+        through one SX function of the rates built once (``_rates_fn``) and called at every
+        stage, so that the tree recursion is traced in Python once per transcription instead of
+        once per Runge–Kutta stage (the expression graph is the same, inlined by CasADi); the
+        rigid plant's short body dynamics are written directly."""
+        if self.plant.rigid:
+            return self.rates(R, p, V, z, u, t)
+        if getattr(self, "_rates_fn", None) is None:
+            Rs, ps, Vs = ca.SX.sym("R", 3, 3), ca.SX.sym("p", 3), ca.SX.sym("V", 6)
+            zs, us, ts = ca.SX.sym("z", self.nz), ca.SX.sym("u", self.nu), ca.SX.sym("t")
+            a, zd, Lj = self.rates(Rs, ps, Vs, zs, us, ts)
+            self._rates_fn = ca.Function("rates", [Rs, ps, Vs, zs, us, ts], [a, zd, ca.SX(Lj)])
+        a, zd, Lj = self._rates_fn(R, p, V, z, u, t)
+        return a, zd, Lj
+
     def stage_cost(self, z, u, h):
         """Rotor running cost over one interval: exact for degree ≤ 5 in time on the linear
         speeds (the joints' cost is integrated with the step's own tableau, see the steps)."""
@@ -274,7 +290,7 @@ class MultipleShooting(Transcription):
                     Ri, Vi, zi = R0 @ lie.exp3(Om[0:3]), V + _combine(row, As, hs), z + _combine(row, Zs, hs)
                 # stage position (only for wind fields): T̄ T exp(Ω)
                 pi = None if self.plant.rigid else (Tbar @ (T if i == 0 else T @ lie.exp6(Om)))[0:3, 3]
-                a, zd, Lj = self.rates(Ri, pi, Vi, zi, u, t0 + (j + cs[i]) * hs)
+                a, zd, Lj = self.stage_rates(Ri, pi, Vi, zi, u, t0 + (j + cs[i]) * hs)
                 As.append(a)
                 Zs.append(zd)
                 Q = Q + (b[i] * hs) * Lj
@@ -307,7 +323,7 @@ class MultipleShooting(Transcription):
                     Ri, Vi, zi = R0 @ lie.cayley3(Th), V + _combine(row, As, hs), z + _combine(row, Zs, hs)
                     si = s + _combine(row, Ps, hs)
                 pi = None if self.plant.rigid else pbar + si
-                a, zd, Lj = self.rates(Ri, pi, Vi, zi, u, t0 + (j + cs[i]) * hs)
+                a, zd, Lj = self.stage_rates(Ri, pi, Vi, zi, u, t0 + (j + cs[i]) * hs)
                 As.append(a)
                 Zs.append(zd)
                 Q = Q + (b[i] * hs) * Lj
