@@ -82,8 +82,11 @@ class _StageModel(MultipleShooting):
     def _build(self):
         return None
 
-    def rates(self, R, p, V, z, u, t):
-        Vd, zd, Lj = super().rates(R, p, V, z, u, t)
+    def stage_rates(self, R, p, V, z, u, t):
+        """The planner's stage rates plus the estimated disturbance acceleration ``a_dist``
+        (world frame, a parameter of the stage; added outside the rates function that the
+        planner traces once, which takes no parameters)."""
+        Vd, zd, Lj = super().stage_rates(R, p, V, z, u, t)
         return Vd + ca.vertcat(ca.DM.zeros(3), R.T @ self._a_dist), zd, Lj
 
 
