@@ -118,56 +118,45 @@ class _RotorBodies:
         rotors = [by_name[n] for n in plant.rotor_names]
         self.rotor_v = np.array([mb.joints[r.joint_id].idx_v for r in rotors], dtype=int)
         self.rotor_dir = np.array([float(r.direction) for r in rotors])
-        self.q_pairs, self.v_pairs = [(slice(0, 7), slice(0, 7))], [(slice(0, 6), slice(0, 6))]
+        q_map, v_map = list(range(7)), list(range(6))  # lumped index -> index in the model with bodies
         for j in range(2, ml.njoints):
             name = ml.names[j]
             if not mb.existJointName(name):
                 raise ValueError(f"replay with rotor bodies: joint {name!r} of {lumped.source} is not in its "
                                  "model with rotor bodies")
             jl, jb = ml.joints[j], mb.joints[mb.getJointId(name)]
-            self.q_pairs.append((slice(jl.idx_q, jl.idx_q + jl.nq), slice(jb.idx_q, jb.idx_q + jb.nq)))
-            self.v_pairs.append((slice(jl.idx_v, jl.idx_v + jl.nv), slice(jb.idx_v, jb.idx_v + jb.nv)))
+            q_map += range(jb.idx_q, jb.idx_q + jb.nq)
+            v_map += range(jb.idx_v, jb.idx_v + jb.nv)
+        self.q_map, self.v_map = np.array(q_map, dtype=int), np.array(v_map, dtype=int)
         self.q0 = pin.neutral(mb)
-        self.nv_lumped = ml.nv
 
     def placed(self, q, v, speeds):
         """``(q_b, v_b)`` of the model with rotor bodies for the lumped ``(q, v)`` and rotor speeds."""
         qb, vb = self.q0.copy(), np.zeros(self.vehicle.model.nv)
-        for (sl, sb) in self.q_pairs:
-            qb[sb] = q[sl]
-        for (sl, sb) in self.v_pairs:
-            vb[sb] = v[sl]
+        qb[self.q_map], vb[self.v_map] = q, v
         vb[self.rotor_v] = self.rotor_dir * speeds
         return qb, vb
 
-    def mixed(self, q, v, speeds, rates, tau, qdd_known: dict, t: float = 0.0):
+    def mixed(self, q, v, speeds, rates, tau, known=(), known_accelerations=(), t: float = 0.0):
         """``(a, τ)``: ``v̇`` and the generalised forces, both (nv,) in the lumped layout, at the
-        lumped ``(q, v)``. ``rates``: the rotor-speed rates [rad/s²]; ``qdd_known``: ``{lumped v
-        index: acceleration}`` of the joints driven by acceleration; ``tau`` (nv,): the forces
-        on the other joints (the free flyer's are zero)."""
+        lumped ``(q, v)``. ``rates``: the rotor-speed rates [rad/s²]; ``known``: lumped ``v``
+        indices of the joints driven by acceleration, ``known_accelerations`` theirs; ``tau``
+        (nv,): the forces on the other joints (the free flyer's are zero); ``t`` [s] for the wind."""
         from mavpin.dynamics.pinocchio_dynamics import external_forces
 
         m, d = self.vehicle.model, self.data
         qb, vb = self.placed(q, v, speeds)
         ab, taub = np.zeros(m.nv), np.zeros(m.nv)
-        ab[self.rotor_v] = self.rotor_dir * rates
-        known = np.zeros(m.nv, dtype=bool)
-        known[self.rotor_v] = True
-        for (sl, sb) in self.v_pairs:
-            taub[sb] = tau[sl]
-            for il, ib in zip(range(sl.start, sl.stop), range(sb.start, sb.stop)):
-                if il in qdd_known:
-                    ab[ib], known[ib] = qdd_known[il], True
+        taub[self.v_map] = tau
+        given = np.concatenate([self.rotor_v, self.v_map[np.asarray(known, dtype=int)]])
+        ab[given] = np.concatenate([self.rotor_dir * rates, np.asarray(known_accelerations, dtype=float)])
+        u = np.setdiff1d(np.arange(m.nv), given)
         fext = external_forces(self.vehicle, qb, vb, wind=self.plant.wind, t=t)
         h = pin.rnea(m, d, qb, vb, ab, fext)
         M = pin.crba(m, d, qb)
-        u = np.flatnonzero(~known)
         ab[u] = np.linalg.solve(M[np.ix_(u, u)], taub[u] - h[u])
         tb = pin.rnea(m, d, qb, vb, ab, fext)
-        a, tl = np.zeros(self.nv_lumped), np.zeros(self.nv_lumped)
-        for (sl, sb) in self.v_pairs:
-            a[sl], tl[sl] = ab[sb], tb[sb]
-        return a, tl
+        return ab[self.v_map], tb[self.v_map]
 
 
 def _initial_state(model: pin.Model, result: PlanResult, k: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -255,12 +244,9 @@ def _stepper(result: PlanResult, pm, model, h: float):
         def accel(t, qi, vi):
             speeds = result.speed_function(t)
             if bodies is not None:  # Pinocchio with rotor bodies: the spin from the multibody model
-                known = {}
-                if m and hybrid:
-                    qdd = _servo_or_plan(qi, vi, t)
-                    known = dict(zip(idx, qdd))
+                qdd = _servo_or_plan(qi, vi, t) if m and hybrid else ()
                 rates = (result.speeds[k + 1] - result.speeds[k]) / H
-                a, tl = bodies.mixed(qi, vi, speeds, rates, tau, known, t)
+                a, tl = bodies.mixed(qi, vi, speeds, rates, tau, idx if len(qdd) else (), qdd, t=t)
                 if m and hybrid:
                     stage_torques.append((tl[idx], vi[idx], qdd))
                 return a

@@ -56,7 +56,7 @@ def test_replay_model_with_rotor_bodies_equals_the_spinning_plant(name):
         q, v = VehicleState(p, R, V, th, thd, layout).as_pin()
         thdd = rng.normal(size=plant.n_joints)
         Vd, tau = plant.hybrid(R, V, th, thd, w, thdd, p_sb=p, rotor_accelerations=wd)
-        a, tl = bodies.mixed(q, v, w, wd, np.zeros(model.nv), dict(zip(idx, thdd)))
+        a, tl = bodies.mixed(q, v, w, wd, np.zeros(model.nv), idx, thdd)
         scale = 1.0 + np.abs(Vd).max()
         worst = max(worst, np.abs(motion_from_pin(a[:6]) - np.asarray(Vd)).max() / scale)
         if plant.n_joints:
@@ -65,7 +65,7 @@ def test_replay_model_with_rotor_bodies_equals_the_spinning_plant(name):
             Vd2, thdd2 = plant.accelerations(R, V, th, thd, w, torque, p_sb=p, rotor_accelerations=wd)
             t_full = np.zeros(model.nv)
             t_full[idx] = torque
-            a2, _ = bodies.mixed(q, v, w, wd, t_full, {})
+            a2, _ = bodies.mixed(q, v, w, wd, t_full)
             worst = max(worst, np.abs(motion_from_pin(a2[:6]) - np.asarray(Vd2)).max() / (1 + np.abs(Vd2).max()),
                         np.abs(a2[idx] - np.asarray(thdd2)).max() / (1 + np.abs(thdd2).max()))
     assert worst < 1e-10, worst

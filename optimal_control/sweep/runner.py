@@ -208,6 +208,8 @@ class Cluster:
 
         def top_up() -> None:
             """Submit until as many tasks are live as the cluster has threads now."""
+            if exhausted:
+                return
             n = capacity()
             while not exhausted and len(live) < n:
                 try:

@@ -227,8 +227,7 @@ class MultipleShooting(Transcription):
             zs, us, ts = ca.SX.sym("z", self.nz), ca.SX.sym("u", self.nu), ca.SX.sym("t")
             a, zd, Lj = self.rates(Rs, ps, Vs, zs, us, ts)
             self._rates_fn = ca.Function("rates", [Rs, ps, Vs, zs, us, ts], [a, zd, ca.SX(Lj)])
-        a, zd, Lj = self._rates_fn(R, p, V, z, u, t)
-        return a, zd, Lj
+        return self._rates_fn(R, p, V, z, u, t)
 
     def stage_cost(self, z, u, h):
         """Rotor running cost over one interval: exact for degree ≤ 5 in time on the linear
